@@ -1,0 +1,16 @@
+//! Calibration: scaling, SVD analysis, model reduction and the steppable solver.
+
+mod analysis;
+mod linalg;
+mod measures;
+mod scaling;
+mod solver;
+
+pub use analysis::{
+    analyze, conditioning_by_pose_count, even_subsample, jacobian_of, model_reduction, Analysis, PoseCountPoint,
+    Reduction, ReductionStep, Spectrum, WELL_CONDITIONED,
+};
+pub use linalg::{condition_number, LeastSquares};
+pub use measures::{observability, observability_index, rms_error, vaf, Observability};
+pub use scaling::{extremal_scaling, scale_columns, scale_factors, Scaling, EXTREMAL_POSES};
+pub use solver::{check_problem, Calibration, Fit, IterationRecord, Method, Options, Statistics, StopReason};

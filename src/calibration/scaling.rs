@@ -1,0 +1,82 @@
+//! Parameter scaling (section 3.3): e = (D H)(H^-1 dphi), H = diag(t_j).
+
+use nalgebra::{DMatrix, Vector3};
+use rand::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
+
+use crate::kinematics::Model;
+
+/// Poses in the unconstrained random set of the model-based scaling.
+pub const EXTREMAL_POSES: usize = 500;
+/// Fixed seed: the extremal factors are a property of the model, not of a run.
+const EXTREMAL_SEED: u64 = 0x5ca1e;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Scaling {
+    /// H = I.
+    None,
+    /// t_j = 1 / ||column_j(D)||, recomputed from each Jacobian.
+    Column,
+    /// The paper's model-based scaling, computed once per model.
+    #[default]
+    Extremal,
+}
+
+impl Scaling {
+    pub const ALL: [Scaling; 3] = [Scaling::None, Scaling::Column, Scaling::Extremal];
+    pub fn name(self) -> &'static str {
+        match self {
+            Scaling::None => "none",
+            Scaling::Column => "column",
+            Scaling::Extremal => "extremal",
+        }
+    }
+    pub fn parse(s: &str) -> Option<Scaling> {
+        Scaling::ALL.into_iter().find(|k| k.name() == s)
+    }
+}
+
+/// The extremal scaling values `t_j = min_p 1 mm / ||column_j(C_p)||` over
+/// `EXTREMAL_POSES` random poses drawn uniformly over the inputs' ranges, at
+/// `params`. One value per model parameter; a parameter with no effect on the
+/// endpoint in any pose gets 1.
+pub fn extremal_scaling(model: &Model, params: &[f64]) -> Vec<f64> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(EXTREMAL_SEED);
+    let mut max_norm = vec![0.0f64; model.n_parameters()];
+    let mut c = vec![Vector3::zeros(); model.n_parameters()];
+    let mut q = vec![0.0; model.n_inputs()];
+    for _ in 0..EXTREMAL_POSES {
+        for (qi, input) in q.iter_mut().zip(model.inputs()) {
+            let [lo, hi] = input.range;
+            *qi = if hi > lo { rng.random_range(lo..=hi) } else { lo };
+        }
+        model.pose_jacobian(params, &q, &mut c);
+        for (m, col) in max_norm.iter_mut().zip(&c) {
+            *m = m.max(col.norm());
+        }
+    }
+    max_norm.iter().map(|&n| if n > 0.0 && n.is_finite() { 1.0 / n } else { 1.0 }).collect()
+}
+
+/// Scale factors for the identified columns of `d`.
+pub fn scale_factors(kind: Scaling, d: &DMatrix<f64>, columns: &[usize], extremal: &[f64]) -> Vec<f64> {
+    match kind {
+        Scaling::None => vec![1.0; columns.len()],
+        Scaling::Column => (0..columns.len())
+            .map(|c| {
+                let n = d.column(c).norm();
+                if n > 0.0 { 1.0 / n } else { 1.0 }
+            })
+            .collect(),
+        Scaling::Extremal => columns.iter().map(|&j| extremal[j]).collect(),
+    }
+}
+
+/// D H: each column multiplied by its factor.
+pub fn scale_columns(mut d: DMatrix<f64>, t: &[f64]) -> DMatrix<f64> {
+    for (c, &tc) in t.iter().enumerate() {
+        d.column_mut(c).scale_mut(tc);
+    }
+    d
+}

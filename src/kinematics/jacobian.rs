@@ -1,0 +1,83 @@
+//! The identification Jacobian by screw-vector analysis (section 3.1, DESIGN §2).
+
+use nalgebra::{DMatrix, Vector3};
+
+use super::forward::{apply_link, Frame};
+use super::model::{Convention, JointIndex, Model};
+
+impl Model {
+    /// `C_p`: the 3 x P derivative of the endpoint with respect to every parameter,
+    /// for one pose, by screw vectors. Column j is written to `out[j]`.
+    /// Returns the endpoint.
+    pub fn pose_jacobian(&self, params: &[f64], inputs: &[f64], out: &mut [Vector3<f64>]) -> Vector3<f64> {
+        debug_assert_eq!(out.len(), self.n_parameters());
+        // Forward pass, keeping what each link's columns need.
+        let n = self.links.len();
+        let mut before = Vec::with_capacity(n);
+        let mut axes = Vec::with_capacity(n);
+        let mut origin_after = Vec::with_capacity(n);
+        let mut f = Frame::identity();
+        for link in &self.links {
+            let (next, ax) = apply_link(&f, link, params, inputs);
+            before.push(f);
+            axes.push(ax);
+            origin_after.push(next.origin);
+            f = next;
+        }
+        let p = f.origin;
+        out.iter_mut().for_each(|c| *c = Vector3::zeros());
+        for (k, link) in self.links.iter().enumerate() {
+            let z_prev = before[k].z();
+            let b_i = p - before[k].origin; // endpoint - o_{i-1}
+            let b_next = p - origin_after[k]; // endpoint - o_i
+            let ax = &axes[k];
+            let theta_col = z_prev.cross(&b_i);
+            match link.joint {
+                JointIndex::Fixed(j) => out[j] += theta_col,
+                JointIndex::Measured(_) => {}
+                JointIndex::Linear { input, slope, offset } => {
+                    out[offset] += theta_col;
+                    out[slope] += theta_col * inputs[input];
+                }
+            }
+            match link.convention {
+                Convention::Dh => {
+                    out[link.p[0]] += z_prev; // s
+                    out[link.p[1]] += ax.x_turned; // a
+                    out[link.p[2]] += ax.x_turned.cross(&b_next); // alpha
+                }
+                Convention::Hayati => {
+                    out[link.p[0]] += ax.x_turned; // d
+                    out[link.p[1]] += ax.x_turned.cross(&b_next); // alpha
+                    out[link.p[2]] += ax.y_beta.cross(&b_next); // beta
+                }
+            }
+        }
+        p
+    }
+
+    /// The stacked identification Jacobian `D` (3m x columns.len()) restricted to
+    /// `columns`, and the predicted endpoints. `inputs` is row-major, one row a pose.
+    pub fn identification_jacobian(
+        &self,
+        params: &[f64],
+        inputs: &[f64],
+        columns: &[usize],
+    ) -> (DMatrix<f64>, Vec<Vector3<f64>>) {
+        let k = self.n_inputs().max(1);
+        let m = inputs.len() / k;
+        let mut d = DMatrix::zeros(3 * m, columns.len());
+        let mut predicted = Vec::with_capacity(m);
+        let mut c = vec![Vector3::zeros(); self.n_parameters()];
+        for pose in 0..m {
+            let q = &inputs[pose * k..(pose + 1) * k];
+            predicted.push(self.pose_jacobian(params, q, &mut c));
+            for (col, &j) in columns.iter().enumerate() {
+                for r in 0..3 {
+                    d[(3 * pose + r, col)] = c[j][r];
+                }
+            }
+        }
+        (d, predicted)
+    }
+}

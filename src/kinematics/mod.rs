@@ -1,0 +1,8 @@
+//! Kinematics: the chain as data, forward kinematics and the screw Jacobian.
+
+mod forward;
+mod jacobian;
+mod model;
+
+pub use forward::Frame;
+pub use model::{Convention, Input, Joint, Link, Model, ModelFile, Parameter};

@@ -1,0 +1,312 @@
+//! The chain as data (DESIGN §1): links in the DH or Hayati convention whose
+//! parameters have a name, a unit, a nominal value and an identify flag.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// One fixed kinematic parameter (a row of the paper's Table 1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Parameter {
+    pub name: String,
+    pub unit: String,
+    pub nominal: f64,
+    pub identify: bool,
+}
+
+/// A measured input of a pose: a glove reading (a column of the trial).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Input {
+    pub name: String,
+    pub unit: String,
+    /// The reachable range, used for random poses (extremal scaling, simulation).
+    pub range: [f64; 2],
+    /// Value used when a trial lacks the column; `None` makes the column required.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub default: Option<f64>,
+}
+
+/// How a link's joint angle theta is obtained.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Joint {
+    /// No joint: theta is itself a fixed parameter (theta0).
+    Fixed { theta: String },
+    /// theta is a measured input, used directly (theta2..theta4).
+    Measured { input: String },
+    /// theta = slope * input + offset (the base sensor: theta1 = m*base + b).
+    Linear { input: String, slope: String, offset: String },
+}
+
+/// One transform of the chain.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "convention", rename_all = "lowercase", deny_unknown_fields)]
+pub enum Link {
+    /// Rz(theta) Tz(s) Tx(a) Rx(alpha)
+    Dh { joint: Joint, s: String, a: String, alpha: String },
+    /// Rz(theta) Tx(d) Rx(alpha) Ry(beta)
+    Hayati { joint: Joint, d: String, alpha: String, beta: String },
+}
+
+/// The model file (DESIGN §4 "Model JSON").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelFile {
+    pub name: String,
+    pub inputs: Vec<Input>,
+    pub parameters: Vec<Parameter>,
+    pub links: Vec<Link>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum JointIndex {
+    Fixed(usize),
+    Measured(usize),
+    Linear { input: usize, slope: usize, offset: usize },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Convention {
+    Dh,
+    Hayati,
+}
+
+/// A link with names resolved to indices into the parameter and input vectors.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct LinkIndex {
+    pub convention: Convention,
+    pub joint: JointIndex,
+    /// DH: s, a, alpha. Hayati: d, alpha, beta.
+    pub p: [usize; 3],
+}
+
+/// A validated chain. Parameters and inputs are addressed by index in their
+/// file order (Table 1 order for the index finger).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "ModelFile", into = "ModelFile")]
+pub struct Model {
+    pub file: ModelFile,
+    pub(crate) links: Vec<LinkIndex>,
+}
+
+impl TryFrom<ModelFile> for Model {
+    type Error = String;
+    fn try_from(file: ModelFile) -> std::result::Result<Self, String> {
+        Model::new(file).map_err(|e| e.message)
+    }
+}
+
+impl From<Model> for ModelFile {
+    fn from(m: Model) -> Self {
+        m.file
+    }
+}
+
+impl Model {
+    pub fn new(file: ModelFile) -> Result<Model> {
+        if file.links.is_empty() {
+            return Err(Error::new("model has no links"));
+        }
+        let mut seen = std::collections::HashSet::new();
+        for p in &file.parameters {
+            if p.name.is_empty() {
+                return Err(Error::new("a parameter has an empty name"));
+            }
+            if !seen.insert(p.name.as_str()) {
+                return Err(Error::new(format!("parameter `{}` is defined twice", p.name)));
+            }
+            if !p.nominal.is_finite() {
+                return Err(Error::new(format!("parameter `{}` has a non-finite nominal value", p.name)));
+            }
+        }
+        let mut seen_inputs = std::collections::HashSet::new();
+        for i in &file.inputs {
+            if !seen_inputs.insert(i.name.as_str()) {
+                return Err(Error::new(format!("input `{}` is defined twice", i.name)));
+            }
+            if ["x", "y", "z", "t"].contains(&i.name.as_str()) {
+                return Err(Error::new(format!("input name `{}` is reserved for the trial", i.name)));
+            }
+            if !(i.range[0].is_finite() && i.range[1].is_finite() && i.range[0] <= i.range[1]) {
+                return Err(Error::new(format!("input `{}` has an invalid range", i.name)));
+            }
+        }
+        let param = |name: &str, link: usize| -> Result<usize> {
+            file.parameters.iter().position(|p| p.name == name).ok_or_else(|| {
+                Error::new(format!("link {link} names unknown parameter `{name}`"))
+            })
+        };
+        let input = |name: &str, link: usize| -> Result<usize> {
+            file.inputs.iter().position(|p| p.name == name).ok_or_else(|| {
+                Error::new(format!("link {link} names unknown input `{name}`"))
+            })
+        };
+        let mut links = Vec::with_capacity(file.links.len());
+        for (k, link) in file.links.iter().enumerate() {
+            let (convention, joint, names) = match link {
+                Link::Dh { joint, s, a, alpha } => (Convention::Dh, joint, [s, a, alpha]),
+                Link::Hayati { joint, d, alpha, beta } => (Convention::Hayati, joint, [d, alpha, beta]),
+            };
+            let joint = match joint {
+                Joint::Fixed { theta } => JointIndex::Fixed(param(theta, k)?),
+                Joint::Measured { input: i } => JointIndex::Measured(input(i, k)?),
+                Joint::Linear { input: i, slope, offset } => JointIndex::Linear {
+                    input: input(i, k)?,
+                    slope: param(slope, k)?,
+                    offset: param(offset, k)?,
+                },
+            };
+            let p = [param(names[0], k)?, param(names[1], k)?, param(names[2], k)?];
+            links.push(LinkIndex { convention, joint, p });
+        }
+        Ok(Model { file, links })
+    }
+
+    pub fn from_json(text: &str) -> Result<Model> {
+        serde_json::from_str(text).map_err(|e| Error::from_json(&e))
+    }
+
+    pub fn load(path: &std::path::Path) -> Result<Model> {
+        let bytes = crate::error::read_file(path, 16 << 20)?;
+        let text = std::str::from_utf8(&bytes)
+            .map_err(|_| Error::new("model file is not UTF-8 text").in_file(path.display().to_string()))?;
+        Model::from_json(text.trim_start_matches('\u{feff}')).map_err(|e| e.in_file(path.display().to_string()))
+    }
+
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(&self.file).unwrap_or_default()
+    }
+
+    pub fn name(&self) -> &str {
+        &self.file.name
+    }
+    pub fn parameters(&self) -> &[Parameter] {
+        &self.file.parameters
+    }
+    pub fn inputs(&self) -> &[Input] {
+        &self.file.inputs
+    }
+    pub fn links(&self) -> &[Link] {
+        &self.file.links
+    }
+    pub fn n_parameters(&self) -> usize {
+        self.file.parameters.len()
+    }
+    pub fn n_inputs(&self) -> usize {
+        self.file.inputs.len()
+    }
+    pub fn nominal(&self) -> Vec<f64> {
+        self.file.parameters.iter().map(|p| p.nominal).collect()
+    }
+    pub fn parameter_index(&self, name: &str) -> Option<usize> {
+        self.file.parameters.iter().position(|p| p.name == name)
+    }
+    /// Indices of the parameters flagged for identification, in Table 1 order.
+    pub fn identified(&self) -> Vec<usize> {
+        (0..self.n_parameters()).filter(|&j| self.file.parameters[j].identify).collect()
+    }
+    pub fn set_identified(&mut self, identified: &[usize]) {
+        for (j, p) in self.file.parameters.iter_mut().enumerate() {
+            p.identify = identified.contains(&j);
+        }
+    }
+    /// A copy whose nominal values are `values` (e.g. a calibrated model to save).
+    pub fn with_nominal(&self, values: &[f64]) -> Model {
+        let mut m = self.clone();
+        for (p, &v) in m.file.parameters.iter_mut().zip(values) {
+            p.nominal = v;
+        }
+        m
+    }
+
+    /// The built-in index finger of DESIGN §1 (Table 1, Table 4 initial estimates).
+    pub fn index_finger() -> Model {
+        let p = |name: &str, unit: &str, nominal: f64, identify: bool| Parameter {
+            name: name.into(),
+            unit: unit.into(),
+            nominal,
+            identify,
+        };
+        let parameters = vec![
+            p("theta0", "rad", 1.57, true),
+            p("alpha0", "rad", 1.57, false),
+            p("alpha1", "rad", -1.57, true),
+            p("s0", "mm", -2405.0, true),
+            p("s1", "mm", -139.0, true),
+            p("a0", "mm", 0.0, false),
+            p("a1", "mm", 0.0, true),
+            p("d2", "mm", 40.0, true),
+            p("d3", "mm", 30.0, true),
+            p("d4", "mm", 20.0, true),
+            p("alpha2", "rad", 0.0, false),
+            p("alpha3", "rad", 0.0, false),
+            p("alpha4", "rad", 0.0, false),
+            p("beta2", "rad", 0.0, false),
+            p("beta3", "rad", 0.0, false),
+            p("beta4", "rad", 0.0, false),
+            p("m", "1", 1.0, false),
+            p("b", "rad", 0.08, true),
+        ];
+        let input = |name: &str, lo: f64, hi: f64, default: Option<f64>| Input {
+            name: name.into(),
+            unit: "rad".into(),
+            range: [lo, hi],
+            default,
+        };
+        let inputs = vec![
+            input("base", -0.35, 0.35, Some(0.0)),
+            input("theta2", 0.0, 90f64.to_radians(), None),
+            input("theta3", 0.0, 100f64.to_radians(), None),
+            input("theta4", 0.0, 80f64.to_radians(), None),
+        ];
+        let s = |x: &str| x.to_string();
+        let links = vec![
+            Link::Dh { joint: Joint::Fixed { theta: s("theta0") }, s: s("s0"), a: s("a0"), alpha: s("alpha0") },
+            Link::Dh {
+                joint: Joint::Linear { input: s("base"), slope: s("m"), offset: s("b") },
+                s: s("s1"),
+                a: s("a1"),
+                alpha: s("alpha1"),
+            },
+            Link::Hayati { joint: Joint::Measured { input: s("theta2") }, d: s("d2"), alpha: s("alpha2"), beta: s("beta2") },
+            Link::Hayati { joint: Joint::Measured { input: s("theta3") }, d: s("d3"), alpha: s("alpha3"), beta: s("beta3") },
+            Link::Hayati { joint: Joint::Measured { input: s("theta4") }, d: s("d4"), alpha: s("alpha4"), beta: s("beta4") },
+        ];
+        let file = ModelFile { name: "index finger (DESIGN §1)".into(), inputs, parameters, links };
+        Model::new(file).expect("the built-in model is valid")
+    }
+
+    /// The realistic finger used for simulation: Table 4's calibrated values,
+    /// the rest nominal.
+    pub fn index_finger_truth() -> Vec<f64> {
+        let m = Model::index_finger();
+        let mut v = m.nominal();
+        for (name, value) in [
+            ("theta0", 1.3458),
+            ("alpha1", -1.5418),
+            ("s0", -2397.4),
+            ("s1", -171.94),
+            ("a1", -30.584),
+            ("d2", 39.079),
+            ("d3", 43.534),
+            ("d4", 11.179),
+            ("b", 0.077685),
+        ] {
+            if let Some(j) = m.parameter_index(name) {
+                v[j] = value;
+            }
+        }
+        v
+    }
+
+    /// The 12 parameters of the planar analysis (section 3.4): all but the six
+    /// orientation-only / exoskeleton-fixed Hayati parameters.
+    pub fn planar_parameters(&self) -> Vec<usize> {
+        const EXCLUDED: [&str; 6] = ["alpha2", "alpha3", "alpha4", "beta2", "beta3", "beta4"];
+        (0..self.n_parameters())
+            .filter(|&j| !EXCLUDED.contains(&self.file.parameters[j].name.as_str()))
+            .collect()
+    }
+}

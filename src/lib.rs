@@ -1,0 +1,23 @@
+//! fingercal: open-loop kinematic calibration of the human index finger
+//! (Modeling and Parameter Estimation of the Human Index Finger), and a
+//! visualiser that steps through it.
+//!
+//! The engine (`kinematics`, `calibration`, `sim`, `io`) is GUI-free and builds
+//! with `--no-default-features`. The `app` feature adds the egui app and our
+//! wgpu linkage renderer.
+
+pub mod calibration;
+pub mod error;
+pub mod io;
+pub mod kinematics;
+pub mod samples;
+pub mod sim;
+
+#[cfg(feature = "app")]
+pub mod app;
+#[cfg(feature = "app")]
+pub mod render;
+#[cfg(all(feature = "app", target_arch = "wasm32"))]
+mod web;
+
+pub use error::{Error, Result};

@@ -1,0 +1,8 @@
+//! Simulation (section 3.6): curl/uncurl motions, random poses, seeded noise,
+//! perturbed initial estimates and Monte Carlo runs.
+
+mod montecarlo;
+mod motion;
+
+pub use montecarlo::{montecarlo, MonteCarlo, MonteCarloOptions, ParameterError};
+pub use motion::{curl_motion, perturb, random_poses, simulate, CurlOptions, Noise};

@@ -1,0 +1,152 @@
+use nalgebra::Vector3;
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, Normal};
+
+use crate::io::Trial;
+use crate::kinematics::Model;
+
+/// A typical finger curling/uncurling motion (Fig. 8).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CurlOptions {
+    pub poses: usize,
+    pub cycles: f64,
+    /// Sample rate, Hz (the UDHM and OPTOTRAK record at 25 Hz).
+    pub rate_hz: f64,
+    /// DIP follows 2/3 of PIP, as the tendons couple them.
+    pub coupled_dip: bool,
+    /// Full flexion of each joint, rad: MCP 0-90 deg, PIP 0-100 deg, DIP 0-80 deg.
+    pub range: [f64; 3],
+}
+
+impl Default for CurlOptions {
+    fn default() -> Self {
+        CurlOptions {
+            poses: 500,
+            cycles: 5.0,
+            rate_hz: 25.0,
+            coupled_dip: false,
+            range: [90f64.to_radians(), 100f64.to_radians(), 80f64.to_radians()],
+        }
+    }
+}
+
+/// Joint angles (theta2, theta3, theta4) of a curl/uncurl motion, one row a pose.
+/// Each cycle curls to a slightly different depth, and the distal joints lag
+/// the MCP a little, as in a real grasp.
+pub fn curl_motion(opts: &CurlOptions) -> Vec<[f64; 3]> {
+    const DEPTH: [f64; 5] = [1.0, 0.8, 0.95, 0.7, 0.9];
+    let n = opts.poses.max(1);
+    (0..opts.poses)
+        .map(|i| {
+            let phase = opts.cycles * i as f64 / n as f64; // cycles elapsed
+            let cycle = phase.floor() as usize;
+            let depth = DEPTH[cycle % DEPTH.len()];
+            let curl = |lag: f64| 0.5 - 0.5 * (std::f64::consts::TAU * (phase - lag)).cos();
+            let mcp = opts.range[0] * depth * curl(0.0);
+            let pip = opts.range[1] * depth * curl(0.06);
+            let dip = if opts.coupled_dip { pip * 2.0 / 3.0 } else { opts.range[2] * depth * curl(0.12) };
+            [
+                mcp.clamp(0.0, opts.range[0]),
+                pip.clamp(0.0, opts.range[1]),
+                dip.clamp(0.0, opts.range[2]),
+            ]
+        })
+        .collect()
+}
+
+/// Poses drawn uniformly over each input's range, without constraints.
+pub fn random_poses(model: &Model, n: usize, seed: u64) -> Vec<f64> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut out = Vec::with_capacity(n * model.n_inputs());
+    for _ in 0..n {
+        for input in model.inputs() {
+            let [lo, hi] = input.range;
+            out.push(if hi > lo { rng.random_range(lo..=hi) } else { lo });
+        }
+    }
+    out
+}
+
+/// Measurement noise, standard deviations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Noise {
+    /// On each measured glove angle, rad (UDHM: 0.035).
+    pub angle_rad: f64,
+    /// On each tracker coordinate, mm (OPTOTRAK: 0.5).
+    pub position_mm: f64,
+}
+
+impl Noise {
+    pub const PAPER: Noise = Noise { angle_rad: 0.035, position_mm: 0.5 };
+    pub const NONE: Noise = Noise { angle_rad: 0.0, position_mm: 0.0 };
+}
+
+/// A trial of the finger `truth` moving through `inputs` (row-major, model input
+/// order). The glove readings and the tracker get seeded Gaussian noise; inputs
+/// with a default (the base sensor of a planar trial) stay noise-free.
+pub fn simulate(model: &Model, truth: &[f64], inputs: &[f64], rate_hz: f64, noise: Noise, seed: u64) -> Trial {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let k = model.n_inputs();
+    let m = inputs.len() / k.max(1);
+    let angle = Normal::new(0.0, noise.angle_rad.max(0.0)).ok();
+    let pos = Normal::new(0.0, noise.position_mm.max(0.0)).ok();
+    let mut measured_inputs = Vec::with_capacity(inputs.len());
+    let mut measured = Vec::with_capacity(m);
+    for p in 0..m {
+        let q = &inputs[p * k..(p + 1) * k];
+        let y = model.endpoint(truth, q);
+        for (v, input) in q.iter().zip(model.inputs()) {
+            let n = match (&angle, input.default) {
+                (Some(d), None) if noise.angle_rad > 0.0 => d.sample(&mut rng),
+                _ => 0.0,
+            };
+            measured_inputs.push(v + n);
+        }
+        let mut e = Vector3::zeros();
+        if let Some(d) = &pos {
+            if noise.position_mm > 0.0 {
+                e = Vector3::new(d.sample(&mut rng), d.sample(&mut rng), d.sample(&mut rng));
+            }
+        }
+        measured.push(y + e);
+    }
+    Trial {
+        name: "simulated".into(),
+        input_names: model.inputs().iter().map(|i| i.name.clone()).collect(),
+        inputs: measured_inputs,
+        measured,
+        time: (0..m).map(|p| p as f64 / rate_hz).collect(),
+    }
+}
+
+impl Model {
+    /// Row-major inputs for a curl motion: flexion angles from `curl_motion`,
+    /// every other input at its default (planar: base = 0).
+    pub fn curl_inputs(&self, opts: &CurlOptions) -> Vec<f64> {
+        let motion = curl_motion(opts);
+        let flexion: Vec<usize> = (0..self.n_inputs()).filter(|&i| self.inputs()[i].default.is_none()).collect();
+        let mut out = Vec::with_capacity(motion.len() * self.n_inputs());
+        for row in &motion {
+            for (i, input) in self.inputs().iter().enumerate() {
+                let v = match flexion.iter().position(|&f| f == i) {
+                    Some(f) if f < 3 => row[f].clamp(input.range[0], input.range[1]),
+                    _ => input.default.unwrap_or(0.5 * (input.range[0] + input.range[1])),
+                };
+                out.push(v);
+            }
+        }
+        out
+    }
+}
+
+/// The identified parameters of `values`, each off by a relative error drawn
+/// uniformly in [-fraction, fraction].
+pub fn perturb(values: &[f64], identified: &[usize], fraction: f64, seed: u64) -> Vec<f64> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut out = values.to_vec();
+    for &j in identified {
+        let u: f64 = if fraction > 0.0 { rng.random_range(-fraction..=fraction) } else { 0.0 };
+        out[j] *= 1.0 + u;
+    }
+    out
+}
