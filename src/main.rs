@@ -467,10 +467,12 @@ fn montecarlo(a: MonteCarloArgs) -> Result<()> {
 
 #[cfg(feature = "app")]
 fn render(a: RenderArgs) -> Result<()> {
-    let model = Model::index_finger();
-    let trial = Trial::load(&a.trial, &model)?;
+    let name = a.trial.display().to_string();
+    let bytes = fingercal::error::read_file(&a.trial, fingercal::io::MAX_TRIAL_BYTES)?;
+    // Parse first so that a bad file fails before any rendering starts.
+    Trial::from_bytes(&bytes, &name, &Model::index_finger())?;
     let steps = if a.converged { fingercal::app::Steps::Converged } else { fingercal::app::Steps::Iterations(a.iterations.unwrap_or(0)) };
-    let image = fingercal::app::render_screenshot(trial, a.size, steps, !a.light)?;
+    let image = fingercal::app::render_screenshot(&bytes, &name, a.size, steps, !a.light)?;
     image
         .save(&a.out)
         .map_err(|e| Error::new(format!("cannot write PNG: {e}")).in_file(a.out.display().to_string()))?;

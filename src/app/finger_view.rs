@@ -1,0 +1,196 @@
+//! The central 3D view: builds a plain `Scene` from the calibration each frame
+//! and hands it to our wgpu renderer through a paint callback.
+
+use std::sync::Arc;
+
+use nalgebra::Vector3;
+
+use super::state::AppState;
+use crate::kinematics::Frame;
+use crate::render::{FingerViewCallback, OrbitCamera, Scene, Segment, Sphere};
+
+const MEASURED: [f32; 4] = [0.30, 0.80, 0.35, 1.0];
+const PREDICTED: [f32; 4] = [0.98, 0.60, 0.15, 1.0];
+const ERROR: [f32; 4] = [0.90, 0.15, 0.15, 1.0];
+const INITIAL: [f32; 4] = [0.55, 0.55, 0.58, 1.0];
+const BONE: [f32; 4] = [0.86, 0.80, 0.70, 1.0];
+const JOINT: [f32; 4] = [0.45, 0.62, 0.90, 1.0];
+const AXIS: [[f32; 4]; 3] = [[0.90, 0.20, 0.20, 1.0], [0.20, 0.80, 0.25, 1.0], [0.25, 0.40, 0.95, 1.0]];
+
+pub struct FingerView {
+    pub camera: OrbitCamera,
+    /// Set when the camera must be fitted again (new trial, F, double-click).
+    pub needs_fit: bool,
+    pub show_frames: bool,
+    pub show_tracker_frame: bool,
+    pub show_initial_trace: bool,
+    /// Whether a wgpu render state was available to install the renderer.
+    pub has_renderer: bool,
+}
+
+impl FingerView {
+    pub fn new(has_renderer: bool) -> FingerView {
+        FingerView {
+            camera: OrbitCamera::default(),
+            needs_fit: true,
+            show_frames: false,
+            show_tracker_frame: false,
+            show_initial_trace: false,
+            has_renderer,
+        }
+    }
+
+    fn v(p: &Vector3<f64>) -> Vector3<f32> {
+        p.cast::<f32>()
+    }
+
+    /// Points the view to fit the trial (not the tracker origin 2.4 m away), and
+    /// a basis that looks at the finger's plane of motion from the side.
+    pub fn fit(&mut self, state: &AppState) {
+        let frames = state.model().frames(state.cal.parameters(), state.trial().pose(state.pose));
+        let mut points: Vec<Vector3<f32>> = state.trial().measured.iter().map(Self::v).collect();
+        points.extend(frames.iter().skip(2).map(|f| Self::v(&f.origin)));
+        self.camera.fit(&points);
+        if frames.len() >= 3 {
+            let normal = Self::v(&frames[2].z()).normalize();
+            let along = Self::v(&(frames[frames.len() - 1].origin - frames[2].origin));
+            let mut right = (along - normal * along.dot(&normal)).try_normalize(1e-6).unwrap_or_else(|| Self::v(&frames[2].x()));
+            if !right.iter().all(|x| x.is_finite()) {
+                right = Vector3::x();
+            }
+            let up = normal.cross(&right).normalize();
+            self.camera.basis = [right, up, normal];
+        }
+        self.camera.yaw = 0.45;
+        self.camera.pitch = 0.30;
+        self.needs_fit = false;
+    }
+
+    pub fn scene(&self, state: &AppState, dark: bool) -> Scene {
+        let mut scene = Scene {
+            camera: self.camera,
+            background: if dark { [0.09, 0.10, 0.12, 1.0] } else { [0.93, 0.94, 0.96, 1.0] },
+            light_dir: self.camera.basis[2] * 0.6 + self.camera.basis[1] * 0.7 + self.camera.basis[0] * 0.3,
+            ..Scene::default()
+        };
+        let trial = state.trial();
+        let params = state.cal.parameters();
+        let model = state.model();
+        let scale = (self.camera.distance / 400.0).clamp(0.2, 5.0);
+        // Traces over the trial.
+        let measured: Vec<Vector3<f32>> = trial.measured.iter().map(Self::v).collect();
+        scene.polyline(&measured, 0.45 * scale, MEASURED, false);
+        let predicted: Vec<Vector3<f32>> = state.cal.fit().predicted.iter().map(Self::v).collect();
+        scene.polyline(&predicted, 0.45 * scale, PREDICTED, true);
+        if self.show_initial_trace {
+            let initial: Vec<Vector3<f32>> = state.cal.initial_fit().predicted.iter().map(Self::v).collect();
+            scene.polyline(&initial, 0.3 * scale, INITIAL, true);
+        }
+        // The linkage at the current pose.
+        let p = state.pose.min(trial.len().saturating_sub(1));
+        let frames = model.frames(params, trial.pose(p));
+        let o: Vec<Vector3<f32>> = frames.iter().map(|f| Self::v(&f.origin)).collect();
+        if o.len() >= 3 {
+            // Frame 0 -> 1 is the offset of the MCP from the base (thin); then the phalanges.
+            scene.segments.push(Segment { a: o[1], b: o[2], radius: 1.2 * scale, color: INITIAL });
+            for k in 2..o.len() - 1 {
+                scene.segments.push(Segment { a: o[k], b: o[k + 1], radius: 3.5 * scale, color: BONE });
+            }
+            scene.spheres.push(Sphere { center: o[1], radius: 2.5 * scale, color: INITIAL });
+            for k in 2..o.len() - 1 {
+                scene.spheres.push(Sphere { center: o[k], radius: 4.8 * scale, color: JOINT });
+            }
+            // MCP abduction axis (z of frame 0, nearest the MCP) and flexion axis (z of frame 1).
+            let axis = |f: &Frame, at: Vector3<f32>, len: f32| Segment {
+                a: at - Self::v(&f.z()) * len,
+                b: at + Self::v(&f.z()) * len,
+                radius: 0.8 * scale,
+                color: [0.80, 0.75, 0.30, 1.0],
+            };
+            let z0 = Self::v(&frames[1].z());
+            let abduction_at = o[1] + z0 * (o[2] - o[1]).dot(&z0);
+            scene.segments.push(axis(&frames[1], abduction_at, 22.0 * scale));
+            scene.segments.push(axis(&frames[2], o[2], 18.0 * scale));
+        }
+        if self.show_frames {
+            for f in frames.iter().skip(1) {
+                for (k, color) in AXIS.iter().enumerate() {
+                    let dir = Self::v(&f.rotation.column(k).into_owned());
+                    let at = Self::v(&f.origin);
+                    scene.segments.push(Segment { a: at, b: at + dir * 12.0 * scale, radius: 0.6 * scale, color: *color });
+                }
+            }
+        }
+        if self.show_tracker_frame {
+            for (k, color) in AXIS.iter().enumerate() {
+                let mut dir = Vector3::zeros();
+                dir[k] = 1.0;
+                scene.segments.push(Segment { a: Vector3::zeros(), b: dir * 150.0, radius: 3.0, color: *color });
+            }
+        }
+        // Measured LED, predicted endpoint and the error between them.
+        if let (Some(y), Some(x)) = (measured.get(p), predicted.get(p)) {
+            scene.spheres.push(Sphere { center: *y, radius: 2.6 * scale, color: MEASURED });
+            scene.spheres.push(Sphere { center: *x, radius: 2.6 * scale, color: PREDICTED });
+            scene.segments.push(Segment { a: *y, b: *x, radius: 0.7 * scale, color: ERROR });
+        }
+        scene
+    }
+
+    pub fn ui(&mut self, ui: &mut egui::Ui, state: &AppState) {
+        if self.needs_fit {
+            self.fit(state);
+        }
+        let size = ui.available_size().max(egui::vec2(64.0, 64.0));
+        let (rect, response) = ui.allocate_exact_size(size, egui::Sense::click_and_drag());
+        if response.double_clicked() {
+            self.fit(state);
+        } else if response.dragged() {
+            let d = response.drag_delta();
+            let pan = response.dragged_by(egui::PointerButton::Secondary)
+                || (response.dragged_by(egui::PointerButton::Primary) && ui.input(|i| i.modifiers.shift));
+            if pan {
+                self.camera.pan(d.x, d.y, rect.height());
+            } else if response.dragged_by(egui::PointerButton::Primary) {
+                self.camera.rotate(d.x, d.y);
+            }
+        }
+        if response.hovered() {
+            let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+            if scroll != 0.0 {
+                self.camera.zoom((-scroll * 0.002).exp());
+            }
+        }
+        let dark = ui.visuals().dark_mode;
+        if self.has_renderer {
+            let ppp = ui.ctx().pixels_per_point();
+            let size_px = [(rect.width() * ppp).round() as u32, (rect.height() * ppp).round() as u32];
+            let cb = FingerViewCallback { scene: Arc::new(self.scene(state, dark)), size_px };
+            ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, cb));
+        } else {
+            ui.painter().rect_filled(rect, 0.0, ui.visuals().extreme_bg_color);
+            ui.painter().text(
+                rect.center(),
+                egui::Align2::CENTER_CENTER,
+                "The 3D view needs wgpu",
+                egui::FontId::proportional(16.0),
+                ui.visuals().text_color(),
+            );
+        }
+        // Legend.
+        let painter = ui.painter_at(rect);
+        let mut y = rect.top() + 8.0;
+        for (label, c) in [("measured", MEASURED), ("predicted", PREDICTED), ("error", ERROR)] {
+            let color = egui::Color32::from_rgb((c[0] * 255.0) as u8, (c[1] * 255.0) as u8, (c[2] * 255.0) as u8);
+            painter.circle_filled(egui::pos2(rect.left() + 14.0, y + 7.0), 5.0, color);
+            painter.text(
+                egui::pos2(rect.left() + 24.0, y),
+                egui::Align2::LEFT_TOP,
+                label,
+                egui::FontId::proportional(13.0),
+                ui.visuals().text_color(),
+            );
+            y += 18.0;
+        }
+    }
+}

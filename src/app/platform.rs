@@ -1,0 +1,82 @@
+//! The few things that differ between native and the browser: picking,
+//! saving and timing.
+
+use std::sync::mpsc::Sender;
+
+/// A file picked or dropped by the user: (name, bytes).
+pub type Picked = (String, Vec<u8>);
+
+/// Opens a file picker; the chosen file arrives on `tx`.
+pub fn pick_file(tx: Sender<Picked>, ctx: egui::Context) {
+    #[cfg(not(target_arch = "wasm32"))]
+    std::thread::spawn(move || {
+        if let Some(path) = rfd::FileDialog::new().add_filter("trial", &["csv", "json"]).pick_file() {
+            let name = path.display().to_string();
+            let bytes = std::fs::read(&path).unwrap_or_default();
+            let _ = tx.send((name, bytes));
+            ctx.request_repaint();
+        }
+    });
+    #[cfg(target_arch = "wasm32")]
+    wasm_bindgen_futures::spawn_local(async move {
+        if let Some(file) = rfd::AsyncFileDialog::new().add_filter("trial", &["csv", "json"]).pick_file().await {
+            let bytes = file.read().await;
+            let _ = tx.send((file.file_name(), bytes));
+            ctx.request_repaint();
+        }
+    });
+}
+
+/// Reads files dropped on the window.
+pub fn take_dropped(ctx: &egui::Context, tx: &Sender<Picked>) {
+    let dropped = ctx.input(|i| i.raw.dropped_files.clone());
+    for f in dropped {
+        let name = f.path().display().to_string();
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            let bytes = f.bytes().unwrap_or_default();
+            let _ = tx.send((name, bytes));
+        }
+        #[cfg(target_arch = "wasm32")]
+        {
+            let tx = tx.clone();
+            let ctx = ctx.clone();
+            wasm_bindgen_futures::spawn_local(async move {
+                let bytes = f.bytes_async().await.unwrap_or_default();
+                let _ = tx.send((name, bytes));
+                ctx.request_repaint();
+            });
+        }
+    }
+}
+
+/// Saves text: a save dialog natively, a download in the browser.
+pub fn save_text(file_name: &str, text: String) {
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        let name = file_name.to_string();
+        std::thread::spawn(move || {
+            if let Some(path) = rfd::FileDialog::new().set_file_name(name).save_file() {
+                if let Err(e) = std::fs::write(&path, text) {
+                    log::error!("cannot write {}: {e}", path.display());
+                }
+            }
+        });
+    }
+    #[cfg(target_arch = "wasm32")]
+    crate::web::download(file_name, &text);
+}
+
+/// Milliseconds on a monotonic clock.
+pub fn now_ms() -> f64 {
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        use std::sync::OnceLock;
+        static START: OnceLock<std::time::Instant> = OnceLock::new();
+        START.get_or_init(std::time::Instant::now).elapsed().as_secs_f64() * 1e3
+    }
+    #[cfg(target_arch = "wasm32")]
+    {
+        web_sys::window().and_then(|w| w.performance()).map_or(0.0, |p| p.now())
+    }
+}

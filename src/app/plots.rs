@@ -1,0 +1,199 @@
+//! The paper's figures as live egui_plot panels; each reads the calibration
+//! every frame, so every plot changes with every step.
+
+use egui_plot::{GridMark, Legend, Line, LineStyle, Plot, PlotPoints, Points, VLine};
+
+use super::state::AppState;
+
+const X: egui::Color32 = egui::Color32::from_rgb(230, 80, 70);
+const Y: egui::Color32 = egui::Color32::from_rgb(80, 190, 90);
+const Z: egui::Color32 = egui::Color32::from_rgb(80, 130, 235);
+const XYZ: [egui::Color32; 3] = [X, Y, Z];
+
+fn log_axis(m: GridMark, _r: &std::ops::RangeInclusive<f64>) -> String {
+    format!("1e{}", m.value.round() as i64)
+}
+
+fn log10(x: f64) -> f64 {
+    // Below machine precision a singular value is numerically zero: clamp there.
+    if x > 0.0 { x.log10().max(-17.0) } else { -17.0 }
+}
+
+fn base_plot(id: &str, height: f32) -> Plot<'static> {
+    Plot::new(id.to_string())
+        .height(height)
+        .allow_scroll(false)
+        .allow_drag(false)
+        .allow_zoom(false)
+        .allow_boxed_zoom(false)
+        .show_x(false)
+        .show_y(false)
+}
+
+fn small_legend() -> Legend {
+    Legend::default().position(egui_plot::Corner::RightTop).text_style(egui::TextStyle::Small).background_alpha(0.6)
+}
+
+/// Fig. 8: joint angles against time.
+pub struct JointAnglePlot;
+impl JointAnglePlot {
+    pub fn ui(&mut self, ui: &mut egui::Ui, state: &AppState, height: f32) {
+        let trial = state.trial();
+        let t_now = trial.time.get(state.pose).copied().unwrap_or(0.0);
+        base_plot("joint_angles", height).x_axis_label("t (s)").y_axis_label("deg").show(ui, |p| {
+            for (k, name) in trial.input_names.iter().enumerate() {
+                let pts: PlotPoints = (0..trial.len()).map(|i| [trial.time[i], trial.pose(i)[k].to_degrees()]).collect();
+                let color = if k == 0 { egui::Color32::GRAY } else { XYZ[(k - 1) % 3] };
+                p.line(Line::new(name.clone(), pts).color(color));
+            }
+            p.vline(VLine::new("pose", t_now).color(egui::Color32::LIGHT_YELLOW));
+        });
+    }
+}
+
+/// Fig. 9: measured (solid) and predicted (dashed) endpoint coordinates.
+pub struct EndpointPlot;
+impl EndpointPlot {
+    pub fn ui(&mut self, ui: &mut egui::Ui, state: &AppState, height: f32) {
+        let trial = state.trial();
+        let t_now = trial.time.get(state.pose).copied().unwrap_or(0.0);
+        let n = trial.len().max(1) as f64;
+        base_plot("endpoint", height).x_axis_label("t (s)").y_axis_label("mm from mean").show(ui, |p| {
+            for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
+                let mean = trial.measured.iter().map(|y| y[k]).sum::<f64>() / n;
+                let meas: PlotPoints = (0..trial.len()).map(|i| [trial.time[i], trial.measured[i][k] - mean]).collect();
+                let pred: PlotPoints =
+                    (0..trial.len()).map(|i| [trial.time[i], state.cal.fit().predicted[i][k] - mean]).collect();
+                p.line(Line::new(format!("{axis} measured"), meas).color(XYZ[k]));
+                p.line(Line::new(format!("{axis} predicted"), pred).color(XYZ[k]).style(LineStyle::dashed_loose()));
+            }
+            p.vline(VLine::new("pose", t_now).color(egui::Color32::LIGHT_YELLOW));
+        });
+    }
+}
+
+/// Fig. 10: endpoint errors with the initial estimate (faint) and now.
+pub struct ErrorPlot;
+impl ErrorPlot {
+    pub fn ui(&mut self, ui: &mut egui::Ui, state: &AppState, height: f32) {
+        let trial = state.trial();
+        let t_now = trial.time.get(state.pose).copied().unwrap_or(0.0);
+        base_plot("errors", height).x_axis_label("t (s)").y_axis_label("error (mm)").show(ui, |p| {
+            for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
+                let init: PlotPoints = (0..trial.len()).map(|i| [trial.time[i], state.cal.initial_fit().errors[i][k]]).collect();
+                let now: PlotPoints = (0..trial.len()).map(|i| [trial.time[i], state.cal.fit().errors[i][k]]).collect();
+                p.line(Line::new(format!("{axis} initial"), init).color(XYZ[k].gamma_multiply(0.35)));
+                p.line(Line::new(format!("{axis} current"), now).color(XYZ[k]));
+            }
+            p.vline(VLine::new("pose", t_now).color(egui::Color32::LIGHT_YELLOW));
+        });
+    }
+}
+
+/// Table 2: singular values on a log scale, unscaled and scaled.
+pub struct SingularValuePlot;
+impl SingularValuePlot {
+    pub fn ui(&mut self, ui: &mut egui::Ui, state: &AppState, height: f32) {
+        let stats = state.cal.statistics();
+        let series = [
+            ("12 planar, unscaled", &state.analysis.planar_unscaled, egui::Color32::GRAY),
+            ("identified, unscaled", &state.current_unscaled, egui::Color32::from_rgb(235, 160, 60)),
+            ("identified, scaled", &stats.singular_values, egui::Color32::from_rgb(90, 170, 240)),
+        ];
+        base_plot("singular_values", height)
+            .legend(small_legend())
+            .x_axis_label("k")
+            .y_axis_label("sigma_k")
+            .y_axis_formatter(log_axis)
+            .include_y(-17.0)
+            .include_y(4.0)
+            .show(ui, |p| {
+                for (name, sv, color) in series {
+                    let pts: Vec<[f64; 2]> = sv.iter().enumerate().map(|(k, &s)| [k as f64 + 1.0, log10(s)]).collect();
+                    p.line(Line::new(name, PlotPoints::from(pts.clone())).color(color.gamma_multiply(0.6)));
+                    p.points(Points::new(name, PlotPoints::from(pts)).color(color).radius(3.0));
+                }
+            });
+    }
+}
+
+/// Fig. 7: condition number and observability index against the number of poses.
+pub struct ConditioningPlot;
+impl ConditioningPlot {
+    pub fn ui(&mut self, ui: &mut egui::Ui, state: &AppState, height: f32) {
+        let pts = &state.by_pose_count;
+        base_plot("conditioning", height).legend(small_legend()).x_axis_label("poses").y_axis_label("log10 kappa, O1").show(ui, |p| {
+            let kappa: PlotPoints =
+                pts.iter().filter_map(|q| q.condition_number.map(|k| [q.poses as f64, k.log10()])).collect();
+            let o1: PlotPoints = pts.iter().map(|q| [q.poses as f64, q.observability_index]).collect();
+            p.line(Line::new("log10 kappa (scaled)", kappa).color(egui::Color32::from_rgb(235, 160, 60)));
+            p.line(Line::new("O1", o1).color(egui::Color32::from_rgb(90, 170, 240)));
+        });
+    }
+}
+
+/// RMS error per iteration (convergence).
+pub struct ConvergencePlot;
+impl ConvergencePlot {
+    pub fn ui(&mut self, ui: &mut egui::Ui, state: &AppState, height: f32) {
+        let mut pts = vec![[0.0, log10(state.cal.initial_fit().rms_mm)]];
+        pts.extend(state.cal.history().iter().map(|h| [h.iteration as f64, log10(h.rms_mm)]));
+        base_plot("convergence", height)
+            .x_axis_label("iteration")
+            .y_axis_label("RMS (mm)")
+            .y_axis_formatter(log_axis)
+            .include_x(0.0)
+            .include_x(5.0)
+            .show(ui, |p| {
+                p.line(Line::new("RMS", PlotPoints::from(pts.clone())).color(egui::Color32::from_rgb(235, 160, 60)));
+                p.points(Points::new("RMS", PlotPoints::from(pts)).radius(3.0).color(egui::Color32::from_rgb(235, 160, 60)));
+            });
+    }
+}
+
+/// All six plots in a grid: every figure in view at once.
+pub struct PlotGrid {
+    joint: JointAnglePlot,
+    endpoint: EndpointPlot,
+    errors: ErrorPlot,
+    singular: SingularValuePlot,
+    conditioning: ConditioningPlot,
+    convergence: ConvergencePlot,
+}
+
+impl Default for PlotGrid {
+    fn default() -> Self {
+        PlotGrid {
+            joint: JointAnglePlot,
+            endpoint: EndpointPlot,
+            errors: ErrorPlot,
+            singular: SingularValuePlot,
+            conditioning: ConditioningPlot,
+            convergence: ConvergencePlot,
+        }
+    }
+}
+
+impl PlotGrid {
+    pub fn ui(&mut self, ui: &mut egui::Ui, state: &AppState) {
+        let w = (ui.available_width() - 16.0) / 3.0;
+        let h = ((ui.available_height() - 48.0) / 2.0).max(60.0);
+        let cell = |ui: &mut egui::Ui, title: &str, f: &mut dyn FnMut(&mut egui::Ui)| {
+            ui.vertical(|ui| {
+                ui.set_width(w);
+                ui.label(egui::RichText::new(title).strong());
+                f(ui);
+            });
+        };
+        ui.horizontal(|ui| {
+            cell(ui, "Joint angles (Fig. 8): MCP red, PIP green, DIP blue", &mut |ui| self.joint.ui(ui, state, h));
+            cell(ui, "Endpoint (Fig. 9): measured solid, predicted dashed", &mut |ui| self.endpoint.ui(ui, state, h));
+            cell(ui, "Errors (Fig. 10): initial faint, now bright", &mut |ui| self.errors.ui(ui, state, h));
+        });
+        ui.horizontal(|ui| {
+            cell(ui, "Singular values (Table 2)", &mut |ui| self.singular.ui(ui, state, h));
+            cell(ui, "Conditioning vs poses (Fig. 7)", &mut |ui| self.conditioning.ui(ui, state, h));
+            cell(ui, "Convergence", &mut |ui| self.convergence.ui(ui, state, h));
+        });
+    }
+}

@@ -1,0 +1,133 @@
+//! The browser entry point and the JS API for embedding and tests:
+//! `start(canvas_id)`, `load_trial_csv(text)`, `step()`, `run()`, `reset()`,
+//! `report_json()`, `frame_stats_json()`.
+
+use std::cell::RefCell;
+
+use wasm_bindgen::prelude::*;
+use wasm_bindgen::JsCast;
+
+use crate::app::FingercalApp;
+
+thread_local! {
+    static RUNNER: RefCell<Option<eframe::WebRunner>> = const { RefCell::new(None) };
+}
+
+fn with_app<R>(f: impl FnOnce(&mut FingercalApp) -> R) -> Result<R, JsValue> {
+    RUNNER.with(|r| {
+        let r = r.borrow();
+        let runner = r.as_ref().ok_or_else(|| JsValue::from_str("fingercal is not started: call start(canvas_id)"))?;
+        let mut app = runner
+            .app_mut::<FingercalApp>()
+            .ok_or_else(|| JsValue::from_str("fingercal is busy or has stopped"))?;
+        let out = f(&mut app);
+        app.ctx.request_repaint();
+        Ok(out)
+    })
+}
+
+/// Starts the app on the canvas with this id. WebGPU is used where the browser
+/// has an adapter, WebGL2 otherwise.
+#[wasm_bindgen]
+pub async fn start(canvas_id: String) -> Result<(), JsValue> {
+    let _ = eframe::WebLogger::init(log::LevelFilter::Warn);
+    let canvas = web_sys::window()
+        .and_then(|w| w.document())
+        .and_then(|d| d.get_element_by_id(&canvas_id))
+        .ok_or_else(|| JsValue::from_str(&format!("no element with id `{canvas_id}`")))?
+        .dyn_into::<web_sys::HtmlCanvasElement>()
+        .map_err(|_| JsValue::from_str(&format!("`{canvas_id}` is not a canvas")))?;
+    let runner = eframe::WebRunner::new();
+    RUNNER.with(|r| *r.borrow_mut() = Some(runner.clone()));
+    runner
+        .start(canvas, eframe::WebOptions::default(), Box::new(|cc| Ok(Box::new(FingercalApp::new(cc)))))
+        .await
+}
+
+/// Which graphics backend is in use ("webgpu" or "gl"), once started.
+#[wasm_bindgen]
+pub fn backend() -> Result<String, JsValue> {
+    with_app(|a| a.backend.clone())
+}
+
+/// Loads a trial from CSV (or JSON) text. On error the loaded trial stays and
+/// the message is both shown in the app and thrown.
+#[wasm_bindgen]
+pub fn load_trial_csv(text: String) -> Result<(), JsValue> {
+    with_app(|a| a.load_trial(text.as_bytes(), "trial.csv"))?.map_err(|e| JsValue::from_str(&e))
+}
+
+/// One calibration step; false once the solver has stopped.
+#[wasm_bindgen]
+pub fn step() -> Result<bool, JsValue> {
+    with_app(|a| a.state.step())
+}
+
+/// Runs to convergence; returns why the solver stopped.
+#[wasm_bindgen]
+pub fn run() -> Result<String, JsValue> {
+    with_app(|a| {
+        a.state.run_to_end();
+        a.state.cal.stop_reason().map_or("not stopped", |r| r.describe()).to_string()
+    })
+}
+
+/// Animates the run in the app, one step per frame, as the Run button does.
+#[wasm_bindgen]
+pub fn run_animated() -> Result<(), JsValue> {
+    with_app(|a| a.state.running = true)
+}
+
+#[wasm_bindgen]
+pub fn reset() -> Result<(), JsValue> {
+    with_app(|a| a.state.reset())
+}
+
+/// The report JSON of DESIGN §4.
+#[wasm_bindgen]
+pub fn report_json() -> Result<String, JsValue> {
+    with_app(|a| a.state.report_json())
+}
+
+/// The error shown in the app, if any.
+#[wasm_bindgen]
+pub fn error_message() -> Result<Option<String>, JsValue> {
+    with_app(|a| a.state.error.clone())
+}
+
+/// Frame timing: {"last_ui_ms", "max_ui_ms", "last_frame_ms", "frames", "running"}.
+#[wasm_bindgen]
+pub fn frame_stats_json() -> Result<String, JsValue> {
+    with_app(|a| {
+        format!(
+            "{{\"last_ui_ms\":{},\"max_ui_ms\":{},\"last_frame_ms\":{},\"frames\":{},\"running\":{}}}",
+            a.stats.last_ui_ms, a.stats.max_ui_ms, a.stats.last_frame_ms, a.stats.frames, a.state.running
+        )
+    })
+}
+
+/// Resets the maximum frame time (before a measurement).
+#[wasm_bindgen]
+pub fn reset_frame_stats() -> Result<(), JsValue> {
+    with_app(|a| a.stats = Default::default())
+}
+
+/// Offers `text` as a file download.
+pub fn download(file_name: &str, text: &str) {
+    let result = (|| -> Result<(), JsValue> {
+        let parts = js_sys::Array::of1(&JsValue::from_str(text));
+        let opts = web_sys::BlobPropertyBag::new();
+        opts.set_type("application/json");
+        let blob = web_sys::Blob::new_with_str_sequence_and_options(&parts, &opts)?;
+        let url = web_sys::Url::create_object_url_with_blob(&blob)?;
+        let document = web_sys::window().and_then(|w| w.document()).ok_or("no document")?;
+        let a: web_sys::HtmlAnchorElement = document.create_element("a")?.dyn_into()?;
+        a.set_href(&url);
+        a.set_download(file_name);
+        a.click();
+        web_sys::Url::revoke_object_url(&url)
+    })();
+    if let Err(e) = result {
+        log::error!("download failed: {e:?}");
+    }
+}

@@ -1,0 +1,195 @@
+//! Bad input through the CLI: a non-zero exit, a one-line message that names the
+//! file and (where there is one) the line, and never a panic.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const HEADER: &str = "t,base,theta2,theta3,theta4,x,y,z";
+const ROW: &str = "0,0,0.1,0.2,0.1,-160,100,-2392";
+
+fn dir() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, bytes).unwrap();
+    p
+}
+
+fn rows(n: usize) -> String {
+    let mut s = format!("{HEADER}\n");
+    for i in 0..n {
+        s.push_str(&format!("{},0,{},{},{},-160,{},-2392\n", i, 0.01 * i as f64, 0.02 * i as f64, 0.015 * i as f64, 100 + i));
+    }
+    s
+}
+
+/// Runs the CLI and returns stderr, asserting failure without a panic.
+fn fails(args: &[&str]) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_fingercal")).args(args).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!out.status.success(), "{args:?} should fail; stdout {}", String::from_utf8_lossy(&out.stdout));
+    assert!(!stderr.contains("panicked"), "{args:?} panicked: {stderr}");
+    assert!(stderr.starts_with("error:"), "{args:?}: {stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "one-line error expected: {stderr}");
+    stderr
+}
+
+fn calibrate_fails(name: &str, bytes: &[u8]) -> String {
+    let d = dir();
+    let p = write(d.path(), name, bytes);
+    let msg = fails(&["calibrate", p.to_str().unwrap()]);
+    assert!(msg.contains(name), "message should name the file: {msg}");
+    msg
+}
+
+#[test]
+fn missing_column() {
+    let text = "t,theta2,theta4,x,y,z\n0,0.1,0.1,1,2,3\n";
+    let msg = calibrate_fails("missing.csv", text.as_bytes());
+    assert!(msg.contains(":1:") && msg.contains("theta3"), "{msg}");
+}
+
+#[test]
+fn text_in_a_number() {
+    let mut text = rows(20);
+    text.push_str("20,0,0.1,abc,0.1,-160,100,-2392\n");
+    let msg = calibrate_fails("text.csv", text.as_bytes());
+    assert!(msg.contains(":22:") && msg.contains("theta3") && msg.contains("abc"), "{msg}");
+    assert!(msg.contains(":22:10:"), "column of the bad field: {msg}");
+}
+
+#[test]
+fn nan_inf_and_overflow() {
+    for (bad, what) in [("NaN", "nan"), ("inf", "inf"), ("-infinity", "inf"), ("1e999", "1e999")] {
+        let mut text = rows(15);
+        text.push_str(&format!("15,0,0.1,0.2,0.1,{bad},100,-2392\n"));
+        let msg = calibrate_fails("nonfinite.csv", text.as_bytes());
+        assert!(msg.contains(":17:") && msg.contains("not a finite number"), "{bad}: {msg}");
+        assert!(msg.to_lowercase().contains(what), "{bad}: {msg}");
+    }
+}
+
+#[test]
+fn empty_file_header_only_and_too_few_poses() {
+    let msg = calibrate_fails("empty.csv", b"");
+    assert!(msg.contains("empty"), "{msg}");
+    let msg = calibrate_fails("comments.csv", b"# only a comment\n\n");
+    assert!(msg.contains("empty"), "{msg}");
+    let msg = calibrate_fails("header.csv", format!("{HEADER}\n").as_bytes());
+    assert!(msg.contains("header only") && msg.contains(":1:"), "{msg}");
+    let msg = calibrate_fails("few.csv", rows(5).as_bytes());
+    assert!(msg.contains("too few poses") && msg.contains("5 poses"), "{msg}");
+}
+
+#[test]
+fn short_and_long_rows() {
+    let mut text = rows(12);
+    text.push_str("12,0,0.1,0.2\n");
+    let msg = calibrate_fails("short.csv", text.as_bytes());
+    assert!(msg.contains(":14:") && msg.contains("4 fields"), "{msg}");
+    let mut text = rows(12);
+    text.push_str(&format!("{ROW},7,8\n"));
+    let msg = calibrate_fails("long.csv", text.as_bytes());
+    assert!(msg.contains(":14:") && msg.contains("10 fields"), "{msg}");
+}
+
+#[test]
+fn binary_garbage() {
+    let garbage: Vec<u8> = (0..4096u32).map(|i| (i.wrapping_mul(2654435761) >> 13) as u8).collect();
+    let msg = calibrate_fails("garbage.csv", &garbage);
+    assert!(msg.contains("binary") || msg.contains("UTF-8"), "{msg}");
+    let mut text = rows(3).into_bytes();
+    text.extend_from_slice(b"3,0,\xff\xfe,0.2,0.1,1,2,3\n");
+    let msg = calibrate_fails("latin1.csv", &text);
+    assert!(msg.contains(":5:") && msg.contains("UTF-8"), "{msg}");
+}
+
+#[test]
+fn duplicate_columns() {
+    let text = "t,theta2,theta3,theta4,x,y,z,theta3\n0,0.1,0.2,0.1,1,2,3,4\n";
+    let msg = calibrate_fails("dup.csv", text.as_bytes());
+    assert!(msg.contains(":1:") && msg.contains("duplicate column `theta3`"), "{msg}");
+}
+
+#[test]
+fn bad_json_trial() {
+    let msg = calibrate_fails("trunc.json", br#"{"poses": [{"theta2": 0.1, "theta3": "#);
+    assert!(msg.contains("trunc.json:1:"), "{msg}");
+    let msg = calibrate_fails("big.json", br#"{"poses": [{"theta2": 1e999}]}"#);
+    assert!(msg.contains(":1:"), "{msg}");
+    let msg = calibrate_fails("missing.json", br#"{"poses": [{"theta2": 0.1, "theta3": 0.1, "x": 1, "y": 2, "z": 3}]}"#);
+    assert!(msg.contains("pose 1") && msg.contains("theta4"), "{msg}");
+}
+
+fn model_fails(text: &str) -> String {
+    let d = dir();
+    let trial = write(d.path(), "ok.csv", rows(30).as_bytes());
+    let model = write(d.path(), "model.json", text.as_bytes());
+    let msg = fails(&["calibrate", trial.to_str().unwrap(), "--model", model.to_str().unwrap()]);
+    assert!(msg.contains("model.json"), "{msg}");
+    msg
+}
+
+#[test]
+fn bad_model_json() {
+    let good = fingercal::kinematics::Model::index_finger().to_json();
+    // A link that names a parameter the model does not have.
+    let unknown = good.replacen("\"s\": \"s0\"", "\"s\": \"s9\"", 1);
+    let msg = model_fails(&unknown);
+    assert!(msg.contains("unknown parameter `s9`"), "{msg}");
+    // A field that is not part of the format.
+    let extra = good.replacen("\"identify\": true", "\"identify\": true, \"colour\": 3", 1);
+    let msg = model_fails(&extra);
+    assert!(msg.contains("colour") && msg.contains(".json:"), "{msg}");
+    // A wrong type.
+    let wrong = good.replacen("\"nominal\": 1.57", "\"nominal\": \"1.57\"", 1);
+    let msg = model_fails(&wrong);
+    assert!(msg.contains("invalid type") && msg.contains("model.json:"), "{msg}");
+    // Truncated text.
+    let msg = model_fails(&good[..good.len() / 2]);
+    assert!(msg.contains("EOF") || msg.contains("end of"), "{msg}");
+}
+
+#[test]
+fn missing_path_and_directory() {
+    let msg = fails(&["calibrate", "/no/such/trial.csv"]);
+    assert!(msg.contains("/no/such/trial.csv") && msg.contains("no such file"), "{msg}");
+    let d = dir();
+    let msg = fails(&["analyze", d.path().to_str().unwrap()]);
+    assert!(msg.contains("directory"), "{msg}");
+    let msg = fails(&["calibrate", "assets/trial1.csv", "--model", "/no/model.json"]);
+    assert!(msg.contains("/no/model.json"), "{msg}");
+}
+
+#[test]
+fn accepted_variants_bom_crlf_comments_extra_columns_any_order() {
+    let d = dir();
+    let mut text = String::from("\u{feff}# exported by a tracker\r\nz,y,x,extra,theta4,theta3,theta2\r\n");
+    let model = fingercal::kinematics::Model::index_finger();
+    let truth = fingercal::kinematics::Model::index_finger_truth();
+    for i in 0..40 {
+        let q = [0.0, 0.02 * i as f64, 0.03 * i as f64, 0.02 * i as f64];
+        let y = model.endpoint(&truth, &q);
+        text.push_str(&format!("{},{},{},ignored,{},{},{}\r\n", y.z, y.y, y.x, q[3], q[2], q[1]));
+        if i == 10 {
+            text.push_str("# a comment in the middle\r\n");
+        }
+    }
+    let p = write(d.path(), "variant.csv", text.as_bytes());
+    let out = Command::new(env!("CARGO_BIN_EXE_fingercal")).args(["calibrate", p.to_str().unwrap(), "--json"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["poses"], 40);
+    assert!(v["rms_mm"].as_f64().unwrap() < 1e-6);
+}
+
+#[test]
+fn bad_arguments_are_clear() {
+    let out = Command::new(env!("CARGO_BIN_EXE_fingercal")).args(["calibrate", "assets/trial1.csv", "--scaling", "bogus"]).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("bogus"));
+    let out = Command::new(env!("CARGO_BIN_EXE_fingercal")).args(["simulate", "--noise-angle", "-1", "-o", "/tmp/x.csv"]).output().unwrap();
+    assert!(!out.status.success());
+}
