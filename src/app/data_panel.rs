@@ -44,7 +44,7 @@ impl DataPanel {
                 .inner_margin(6.0)
                 .corner_radius(4.0)
                 .show(ui, |ui| {
-                    ui.colored_label(ui.visuals().error_fg_color, format!("⚠ {err}"));
+                    ui.colored_label(ui.visuals().error_fg_color, format!("Error: {err}"));
                     ui.weak("The trial and calibration loaded before are unchanged.");
                     if ui.small_button("Dismiss").clicked() {
                         state.error = None;

@@ -34,6 +34,6 @@ impl HelpWindow {
         ui.label("Bones and joints are the current estimate at the current pose. Green: measured LED; orange: predicted endpoint; red: their error.");
         ui.label("Traces: measured (solid green), predicted (dashed orange), initial estimate (grey, optional).");
         ui.separator();
-        ui.label("Open a CSV or JSON trial with File ▸ Open or by dropping it on the window.");
+        ui.label("Open a CSV or JSON trial with File > Open or by dropping it on the window.");
     }
 }

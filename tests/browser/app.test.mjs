@@ -1,0 +1,110 @@
+// The web app in real headless Chromium (Debian's, WebGL2 through SwiftShader):
+// it draws, logs no errors, its JS API calibrates, and nothing leaves 127.0.0.1.
+// Needs `cargo xtask build-web` first (dist/); `cargo xtask test` does both.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import http from 'node:http';
+import fs from 'node:fs';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+import { decodePng, pixelStats } from './png.mjs';
+
+const root = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
+const dist = path.join(root, 'dist');
+const artifacts = path.join(root, 'artifacts');
+const types = { '.html': 'text/html', '.js': 'text/javascript', '.wasm': 'application/wasm', '.svg': 'image/svg+xml' };
+
+let server, base, browser;
+
+before(async () => {
+  assert.ok(fs.existsSync(path.join(dist, 'fingercal_bg.wasm')), 'dist/ is missing: run `cargo xtask build-web`');
+  server = http.createServer((req, res) => {
+    const rel = decodeURIComponent(new URL(req.url, 'http://x').pathname).replace(/^\/+/, '') || 'index.html';
+    const file = path.join(dist, rel);
+    if (!file.startsWith(dist) || !fs.existsSync(file) || !fs.statSync(file).isFile()) {
+      res.writeHead(404).end('not found');
+      return;
+    }
+    res.writeHead(200, { 'Content-Type': types[path.extname(file)] ?? 'application/octet-stream' });
+    fs.createReadStream(file).pipe(res);
+  });
+  await new Promise((ok) => server.listen(0, '127.0.0.1', ok));
+  base = `http://127.0.0.1:${server.address().port}`;
+  browser = await chromium.launch({
+    executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
+    headless: true,
+    args: ['--no-sandbox', '--no-first-run', '--disable-background-networking', '--disable-component-update',
+      '--disable-sync', '--disable-quic'],
+  });
+});
+
+after(async () => {
+  await browser?.close();
+  server?.close();
+});
+
+// Known harmless noise from a GPU-less headless Chromium.
+const NOISE = [/GPU stall due to ReadPixels/, /Software rasterizer/i, /No available adapters/i, /WebGPU/i, /Automatic fallback to software WebGL/i];
+
+test('the app draws, calibrates through the JS API and stays on 127.0.0.1', async () => {
+  const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
+  const errors = [];
+  const requests = [];
+  page.on('console', (m) => {
+    if (m.type() === 'error' && !NOISE.some((re) => re.test(m.text()))) errors.push(m.text());
+  });
+  page.on('pageerror', (e) => errors.push(String(e)));
+  page.on('request', (r) => requests.push(r.url()));
+
+  await page.goto(base + '/', { waitUntil: 'load' });
+  await page.waitForFunction(() => window.fingercalReady || window.fingercalError, null, { timeout: 90_000 });
+  assert.equal(await page.evaluate(() => window.fingercalError ?? null), null);
+  const backend = await page.evaluate(() => window.fingercal.backend());
+  console.log(`backend: ${backend}`);
+
+  // Load the sample through the API, then step three times: RMS falls.
+  const csv = fs.readFileSync(path.join(root, 'assets/trial1.csv'), 'utf8');
+  await page.evaluate((text) => window.fingercal.load_trial_csv(text), csv);
+  const report = async () => JSON.parse(await page.evaluate(() => window.fingercal.report_json()));
+  const r0 = await report();
+  assert.equal(r0.iterations, 0);
+  const rms = [r0.rms_mm];
+  for (let i = 0; i < 3; i++) {
+    assert.equal(await page.evaluate(() => window.fingercal.step()), true);
+    rms.push((await report()).rms_mm);
+  }
+  assert.ok(rms[1] < rms[0] && rms[3] <= rms[1], `RMS should fall: ${rms}`);
+  const stop = await page.evaluate(() => window.fingercal.run());
+  const done = await report();
+  assert.equal(done.converged, true, stop);
+  assert.ok(done.rms_mm < r0.rms_mm && done.vaf_percent > 99, JSON.stringify({ rms: done.rms_mm, vaf: done.vaf_percent }));
+
+  // A bad file is refused with its message; the loaded trial stays.
+  const bad = await page.evaluate(() => {
+    try { window.fingercal.load_trial_csv('t,theta2,theta3,theta4,x,y,z\n0,0.1,abc,0.1,1,2,3\n'); return null; } catch (e) { return String(e); }
+  });
+  assert.match(bad, /trial\.csv:2:/);
+  assert.equal((await report()).iterations, done.iterations);
+
+  // One animated run: every frame takes one step and redraws all views.
+  await page.evaluate(() => { window.fingercal.reset(); window.fingercal.reset_frame_stats(); window.fingercal.run_animated(); });
+  await page.waitForFunction(() => !JSON.parse(window.fingercal.frame_stats_json()).running, null, { timeout: 60_000 });
+  const stats = JSON.parse(await page.evaluate(() => window.fingercal.frame_stats_json()));
+  console.log(`frame timing during the animated run (500 poses): ${JSON.stringify(stats)}`);
+  assert.ok(stats.frames > 3);
+  assert.equal((await report()).converged, true);
+
+  // The canvas has drawn content.
+  await page.waitForTimeout(500);
+  fs.mkdirSync(artifacts, { recursive: true });
+  const png = await page.screenshot({ path: path.join(artifacts, 'browser.png') });
+  const st = pixelStats(decodePng(png));
+  console.log(`screenshot: ${JSON.stringify(st)}`);
+  assert.ok(st.variance > 100 && st.distinctColors > 50, `blank page? ${JSON.stringify(st)}`);
+
+  assert.deepEqual(errors, []);
+  const outside = requests.filter((u) => !u.startsWith(base) && !u.startsWith('data:') && !u.startsWith('blob:'));
+  assert.deepEqual(outside, [], 'requests left 127.0.0.1');
+  await page.close();
+});
