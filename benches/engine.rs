@@ -1,1 +1,42 @@
-fn main(){}
+//! Engine speed: a full solve (500 poses, 9 parameters), one step plus its
+//! analysis, analyze, and a 1000-trial Monte Carlo run.
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use fingercal::calibration::{analyze, Calibration, Options};
+use fingercal::io::Trial;
+use fingercal::kinematics::Model;
+use fingercal::sim::{montecarlo, MonteCarloOptions};
+
+fn trial(model: &Model) -> Trial {
+    Trial::from_bytes(fingercal::samples::SAMPLES[0].text.as_bytes(), "trial1.csv", model).unwrap()
+}
+
+fn benches(c: &mut Criterion) {
+    let model = Model::index_finger();
+    let trial = trial(&model);
+    c.bench_function("full_solve_500_poses_9_params", |b| {
+        b.iter(|| {
+            let mut cal = Calibration::new(model.clone(), trial.clone(), Options::default()).unwrap();
+            black_box(cal.solve());
+        })
+    });
+    c.bench_function("one_step_plus_analysis", |b| {
+        let base = Calibration::new(model.clone(), trial.clone(), Options::default()).unwrap();
+        b.iter(|| {
+            let mut cal = base.clone();
+            black_box(cal.step());
+            black_box(cal.statistics());
+        })
+    });
+    c.bench_function("analyze_500_poses", |b| b.iter(|| black_box(analyze(&model, &model.nominal(), &trial))));
+    let mut group = c.benchmark_group("montecarlo");
+    group.sample_size(10);
+    group.bench_function("montecarlo_1000_trials", |b| {
+        let opts = MonteCarloOptions { trials: 1000, ..MonteCarloOptions::default() };
+        b.iter(|| black_box(montecarlo(&model, &Model::index_finger_truth(), &opts, &|| {})))
+    });
+    group.finish();
+}
+
+criterion_group!(engine, benches);
+criterion_main!(engine);

@@ -7,7 +7,7 @@ use serde::Serialize;
 
 use super::linalg::LeastSquares;
 use super::measures::{observability, observability_index, Observability};
-use super::scaling::{extremal_scaling, scale_columns};
+use super::scaling::{extremal_scaling_of, scale_columns};
 use crate::io::Trial;
 use crate::kinematics::Model;
 
@@ -103,7 +103,7 @@ fn subsets(items: &[usize], k: usize, out: &mut Vec<Vec<usize>>) {
 /// `kappa_max`. The condition numbers of rank-deficient steps are infinite
 /// (`None`), not the round-off ratios that the paper prints.
 pub fn model_reduction(model: &Model, params: &[f64], trial: &Trial, start: &[usize], kappa_max: f64) -> Reduction {
-    let extremal = extremal_scaling(model, &model.nominal());
+    let extremal = extremal_scaling_of(model);
     let full = jacobian_of(model, params, trial, &(0..model.n_parameters()).collect::<Vec<_>>());
     let sub = |cols: &[usize]| DMatrix::from_fn(full.nrows(), cols.len(), |r, c| full[(r, cols[c])]);
     let scaled = |cols: &[usize]| {
@@ -251,7 +251,7 @@ pub fn analyze(model: &Model, params: &[f64], trial: &Trial) -> Analysis {
     let full = Spectrum::of(jacobian_of(model, params, trial, &start));
     let reduction = model_reduction(model, params, trial, &start, WELL_CONDITIONED);
     let cols = &reduction.remaining;
-    let extremal = extremal_scaling(model, &model.nominal());
+    let extremal = extremal_scaling_of(model);
     let t: Vec<f64> = cols.iter().map(|&j| extremal[j]).collect();
     let d = jacobian_of(model, params, trial, cols);
     let reduced_unscaled = Spectrum::of(d.clone());

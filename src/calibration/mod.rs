@@ -12,5 +12,5 @@ pub use analysis::{
 };
 pub use linalg::{condition_number, LeastSquares};
 pub use measures::{observability, observability_index, rms_error, vaf, Observability};
-pub use scaling::{extremal_scaling, scale_columns, scale_factors, Scaling, EXTREMAL_POSES};
+pub use scaling::{extremal_scaling, extremal_scaling_of, scale_columns, scale_factors, Scaling, EXTREMAL_POSES};
 pub use solver::{check_problem, Calibration, Fit, IterationRecord, Method, Options, Statistics, StopReason};

@@ -1,10 +1,12 @@
 //! Parameter scaling (section 3.3): e = (D H)(H^-1 dphi), H = diag(t_j).
 
+use std::sync::{Arc, Mutex};
+
 use nalgebra::{DMatrix, Vector3};
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 
-use crate::kinematics::Model;
+use crate::kinematics::{Model, ModelFile};
 
 /// Poses in the unconstrained random set of the model-based scaling.
 pub const EXTREMAL_POSES: usize = 500;
@@ -57,6 +59,29 @@ pub fn extremal_scaling(model: &Model, params: &[f64]) -> Vec<f64> {
         }
     }
     max_norm.iter().map(|&n| if n > 0.0 && n.is_finite() { 1.0 / n } else { 1.0 }).collect()
+}
+
+/// `extremal_scaling` at the model's nominal values, computed once per model
+/// and kept (a few models at most) for every later calibration of it.
+pub fn extremal_scaling_of(model: &Model) -> Arc<Vec<f64>> {
+    static CACHE: Mutex<Vec<(ModelFile, Arc<Vec<f64>>)>> = Mutex::new(Vec::new());
+    let mut cache = CACHE.lock().unwrap_or_else(|p| p.into_inner());
+    // The factors do not depend on which parameters are identified.
+    let same = |m: &ModelFile| {
+        m.links == model.file.links
+            && m.inputs == model.file.inputs
+            && m.parameters.len() == model.file.parameters.len()
+            && m.parameters.iter().zip(&model.file.parameters).all(|(a, b)| a.name == b.name && a.nominal == b.nominal)
+    };
+    if let Some((_, t)) = cache.iter().find(|(m, _)| same(m)) {
+        return t.clone();
+    }
+    let t = Arc::new(extremal_scaling(model, &model.nominal()));
+    if cache.len() >= 8 {
+        cache.remove(0);
+    }
+    cache.push((model.file.clone(), t.clone()));
+    t
 }
 
 /// Scale factors for the identified columns of `d`.

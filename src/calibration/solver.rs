@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::linalg::LeastSquares;
 use super::measures::{observability_index, rms_error, vaf};
-use super::scaling::{extremal_scaling, scale_columns, scale_factors, Scaling};
+use super::scaling::{extremal_scaling_of, scale_columns, scale_factors, Scaling};
 use crate::error::{Error, Result};
 use crate::io::Trial;
 use crate::kinematics::Model;
@@ -154,7 +154,7 @@ pub struct Calibration {
     trial: Trial,
     identified: Vec<usize>,
     options: Options,
-    extremal: Vec<f64>,
+    extremal: std::sync::Arc<Vec<f64>>,
     initial: Vec<f64>,
     params: Vec<f64>,
     initial_fit: Fit,
@@ -178,7 +178,7 @@ impl Calibration {
         if initial.len() != model.n_parameters() || initial.iter().any(|v| !v.is_finite()) {
             return Err(Error::new("initial estimate must give a finite value for every parameter"));
         }
-        let extremal = extremal_scaling(&model, &model.nominal());
+        let extremal = extremal_scaling_of(&model);
         let fit = Fit::new(&model, &initial, &trial);
         if !fit.is_finite() {
             return Err(Error::new("the initial estimate gives non-finite endpoints"));

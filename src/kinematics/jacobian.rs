@@ -2,20 +2,39 @@
 
 use nalgebra::{DMatrix, Vector3};
 
-use super::forward::{apply_link, Frame};
+use super::forward::{apply_link, Frame, LinkAxes};
 use super::model::{Convention, JointIndex, Model};
+
+/// Per-link quantities of one pose, kept between poses to avoid allocations.
+#[derive(Default)]
+pub(crate) struct Scratch {
+    before: Vec<Frame>,
+    axes: Vec<LinkAxes>,
+    origin_after: Vec<Vector3<f64>>,
+}
 
 impl Model {
     /// `C_p`: the 3 x P derivative of the endpoint with respect to every parameter,
     /// for one pose, by screw vectors. Column j is written to `out[j]`.
     /// Returns the endpoint.
     pub fn pose_jacobian(&self, params: &[f64], inputs: &[f64], out: &mut [Vector3<f64>]) -> Vector3<f64> {
+        self.pose_jacobian_with(params, inputs, out, &mut Scratch::default())
+    }
+
+    /// `pose_jacobian` reusing `scratch`, so that a stacked Jacobian allocates once.
+    pub(crate) fn pose_jacobian_with(
+        &self,
+        params: &[f64],
+        inputs: &[f64],
+        out: &mut [Vector3<f64>],
+        scratch: &mut Scratch,
+    ) -> Vector3<f64> {
         debug_assert_eq!(out.len(), self.n_parameters());
         // Forward pass, keeping what each link's columns need.
-        let n = self.links.len();
-        let mut before = Vec::with_capacity(n);
-        let mut axes = Vec::with_capacity(n);
-        let mut origin_after = Vec::with_capacity(n);
+        let Scratch { before, axes, origin_after } = scratch;
+        before.clear();
+        axes.clear();
+        origin_after.clear();
         let mut f = Frame::identity();
         for link in &self.links {
             let (next, ax) = apply_link(&f, link, params, inputs);
@@ -69,9 +88,10 @@ impl Model {
         let mut d = DMatrix::zeros(3 * m, columns.len());
         let mut predicted = Vec::with_capacity(m);
         let mut c = vec![Vector3::zeros(); self.n_parameters()];
+        let mut scratch = Scratch::default();
         for pose in 0..m {
             let q = &inputs[pose * k..(pose + 1) * k];
-            predicted.push(self.pose_jacobian(params, q, &mut c));
+            predicted.push(self.pose_jacobian_with(params, q, &mut c, &mut scratch));
             for (col, &j) in columns.iter().enumerate() {
                 for r in 0..3 {
                     d[(3 * pose + r, col)] = c[j][r];

@@ -93,6 +93,8 @@ test('the app draws, calibrates through the JS API and stays on 127.0.0.1', asyn
   const stats = JSON.parse(await page.evaluate(() => window.fingercal.frame_stats_json()));
   console.log(`frame timing during the animated run (500 poses): ${JSON.stringify(stats)}`);
   assert.ok(stats.frames > 3);
+  // One step plus the redraw of every view fits in a 16 ms frame.
+  assert.ok(stats.max_ui_ms < 16, `slowest frame ${stats.max_ui_ms} ms`);
   assert.equal((await report()).converged, true);
 
   // The canvas has drawn content.
