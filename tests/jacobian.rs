@@ -24,7 +24,8 @@ fn screw_jacobian_matches_central_differences() {
         let mut c = vec![Vector3::zeros(); model.n_parameters()];
         model.pose_jacobian(&params, &q, &mut c);
         for j in 0..model.n_parameters() {
-            let h = 1e-6 * params[j].abs().max(1.0);
+            // Large enough that round-off on a 2.4 m endpoint stays far below 1e-6.
+            let h = 1e-4 * params[j].abs().max(1.0);
             let mut plus = params.clone();
             let mut minus = params.clone();
             plus[j] += h;

@@ -22,29 +22,22 @@ impl LeastSquares {
     /// Decomposes `a` (consumed). `b` is the right-hand side, if any.
     pub fn new(a: DMatrix<f64>, b: Option<&DVector<f64>>) -> LeastSquares {
         let (rows, cols) = a.shape();
-        let (sv, u, v_t, utb) = if rows > cols && cols > 0 {
-            let qr = a.qr();
-            let c = b.map(|b| {
-                let mut qtb = b.clone();
-                qr.q_tr_mul(&mut qtb);
-                qtb.rows(0, cols).into_owned()
-            });
-            let r = qr.r();
-            let svd = r.svd(c.is_some(), true);
-            let utb = match (&svd.u, &c) {
+        let (sv, v_t, utb) = if rows > cols && cols > 0 {
+            let (r, qtb) = householder_r(a, b.map(|b| b.as_slice()));
+            let svd = r.svd(qtb.is_some(), true);
+            let utb = match (&svd.u, &qtb) {
                 (Some(u), Some(c)) => Some(u.tr_mul(c)),
                 _ => None,
             };
-            (svd.singular_values, (), svd.v_t, utb)
+            (svd.singular_values, svd.v_t, utb)
         } else {
             let svd = a.svd(b.is_some(), true);
             let utb = match (&svd.u, b) {
                 (Some(u), Some(b)) => Some(u.tr_mul(b)),
                 _ => None,
             };
-            (svd.singular_values, (), svd.v_t, utb)
+            (svd.singular_values, svd.v_t, utb)
         };
-        let _ = u;
         let n = sv.len();
         let mut order: Vec<usize> = (0..n).collect();
         order.sort_by(|&i, &j| sv[j].total_cmp(&sv[i]));
@@ -111,4 +104,62 @@ pub fn condition_number(singular_values: &[f64], rank: usize) -> Option<f64> {
     }
     let k = singular_values[0] / singular_values[rank - 1];
     k.is_finite().then_some(k)
+}
+
+/// R of a Householder QR of the tall matrix `a` (rows > cols), and the first
+/// `cols` entries of Q^T b. Q itself is never formed. Written out because it is
+/// the inner loop of every iteration: contiguous columns, so the dot products
+/// and updates vectorise.
+pub fn householder_r(a: DMatrix<f64>, b: Option<&[f64]>) -> (DMatrix<f64>, Option<DVector<f64>>) {
+    let (m, n) = a.shape();
+    let mut a: Vec<f64> = a.data.into();
+    let mut rhs = b.map(|b| b.to_vec());
+    let mut r = DMatrix::zeros(n, n);
+    let mut v = vec![0.0; m];
+    for k in 0..n {
+        let (done, rest) = a.split_at_mut((k + 1) * m);
+        for j in 0..k {
+            r[(j, k)] = done[k * m + j];
+        }
+        let col = &mut done[k * m + k..k * m + m];
+        let norm = dot(col, col).sqrt();
+        if norm == 0.0 {
+            continue;
+        }
+        let x0 = col[0];
+        let alpha = if x0 >= 0.0 { -norm } else { norm };
+        let len = m - k;
+        v[..len].copy_from_slice(col);
+        v[0] = x0 - alpha;
+        let vnorm2 = 2.0 * norm * (norm + x0.abs());
+        let beta = 2.0 / vnorm2;
+        r[(k, k)] = alpha;
+        let v = &v[..len];
+        for j in 0..n - k - 1 {
+            let cj = &mut rest[j * m + k..j * m + m];
+            let f = beta * dot(cj, v);
+            cj.iter_mut().zip(v).for_each(|(c, v)| *c -= f * v);
+        }
+        if let Some(b) = rhs.as_mut() {
+            let bj = &mut b[k..];
+            let f = beta * dot(bj, v);
+            bj.iter_mut().zip(v).for_each(|(c, v)| *c -= f * v);
+        }
+    }
+    (r, rhs.map(|b| DVector::from_column_slice(&b[..n])))
+}
+
+/// Dot product with four accumulators, so that it vectorises.
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for i in 0..4 {
+            acc[i] += x[i] * y[i];
+        }
+    }
+    let tail: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }

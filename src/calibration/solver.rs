@@ -121,7 +121,11 @@ pub struct Fit {
 
 impl Fit {
     pub fn new(model: &Model, params: &[f64], trial: &Trial) -> Fit {
-        let predicted: Vec<Vector3<f64>> = (0..trial.len()).map(|p| model.endpoint(params, trial.pose(p))).collect();
+        Fit::from_predicted(trial, model.endpoints(params, &trial.inputs))
+    }
+
+    /// The fit of endpoints already computed (e.g. alongside a Jacobian).
+    pub fn from_predicted(trial: &Trial, predicted: Vec<Vector3<f64>>) -> Fit {
         let errors: Vec<Vector3<f64>> = trial.measured.iter().zip(&predicted).map(|(y, x)| y - x).collect();
         let rms_mm = rms_error(&errors);
         let vaf_percent = vaf(&errors, &trial.measured);
@@ -163,6 +167,10 @@ pub struct Calibration {
     stop: Option<StopReason>,
     lambda: Option<f64>,
     statistics: OnceCell<Statistics>,
+    /// (sin, cos) of the trial's inputs, computed once.
+    trig: Vec<(f64, f64)>,
+    /// Unscaled D at the current parameters, when already computed.
+    jacobian: Option<DMatrix<f64>>,
 }
 
 impl Calibration {
@@ -179,11 +187,15 @@ impl Calibration {
             return Err(Error::new("initial estimate must give a finite value for every parameter"));
         }
         let extremal = extremal_scaling_of(&model);
-        let fit = Fit::new(&model, &initial, &trial);
+        let trig = crate::kinematics::input_trig(&trial.inputs);
+        let (d, predicted) = model.identification_jacobian_trig(&initial, &trial.inputs, Some(&trig), &identified);
+        let fit = Fit::from_predicted(&trial, predicted);
         if !fit.is_finite() {
             return Err(Error::new("the initial estimate gives non-finite endpoints"));
         }
         Ok(Calibration {
+            trig,
+            jacobian: Some(d),
             model,
             trial,
             identified,
@@ -248,6 +260,7 @@ impl Calibration {
         self.stop = None;
         self.lambda = None;
         self.statistics = OnceCell::new();
+        self.jacobian = None;
     }
 
     /// Changes the options and starts over.
@@ -278,26 +291,35 @@ impl Calibration {
         Ok(())
     }
 
-    /// The scaled Jacobian at `params`, its factors and the residual vector.
-    fn linearise(&self, params: &[f64]) -> (DMatrix<f64>, Vec<f64>, DVector<f64>) {
-        let (d, predicted) = self.model.identification_jacobian(params, &self.trial.inputs, &self.identified);
-        let t = scale_factors(self.options.scaling, &d, &self.identified, &self.extremal);
-        let mut e = DVector::zeros(3 * predicted.len());
-        for (p, (y, x)) in self.trial.measured.iter().zip(&predicted).enumerate() {
-            for r in 0..3 {
-                e[3 * p + r] = y[r] - x[r];
-            }
+    /// D and the predicted endpoints at `params`.
+    fn jacobian_at(&self, params: &[f64]) -> (DMatrix<f64>, Vec<Vector3<f64>>) {
+        self.model.identification_jacobian_trig(params, &self.trial.inputs, Some(&self.trig), &self.identified)
+    }
+
+    /// The unscaled D at the current parameters (cached after each step).
+    fn current_jacobian(&self) -> DMatrix<f64> {
+        match &self.jacobian {
+            Some(d) => d.clone(),
+            None => self.jacobian_at(&self.params).0,
         }
+    }
+
+    /// The scaled D at the current parameters, its factors and e = measured - predicted.
+    fn linearise(&mut self) -> (DMatrix<f64>, Vec<f64>, DVector<f64>) {
+        let d = self.jacobian.take().unwrap_or_else(|| self.jacobian_at(&self.params).0);
+        let t = scale_factors(self.options.scaling, &d, &self.identified, &self.extremal);
+        let e = DVector::from_iterator(3 * self.fit.errors.len(), self.fit.errors.iter().flat_map(|e| [e.x, e.y, e.z]));
         (scale_columns(d, &t), t, e)
     }
 
-    fn candidate(&self, t: &[f64], x: &DVector<f64>) -> (Vec<f64>, Fit) {
+    /// The parameters after a scaled step `x`, with their Jacobian and fit.
+    fn candidate(&self, t: &[f64], x: &DVector<f64>) -> (Vec<f64>, DMatrix<f64>, Fit) {
         let mut next = self.params.clone();
         for (c, &j) in self.identified.iter().enumerate() {
             next[j] += t[c] * x[c];
         }
-        let fit = Fit::new(&self.model, &next, &self.trial);
-        (next, fit)
+        let (d, predicted) = self.jacobian_at(&next);
+        (next, d, Fit::from_predicted(&self.trial, predicted))
     }
 
     /// One iteration. Returns its record, or `None` once the solver has stopped
@@ -310,7 +332,7 @@ impl Calibration {
             self.stop = Some(StopReason::IterationCap);
             return None;
         }
-        let (a, t, e) = self.linearise(&self.params);
+        let (a, t, e) = self.linearise();
         let ls = LeastSquares::new(a, Some(&e));
         if ls.rank < self.identified.len() {
             self.stop = Some(StopReason::RankDeficient);
@@ -318,21 +340,21 @@ impl Calibration {
         }
         let s1 = ls.singular_values[0];
         let rms_before = self.fit.rms_mm;
-        let (x, next, fit, damping, rejected) = match self.options.method {
+        let (x, next, d_next, fit, damping, rejected) = match self.options.method {
             Method::GaussNewton => {
                 let x = ls.solve(0.0);
-                let (next, fit) = self.candidate(&t, &x);
-                (x, next, fit, None, 0)
+                let (next, d, fit) = self.candidate(&t, &x);
+                (x, next, d, fit, None, 0)
             }
             Method::LevenbergMarquardt => {
                 let mut lambda = self.lambda.unwrap_or(self.options.damping.max(0.0) * s1 * s1);
                 let mut rejected = 0;
                 loop {
                     let x = ls.solve(lambda);
-                    let (next, fit) = self.candidate(&t, &x);
+                    let (next, d, fit) = self.candidate(&t, &x);
                     if fit.is_finite() && fit.rms_mm <= rms_before {
                         self.lambda = Some((lambda / 10.0).max(s1 * s1 * 1e-16));
-                        break (x, next, fit, Some(lambda), rejected);
+                        break (x, next, d, fit, Some(lambda), rejected);
                     }
                     rejected += 1;
                     lambda = if lambda > 0.0 { lambda * 10.0 } else { s1 * s1 * 1e-6 };
@@ -364,6 +386,7 @@ impl Calibration {
         let rms_change = (rms_before - fit.rms_mm).abs();
         self.params = next;
         self.fit = fit;
+        self.jacobian = Some(d_next);
         self.statistics = OnceCell::new();
         if step_norm < self.options.step_tolerance
             || rms_change <= self.options.rms_tolerance * rms_before.max(f64::MIN_POSITIVE)
@@ -399,7 +422,9 @@ impl Calibration {
     }
 
     fn compute_statistics(&self) -> Statistics {
-        let (a, t, _) = self.linearise(&self.params);
+        let d = self.current_jacobian();
+        let t = scale_factors(self.options.scaling, &d, &self.identified, &self.extremal);
+        let a = scale_columns(d, &t);
         let ls = LeastSquares::new(a, None);
         let n = self.identified.len();
         let m = self.trial.len();

@@ -35,42 +35,88 @@ pub(crate) struct LinkAxes {
     pub y_beta: Vector3<f64>,
 }
 
-#[inline]
-pub(crate) fn joint_angle(joint: JointIndex, params: &[f64], inputs: &[f64]) -> f64 {
-    match joint {
-        JointIndex::Fixed(j) => params[j],
-        JointIndex::Measured(i) => inputs[i],
-        JointIndex::Linear { input, slope, offset } => params[slope] * inputs[input] + params[offset],
+/// One link with everything that depends only on the parameters computed once
+/// per parameter vector: the sines and cosines of alpha, beta and a fixed theta.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PreparedLink {
+    convention: Convention,
+    joint: JointIndex,
+    /// DH: (s, a); Hayati: (d, 0).
+    lengths: [f64; 2],
+    alpha: (f64, f64),
+    beta: (f64, f64),
+    /// (sin, cos) of theta for a fixed joint.
+    fixed: (f64, f64),
+    slope: f64,
+    offset: f64,
+}
+
+/// A chain prepared for many poses at one parameter vector.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Prepared {
+    pub links: Vec<PreparedLink>,
+}
+
+impl PreparedLink {
+    pub fn is_fixed(&self) -> bool {
+        matches!(self.joint, JointIndex::Fixed(_))
+    }
+}
+
+impl Prepared {
+    pub fn new(links: &[LinkIndex], params: &[f64]) -> Prepared {
+        let links = links
+            .iter()
+            .map(|l| {
+                let (lengths, alpha, beta) = match l.convention {
+                    Convention::Dh => ([params[l.p[0]], params[l.p[1]]], params[l.p[2]], 0.0),
+                    Convention::Hayati => ([params[l.p[0]], 0.0], params[l.p[1]], params[l.p[2]]),
+                };
+                let (fixed, slope, offset) = match l.joint {
+                    JointIndex::Fixed(j) => (params[j].sin_cos(), 0.0, 0.0),
+                    JointIndex::Measured(_) => ((0.0, 1.0), 1.0, 0.0),
+                    JointIndex::Linear { slope, offset, .. } => ((0.0, 1.0), params[slope], params[offset]),
+                };
+                PreparedLink {
+                    convention: l.convention,
+                    joint: l.joint,
+                    lengths,
+                    alpha: alpha.sin_cos(),
+                    beta: beta.sin_cos(),
+                    fixed,
+                    slope,
+                    offset,
+                }
+            })
+            .collect();
+        Prepared { links }
     }
 }
 
 /// Applies one link to `f` (right multiplication), returning the new frame.
 #[inline]
-pub(crate) fn apply_link(f: &Frame, link: &LinkIndex, params: &[f64], inputs: &[f64]) -> (Frame, LinkAxes) {
-    let theta = joint_angle(link.joint, params, inputs);
-    let (st, ct) = theta.sin_cos();
+pub(crate) fn apply_link(f: &Frame, link: &PreparedLink, inputs: &[f64], trig: Option<&[(f64, f64)]>) -> (Frame, LinkAxes) {
+    let (st, ct) = match link.joint {
+        JointIndex::Fixed(_) => link.fixed,
+        JointIndex::Measured(i) => trig.map_or_else(|| inputs[i].sin_cos(), |t| t[i]),
+        JointIndex::Linear { input, .. } => (link.slope * inputs[input] + link.offset).sin_cos(),
+    };
     let c0 = f.rotation.column(0).into_owned();
     let c1 = f.rotation.column(1).into_owned();
     let c2 = f.rotation.column(2).into_owned();
     // R Rz(theta)
     let x1 = c0 * ct + c1 * st;
     let y1 = c1 * ct - c0 * st;
-    let (origin, alpha, beta) = match link.convention {
-        Convention::Dh => {
-            let (s, a, alpha) = (params[link.p[0]], params[link.p[1]], params[link.p[2]]);
-            (f.origin + c2 * s + x1 * a, alpha, 0.0)
-        }
-        Convention::Hayati => {
-            let (d, alpha, beta) = (params[link.p[0]], params[link.p[1]], params[link.p[2]]);
-            (f.origin + x1 * d, alpha, beta)
-        }
+    let origin = match link.convention {
+        Convention::Dh => f.origin + c2 * link.lengths[0] + x1 * link.lengths[1],
+        Convention::Hayati => f.origin + x1 * link.lengths[0],
     };
     // ... Rx(alpha)
-    let (sa, ca) = alpha.sin_cos();
+    let (sa, ca) = link.alpha;
     let y2 = y1 * ca + c2 * sa;
     let z2 = c2 * ca - y1 * sa;
     // ... Ry(beta) (identity for DH links)
-    let (sb, cb) = beta.sin_cos();
+    let (sb, cb) = link.beta;
     let x3 = x1 * cb - z2 * sb;
     let z3 = x1 * sb + z2 * cb;
     let rotation = Matrix3::from_columns(&[x3, y2, z3]);
@@ -81,11 +127,12 @@ impl Model {
     /// All frames of a pose: frame -1 (identity), then frames 0..n after each link.
     /// The last origin is the endpoint (the fingertip LED).
     pub fn frames(&self, params: &[f64], inputs: &[f64]) -> Vec<Frame> {
+        let prepared = Prepared::new(&self.links, params);
         let mut out = Vec::with_capacity(self.links.len() + 1);
         let mut f = Frame::identity();
         out.push(f);
-        for link in &self.links {
-            f = apply_link(&f, link, params, inputs).0;
+        for link in &prepared.links {
+            f = apply_link(&f, link, inputs, None).0;
             out.push(f);
         }
         out
@@ -93,10 +140,27 @@ impl Model {
 
     /// The endpoint of a pose in tracker coordinates.
     pub fn endpoint(&self, params: &[f64], inputs: &[f64]) -> Vector3<f64> {
-        let mut f = Frame::identity();
-        for link in &self.links {
-            f = apply_link(&f, link, params, inputs).0;
-        }
-        f.origin
+        endpoint_prepared(&Prepared::new(&self.links, params), inputs, None)
     }
+
+    /// Endpoints of many poses (row-major inputs), preparing the chain once.
+    pub fn endpoints(&self, params: &[f64], inputs: &[f64]) -> Vec<Vector3<f64>> {
+        let prepared = Prepared::new(&self.links, params);
+        let k = self.n_inputs().max(1);
+        inputs.chunks_exact(k).map(|q| endpoint_prepared(&prepared, q, None)).collect()
+    }
+}
+
+fn endpoint_prepared(prepared: &Prepared, inputs: &[f64], trig: Option<&[(f64, f64)]>) -> Vector3<f64> {
+    let mut f = Frame::identity();
+    for link in &prepared.links {
+        f = apply_link(&f, link, inputs, trig).0;
+    }
+    f.origin
+}
+
+/// (sin, cos) of every input of every pose: the measured joint angles do not
+/// change between iterations, so a solver computes their trigonometry once.
+pub fn input_trig(inputs: &[f64]) -> Vec<(f64, f64)> {
+    inputs.iter().map(|x| x.sin_cos()).collect()
 }

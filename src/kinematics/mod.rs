@@ -4,5 +4,5 @@ mod forward;
 mod jacobian;
 mod model;
 
-pub use forward::Frame;
+pub use forward::{input_trig, Frame};
 pub use model::{Convention, Input, Joint, Link, Model, ModelFile, Parameter};
