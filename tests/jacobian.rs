@@ -41,6 +41,38 @@ fn screw_jacobian_matches_central_differences() {
 }
 
 #[test]
+fn stacked_jacobian_equals_the_per_pose_screw_jacobian() {
+    let model = Model::index_finger();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    // 23 poses: not a multiple of the four-pose batches.
+    let mut inputs = random_poses(&model, 23, 5);
+    for p in 0..23 {
+        inputs[p * model.n_inputs()] = rng.random_range(-0.3..0.3);
+    }
+    let params: Vec<f64> = model.nominal().iter().map(|&v| v * 1.1 + rng.random_range(-0.2..0.2)).collect();
+    let all: Vec<usize> = (0..model.n_parameters()).collect();
+    let subset = [0, 3, 6, 9, 16, 17];
+    for cols in [&all[..], &subset[..]] {
+        let trig = fingercal::kinematics::input_trig(&inputs);
+        for t in [None, Some(&trig[..])] {
+            let (d, predicted) = model.identification_jacobian_trig(&params, &inputs, t, cols);
+            assert_eq!(d.shape(), (69, cols.len()));
+            let mut c = vec![Vector3::zeros(); model.n_parameters()];
+            for p in 0..23 {
+                let q = &inputs[p * 4..p * 4 + 4];
+                let y = model.pose_jacobian(&params, q, &mut c);
+                assert!((y - predicted[p]).norm() < 1e-9);
+                for (k, &j) in cols.iter().enumerate() {
+                    for r in 0..3 {
+                        assert!((d[(3 * p + r, k)] - c[j][r]).abs() < 1e-9, "pose {p} param {j}");
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn endpoint_of_frames_is_the_fingertip() {
     let model = Model::index_finger();
     let params = Model::index_finger_truth();

@@ -39,28 +39,24 @@ pub(crate) struct LinkAxes {
 /// per parameter vector: the sines and cosines of alpha, beta and a fixed theta.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct PreparedLink {
-    convention: Convention,
-    joint: JointIndex,
+    pub convention: Convention,
+    pub joint: JointIndex,
     /// DH: (s, a); Hayati: (d, 0).
-    lengths: [f64; 2],
-    alpha: (f64, f64),
-    beta: (f64, f64),
+    pub lengths: [f64; 2],
+    pub alpha: (f64, f64),
+    pub beta: (f64, f64),
     /// (sin, cos) of theta for a fixed joint.
-    fixed: (f64, f64),
-    slope: f64,
-    offset: f64,
+    pub fixed: (f64, f64),
+    pub slope: f64,
+    pub offset: f64,
+    /// The link's parameter indices (DH: s, a, alpha; Hayati: d, alpha, beta).
+    pub p: [usize; 3],
 }
 
 /// A chain prepared for many poses at one parameter vector.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Prepared {
     pub links: Vec<PreparedLink>,
-}
-
-impl PreparedLink {
-    pub fn is_fixed(&self) -> bool {
-        matches!(self.joint, JointIndex::Fixed(_))
-    }
 }
 
 impl Prepared {
@@ -86,6 +82,7 @@ impl Prepared {
                     fixed,
                     slope,
                     offset,
+                    p: l.p,
                 }
             })
             .collect();

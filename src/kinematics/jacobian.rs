@@ -5,35 +5,12 @@ use nalgebra::{DMatrix, Vector3};
 use super::forward::{apply_link, Frame, LinkAxes, Prepared};
 use super::model::{Convention, JointIndex, Model};
 
-/// Per-link quantities of one pose, kept between poses to avoid allocations.
-/// The leading links without a joint (theta0's) are the same for every pose
-/// and are computed once.
+/// Per-link quantities of one pose, kept to avoid allocations.
 #[derive(Default)]
 pub(crate) struct Scratch {
     before: Vec<Frame>,
     axes: Vec<LinkAxes>,
     origin_after: Vec<Vector3<f64>>,
-    prefix: usize,
-    prefix_frame: Option<Frame>,
-    /// Columns wanted; `None` means all.
-    needed: Option<Vec<bool>>,
-}
-
-impl Scratch {
-    fn for_chain(prepared: &Prepared, needed: Option<Vec<bool>>) -> Scratch {
-        let mut s = Scratch { needed, ..Scratch::default() };
-        let mut f = Frame::identity();
-        for link in prepared.links.iter().take_while(|l| l.is_fixed()) {
-            let (next, ax) = apply_link(&f, link, &[], None);
-            s.before.push(f);
-            s.axes.push(ax);
-            s.origin_after.push(next.origin);
-            f = next;
-        }
-        s.prefix = s.before.len();
-        s.prefix_frame = Some(f);
-        s
-    }
 }
 
 impl Model {
@@ -55,13 +32,12 @@ impl Model {
     ) -> Vector3<f64> {
         debug_assert_eq!(out.len(), self.n_parameters());
         // Forward pass, keeping what each link's columns need.
-        let Scratch { before, axes, origin_after, prefix, prefix_frame, needed } = scratch;
-        before.truncate(*prefix);
-        axes.truncate(*prefix);
-        origin_after.truncate(*prefix);
-        let mut f = prefix_frame.unwrap_or_else(Frame::identity);
-        let start = if prefix_frame.is_some() { *prefix } else { 0 };
-        for link in &prepared.links[start..] {
+        let Scratch { before, axes, origin_after } = scratch;
+        before.clear();
+        axes.clear();
+        origin_after.clear();
+        let mut f = Frame::identity();
+        for link in &prepared.links {
             let (next, ax) = apply_link(&f, link, inputs, trig);
             before.push(f);
             axes.push(ax);
@@ -70,7 +46,6 @@ impl Model {
         }
         let p = f.origin;
         out.iter_mut().for_each(|c| *c = Vector3::zeros());
-        let want = |j: usize| needed.as_ref().is_none_or(|n| n[j]);
         for (k, link) in self.links.iter().enumerate() {
             let z_prev = before[k].z();
             let b_i = p - before[k].origin; // endpoint - o_{i-1}
@@ -89,18 +64,12 @@ impl Model {
                 Convention::Dh => {
                     out[link.p[0]] += z_prev; // s
                     out[link.p[1]] += ax.x_turned; // a
-                    if want(link.p[2]) {
-                        out[link.p[2]] += ax.x_turned.cross(&b_next); // alpha
-                    }
+                    out[link.p[2]] += ax.x_turned.cross(&b_next); // alpha
                 }
                 Convention::Hayati => {
                     out[link.p[0]] += ax.x_turned; // d
-                    if want(link.p[1]) {
-                        out[link.p[1]] += ax.x_turned.cross(&b_next); // alpha
-                    }
-                    if want(link.p[2]) {
-                        out[link.p[2]] += ax.y_beta.cross(&b_next); // beta
-                    }
+                    out[link.p[1]] += ax.x_turned.cross(&b_next); // alpha
+                    out[link.p[2]] += ax.y_beta.cross(&b_next); // beta
                 }
             }
         }
@@ -128,24 +97,7 @@ impl Model {
         columns: &[usize],
     ) -> (DMatrix<f64>, Vec<Vector3<f64>>) {
         let k = self.n_inputs().max(1);
-        let m = inputs.len() / k;
-        let mut d = DMatrix::zeros(3 * m, columns.len());
-        let mut predicted = Vec::with_capacity(m);
-        let mut c = vec![Vector3::zeros(); self.n_parameters()];
         let prepared = Prepared::new(&self.links, params);
-        let mut needed = vec![false; self.n_parameters()];
-        columns.iter().for_each(|&j| needed[j] = true);
-        let mut scratch = Scratch::for_chain(&prepared, Some(needed));
-        let rows = 3 * m;
-        let data = d.as_mut_slice();
-        for pose in 0..m {
-            let q = &inputs[pose * k..(pose + 1) * k];
-            let t = trig.map(|t| &t[pose * k..(pose + 1) * k]);
-            predicted.push(self.pose_jacobian_with(&prepared, q, t, &mut c, &mut scratch));
-            for (col, &j) in columns.iter().enumerate() {
-                data[col * rows + 3 * pose..col * rows + 3 * pose + 3].copy_from_slice(c[j].as_slice());
-            }
-        }
-        (d, predicted)
+        super::stacked::stacked_jacobian(&prepared, self.n_parameters(), k, inputs, trig, columns)
     }
 }

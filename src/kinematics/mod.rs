@@ -3,6 +3,7 @@
 mod forward;
 mod jacobian;
 mod model;
+mod stacked;
 
 pub use forward::{input_trig, Frame};
 pub use model::{Convention, Input, Joint, Link, Model, ModelFile, Parameter};

@@ -1,0 +1,176 @@
+//! The stacked identification Jacobian D over all poses. Same screw vectors as
+//! `pose_jacobian`, computed for four poses at a time in fixed-size lanes so
+//! that each operation runs on all four at once (the compiler vectorises the
+//! lane loops). This is the solver's inner loop.
+
+use nalgebra::{DMatrix, Vector3};
+
+use super::forward::Prepared;
+use super::model::{Convention, JointIndex};
+
+const W: usize = 4;
+type L = [f64; W];
+/// A 3-vector for each of the W poses of a batch.
+type V = [L; 3];
+
+#[inline(always)]
+fn lane(f: impl Fn(usize) -> f64) -> L {
+    std::array::from_fn(f)
+}
+
+/// a * s + b * t, with per-pose factors.
+#[inline(always)]
+fn lin(a: &V, s: &L, b: &V, t: &L) -> V {
+    std::array::from_fn(|r| lane(|i| a[r][i] * s[i] + b[r][i] * t[i]))
+}
+
+/// a * s + b * t, with constant factors.
+#[inline(always)]
+fn lin_c(a: &V, s: f64, b: &V, t: f64) -> V {
+    std::array::from_fn(|r| lane(|i| a[r][i] * s + b[r][i] * t))
+}
+
+/// a x (p - o).
+#[inline(always)]
+fn cross_to(a: &V, p: &V, o: &V) -> V {
+    let b: V = std::array::from_fn(|r| lane(|i| p[r][i] - o[r][i]));
+    [
+        lane(|i| a[1][i] * b[2][i] - a[2][i] * b[1][i]),
+        lane(|i| a[2][i] * b[0][i] - a[0][i] * b[2][i]),
+        lane(|i| a[0][i] * b[1][i] - a[1][i] * b[0][i]),
+    ]
+}
+
+#[derive(Clone, Copy)]
+struct LinkLanes {
+    z_prev: V,
+    o_prev: V,
+    x_turned: V,
+    y_beta: V,
+    o_after: V,
+}
+
+/// D (3m x columns.len(), column-major) and the predicted endpoints.
+pub(crate) fn stacked_jacobian(
+    prepared: &Prepared,
+    n_params: usize,
+    k: usize,
+    inputs: &[f64],
+    trig: Option<&[(f64, f64)]>,
+    columns: &[usize],
+) -> (DMatrix<f64>, Vec<Vector3<f64>>) {
+    let m = inputs.len() / k;
+    let rows = 3 * m;
+    let mut d = DMatrix::zeros(rows, columns.len());
+    let mut predicted = Vec::with_capacity(m);
+    let data = d.as_mut_slice();
+    let mut col_of = vec![None; n_params];
+    for (c, &j) in columns.iter().enumerate() {
+        col_of[j] = Some(c);
+    }
+    let mut states: Vec<LinkLanes> = Vec::with_capacity(prepared.links.len());
+    let zero: V = [[0.0; W]; 3];
+    for start in (0..m).step_by(W) {
+        let n = W.min(m - start);
+        // Lanes past the last pose repeat it; they are never written out.
+        let pose = |i: usize| start + i.min(n - 1);
+        let input = |i: usize, which: usize| inputs[pose(i) * k + which];
+        let mut c0: V = [[1.0; W], [0.0; W], [0.0; W]];
+        let mut c1: V = [[0.0; W], [1.0; W], [0.0; W]];
+        let mut c2: V = [[0.0; W], [0.0; W], [1.0; W]];
+        let mut o: V = zero;
+        states.clear();
+        for link in &prepared.links {
+            let (st, ct): (L, L) = match link.joint {
+                JointIndex::Fixed(_) => ([link.fixed.0; W], [link.fixed.1; W]),
+                JointIndex::Measured(which) => {
+                    let sc: [(f64, f64); W] = std::array::from_fn(|i| match trig {
+                        Some(t) => t[pose(i) * k + which],
+                        None => input(i, which).sin_cos(),
+                    });
+                    (lane(|i| sc[i].0), lane(|i| sc[i].1))
+                }
+                JointIndex::Linear { input: which, .. } => {
+                    let sc: [(f64, f64); W] =
+                        std::array::from_fn(|i| (link.slope * input(i, which) + link.offset).sin_cos());
+                    (lane(|i| sc[i].0), lane(|i| sc[i].1))
+                }
+            };
+            let neg_st = lane(|i| -st[i]);
+            let x1 = lin(&c0, &ct, &c1, &st);
+            let y1 = lin(&c1, &ct, &c0, &neg_st);
+            let o_after = match link.convention {
+                Convention::Dh => {
+                    let t = lin_c(&c2, link.lengths[0], &x1, link.lengths[1]);
+                    lin_c(&o, 1.0, &t, 1.0)
+                }
+                Convention::Hayati => lin_c(&o, 1.0, &x1, link.lengths[0]),
+            };
+            let (sa, ca) = link.alpha;
+            let y2 = lin_c(&y1, ca, &c2, sa);
+            let z2 = lin_c(&c2, ca, &y1, -sa);
+            let (sb, cb) = link.beta;
+            let x3 = lin_c(&x1, cb, &z2, -sb);
+            let z3 = lin_c(&x1, sb, &z2, cb);
+            states.push(LinkLanes { z_prev: c2, o_prev: o, x_turned: x1, y_beta: y2, o_after });
+            c0 = x3;
+            c1 = y2;
+            c2 = z3;
+            o = o_after;
+        }
+        let p = o;
+        let mut put = |j: usize, v: &V| {
+            if let Some(c) = col_of[j] {
+                let col = &mut data[c * rows..(c + 1) * rows];
+                for i in 0..n {
+                    let row = 3 * (start + i);
+                    col[row] += v[0][i];
+                    col[row + 1] += v[1][i];
+                    col[row + 2] += v[2][i];
+                }
+            }
+        };
+        for (link, s) in prepared.links.iter().zip(&states) {
+            let wanted = |j: usize| col_of[j].is_some();
+            match link.joint {
+                JointIndex::Fixed(j) => {
+                    if wanted(j) {
+                        put(j, &cross_to(&s.z_prev, &p, &s.o_prev));
+                    }
+                }
+                JointIndex::Measured(_) => {}
+                JointIndex::Linear { input: which, slope, offset } => {
+                    if wanted(offset) || wanted(slope) {
+                        let theta = cross_to(&s.z_prev, &p, &s.o_prev);
+                        put(offset, &theta);
+                        let base = lane(|i| input(i, which));
+                        put(slope, &std::array::from_fn(|r| lane(|i| theta[r][i] * base[i])));
+                    }
+                }
+            }
+            let [j0, j1, j2] = link.p;
+            match link.convention {
+                Convention::Dh => {
+                    put(j0, &s.z_prev);
+                    put(j1, &s.x_turned);
+                    if wanted(j2) {
+                        put(j2, &cross_to(&s.x_turned, &p, &s.o_after));
+                    }
+                }
+                Convention::Hayati => {
+                    put(j0, &s.x_turned);
+                    if wanted(j1) {
+                        put(j1, &cross_to(&s.x_turned, &p, &s.o_after));
+                    }
+                    if wanted(j2) {
+                        put(j2, &cross_to(&s.y_beta, &p, &s.o_after));
+                    }
+                }
+            }
+        }
+        for i in 0..n {
+            predicted.push(Vector3::new(p[0][i], p[1][i], p[2][i]));
+        }
+    }
+    (d, predicted)
+}
