@@ -88,3 +88,41 @@ fn human_readable_tables() {
     let text = run(&["analyze", "assets/trial1.csv"]);
     assert!(text.contains("rank 9 of 12") && text.contains("alpha0"));
 }
+
+#[cfg(feature = "app")]
+#[test]
+fn render_writes_the_app_screenshot() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("shot.png");
+    std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+    let o = Command::new(env!("CARGO_BIN_EXE_fingercal"))
+        .args(["render", "assets/trial2.csv", "--out", out.to_str().unwrap(), "--size", "960x640", "--iterations", "2"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = image::open(&out).unwrap().to_rgba8();
+    assert_eq!(img.dimensions(), (960, 640));
+    // Not blank: many distinct colours.
+    let mut colours: Vec<[u8; 4]> = img.pixels().map(|p| p.0).collect();
+    colours.sort_unstable();
+    colours.dedup();
+    assert!(colours.len() > 200, "{} colours", colours.len());
+}
+
+#[cfg(feature = "app")]
+#[test]
+fn render_rejects_bad_arguments() {
+    let bad = |args: &[&str], want: &str| {
+        let o = Command::new(env!("CARGO_BIN_EXE_fingercal")).args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{args:?}");
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    };
+    bad(&["render", "assets/trial1.csv", "--out", "/tmp/x.png", "--size", "12x"], "not a whole number");
+    bad(&["render", "assets/trial1.csv", "--out", "/tmp/x.png", "--size", "100x100"], "out of range");
+    bad(&["render", "/no/trial.csv", "--out", "/tmp/x.png"], "no such file");
+    bad(&["render", "assets/trial1.csv", "--out", "/tmp/x.png", "--iterations", "2", "--converged"], "cannot be used with");
+    bad(&["render", "assets/trial1.csv"], "--out");
+    bad(&["render", "assets/trial1.csv", "--out", "/no/dir/x.png"], "cannot write PNG");
+}

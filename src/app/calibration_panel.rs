@@ -75,6 +75,34 @@ impl CalibrationPanel {
         });
 
         ui.separator();
+        ui.horizontal(|ui| {
+            if ui.button("Reduce model").on_hover_text("Table 3: from the 12 planar parameters to a full-rank, well-conditioned set").clicked() {
+                state.reduce_model();
+            }
+        });
+        if let Some(r) = &state.reduction {
+            egui::Grid::new("reduction").num_columns(3).striped(true).show(ui, |ui| {
+                ui.strong("params");
+                ui.strong("eliminated");
+                ui.strong("kappa");
+                ui.end_row();
+                ui.label(format!("{}", r.steps.first().map_or(r.remaining.len(), |s| s.parameters_left + 1)));
+                ui.label("");
+                ui.label("inf");
+                ui.end_row();
+                for s in &r.steps {
+                    ui.label(s.parameters_left.to_string());
+                    ui.label(&s.removed);
+                    ui.label(s.condition_number.map_or("inf".to_string(), |k| format!("{k:.3e}")));
+                    ui.end_row();
+                }
+                ui.label(r.remaining.len().to_string());
+                ui.label("parameter scaling");
+                ui.label(stats.condition_number.map_or("inf".to_string(), |k| format!("{k:.1}")));
+                ui.end_row();
+            });
+        }
+        ui.separator();
         ui.label(egui::RichText::new("Parameters (Tables 1 and 4)").strong());
         let model = state.model().clone();
         let mut initial = state.cal.initial_parameters().to_vec();
@@ -105,33 +133,5 @@ impl CalibrationPanel {
             state.set_problem(initial, ids);
         }
 
-        ui.separator();
-        ui.horizontal(|ui| {
-            if ui.button("Reduce model").on_hover_text("Table 3: from the 12 planar parameters to a full-rank, well-conditioned set").clicked() {
-                state.reduce_model();
-            }
-        });
-        if let Some(r) = &state.reduction {
-            egui::Grid::new("reduction").num_columns(3).striped(true).show(ui, |ui| {
-                ui.strong("params");
-                ui.strong("eliminated");
-                ui.strong("kappa");
-                ui.end_row();
-                ui.label(format!("{}", r.steps.first().map_or(r.remaining.len(), |s| s.parameters_left + 1)));
-                ui.label("");
-                ui.label("inf");
-                ui.end_row();
-                for s in &r.steps {
-                    ui.label(s.parameters_left.to_string());
-                    ui.label(&s.removed);
-                    ui.label(s.condition_number.map_or("inf".to_string(), |k| format!("{k:.3e}")));
-                    ui.end_row();
-                }
-                ui.label(r.remaining.len().to_string());
-                ui.label("parameter scaling");
-                ui.label(stats.condition_number.map_or("inf".to_string(), |k| format!("{k:.1}")));
-                ui.end_row();
-            });
-        }
     }
 }

@@ -14,6 +14,9 @@ fn log_axis(m: GridMark, _r: &std::ops::RangeInclusive<f64>) -> String {
     format!("1e{}", m.value.round() as i64)
 }
 
+/// Where the singular-value plot draws numerically zero values (log10).
+const NUMERICAL_ZERO: f64 = -16.0;
+
 fn log10(x: f64) -> f64 {
     // Below machine precision a singular value is numerically zero: clamp there.
     if x > 0.0 { x.log10().max(-17.0) } else { -17.0 }
@@ -105,12 +108,19 @@ impl SingularValuePlot {
             .x_axis_label("k")
             .y_axis_label("sigma_k")
             .y_axis_formatter(log_axis)
-            .include_y(-17.0)
+            .include_y(NUMERICAL_ZERO)
             .include_y(4.0)
             .show(ui, |p| {
                 for (name, sv, color) in series {
-                    let pts: Vec<[f64; 2]> = sv.iter().enumerate().map(|(k, &s)| [k as f64 + 1.0, log10(s)]).collect();
-                    p.line(Line::new(name, PlotPoints::from(pts.clone())).color(color.gamma_multiply(0.6)));
+                    // Numerically zero values are round-off, different on every
+                    // machine: show them on the floor of the axis.
+                    let s1 = sv.first().copied().unwrap_or(0.0);
+                    let pts: Vec<[f64; 2]> = sv
+                        .iter()
+                        .enumerate()
+                        .map(|(k, &s)| [k as f64 + 1.0, if s <= s1 * 1e-12 { NUMERICAL_ZERO } else { log10(s) }])
+                        .collect();
+                    p.line(Line::new("", PlotPoints::from(pts.clone())).color(color.gamma_multiply(0.6)));
                     p.points(Points::new(name, PlotPoints::from(pts)).color(color).radius(3.0));
                 }
             });
@@ -191,7 +201,7 @@ impl PlotGrid {
             cell(ui, "Errors (Fig. 10): initial faint, now bright", &mut |ui| self.errors.ui(ui, state, h));
         });
         ui.horizontal(|ui| {
-            cell(ui, "Singular values (Table 2)", &mut |ui| self.singular.ui(ui, state, h));
+            cell(ui, "Singular values (Table 2); zeros on the floor", &mut |ui| self.singular.ui(ui, state, h));
             cell(ui, "Conditioning vs poses (Fig. 7)", &mut |ui| self.conditioning.ui(ui, state, h));
             cell(ui, "Convergence", &mut |ui| self.convergence.ui(ui, state, h));
         });
