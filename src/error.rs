@@ -76,12 +76,9 @@ pub fn read_file(path: &std::path::Path, max_bytes: u64) -> Result<Vec<u8>> {
         return Err(Error::new("is a directory, not a file").in_file(&name));
     }
     if meta.len() > max_bytes {
-        return Err(Error::new(format!(
-            "file is {} bytes; the limit is {} bytes",
-            meta.len(),
-            max_bytes
-        ))
-        .in_file(&name));
+        return Err(
+            Error::new(format!("file is {} bytes; the limit is {} bytes", meta.len(), max_bytes)).in_file(&name)
+        );
     }
     std::fs::read(path).map_err(|e| Error::new(io_message(&e)).in_file(&name))
 }

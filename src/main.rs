@@ -14,7 +14,12 @@ use fingercal::sim::{self, CurlOptions, MonteCarloOptions, Noise};
 use fingercal::{Error, Result};
 
 #[derive(Parser)]
-#[command(name = "fingercal", version, about = "Open-loop kinematic calibration of the human index finger.", long_about = "Open-loop kinematic calibration of the human index finger.\n\nWith no subcommand, opens the visualiser with a sample trial loaded.")]
+#[command(
+    name = "fingercal",
+    version,
+    about = "Open-loop kinematic calibration of the human index finger.",
+    long_about = "Open-loop kinematic calibration of the human index finger.\n\nWith no subcommand, opens the visualiser with a sample trial loaded."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
@@ -265,20 +270,14 @@ fn simulate(a: SimulateArgs) -> Result<()> {
         }
         None => (Model::index_finger(), Model::index_finger_truth()),
     };
-    let curl = CurlOptions { poses: a.poses as usize, cycles: a.cycles, coupled_dip: a.coupled_dip, ..CurlOptions::default() };
-    let inputs = if a.random {
-        sim::random_poses(&model, curl.poses, a.seed ^ 0x7261_6e64)
-    } else {
-        model.curl_inputs(&curl)
-    };
+    let curl =
+        CurlOptions { poses: a.poses as usize, cycles: a.cycles, coupled_dip: a.coupled_dip, ..CurlOptions::default() };
+    let inputs =
+        if a.random { sim::random_poses(&model, curl.poses, a.seed ^ 0x7261_6e64) } else { model.curl_inputs(&curl) };
     let noise = Noise { angle_rad: a.noise_angle, position_mm: a.noise_pos };
     let trial = sim::simulate(&model, &truth, &inputs, curl.rate_hz, noise, a.seed);
-    let truth_text: Vec<String> = model
-        .parameters()
-        .iter()
-        .zip(&truth)
-        .map(|(p, v)| format!("{}={}", p.name, v))
-        .collect();
+    let truth_text: Vec<String> =
+        model.parameters().iter().zip(&truth).map(|(p, v)| format!("{}={}", p.name, v)).collect();
     let comment = format!(
         "fingercal simulate: {} {} poses at {} Hz, seed {}\nnoise: glove {} rad, tracker {} mm\ntruth: {}",
         trial.len(),
@@ -332,15 +331,12 @@ fn fmt_opt(v: Option<f64>) -> String {
 }
 
 fn print_report(r: &Report, trial: &Trial) {
-    println!(
-        "trial {} ({} poses), scaling {}, method {}",
-        trial.name,
-        r.poses,
-        r.scaling.name(),
-        r.method
-    );
+    println!("trial {} ({} poses), scaling {}, method {}", trial.name, r.poses, r.scaling.name(), r.method);
     println!();
-    println!("{:<10} {:<5} {:>8} {:>14} {:>14} {:>12} {:>12}", "parameter", "unit", "identify", "initial", "value", "change", "std error");
+    println!(
+        "{:<10} {:<5} {:>8} {:>14} {:>14} {:>12} {:>12}",
+        "parameter", "unit", "identify", "initial", "value", "change", "std error"
+    );
     for (name, p) in &r.parameters {
         println!(
             "{:<10} {:<5} {:>8} {:>14.6} {:>14.6} {:>12.6} {:>12}",
@@ -361,7 +357,10 @@ fn print_report(r: &Report, trial: &Trial) {
         r.iterations,
         r.stop_reason.as_deref().unwrap_or("not stopped").replace('_', " ")
     );
-    println!("condition   {:>10}     (scaled D)", r.condition_number.map_or("none (rank deficient)".into(), |k| format!("{k:.4}")));
+    println!(
+        "condition   {:>10}     (scaled D)",
+        r.condition_number.map_or("none (rank deficient)".into(), |k| format!("{k:.4}"))
+    );
     println!("O1          {:>10.4e}", r.observability_index);
     if let Some(t) = r.timing {
         println!("solve time  best {:.1} us, median {:.1} us", t.best_solve_s * 1e6, t.median_solve_s * 1e6);
@@ -382,24 +381,44 @@ fn analyze_cmd(a: AnalyzeArgs) -> Result<()> {
     }
     let sci = |v: Option<f64>| v.map_or("inf".into(), |k| format!("{k:.3e}"));
     println!("trial {} ({} poses)", trial.name, trial.len());
-    println!("\nSingular values of the unscaled D, {} parameters (Table 2): rank {} of {}", r.full.parameters.len(), r.full.rank, r.full.parameters.len());
+    println!(
+        "\nSingular values of the unscaled D, {} parameters (Table 2): rank {} of {}",
+        r.full.parameters.len(),
+        r.full.rank,
+        r.full.parameters.len()
+    );
     for (k, s) in r.full.singular_values.iter().enumerate() {
         println!("  {:>2}  {:.4e}", k + 1, s);
     }
     println!("\nModel reduction (Table 3)");
     println!("  {:>10}  {:<18} {:>12} {:>6}", "parameters", "eliminated", "kappa", "rank");
-    println!("  {:>10}  {:<18} {:>12} {:>6}", r.full.parameters.len(), "", sci(analysis.full.condition_number), r.full.rank);
+    println!(
+        "  {:>10}  {:<18} {:>12} {:>6}",
+        r.full.parameters.len(),
+        "",
+        sci(analysis.full.condition_number),
+        r.full.rank
+    );
     for s in &r.reduction {
         println!("  {:>10}  {:<18} {:>12} {:>6}", s.parameters_left, s.removed, sci(s.condition_number), s.rank);
     }
-    println!("  {:>10}  {:<18} {:>12}", r.reduced.parameters.len(), "parameter scaling", sci(r.reduced.condition_number_scaled));
+    println!(
+        "  {:>10}  {:<18} {:>12}",
+        r.reduced.parameters.len(),
+        "parameter scaling",
+        sci(r.reduced.condition_number_scaled)
+    );
     println!("\nOptimized model: {}", r.reduced.parameters.join(", "));
     println!("  {:>2}  {:>12}  {:>12}", "k", "unscaled", "scaled");
     for (k, (u, s)) in r.reduced.singular_values_unscaled.iter().zip(&r.reduced.singular_values_scaled).enumerate() {
         println!("  {:>2}  {:>12.4e}  {:>12.4}", k + 1, u, s);
     }
     let o = &r.reduced.observability;
-    println!("  kappa unscaled {}, scaled {}", sci(r.reduced.condition_number_unscaled), sci(r.reduced.condition_number_scaled));
+    println!(
+        "  kappa unscaled {}, scaled {}",
+        sci(r.reduced.condition_number_unscaled),
+        sci(r.reduced.condition_number_scaled)
+    );
     println!("  O1 {:.4e}  O2 {:.4e}  O3 {:.4e}  O4 {:.4e}  O5 {:.4e}", o.o1, o.o2, o.o3, o.o4, o.o5);
     println!("\nConditioning against the number of poses (Fig. 7), scaled");
     println!("  {:>6}  {:>12}  {:>12}", "poses", "kappa", "O1");
@@ -421,7 +440,11 @@ fn montecarlo(a: MonteCarloArgs) -> Result<()> {
         solver: a.solver.options(),
     };
     if opts.poses < model.identified().len() {
-        return Err(Error::new(format!("--poses {} is fewer than the {} identified parameters", opts.poses, model.identified().len())));
+        return Err(Error::new(format!(
+            "--poses {} is fewer than the {} identified parameters",
+            opts.poses,
+            model.identified().len()
+        )));
     }
     let bar = (!a.json && std::io::stderr().is_terminal()).then(|| {
         let b = indicatif::ProgressBar::new(opts.trials as u64);
@@ -471,7 +494,11 @@ fn render(a: RenderArgs) -> Result<()> {
     let bytes = fingercal::error::read_file(&a.trial, fingercal::io::MAX_TRIAL_BYTES)?;
     // Parse first so that a bad file fails before any rendering starts.
     Trial::from_bytes(&bytes, &name, &Model::index_finger())?;
-    let steps = if a.converged { fingercal::app::Steps::Converged } else { fingercal::app::Steps::Iterations(a.iterations.unwrap_or(0)) };
+    let steps = if a.converged {
+        fingercal::app::Steps::Converged
+    } else {
+        fingercal::app::Steps::Iterations(a.iterations.unwrap_or(0))
+    };
     let image = fingercal::app::render_screenshot(&bytes, &name, a.size, steps, !a.light)?;
     image
         .save(&a.out)

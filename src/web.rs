@@ -17,9 +17,8 @@ fn with_app<R>(f: impl FnOnce(&mut FingercalApp) -> R) -> Result<R, JsValue> {
     RUNNER.with(|r| {
         let r = r.borrow();
         let runner = r.as_ref().ok_or_else(|| JsValue::from_str("fingercal is not started: call start(canvas_id)"))?;
-        let mut app = runner
-            .app_mut::<FingercalApp>()
-            .ok_or_else(|| JsValue::from_str("fingercal is busy or has stopped"))?;
+        let mut app =
+            runner.app_mut::<FingercalApp>().ok_or_else(|| JsValue::from_str("fingercal is busy or has stopped"))?;
         let out = f(&mut app);
         app.ctx.request_repaint();
         Ok(out)
@@ -39,9 +38,7 @@ pub async fn start(canvas_id: String) -> Result<(), JsValue> {
         .map_err(|_| JsValue::from_str(&format!("`{canvas_id}` is not a canvas")))?;
     let runner = eframe::WebRunner::new();
     RUNNER.with(|r| *r.borrow_mut() = Some(runner.clone()));
-    runner
-        .start(canvas, eframe::WebOptions::default(), Box::new(|cc| Ok(Box::new(FingercalApp::new(cc)))))
-        .await
+    runner.start(canvas, eframe::WebOptions::default(), Box::new(|cc| Ok(Box::new(FingercalApp::new(cc))))).await
 }
 
 /// Which graphics backend is in use ("webgpu" or "gl"), once started.

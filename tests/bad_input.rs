@@ -20,7 +20,14 @@ fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
 fn rows(n: usize) -> String {
     let mut s = format!("{HEADER}\n");
     for i in 0..n {
-        s.push_str(&format!("{},0,{},{},{},-160,{},-2392\n", i, 0.01 * i as f64, 0.02 * i as f64, 0.015 * i as f64, 100 + i));
+        s.push_str(&format!(
+            "{},0,{},{},{},-160,{},-2392\n",
+            i,
+            0.01 * i as f64,
+            0.02 * i as f64,
+            0.015 * i as f64,
+            100 + i
+        ));
     }
     s
 }
@@ -119,7 +126,8 @@ fn bad_json_trial() {
     assert!(msg.contains("trunc.json:1:"), "{msg}");
     let msg = calibrate_fails("big.json", br#"{"poses": [{"theta2": 1e999}]}"#);
     assert!(msg.contains(":1:"), "{msg}");
-    let msg = calibrate_fails("missing.json", br#"{"poses": [{"theta2": 0.1, "theta3": 0.1, "x": 1, "y": 2, "z": 3}]}"#);
+    let msg =
+        calibrate_fails("missing.json", br#"{"poses": [{"theta2": 0.1, "theta3": 0.1, "x": 1, "y": 2, "z": 3}]}"#);
     assert!(msg.contains("pose 1") && msg.contains("theta4"), "{msg}");
 }
 
@@ -178,7 +186,10 @@ fn accepted_variants_bom_crlf_comments_extra_columns_any_order() {
         }
     }
     let p = write(d.path(), "variant.csv", text.as_bytes());
-    let out = Command::new(env!("CARGO_BIN_EXE_fingercal")).args(["calibrate", p.to_str().unwrap(), "--json"]).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_fingercal"))
+        .args(["calibrate", p.to_str().unwrap(), "--json"])
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["poses"], 40);
@@ -187,9 +198,15 @@ fn accepted_variants_bom_crlf_comments_extra_columns_any_order() {
 
 #[test]
 fn bad_arguments_are_clear() {
-    let out = Command::new(env!("CARGO_BIN_EXE_fingercal")).args(["calibrate", "assets/trial1.csv", "--scaling", "bogus"]).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_fingercal"))
+        .args(["calibrate", "assets/trial1.csv", "--scaling", "bogus"])
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("bogus"));
-    let out = Command::new(env!("CARGO_BIN_EXE_fingercal")).args(["simulate", "--noise-angle", "-1", "-o", "/tmp/x.csv"]).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_fingercal"))
+        .args(["simulate", "--noise-angle", "-1", "-o", "/tmp/x.csv"])
+        .output()
+        .unwrap();
     assert!(!out.status.success());
 }

@@ -56,7 +56,8 @@ fn analyze_json_schema() {
     let v: serde_json::Value = serde_json::from_str(&run(&["analyze", "assets/trial1.csv", "--json"])).unwrap();
     assert_eq!(v["full"]["rank"], 9);
     assert_eq!(v["full"]["parameters"].as_array().unwrap().len(), 12);
-    let removed: Vec<&str> = v["reduction"].as_array().unwrap().iter().map(|s| s["removed"].as_str().unwrap()).collect();
+    let removed: Vec<&str> =
+        v["reduction"].as_array().unwrap().iter().map(|s| s["removed"].as_str().unwrap()).collect();
     assert_eq!(removed, ["m", "a0", "alpha0"]);
     assert!(v["reduction"][0]["condition_number"].is_null());
     let r = &v["reduced"];
@@ -122,7 +123,10 @@ fn render_rejects_bad_arguments() {
     bad(&["render", "assets/trial1.csv", "--out", "/tmp/x.png", "--size", "12x"], "not a whole number");
     bad(&["render", "assets/trial1.csv", "--out", "/tmp/x.png", "--size", "100x100"], "out of range");
     bad(&["render", "/no/trial.csv", "--out", "/tmp/x.png"], "no such file");
-    bad(&["render", "assets/trial1.csv", "--out", "/tmp/x.png", "--iterations", "2", "--converged"], "cannot be used with");
+    bad(
+        &["render", "assets/trial1.csv", "--out", "/tmp/x.png", "--iterations", "2", "--converged"],
+        "cannot be used with",
+    );
     bad(&["render", "assets/trial1.csv"], "--out");
     bad(&["render", "assets/trial1.csv", "--out", "/no/dir/x.png"], "cannot write PNG");
 }

@@ -14,11 +14,8 @@ fn screw_jacobian_matches_central_differences() {
     let mut worst = 0.0f64;
     for p in 0..40 {
         // Random parameters around the nominal ones, every one non-zero.
-        let params: Vec<f64> = model
-            .nominal()
-            .iter()
-            .map(|&v| v * rng.random_range(0.7..1.3) + rng.random_range(-0.3..0.3))
-            .collect();
+        let params: Vec<f64> =
+            model.nominal().iter().map(|&v| v * rng.random_range(0.7..1.3) + rng.random_range(-0.3..0.3)).collect();
         let mut q = poses[p * k..(p + 1) * k].to_vec();
         q[0] = rng.random_range(-0.3..0.3); // exercise the m column too
         let mut c = vec![Vector3::zeros(); model.n_parameters()];
@@ -34,7 +31,13 @@ fn screw_jacobian_matches_central_differences() {
             let scale = c[j].norm().max(fd.norm()).max(1e-3);
             let rel = (c[j] - fd).norm() / scale;
             worst = worst.max(rel);
-            assert!(rel < 1e-6, "pose {p}, {}: screw {:?} vs fd {:?} (rel {rel:e})", model.parameters()[j].name, c[j], fd);
+            assert!(
+                rel < 1e-6,
+                "pose {p}, {}: screw {:?} vs fd {:?} (rel {rel:e})",
+                model.parameters()[j].name,
+                c[j],
+                fd
+            );
         }
     }
     eprintln!("worst relative difference {worst:e}");

@@ -8,7 +8,12 @@ use fingercal::kinematics::Model;
 use fingercal::sim::{montecarlo, MonteCarloOptions, Noise};
 
 fn cal(method: Method) -> Calibration {
-    Calibration::new(Model::index_finger(), common::curl_trial(Noise::PAPER, 1), Options { method, ..Options::default() }).unwrap()
+    Calibration::new(
+        Model::index_finger(),
+        common::curl_trial(Noise::PAPER, 1),
+        Options { method, ..Options::default() },
+    )
+    .unwrap()
 }
 
 #[test]
@@ -101,8 +106,18 @@ fn report_json_has_the_design_schema_and_no_nan() {
     let json = Report::new(&c).to_json();
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
     for key in [
-        "parameters", "rms_mm", "vaf_percent", "initial_rms_mm", "initial_vaf_percent", "iterations", "converged",
-        "condition_number", "observability_index", "singular_values", "scaling", "history",
+        "parameters",
+        "rms_mm",
+        "vaf_percent",
+        "initial_rms_mm",
+        "initial_vaf_percent",
+        "iterations",
+        "converged",
+        "condition_number",
+        "observability_index",
+        "singular_values",
+        "scaling",
+        "history",
     ] {
         assert!(v.get(key).is_some(), "missing {key}");
     }
@@ -137,7 +152,9 @@ fn gauss_newton_from_a_wild_start_never_yields_nan() {
     let mut init = model.nominal();
     init[model.parameter_index("s1").unwrap()] = 1e9;
     init[model.parameter_index("alpha1").unwrap()] = 40.0;
-    let mut c = Calibration::with_initial(model, trial, Options { method: Method::GaussNewton, ..Options::default() }, init).unwrap();
+    let mut c =
+        Calibration::with_initial(model, trial, Options { method: Method::GaussNewton, ..Options::default() }, init)
+            .unwrap();
     let reason = c.solve();
     assert!(c.parameters().iter().all(|v| v.is_finite()), "{reason:?}");
     assert!(c.fit().rms_mm.is_finite());

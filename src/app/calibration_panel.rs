@@ -8,7 +8,11 @@ use crate::calibration::{Method, Scaling};
 pub struct CalibrationPanel;
 
 fn fmt_value(v: f64, unit: &str) -> String {
-    if unit == "mm" { format!("{v:.3}") } else { format!("{v:.5}") }
+    if unit == "mm" {
+        format!("{v:.3}")
+    } else {
+        format!("{v:.5}")
+    }
 }
 
 impl CalibrationPanel {
@@ -60,7 +64,11 @@ impl CalibrationPanel {
             ui.strong(format!("{:.4} mm (initial {:.3})", state.cal.fit().rms_mm, state.cal.initial_fit().rms_mm));
             ui.end_row();
             ui.label("VAF");
-            ui.strong(format!("{:.2} % (initial {:.2})", state.cal.fit().vaf_percent, state.cal.initial_fit().vaf_percent));
+            ui.strong(format!(
+                "{:.2} % (initial {:.2})",
+                state.cal.fit().vaf_percent,
+                state.cal.initial_fit().vaf_percent
+            ));
             ui.end_row();
             ui.label("Condition number");
             ui.strong(stats.condition_number.map_or("none (rank deficient)".to_string(), |k| format!("{k:.2}")));
@@ -76,7 +84,11 @@ impl CalibrationPanel {
 
         ui.separator();
         ui.horizontal(|ui| {
-            if ui.button("Reduce model").on_hover_text("Table 3: from the 12 planar parameters to a full-rank, well-conditioned set").clicked() {
+            if ui
+                .button("Reduce model")
+                .on_hover_text("Table 3: from the 12 planar parameters to a full-rank, well-conditioned set")
+                .clicked()
+            {
                 state.reduce_model();
             }
         });
@@ -106,7 +118,8 @@ impl CalibrationPanel {
         ui.label(egui::RichText::new("Parameters (Tables 1 and 4)").strong());
         let model = state.model().clone();
         let mut initial = state.cal.initial_parameters().to_vec();
-        let mut identified: Vec<bool> = (0..model.n_parameters()).map(|j| state.cal.identified().contains(&j)).collect();
+        let mut identified: Vec<bool> =
+            (0..model.n_parameters()).map(|j| state.cal.identified().contains(&j)).collect();
         let mut changed = false;
         egui::ScrollArea::vertical().id_salt("params").max_height(260.0).show(ui, |ui| {
             egui::Grid::new("parameters").num_columns(7).striped(true).show(ui, |ui| {
@@ -132,6 +145,5 @@ impl CalibrationPanel {
             let ids = identified.iter().enumerate().filter(|(_, &b)| b).map(|(j, _)| j).collect();
             state.set_problem(initial, ids);
         }
-
     }
 }

@@ -19,15 +19,13 @@ impl DataPanel {
         });
         ui.label(format!("{} poses, {:.1} s", state.trial().len(), state.trial().time.last().copied().unwrap_or(0.0)));
         let mut chosen = None;
-        egui::ComboBox::from_label("Sample")
-            .selected_text("Load a sample…")
-            .show_ui(ui, |ui| {
-                for (k, s) in SAMPLES.iter().enumerate() {
-                    if ui.selectable_label(false, s.name).clicked() {
-                        chosen = Some(k);
-                    }
+        egui::ComboBox::from_label("Sample").selected_text("Load a sample…").show_ui(ui, |ui| {
+            for (k, s) in SAMPLES.iter().enumerate() {
+                if ui.selectable_label(false, s.name).clicked() {
+                    chosen = Some(k);
                 }
-            });
+            }
+        });
         if let Some(k) = chosen {
             state.load_sample(k);
         }

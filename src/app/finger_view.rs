@@ -54,7 +54,8 @@ impl FingerView {
         if frames.len() >= 3 {
             let normal = Self::v(&frames[2].z()).normalize();
             let along = Self::v(&(frames[frames.len() - 1].origin - frames[2].origin));
-            let mut right = (along - normal * along.dot(&normal)).try_normalize(1e-6).unwrap_or_else(|| Self::v(&frames[2].x()));
+            let mut right =
+                (along - normal * along.dot(&normal)).try_normalize(1e-6).unwrap_or_else(|| Self::v(&frames[2].x()));
             if !right.iter().all(|x| x.is_finite()) {
                 right = Vector3::x();
             }
@@ -117,7 +118,12 @@ impl FingerView {
                 for (k, color) in AXIS.iter().enumerate() {
                     let dir = Self::v(&f.rotation.column(k).into_owned());
                     let at = Self::v(&f.origin);
-                    scene.segments.push(Segment { a: at, b: at + dir * 12.0 * scale, radius: 0.6 * scale, color: *color });
+                    scene.segments.push(Segment {
+                        a: at,
+                        b: at + dir * 12.0 * scale,
+                        radius: 0.6 * scale,
+                        color: *color,
+                    });
                 }
             }
         }

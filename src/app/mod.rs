@@ -192,12 +192,15 @@ impl FingercalApp {
         });
         self.help.show(&ctx);
         if self.debug_overlay {
-            egui::Area::new(egui::Id::unique("frame_time")).anchor(egui::Align2::RIGHT_TOP, [-12.0, 36.0]).show(&ctx, |ui| {
-                ui.monospace(format!(
-                    "ui {:.2} ms (max {:.2}) | frame {:.2} ms",
-                    self.stats.last_ui_ms, self.stats.max_ui_ms, self.stats.last_frame_ms
-                ));
-            });
+            egui::Area::new(egui::Id::unique("frame_time")).anchor(egui::Align2::RIGHT_TOP, [-12.0, 36.0]).show(
+                &ctx,
+                |ui| {
+                    ui.monospace(format!(
+                        "ui {:.2} ms (max {:.2}) | frame {:.2} ms",
+                        self.stats.last_ui_ms, self.stats.max_ui_ms, self.stats.last_frame_ms
+                    ));
+                },
+            );
         }
         let ui_ms = platform::now_ms() - start;
         self.stats.last_ui_ms = ui_ms;

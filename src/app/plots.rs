@@ -19,7 +19,11 @@ const NUMERICAL_ZERO: f64 = -16.0;
 
 fn log10(x: f64) -> f64 {
     // Below machine precision a singular value is numerically zero: clamp there.
-    if x > 0.0 { x.log10().max(-17.0) } else { -17.0 }
+    if x > 0.0 {
+        x.log10().max(-17.0)
+    } else {
+        -17.0
+    }
 }
 
 fn base_plot(id: &str, height: f32) -> Plot<'static> {
@@ -45,7 +49,8 @@ impl JointAnglePlot {
         let t_now = trial.time.get(state.pose).copied().unwrap_or(0.0);
         base_plot("joint_angles", height).x_axis_label("t (s)").y_axis_label("deg").show(ui, |p| {
             for (k, name) in trial.input_names.iter().enumerate() {
-                let pts: PlotPoints = (0..trial.len()).map(|i| [trial.time[i], trial.pose(i)[k].to_degrees()]).collect();
+                let pts: PlotPoints =
+                    (0..trial.len()).map(|i| [trial.time[i], trial.pose(i)[k].to_degrees()]).collect();
                 let color = if k == 0 { egui::Color32::GRAY } else { XYZ[(k - 1) % 3] };
                 p.line(Line::new(name.clone(), pts).color(color));
             }
@@ -83,7 +88,8 @@ impl ErrorPlot {
         let t_now = trial.time.get(state.pose).copied().unwrap_or(0.0);
         base_plot("errors", height).x_axis_label("t (s)").y_axis_label("error (mm)").show(ui, |p| {
             for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
-                let init: PlotPoints = (0..trial.len()).map(|i| [trial.time[i], state.cal.initial_fit().errors[i][k]]).collect();
+                let init: PlotPoints =
+                    (0..trial.len()).map(|i| [trial.time[i], state.cal.initial_fit().errors[i][k]]).collect();
                 let now: PlotPoints = (0..trial.len()).map(|i| [trial.time[i], state.cal.fit().errors[i][k]]).collect();
                 p.line(Line::new(format!("{axis} initial"), init).color(XYZ[k].gamma_multiply(0.35)));
                 p.line(Line::new(format!("{axis} current"), now).color(XYZ[k]));
@@ -132,13 +138,17 @@ pub struct ConditioningPlot;
 impl ConditioningPlot {
     pub fn ui(&mut self, ui: &mut egui::Ui, state: &AppState, height: f32) {
         let pts = &state.by_pose_count;
-        base_plot("conditioning", height).legend(small_legend()).x_axis_label("poses").y_axis_label("log10 kappa, O1").show(ui, |p| {
-            let kappa: PlotPoints =
-                pts.iter().filter_map(|q| q.condition_number.map(|k| [q.poses as f64, k.log10()])).collect();
-            let o1: PlotPoints = pts.iter().map(|q| [q.poses as f64, q.observability_index]).collect();
-            p.line(Line::new("log10 kappa (scaled)", kappa).color(egui::Color32::from_rgb(235, 160, 60)));
-            p.line(Line::new("O1", o1).color(egui::Color32::from_rgb(90, 170, 240)));
-        });
+        base_plot("conditioning", height)
+            .legend(small_legend())
+            .x_axis_label("poses")
+            .y_axis_label("log10 kappa, O1")
+            .show(ui, |p| {
+                let kappa: PlotPoints =
+                    pts.iter().filter_map(|q| q.condition_number.map(|k| [q.poses as f64, k.log10()])).collect();
+                let o1: PlotPoints = pts.iter().map(|q| [q.poses as f64, q.observability_index]).collect();
+                p.line(Line::new("log10 kappa (scaled)", kappa).color(egui::Color32::from_rgb(235, 160, 60)));
+                p.line(Line::new("O1", o1).color(egui::Color32::from_rgb(90, 170, 240)));
+            });
     }
 }
 
@@ -156,7 +166,9 @@ impl ConvergencePlot {
             .include_x(5.0)
             .show(ui, |p| {
                 p.line(Line::new("RMS", PlotPoints::from(pts.clone())).color(egui::Color32::from_rgb(235, 160, 60)));
-                p.points(Points::new("RMS", PlotPoints::from(pts)).radius(3.0).color(egui::Color32::from_rgb(235, 160, 60)));
+                p.points(
+                    Points::new("RMS", PlotPoints::from(pts)).radius(3.0).color(egui::Color32::from_rgb(235, 160, 60)),
+                );
             });
     }
 }

@@ -2,8 +2,8 @@
 //! frame and call into it; nothing mirrors engine state.
 
 use crate::calibration::{
-    conditioning_by_pose_count, jacobian_of, model_reduction, Calibration, Options, PoseCountPoint, Reduction, Spectrum,
-    WELL_CONDITIONED,
+    conditioning_by_pose_count, jacobian_of, model_reduction, Calibration, Options, PoseCountPoint, Reduction,
+    Spectrum, WELL_CONDITIONED,
 };
 use crate::io::{Report, Trial};
 use crate::kinematics::Model;
@@ -56,7 +56,8 @@ impl AppState {
     pub fn new() -> AppState {
         let model = Model::index_finger();
         let sample = &SAMPLES[0];
-        let trial = Trial::from_bytes(sample.text.as_bytes(), sample.file, &model).expect("the shipped sample trial parses");
+        let trial =
+            Trial::from_bytes(sample.text.as_bytes(), sample.file, &model).expect("the shipped sample trial parses");
         let cal = Calibration::new(model, trial, Options::default()).expect("the shipped sample trial calibrates");
         let mut s = AppState {
             analysis: analyse_trial(&cal),

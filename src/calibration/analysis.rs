@@ -27,7 +27,12 @@ pub struct Spectrum {
 impl Spectrum {
     pub fn of(d: DMatrix<f64>) -> Spectrum {
         let ls = LeastSquares::new(d, None);
-        Spectrum { condition_number: ls.condition_number(), rank: ls.rank, singular_values: ls.singular_values, v: ls.v }
+        Spectrum {
+            condition_number: ls.condition_number(),
+            rank: ls.rank,
+            singular_values: ls.singular_values,
+            v: ls.v,
+        }
     }
     /// sigma_1 / sigma_n even when rank deficient (the paper's 5.0e17); `None`
     /// when sigma_n is exactly zero.
@@ -66,9 +71,7 @@ const MAX_SUBSETS: usize = 20_000;
 /// (numerically) zero singular values point at each parameter.
 fn null_participation(s: &Spectrum) -> Vec<f64> {
     let n = s.v.nrows();
-    (0..n)
-        .map(|r| (s.rank..s.v.ncols()).map(|k| s.v[(r, k)].powi(2)).sum::<f64>().sqrt())
-        .collect()
+    (0..n).map(|r| (s.rank..s.v.ncols()).map(|k| s.v[(r, k)].powi(2)).sum::<f64>().sqrt()).collect()
 }
 
 /// All k-subsets of `items`, in lexicographic order.
@@ -150,21 +153,13 @@ pub fn model_reduction(model: &Model, params: &[f64], trial: &Trial, start: &[us
             log(&mut current, j, &mut steps);
             continue;
         };
-        let mut set = scored
-            .into_iter()
-            .filter(|s| s.0 <= best * 1.01)
-            .map(|s| s.1)
-            .min()
-            .unwrap_or_default();
+        let mut set = scored.into_iter().filter(|s| s.0 <= best * 1.01).map(|s| s.1).min().unwrap_or_default();
         while !set.is_empty() {
             let s = Spectrum::of(sub(&current));
             let part = null_participation(&s);
             let weight = |j: usize| current.iter().position(|&c| c == j).map_or(0.0, |i| part[i]);
-            let pick = set
-                .iter()
-                .copied()
-                .max_by(|&a, &b| weight(a).total_cmp(&weight(b)).then(b.cmp(&a)))
-                .unwrap_or(set[0]);
+            let pick =
+                set.iter().copied().max_by(|&a, &b| weight(a).total_cmp(&weight(b)).then(b.cmp(&a))).unwrap_or(set[0]);
             set.retain(|&j| j != pick);
             log(&mut current, pick, &mut steps);
         }
@@ -210,10 +205,11 @@ pub fn conditioning_by_pose_count(
     scale: &[f64],
 ) -> Vec<PoseCountPoint> {
     let m = trial.len();
-    let mut counts: Vec<usize> = [5, 10, 15, 20, 30, 40, 50, 75, 100, 150, 200, 250, 300, 400, 500, 750, 1000, 1500, 2000]
-        .into_iter()
-        .filter(|&n| n >= columns.len().max(1) && n < m)
-        .collect();
+    let mut counts: Vec<usize> =
+        [5, 10, 15, 20, 30, 40, 50, 75, 100, 150, 200, 250, 300, 400, 500, 750, 1000, 1500, 2000]
+            .into_iter()
+            .filter(|&n| n >= columns.len().max(1) && n < m)
+            .collect();
     counts.push(m);
     let full = jacobian_of(model, params, trial, columns);
     counts

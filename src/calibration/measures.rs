@@ -52,7 +52,11 @@ pub fn observability(singular_values: &[f64], poses: usize) -> Observability {
 }
 
 fn finite_or_zero(x: f64) -> f64 {
-    if x.is_finite() { x } else { 0.0 }
+    if x.is_finite() {
+        x
+    } else {
+        0.0
+    }
 }
 
 /// RMS error sqrt(mean_p ||e_p||^2), mm.

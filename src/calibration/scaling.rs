@@ -91,7 +91,11 @@ pub fn scale_factors(kind: Scaling, d: &DMatrix<f64>, columns: &[usize], extrema
         Scaling::Column => (0..columns.len())
             .map(|c| {
                 let n = d.column(c).norm();
-                if n > 0.0 { 1.0 / n } else { 1.0 }
+                if n > 0.0 {
+                    1.0 / n
+                } else {
+                    1.0
+                }
             })
             .collect(),
         Scaling::Extremal => columns.iter().map(|&j| extremal[j]).collect(),

@@ -11,7 +11,11 @@ fn finite(x: f64) -> Option<f64> {
 
 /// Finite or zero, for fields whose schema is a plain number.
 fn num(x: f64) -> f64 {
-    if x.is_finite() { x } else { 0.0 }
+    if x.is_finite() {
+        x
+    } else {
+        0.0
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -100,7 +104,9 @@ impl Report {
             initial_vaf_percent: num(cal.initial_fit().vaf_percent),
             iterations: cal.iterations(),
             converged: cal.converged(),
-            stop_reason: cal.stop_reason().map(|r| serde_json::to_value(r).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()),
+            stop_reason: cal
+                .stop_reason()
+                .map(|r| serde_json::to_value(r).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()),
             condition_number: stats.condition_number.and_then(finite),
             observability_index: num(stats.observability_index),
             singular_values: stats.singular_values.iter().map(|&s| num(s)).collect(),
@@ -167,10 +173,7 @@ impl AnalyzeReport {
                 .reduction
                 .steps
                 .iter()
-                .map(|s| ReductionStep {
-                    condition_number: s.condition_number.and_then(finite),
-                    ..s.clone()
-                })
+                .map(|s| ReductionStep { condition_number: s.condition_number.and_then(finite), ..s.clone() })
                 .collect(),
             reduced: ReducedSection {
                 parameters: pick(&a.reduction.remaining),

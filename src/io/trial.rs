@@ -70,16 +70,13 @@ impl Trial {
     /// Parses trial text handed over without a path (the app, the JS API).
     pub fn from_bytes(bytes: &[u8], name: &str, model: &Model) -> Result<Trial> {
         let text = text_of(bytes).map_err(|e| e.in_file(name))?;
-        let result = if text.trim_start().starts_with('{') {
-            from_json(text, model)
-        } else {
-            from_csv(text, model)
-        };
-        result.map(|mut t| {
-            t.name = short_name(name);
-            t
-        })
-        .map_err(|e| e.in_file(name))
+        let result = if text.trim_start().starts_with('{') { from_json(text, model) } else { from_csv(text, model) };
+        result
+            .map(|mut t| {
+                t.name = short_name(name);
+                t
+            })
+            .map_err(|e| e.in_file(name))
     }
 
     /// Writes the trial as CSV with a `t` column; `comment` lines go first.
@@ -109,10 +106,7 @@ impl Trial {
 }
 
 fn short_name(name: &str) -> String {
-    std::path::Path::new(name)
-        .file_name()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| name.to_string())
+    std::path::Path::new(name).file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| name.to_string())
 }
 
 /// Checks that the bytes are text: no NUL bytes, valid UTF-8; strips a BOM.
@@ -205,12 +199,8 @@ fn from_csv(text: &str, model: &Model) -> Result<Trial> {
     let names: Vec<String> = header.iter().map(|s| s.to_ascii_lowercase()).collect();
     for (i, n) in names.iter().enumerate() {
         if let Some(first) = names[..i].iter().position(|m| m == n) {
-            return Err(Error::new(format!(
-                "duplicate column `{n}` (columns {} and {})",
-                first + 1,
-                i + 1
-            ))
-            .at(header_line as usize, Some(field_column(raw(header_line), i))));
+            return Err(Error::new(format!("duplicate column `{n}` (columns {} and {})", first + 1, i + 1))
+                .at(header_line as usize, Some(field_column(raw(header_line), i))));
         }
     }
     let find = |n: &str| names.iter().position(|m| m == n);
@@ -314,9 +304,7 @@ fn from_json(text: &str, model: &Model) -> Result<Trial> {
     let mut measured = Vec::with_capacity(poses.len());
     let mut time = Vec::with_capacity(poses.len());
     for (p, pose) in poses.iter().enumerate() {
-        let obj = pose
-            .as_object()
-            .ok_or_else(|| Error::new(format!("pose {} is not an object", p + 1)))?;
+        let obj = pose.as_object().ok_or_else(|| Error::new(format!("pose {} is not an object", p + 1)))?;
         let get = |key: &str, default: Option<f64>| -> Result<f64> {
             match obj.get(key) {
                 Some(v) => v

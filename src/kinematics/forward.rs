@@ -92,7 +92,12 @@ impl Prepared {
 
 /// Applies one link to `f` (right multiplication), returning the new frame.
 #[inline]
-pub(crate) fn apply_link(f: &Frame, link: &PreparedLink, inputs: &[f64], trig: Option<&[(f64, f64)]>) -> (Frame, LinkAxes) {
+pub(crate) fn apply_link(
+    f: &Frame,
+    link: &PreparedLink,
+    inputs: &[f64],
+    trig: Option<&[(f64, f64)]>,
+) -> (Frame, LinkAxes) {
     let (st, ct) = match link.joint {
         JointIndex::Fixed(_) => link.fixed,
         JointIndex::Measured(i) => trig.map_or_else(|| inputs[i].sin_cos(), |t| t[i]),

@@ -134,14 +134,16 @@ impl Model {
             }
         }
         let param = |name: &str, link: usize| -> Result<usize> {
-            file.parameters.iter().position(|p| p.name == name).ok_or_else(|| {
-                Error::new(format!("link {link} names unknown parameter `{name}`"))
-            })
+            file.parameters
+                .iter()
+                .position(|p| p.name == name)
+                .ok_or_else(|| Error::new(format!("link {link} names unknown parameter `{name}`")))
         };
         let input = |name: &str, link: usize| -> Result<usize> {
-            file.inputs.iter().position(|p| p.name == name).ok_or_else(|| {
-                Error::new(format!("link {link} names unknown input `{name}`"))
-            })
+            file.inputs
+                .iter()
+                .position(|p| p.name == name)
+                .ok_or_else(|| Error::new(format!("link {link} names unknown input `{name}`")))
         };
         let mut links = Vec::with_capacity(file.links.len());
         for (k, link) in file.links.iter().enumerate() {
@@ -152,11 +154,9 @@ impl Model {
             let joint = match joint {
                 Joint::Fixed { theta } => JointIndex::Fixed(param(theta, k)?),
                 Joint::Measured { input: i } => JointIndex::Measured(input(i, k)?),
-                Joint::Linear { input: i, slope, offset } => JointIndex::Linear {
-                    input: input(i, k)?,
-                    slope: param(slope, k)?,
-                    offset: param(offset, k)?,
-                },
+                Joint::Linear { input: i, slope, offset } => {
+                    JointIndex::Linear { input: input(i, k)?, slope: param(slope, k)?, offset: param(offset, k)? }
+                }
             };
             let p = [param(names[0], k)?, param(names[1], k)?, param(names[2], k)?];
             links.push(LinkIndex { convention, joint, p });
@@ -270,9 +270,24 @@ impl Model {
                 a: s("a1"),
                 alpha: s("alpha1"),
             },
-            Link::Hayati { joint: Joint::Measured { input: s("theta2") }, d: s("d2"), alpha: s("alpha2"), beta: s("beta2") },
-            Link::Hayati { joint: Joint::Measured { input: s("theta3") }, d: s("d3"), alpha: s("alpha3"), beta: s("beta3") },
-            Link::Hayati { joint: Joint::Measured { input: s("theta4") }, d: s("d4"), alpha: s("alpha4"), beta: s("beta4") },
+            Link::Hayati {
+                joint: Joint::Measured { input: s("theta2") },
+                d: s("d2"),
+                alpha: s("alpha2"),
+                beta: s("beta2"),
+            },
+            Link::Hayati {
+                joint: Joint::Measured { input: s("theta3") },
+                d: s("d3"),
+                alpha: s("alpha3"),
+                beta: s("beta3"),
+            },
+            Link::Hayati {
+                joint: Joint::Measured { input: s("theta4") },
+                d: s("d4"),
+                alpha: s("alpha4"),
+                beta: s("beta4"),
+            },
         ];
         let file = ModelFile { name: "index finger (DESIGN §1)".into(), inputs, parameters, links };
         Model::new(file).expect("the built-in model is valid")
@@ -305,8 +320,6 @@ impl Model {
     /// orientation-only / exoskeleton-fixed Hayati parameters.
     pub fn planar_parameters(&self) -> Vec<usize> {
         const EXCLUDED: [&str; 6] = ["alpha2", "alpha3", "alpha4", "beta2", "beta3", "beta4"];
-        (0..self.n_parameters())
-            .filter(|&j| !EXCLUDED.contains(&self.file.parameters[j].name.as_str()))
-            .collect()
+        (0..self.n_parameters()).filter(|&j| !EXCLUDED.contains(&self.file.parameters[j].name.as_str())).collect()
     }
 }

@@ -47,7 +47,8 @@ impl Default for OrbitCamera {
 impl OrbitCamera {
     pub fn eye(&self) -> Vector3<f32> {
         let [r, u, b] = self.basis;
-        let dir = b * (self.pitch.cos() * self.yaw.cos()) + r * (self.pitch.cos() * self.yaw.sin()) + u * self.pitch.sin();
+        let dir =
+            b * (self.pitch.cos() * self.yaw.cos()) + r * (self.pitch.cos() * self.yaw.sin()) + u * self.pitch.sin();
         self.target + dir * self.distance
     }
 

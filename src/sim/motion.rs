@@ -45,11 +45,7 @@ pub fn curl_motion(opts: &CurlOptions) -> Vec<[f64; 3]> {
             let mcp = opts.range[0] * depth * curl(0.0);
             let pip = opts.range[1] * depth * curl(0.06);
             let dip = if opts.coupled_dip { pip * 2.0 / 3.0 } else { opts.range[2] * depth * curl(0.12) };
-            [
-                mcp.clamp(0.0, opts.range[0]),
-                pip.clamp(0.0, opts.range[1]),
-                dip.clamp(0.0, opts.range[2]),
-            ]
+            [mcp.clamp(0.0, opts.range[0]), pip.clamp(0.0, opts.range[1]), dip.clamp(0.0, opts.range[2])]
         })
         .collect()
 }

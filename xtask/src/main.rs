@@ -60,7 +60,11 @@ fn run(cmd: &mut Command) -> Result<(), String> {
     let shown = format!("{cmd:?}");
     eprintln!("xtask: {shown}");
     let status = cmd.status().map_err(|e| format!("cannot run {shown}: {e}"))?;
-    if status.success() { Ok(()) } else { Err(format!("{shown} failed ({status})")) }
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("{shown} failed ({status})"))
+    }
 }
 
 fn cargo() -> Command {
@@ -129,7 +133,17 @@ fn build_web(optimise: bool) -> Result<(), String> {
     let wasm_opt = root().join("node_modules/.bin/wasm-opt");
     if optimise && wasm_opt.exists() {
         let tmp = dist.join("fingercal_opt.wasm");
-        run(Command::new(&wasm_opt).args(["-O2", "--enable-bulk-memory", "--enable-nontrapping-float-to-int", "--enable-sign-ext", "--enable-mutable-globals"]).arg(&bundle).arg("-o").arg(&tmp))?;
+        run(Command::new(&wasm_opt)
+            .args([
+                "-O2",
+                "--enable-bulk-memory",
+                "--enable-nontrapping-float-to-int",
+                "--enable-sign-ext",
+                "--enable-mutable-globals",
+            ])
+            .arg(&bundle)
+            .arg("-o")
+            .arg(&tmp))?;
         std::fs::rename(&tmp, &bundle).map_err(|e| e.to_string())?;
     } else if optimise {
         eprintln!("xtask: wasm-opt not found (npm install binaryen for a smaller bundle); skipping");
@@ -186,8 +200,12 @@ fn serve(dir: &Path, port: u16) -> Result<(), String> {
         let file = (!rel.split('/').any(|c| c == "..")).then(|| dir.join(&rel)).filter(|p| p.is_file());
         let response = match file.and_then(|p| std::fs::File::open(&p).ok().map(|f| (p, f))) {
             Some((p, f)) => tiny_http::Response::from_file(f)
-                .with_header(tiny_http::Header::from_bytes(&b"Content-Type"[..], mime(&p).as_bytes()).expect("valid header"))
-                .with_header(tiny_http::Header::from_bytes(&b"Cache-Control"[..], &b"no-store"[..]).expect("valid header"))
+                .with_header(
+                    tiny_http::Header::from_bytes(&b"Content-Type"[..], mime(&p).as_bytes()).expect("valid header"),
+                )
+                .with_header(
+                    tiny_http::Header::from_bytes(&b"Cache-Control"[..], &b"no-store"[..]).expect("valid header"),
+                )
                 .boxed(),
             None => tiny_http::Response::from_string("404 not found").with_status_code(404).boxed(),
         };
@@ -198,9 +216,9 @@ fn serve(dir: &Path, port: u16) -> Result<(), String> {
 
 /// Installs what the tests need that a fresh Debian machine lacks (as root).
 fn ensure_system_packages() -> Result<(), String> {
-    let lavapipe = Path::new("/usr/share/vulkan/icd.d").read_dir().map_or(false, |d| {
-        d.flatten().any(|e| e.file_name().to_string_lossy().starts_with("lvp_icd"))
-    });
+    let lavapipe = Path::new("/usr/share/vulkan/icd.d")
+        .read_dir()
+        .map_or(false, |d| d.flatten().any(|e| e.file_name().to_string_lossy().starts_with("lvp_icd")));
     let mut missing = Vec::new();
     if !lavapipe {
         missing.push("mesa-vulkan-drivers");
@@ -215,7 +233,10 @@ fn ensure_system_packages() -> Result<(), String> {
         return Ok(());
     }
     if !is_root() {
-        return Err(format!("missing system packages; install them with: sudo apt-get install -y {}", missing.join(" ")));
+        return Err(format!(
+            "missing system packages; install them with: sudo apt-get install -y {}",
+            missing.join(" ")
+        ));
     }
     run(Command::new("apt-get").arg("update"))?;
     run(Command::new("apt-get").args(["install", "-y"]).args(&missing).env("DEBIAN_FRONTEND", "noninteractive"))
