@@ -299,7 +299,8 @@ fn calibrate(a: CalibrateArgs) -> Result<()> {
     let model = load_model(a.model.as_deref())?;
     let trial = Trial::load(&a.trial, &model)?;
     let options = a.solver.options();
-    let mut cal = Calibration::new(model.clone(), trial.clone(), options)?;
+    let source = a.trial.display().to_string();
+    let mut cal = Calibration::new(model.clone(), trial.clone(), options).map_err(|e| e.in_file(&source))?;
     cal.solve();
     let mut report = Report::new(&cal);
     if let Some(n) = a.repeat {

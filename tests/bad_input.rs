@@ -210,3 +210,17 @@ fn bad_arguments_are_clear() {
         .unwrap();
     assert!(!out.status.success());
 }
+
+#[test]
+fn huge_but_finite_numbers_fail_cleanly() {
+    let mut text = rows(12);
+    text.push_str("12,0,0.1,0.2,0.1,1e300,1e300,1e300\n");
+    let msg = calibrate_fails("huge.csv", text.as_bytes());
+    assert!(msg.contains("not finite"), "{msg}");
+    // A model without inputs is refused, not divided by zero.
+    let mut m: serde_json::Value =
+        serde_json::from_str(&fingercal::kinematics::Model::index_finger().to_json()).unwrap();
+    m["inputs"] = serde_json::json!([]);
+    let msg = model_fails(&m.to_string());
+    assert!(msg.contains("no inputs"), "{msg}");
+}

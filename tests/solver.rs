@@ -131,6 +131,9 @@ fn report_json_has_the_design_schema_and_no_nan() {
         assert!(h.get(key).is_some(), "history lacks {key}");
     }
     assert!(!json.contains("NaN") && !json.contains("inf"));
+    let corr = &v["correlation"];
+    assert_eq!(corr["parameters"].as_array().unwrap().len(), 9);
+    assert!((corr["matrix"][0][0].as_f64().unwrap() - 1.0).abs() < 1e-12);
 }
 
 #[test]

@@ -41,20 +41,40 @@ fn small_legend() -> Legend {
     Legend::default().position(egui_plot::Corner::RightTop).text_style(egui::TextStyle::Small).background_alpha(0.6)
 }
 
+/// A plot against the trial's time with the current pose marked.
+fn time_plot(
+    ui: &mut egui::Ui,
+    id: &str,
+    y_label: &str,
+    state: &AppState,
+    height: f32,
+    body: impl FnOnce(&mut egui_plot::PlotUi<'_>),
+) {
+    let t_now = state.trial().time.get(state.pose).copied().unwrap_or(0.0);
+    base_plot(id, height).x_axis_label("t (s)").y_axis_label(y_label.to_string()).show(ui, |p| {
+        body(p);
+        p.vline(VLine::new("pose", t_now).color(egui::Color32::LIGHT_YELLOW));
+    });
+}
+
+/// (t, f(pose)) for every pose of the trial.
+fn against_time(state: &AppState, f: impl Fn(usize) -> f64) -> PlotPoints<'static> {
+    let t = &state.trial().time;
+    (0..t.len()).map(|i| [t[i], f(i)]).collect()
+}
+
 /// Fig. 8: joint angles against time.
 pub struct JointAnglePlot;
 impl JointAnglePlot {
     pub fn ui(&mut self, ui: &mut egui::Ui, state: &AppState, height: f32) {
-        let trial = state.trial();
-        let t_now = trial.time.get(state.pose).copied().unwrap_or(0.0);
-        base_plot("joint_angles", height).x_axis_label("t (s)").y_axis_label("deg").show(ui, |p| {
-            for (k, name) in trial.input_names.iter().enumerate() {
-                let pts: PlotPoints =
-                    (0..trial.len()).map(|i| [trial.time[i], trial.pose(i)[k].to_degrees()]).collect();
+        time_plot(ui, "joint_angles", "deg", state, height, |p| {
+            for (k, name) in state.trial().input_names.iter().enumerate() {
                 let color = if k == 0 { egui::Color32::GRAY } else { XYZ[(k - 1) % 3] };
-                p.line(Line::new(name.clone(), pts).color(color));
+                p.line(
+                    Line::new(name.clone(), against_time(state, |i| state.trial().pose(i)[k].to_degrees()))
+                        .color(color),
+                );
             }
-            p.vline(VLine::new("pose", t_now).color(egui::Color32::LIGHT_YELLOW));
         });
     }
 }
@@ -64,18 +84,15 @@ pub struct EndpointPlot;
 impl EndpointPlot {
     pub fn ui(&mut self, ui: &mut egui::Ui, state: &AppState, height: f32) {
         let trial = state.trial();
-        let t_now = trial.time.get(state.pose).copied().unwrap_or(0.0);
         let n = trial.len().max(1) as f64;
-        base_plot("endpoint", height).x_axis_label("t (s)").y_axis_label("mm from mean").show(ui, |p| {
+        time_plot(ui, "endpoint", "mm from mean", state, height, |p| {
             for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
                 let mean = trial.measured.iter().map(|y| y[k]).sum::<f64>() / n;
-                let meas: PlotPoints = (0..trial.len()).map(|i| [trial.time[i], trial.measured[i][k] - mean]).collect();
-                let pred: PlotPoints =
-                    (0..trial.len()).map(|i| [trial.time[i], state.cal.fit().predicted[i][k] - mean]).collect();
+                let meas = against_time(state, |i| trial.measured[i][k] - mean);
+                let pred = against_time(state, |i| state.cal.fit().predicted[i][k] - mean);
                 p.line(Line::new(format!("{axis} measured"), meas).color(XYZ[k]));
                 p.line(Line::new(format!("{axis} predicted"), pred).color(XYZ[k]).style(LineStyle::dashed_loose()));
             }
-            p.vline(VLine::new("pose", t_now).color(egui::Color32::LIGHT_YELLOW));
         });
     }
 }
@@ -84,17 +101,13 @@ impl EndpointPlot {
 pub struct ErrorPlot;
 impl ErrorPlot {
     pub fn ui(&mut self, ui: &mut egui::Ui, state: &AppState, height: f32) {
-        let trial = state.trial();
-        let t_now = trial.time.get(state.pose).copied().unwrap_or(0.0);
-        base_plot("errors", height).x_axis_label("t (s)").y_axis_label("error (mm)").show(ui, |p| {
+        time_plot(ui, "errors", "error (mm)", state, height, |p| {
             for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
-                let init: PlotPoints =
-                    (0..trial.len()).map(|i| [trial.time[i], state.cal.initial_fit().errors[i][k]]).collect();
-                let now: PlotPoints = (0..trial.len()).map(|i| [trial.time[i], state.cal.fit().errors[i][k]]).collect();
+                let init = against_time(state, |i| state.cal.initial_fit().errors[i][k]);
+                let now = against_time(state, |i| state.cal.fit().errors[i][k]);
                 p.line(Line::new(format!("{axis} initial"), init).color(XYZ[k].gamma_multiply(0.35)));
                 p.line(Line::new(format!("{axis} current"), now).color(XYZ[k]));
             }
-            p.vline(VLine::new("pose", t_now).color(egui::Color32::LIGHT_YELLOW));
         });
     }
 }

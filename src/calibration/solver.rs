@@ -191,7 +191,10 @@ impl Calibration {
         let (d, predicted) = model.identification_jacobian_trig(&initial, &trial.inputs, Some(&trig), &identified);
         let fit = Fit::from_predicted(&trial, predicted);
         if !fit.is_finite() {
-            return Err(Error::new("the initial estimate gives non-finite endpoints"));
+            return Err(Error::new(
+                "the errors at the initial estimate are not finite: are the trial's coordinates in mm and its angles in rad?",
+            )
+            .in_file(trial.name.clone()));
         }
         Ok(Calibration {
             trig,

@@ -3,5 +3,5 @@
 mod report;
 mod trial;
 
-pub use report::{AnalyzeReport, HistoryEntry, ParameterReport, Report, Timing};
+pub use report::{AnalyzeReport, Correlation, HistoryEntry, ParameterReport, Report, Timing};
 pub use trial::{Trial, DEFAULT_RATE_HZ, MAX_TRIAL_BYTES};

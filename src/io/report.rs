@@ -62,8 +62,17 @@ pub struct Report {
     pub method: String,
     pub poses: usize,
     pub history: Vec<HistoryEntry>,
+    /// Correlation of the identified parameters' estimates.
+    pub correlation: Correlation,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub timing: Option<Timing>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Correlation {
+    pub parameters: Vec<String>,
+    /// Row-major, parameters x parameters.
+    pub matrix: Vec<Vec<f64>>,
 }
 
 fn ordered<S: serde::Serializer>(v: &[(String, ParameterReport)], s: S) -> Result<S::Ok, S::Error> {
@@ -124,6 +133,12 @@ impl Report {
                     condition_number: h.condition_number.and_then(finite),
                 })
                 .collect(),
+            correlation: Correlation {
+                parameters: cal.identified().iter().map(|&j| model.parameters()[j].name.clone()).collect(),
+                matrix: (0..stats.correlation.nrows())
+                    .map(|r| (0..stats.correlation.ncols()).map(|c| num(stats.correlation[(r, c)])).collect())
+                    .collect(),
+            },
             timing: None,
         }
     }

@@ -109,6 +109,9 @@ impl Model {
         if file.links.is_empty() {
             return Err(Error::new("model has no links"));
         }
+        if file.inputs.is_empty() {
+            return Err(Error::new("model has no inputs: every pose would be the same"));
+        }
         let mut seen = std::collections::HashSet::new();
         for p in &file.parameters {
             if p.name.is_empty() {

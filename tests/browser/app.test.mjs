@@ -17,6 +17,13 @@ const types = { '.html': 'text/html', '.js': 'text/javascript', '.wasm': 'applic
 
 let server, base, browser;
 
+async function renderedStats(page, name) {
+  await page.waitForTimeout(500);
+  fs.mkdirSync(artifacts, { recursive: true });
+  const png = await page.screenshot({ path: path.join(artifacts, name) });
+  return pixelStats(decodePng(png));
+}
+
 before(async () => {
   assert.ok(fs.existsSync(path.join(dist, 'fingercal_bg.wasm')), 'dist/ is missing: run `cargo xtask build-web`');
   server = http.createServer((req, res) => {
@@ -98,10 +105,7 @@ test('the app draws, calibrates through the JS API and stays on 127.0.0.1', asyn
   assert.equal((await report()).converged, true);
 
   // The canvas has drawn content.
-  await page.waitForTimeout(500);
-  fs.mkdirSync(artifacts, { recursive: true });
-  const png = await page.screenshot({ path: path.join(artifacts, 'browser.png') });
-  const st = pixelStats(decodePng(png));
+  const st = await renderedStats(page, 'browser.png');
   console.log(`screenshot: ${JSON.stringify(st)}`);
   assert.ok(st.variance > 100 && st.distinctColors > 50, `blank page? ${JSON.stringify(st)}`);
 
@@ -109,4 +113,32 @@ test('the app draws, calibrates through the JS API and stays on 127.0.0.1', asyn
   const outside = requests.filter((u) => !u.startsWith(base) && !u.startsWith('data:') && !u.startsWith('blob:'));
   assert.deepEqual(outside, [], 'requests left 127.0.0.1');
   await page.close();
+});
+
+// WebGPU where the browser offers it: SwiftShader's Vulkan gives headless
+// Chromium a WebGPU adapter with these flags (see RENDERING.md).
+test('the app draws through WebGPU when the browser has an adapter', async () => {
+  const gpu = await chromium.launch({
+    executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
+    headless: true,
+    args: ['--no-sandbox', '--no-first-run', '--disable-background-networking', '--disable-component-update',
+      '--disable-sync', '--disable-quic', '--enable-unsafe-webgpu', '--enable-features=Vulkan',
+      '--use-vulkan=swiftshader', '--use-angle=swiftshader'],
+  });
+  try {
+    const page = await gpu.newPage({ viewport: { width: 1280, height: 800 } });
+    const errors = [];
+    page.on('pageerror', (e) => errors.push(String(e)));
+    await page.goto(base + '/', { waitUntil: 'load' });
+    await page.waitForFunction(() => window.fingercalReady || window.fingercalError, null, { timeout: 90_000 });
+    assert.equal(await page.evaluate(() => window.fingercalError ?? null), null);
+    assert.equal(await page.evaluate(() => window.fingercal.backend()), 'webgpu');
+    assert.equal(await page.evaluate(() => window.fingercal.step()), true);
+    const st = await renderedStats(page, 'browser-webgpu.png');
+    console.log(`webgpu screenshot: ${JSON.stringify(st)}`);
+    assert.ok(st.variance > 100 && st.distinctColors > 50, `blank page? ${JSON.stringify(st)}`);
+    assert.deepEqual(errors, []);
+  } finally {
+    await gpu.close();
+  }
 });

@@ -129,24 +129,8 @@ fn build_web(optimise: bool) -> Result<(), String> {
         .omit_default_module_path(false);
     b.generate(&dist).map_err(|e| format!("wasm-bindgen: {e}"))?;
     let bundle = dist.join("fingercal_bg.wasm");
-    // npm's binaryen (Debian's old one breaks the module): only when installed.
-    let wasm_opt = root().join("node_modules/.bin/wasm-opt");
-    if optimise && wasm_opt.exists() {
-        let tmp = dist.join("fingercal_opt.wasm");
-        run(Command::new(&wasm_opt)
-            .args([
-                "-O2",
-                "--enable-bulk-memory",
-                "--enable-nontrapping-float-to-int",
-                "--enable-sign-ext",
-                "--enable-mutable-globals",
-            ])
-            .arg(&bundle)
-            .arg("-o")
-            .arg(&tmp))?;
-        std::fs::rename(&tmp, &bundle).map_err(|e| e.to_string())?;
-    } else if optimise {
-        eprintln!("xtask: wasm-opt not found (npm install binaryen for a smaller bundle); skipping");
+    if optimise {
+        wasm_opt(&bundle)?;
     }
     for f in ["index.html"] {
         std::fs::copy(root().join(f), dist.join(f)).map_err(|e| format!("{f}: {e}"))?;
@@ -170,6 +154,22 @@ fn build_web(optimise: bool) -> Result<(), String> {
         gz.len() as f64 / 1e6
     );
     Ok(())
+}
+
+/// Shrinks the bundle with npm's binaryen (package.json; Debian's older
+/// binaryen produces a broken module). Skipped, with a note, without npm.
+fn wasm_opt(bundle: &Path) -> Result<(), String> {
+    let wasm_opt = root().join("node_modules/.bin/wasm-opt");
+    if !wasm_opt.exists() {
+        if Command::new("npm").arg("--version").output().is_err() {
+            eprintln!("xtask: npm not found, so no wasm-opt; the bundle is not size-optimised");
+            return Ok(());
+        }
+        run(Command::new("npm").args(["ci", "--no-audit", "--no-fund"]).current_dir(root()))?;
+    }
+    let tmp = bundle.with_extension("opt.wasm");
+    run(Command::new(&wasm_opt).arg("-Oz").arg("--all-features").arg(bundle).arg("-o").arg(&tmp))?;
+    std::fs::rename(&tmp, bundle).map_err(|e| e.to_string())
 }
 
 fn mime(p: &Path) -> &'static str {
