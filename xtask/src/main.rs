@@ -168,7 +168,17 @@ fn wasm_opt(bundle: &Path) -> Result<(), String> {
         run(Command::new("npm").args(["ci", "--no-audit", "--no-fund"]).current_dir(root()))?;
     }
     let tmp = bundle.with_extension("opt.wasm");
-    run(Command::new(&wasm_opt).arg("-Oz").arg("--all-features").arg(bundle).arg("-o").arg(&tmp))?;
+    // The features rustc enables for wasm32 by default; `--all-features` would
+    // let binaryen emit proposals that browsers reject.
+    let features = [
+        "--enable-bulk-memory",
+        "--enable-nontrapping-float-to-int",
+        "--enable-sign-ext",
+        "--enable-mutable-globals",
+        "--enable-reference-types",
+        "--enable-multivalue",
+    ];
+    run(Command::new(&wasm_opt).arg("-Oz").args(features).arg(bundle).arg("-o").arg(&tmp))?;
     std::fs::rename(&tmp, bundle).map_err(|e| e.to_string())
 }
 
@@ -248,7 +258,8 @@ fn test_all() -> Result<(), String> {
     // Engine alone first: it must build and pass without the GUI.
     run(cargo().args(["test", "--no-default-features", "--lib", "--tests"]))?;
     run(cargo().args(["test", "--all-targets"]).env("XDG_RUNTIME_DIR", std::env::temp_dir()))?;
-    build_web(false)?;
+    // The same optimised bundle that `serve` gives users.
+    build_web(true)?;
     if !root().join("node_modules/playwright-core").exists() {
         run(Command::new("npm").args(["ci", "--no-audit", "--no-fund"]).current_dir(root()))?;
     }
