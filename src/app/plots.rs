@@ -51,9 +51,10 @@ fn time_plot(
     body: impl FnOnce(&mut egui_plot::PlotUi<'_>),
 ) {
     let t_now = state.trial().time.get(state.pose).copied().unwrap_or(0.0);
+    let marker = ui.visuals().warn_fg_color;
     base_plot(id, height).x_axis_label("t (s)").y_axis_label(y_label.to_string()).show(ui, |p| {
         body(p);
-        p.vline(VLine::new("pose", t_now).color(egui::Color32::LIGHT_YELLOW));
+        p.vline(VLine::new("pose", t_now).color(marker));
     });
 }
 
