@@ -92,13 +92,22 @@ pub fn error_message() -> Result<Option<String>, JsValue> {
     with_app(|a| a.state.error.clone())
 }
 
-/// Frame timing: {"last_ui_ms", "max_ui_ms", "last_frame_ms", "frames", "running"}.
+/// Frame timing: {"last_ui_ms", "max_ui_ms", "last_frame_ms", "frames", "running",
+/// "step_frames_ms": [...], "step_frames_cpu_ms": [...]}: the `ui` time and
+/// eframe's whole-frame CPU time of each frame that took a step.
 #[wasm_bindgen]
 pub fn frame_stats_json() -> Result<String, JsValue> {
     with_app(|a| {
+        let list = |v: &[f64]| v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(",");
         format!(
-            "{{\"last_ui_ms\":{},\"max_ui_ms\":{},\"last_frame_ms\":{},\"frames\":{},\"running\":{}}}",
-            a.stats.last_ui_ms, a.stats.max_ui_ms, a.stats.last_frame_ms, a.stats.frames, a.state.running
+            "{{\"last_ui_ms\":{},\"max_ui_ms\":{},\"last_frame_ms\":{},\"frames\":{},\"running\":{},\"step_frames_ms\":[{}],\"step_frames_cpu_ms\":[{}]}}",
+            a.stats.last_ui_ms,
+            a.stats.max_ui_ms,
+            a.stats.last_frame_ms,
+            a.stats.frames,
+            a.state.running,
+            list(&a.stats.step_frames_ms),
+            list(&a.stats.step_frames_cpu_ms)
         )
     })
 }

@@ -31,6 +31,30 @@ pub struct FrameStats {
     pub last_frame_ms: f64,
     pub max_ui_ms: f64,
     pub frames: u64,
+    /// `ui` time of each frame that took a calibration step (the last 1000).
+    pub step_frames_ms: Vec<f64>,
+    /// eframe's whole-frame CPU time (ui, tessellation, painting) of those frames.
+    pub step_frames_cpu_ms: Vec<f64>,
+}
+
+fn push_capped(v: &mut Vec<f64>, x: f64) {
+    if v.len() >= 1000 {
+        v.remove(0);
+    }
+    v.push(x);
+}
+
+impl FrameStats {
+    /// (median, 90th percentile, max) of the step frames, ms.
+    pub fn step_frame_summary(&self) -> Option<(f64, f64, f64)> {
+        let mut v = self.step_frames_ms.clone();
+        if v.is_empty() {
+            return None;
+        }
+        v.sort_by(f64::total_cmp);
+        let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+        Some((at(0.5), at(0.9), v[v.len() - 1]))
+    }
 }
 
 pub struct FingercalApp {
@@ -48,6 +72,9 @@ pub struct FingercalApp {
     pub ctx: egui::Context,
     /// The graphics backend in use ("vulkan", "gl", "webgpu", ...).
     pub backend: String,
+    /// Whether this frame (and the one before) took a calibration step.
+    stepped: bool,
+    previous_stepped: bool,
 }
 
 impl FingercalApp {
@@ -79,6 +106,8 @@ impl FingercalApp {
             stats: FrameStats::default(),
             ctx: cc.egui_ctx.clone(),
             backend,
+            stepped: false,
+            previous_stepped: false,
         }
     }
 
@@ -106,7 +135,7 @@ impl FingercalApp {
             )
         });
         if space && !self.state.running {
-            self.state.step();
+            self.stepped |= self.state.step();
         }
         if r && self.state.cal.stop_reason().is_none() {
             self.state.running = true;
@@ -162,6 +191,10 @@ impl FingercalApp {
     /// The whole UI for one frame. `cpu_ms` is eframe's time for the previous frame.
     pub fn frame(&mut self, ui: &mut egui::Ui, cpu_ms: Option<f64>) {
         let start = platform::now_ms();
+        // eframe reports a frame's CPU time in the next one.
+        if let (true, Some(ms)) = (self.previous_stepped, cpu_ms) {
+            push_capped(&mut self.stats.step_frames_cpu_ms, ms);
+        }
         let ctx = ui.ctx().clone();
         while let Ok((name, bytes)) = self.rx.try_recv() {
             let _ = self.load_trial(&bytes, &name);
@@ -169,7 +202,9 @@ impl FingercalApp {
         platform::take_dropped(&ctx, &self.data.tx);
         self.shortcuts(&ctx);
         if self.state.running {
-            if !self.state.step() {
+            if self.state.step() {
+                self.stepped = true;
+            } else {
                 self.state.running = false;
             }
             ctx.request_repaint();
@@ -207,6 +242,10 @@ impl FingercalApp {
         self.stats.max_ui_ms = self.stats.max_ui_ms.max(ui_ms);
         self.stats.last_frame_ms = cpu_ms.unwrap_or(ui_ms);
         self.stats.frames += 1;
+        self.previous_stepped = std::mem::take(&mut self.stepped);
+        if self.previous_stepped {
+            push_capped(&mut self.stats.step_frames_ms, ui_ms);
+        }
     }
 }
 
