@@ -17,8 +17,8 @@ fn rank_nine_of_twelve_with_three_zero_singular_values() {
     assert_eq!(a.full.rank, 9, "singular values {:?}", a.full.singular_values);
     let s = &a.full.singular_values;
     let s1 = s[0];
-    for k in 9..12 {
-        assert!(s[k] < 1e-12 * s1, "sigma_{} = {} is not numerically zero", k + 1, s[k]);
+    for (k, &sk) in s.iter().enumerate().skip(9) {
+        assert!(sk < 1e-12 * s1, "sigma_{} = {sk} is not numerically zero", k + 1);
     }
     assert!(s[8] > 1e-6 * s1, "sigma_9 = {} should be clearly non-zero", s[8]);
     // The base reading is zero in a planar trial, so m's column is exactly zero.

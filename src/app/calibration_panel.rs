@@ -145,5 +145,42 @@ impl CalibrationPanel {
             let ids = identified.iter().enumerate().filter(|(_, &b)| b).map(|(j, _)| j).collect();
             state.set_problem(initial, ids);
         }
+        ui.collapsing("Correlation of the estimates", |ui| correlation_ui(ui, state, &stats));
     }
+}
+
+/// The correlation matrix of the identified parameters as coloured cells
+/// (blue negative, red positive); hover a cell for its value.
+fn correlation_ui(ui: &mut egui::Ui, state: &AppState, stats: &crate::calibration::Statistics) {
+    let names: Vec<&str> =
+        state.cal.identified().iter().map(|&j| state.model().parameters()[j].name.as_str()).collect();
+    let c = &stats.correlation;
+    if c.nrows() != names.len() || names.is_empty() {
+        ui.weak("no degrees of freedom left");
+        return;
+    }
+    let cell = 22.0;
+    egui::Grid::new("correlation").spacing([2.0, 2.0]).show(ui, |ui| {
+        ui.label("");
+        for n in &names {
+            ui.small(*n);
+        }
+        ui.end_row();
+        for (r, n) in names.iter().enumerate() {
+            ui.small(*n);
+            for (k, other) in names.iter().enumerate() {
+                let v = c[(r, k)] as f32;
+                let strength = (v.abs() * 255.0) as u8;
+                let color = if v >= 0.0 {
+                    egui::Color32::from_rgb(strength, 40, 40)
+                } else {
+                    egui::Color32::from_rgb(40, 40, strength)
+                };
+                let (rect, resp) = ui.allocate_exact_size(egui::vec2(cell, cell), egui::Sense::hover());
+                ui.painter().rect_filled(rect, 2.0, color);
+                resp.on_hover_text(format!("corr({n}, {other}) = {v:.3}"));
+            }
+            ui.end_row();
+        }
+    });
 }

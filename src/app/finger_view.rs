@@ -98,8 +98,8 @@ impl FingerView {
                 scene.segments.push(Segment { a: o[k], b: o[k + 1], radius: 3.5 * scale, color: BONE });
             }
             scene.spheres.push(Sphere { center: o[1], radius: 2.5 * scale, color: INITIAL });
-            for k in 2..o.len() - 1 {
-                scene.spheres.push(Sphere { center: o[k], radius: 4.8 * scale, color: JOINT });
+            for &center in &o[2..o.len() - 1] {
+                scene.spheres.push(Sphere { center, radius: 4.8 * scale, color: JOINT });
             }
             // MCP abduction axis (z of frame 0, nearest the MCP) and flexion axis (z of frame 1).
             let axis = |f: &Frame, at: Vector3<f32>, len: f32| Segment {

@@ -2,6 +2,7 @@
 //! `pose_jacobian`, computed for four poses at a time in fixed-size lanes so
 //! that each operation runs on all four at once (the compiler vectorises the
 //! lane loops). This is the solver's inner loop.
+#![allow(clippy::needless_range_loop)] // lane indices read clearer than zips here
 
 use nalgebra::{DMatrix, Vector3};
 

@@ -361,7 +361,7 @@ fn instance_buffer(device: &wgpu::Device, capacity: usize) -> wgpu::Buffer {
 fn segment_instance(s: &Segment) -> Option<Instance> {
     let d = s.b - s.a;
     let len = d.norm();
-    if !(len > 1e-6) || !len.is_finite() {
+    if !len.is_finite() || len <= 1e-6 {
         return None;
     }
     let dir = d / len;
