@@ -96,6 +96,23 @@ test('the app draws, calibrates through the JS API and stays on 127.0.0.1', asyn
   const exported = JSON.parse(fs.readFileSync(await download.path(), 'utf8'));
   assert.equal(exported.converged, true);
 
+  // Dropping a file on the canvas loads it (here the first 120 poses of trial 2).
+  const dropped = fs.readFileSync(path.join(root, 'assets/trial2.csv'), 'utf8').split('\n');
+  const header = dropped.findIndex((l) => l.startsWith('t,'));
+  const small = dropped.slice(0, header + 121).join('\n') + '\n';
+  await page.evaluate((text) => {
+    const dt = new DataTransfer();
+    dt.items.add(new File([text], 'dropped.csv', { type: 'text/csv' }));
+    const canvas = document.getElementById('fingercal_canvas');
+    for (const type of ['dragenter', 'dragover', 'drop']) {
+      canvas.dispatchEvent(new DragEvent(type, { dataTransfer: dt, bubbles: true, cancelable: true }));
+    }
+  }, small);
+  await page.waitForFunction(() => JSON.parse(window.fingercal.report_json()).poses === 120, null, { timeout: 10_000 });
+  assert.equal((await report()).iterations, 0);
+  await page.evaluate((text) => window.fingercal.load_trial_csv(text), csv);
+  await page.evaluate(() => window.fingercal.run());
+
   // A bad file is refused with its message; the loaded trial stays.
   const bad = await page.evaluate(() => {
     try { window.fingercal.load_trial_csv('t,theta2,theta3,theta4,x,y,z\n0,0.1,abc,0.1,1,2,3\n'); return null; } catch (e) { return String(e); }
