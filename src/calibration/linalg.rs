@@ -110,7 +110,7 @@ pub fn condition_number(singular_values: &[f64], rank: usize) -> Option<f64> {
 /// `cols` entries of Q^T b. Q itself is never formed. Written out because it is
 /// the inner loop of every iteration: contiguous columns, so the dot products
 /// and updates vectorise.
-pub fn householder_r(a: DMatrix<f64>, b: Option<&[f64]>) -> (DMatrix<f64>, Option<DVector<f64>>) {
+fn householder_r(a: DMatrix<f64>, b: Option<&[f64]>) -> (DMatrix<f64>, Option<DVector<f64>>) {
     let (m, n) = a.shape();
     let mut a: Vec<f64> = a.data.into();
     let mut rhs = b.map(|b| b.to_vec());

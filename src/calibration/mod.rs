@@ -10,7 +10,7 @@ pub use analysis::{
     analyze, conditioning_by_pose_count, even_subsample, jacobian_of, model_reduction, Analysis, PoseCountPoint,
     Reduction, ReductionStep, Spectrum, WELL_CONDITIONED,
 };
-pub use linalg::{condition_number, householder_r, LeastSquares};
+pub use linalg::{condition_number, LeastSquares};
 pub use measures::{observability, observability_index, rms_error, vaf, Observability};
 pub use scaling::{extremal_scaling, extremal_scaling_of, scale_columns, scale_factors, Scaling, EXTREMAL_POSES};
 pub use solver::{check_problem, Calibration, Fit, IterationRecord, Method, Options, Statistics, StopReason};

@@ -92,15 +92,10 @@ impl Prepared {
 
 /// Applies one link to `f` (right multiplication), returning the new frame.
 #[inline]
-pub(crate) fn apply_link(
-    f: &Frame,
-    link: &PreparedLink,
-    inputs: &[f64],
-    trig: Option<&[(f64, f64)]>,
-) -> (Frame, LinkAxes) {
+pub(crate) fn apply_link(f: &Frame, link: &PreparedLink, inputs: &[f64]) -> (Frame, LinkAxes) {
     let (st, ct) = match link.joint {
         JointIndex::Fixed(_) => link.fixed,
-        JointIndex::Measured(i) => trig.map_or_else(|| inputs[i].sin_cos(), |t| t[i]),
+        JointIndex::Measured(i) => inputs[i].sin_cos(),
         JointIndex::Linear { input, .. } => (link.slope * inputs[input] + link.offset).sin_cos(),
     };
     let c0 = f.rotation.column(0).into_owned();
@@ -134,7 +129,7 @@ impl Model {
         let mut f = Frame::identity();
         out.push(f);
         for link in &prepared.links {
-            f = apply_link(&f, link, inputs, None).0;
+            f = apply_link(&f, link, inputs).0;
             out.push(f);
         }
         out
@@ -142,21 +137,21 @@ impl Model {
 
     /// The endpoint of a pose in tracker coordinates.
     pub fn endpoint(&self, params: &[f64], inputs: &[f64]) -> Vector3<f64> {
-        endpoint_prepared(&Prepared::new(&self.links, params), inputs, None)
+        endpoint_prepared(&Prepared::new(&self.links, params), inputs)
     }
 
     /// Endpoints of many poses (row-major inputs), preparing the chain once.
     pub fn endpoints(&self, params: &[f64], inputs: &[f64]) -> Vec<Vector3<f64>> {
         let prepared = Prepared::new(&self.links, params);
         let k = self.n_inputs().max(1);
-        inputs.chunks_exact(k).map(|q| endpoint_prepared(&prepared, q, None)).collect()
+        inputs.chunks_exact(k).map(|q| endpoint_prepared(&prepared, q)).collect()
     }
 }
 
-fn endpoint_prepared(prepared: &Prepared, inputs: &[f64], trig: Option<&[(f64, f64)]>) -> Vector3<f64> {
+fn endpoint_prepared(prepared: &Prepared, inputs: &[f64]) -> Vector3<f64> {
     let mut f = Frame::identity();
     for link in &prepared.links {
-        f = apply_link(&f, link, inputs, trig).0;
+        f = apply_link(&f, link, inputs).0;
     }
     f.origin
 }

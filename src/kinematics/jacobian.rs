@@ -2,43 +2,24 @@
 
 use nalgebra::{DMatrix, Vector3};
 
-use super::forward::{apply_link, Frame, LinkAxes, Prepared};
+use super::forward::{apply_link, Frame, Prepared};
 use super::model::{Convention, JointIndex, Model};
-
-/// Per-link quantities of one pose, kept to avoid allocations.
-#[derive(Default)]
-pub(crate) struct Scratch {
-    before: Vec<Frame>,
-    axes: Vec<LinkAxes>,
-    origin_after: Vec<Vector3<f64>>,
-}
 
 impl Model {
     /// `C_p`: the 3 x P derivative of the endpoint with respect to every parameter,
     /// for one pose, by screw vectors. Column j is written to `out[j]`.
     /// Returns the endpoint.
     pub fn pose_jacobian(&self, params: &[f64], inputs: &[f64], out: &mut [Vector3<f64>]) -> Vector3<f64> {
-        self.pose_jacobian_with(&Prepared::new(&self.links, params), inputs, None, out, &mut Scratch::default())
-    }
-
-    /// `pose_jacobian` reusing `scratch`, so that a stacked Jacobian allocates once.
-    pub(crate) fn pose_jacobian_with(
-        &self,
-        prepared: &Prepared,
-        inputs: &[f64],
-        trig: Option<&[(f64, f64)]>,
-        out: &mut [Vector3<f64>],
-        scratch: &mut Scratch,
-    ) -> Vector3<f64> {
         debug_assert_eq!(out.len(), self.n_parameters());
         // Forward pass, keeping what each link's columns need.
-        let Scratch { before, axes, origin_after } = scratch;
-        before.clear();
-        axes.clear();
-        origin_after.clear();
+        let prepared = Prepared::new(&self.links, params);
+        let n = self.links.len();
+        let mut before = Vec::with_capacity(n);
+        let mut axes = Vec::with_capacity(n);
+        let mut origin_after = Vec::with_capacity(n);
         let mut f = Frame::identity();
         for link in &prepared.links {
-            let (next, ax) = apply_link(&f, link, inputs, trig);
+            let (next, ax) = apply_link(&f, link, inputs);
             before.push(f);
             axes.push(ax);
             origin_after.push(next.origin);
