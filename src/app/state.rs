@@ -86,12 +86,10 @@ impl AppState {
 
     /// Recomputes what depends on the current parameters.
     fn refresh(&mut self) {
-        let cols = self.cal.identified().to_vec();
-        let params = self.cal.parameters().to_vec();
-        let d = jacobian_of(self.cal.model(), &params, self.cal.trial(), &cols);
+        let d = self.cal.jacobian();
+        let t: Vec<f64> = self.cal.identified().iter().map(|&j| self.cal.extremal_factors()[j]).collect();
+        self.by_pose_count = conditioning_by_pose_count(&d, &t);
         self.current_unscaled = Spectrum::of(d).singular_values;
-        let t: Vec<f64> = cols.iter().map(|&j| self.cal.extremal_factors()[j]).collect();
-        self.by_pose_count = conditioning_by_pose_count(self.cal.model(), &params, self.cal.trial(), &cols, &t);
         self.pose = self.pose.min(self.trial().len().saturating_sub(1));
     }
 

@@ -34,12 +34,6 @@ impl Spectrum {
             v: ls.v,
         }
     }
-    /// sigma_1 / sigma_n even when rank deficient (the paper's 5.0e17); `None`
-    /// when sigma_n is exactly zero.
-    pub fn sigma_ratio(&self) -> Option<f64> {
-        let (s1, sn) = (*self.singular_values.first()?, *self.singular_values.last()?);
-        (sn > 0.0).then(|| s1 / sn).filter(|k| k.is_finite())
-    }
 }
 
 /// The unscaled D of a trial for the parameters `columns`.
@@ -196,28 +190,23 @@ pub fn even_subsample(m: usize, n: usize) -> Vec<usize> {
 }
 
 /// kappa and O1 of the scaled D against the number of poses (Fig. 7), from
-/// evenly sub-sampled poses.
-pub fn conditioning_by_pose_count(
-    model: &Model,
-    params: &[f64],
-    trial: &Trial,
-    columns: &[usize],
-    scale: &[f64],
-) -> Vec<PoseCountPoint> {
-    let m = trial.len();
+/// evenly sub-sampled poses of the unscaled D (3 rows a pose) and the scale
+/// factors of its columns.
+pub fn conditioning_by_pose_count(d: &DMatrix<f64>, scale: &[f64]) -> Vec<PoseCountPoint> {
+    let m = d.nrows() / 3;
+    let n_cols = d.ncols();
     let mut counts: Vec<usize> =
         [5, 10, 15, 20, 30, 40, 50, 75, 100, 150, 200, 250, 300, 400, 500, 750, 1000, 1500, 2000]
             .into_iter()
-            .filter(|&n| n >= columns.len().max(1) && n < m)
+            .filter(|&n| n >= n_cols.max(1) && n < m)
             .collect();
     counts.push(m);
-    let full = jacobian_of(model, params, trial, columns);
     counts
         .into_iter()
         .map(|n| {
             let idx = even_subsample(m, n);
-            let d = DMatrix::from_fn(3 * n, columns.len(), |r, c| full[(3 * idx[r / 3] + r % 3, c)] * scale[c]);
-            let s = Spectrum::of(d);
+            let sub = DMatrix::from_fn(3 * n, n_cols, |r, c| d[(3 * idx[r / 3] + r % 3, c)] * scale[c]);
+            let s = Spectrum::of(sub);
             PoseCountPoint {
                 poses: n,
                 condition_number: s.condition_number,
@@ -250,9 +239,9 @@ pub fn analyze(model: &Model, params: &[f64], trial: &Trial) -> Analysis {
     let extremal = extremal_scaling_of(model);
     let t: Vec<f64> = cols.iter().map(|&j| extremal[j]).collect();
     let d = jacobian_of(model, params, trial, cols);
+    let by_pose_count = conditioning_by_pose_count(&d, &t);
     let reduced_unscaled = Spectrum::of(d.clone());
     let reduced_scaled = Spectrum::of(scale_columns(d, &t));
     let observability = observability(&reduced_scaled.singular_values, trial.len());
-    let by_pose_count = conditioning_by_pose_count(model, params, trial, cols, &t);
     Analysis { full_parameters: start, full, reduction, reduced_unscaled, reduced_scaled, observability, by_pose_count }
 }

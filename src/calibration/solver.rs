@@ -299,8 +299,9 @@ impl Calibration {
         self.model.identification_jacobian_trig(params, &self.trial.inputs, Some(&self.trig), &self.identified)
     }
 
-    /// The unscaled D at the current parameters (cached after each step).
-    fn current_jacobian(&self) -> DMatrix<f64> {
+    /// The unscaled D of the identified parameters at the current parameters
+    /// (cached after each step, so this is usually a copy).
+    pub fn jacobian(&self) -> DMatrix<f64> {
         match &self.jacobian {
             Some(d) => d.clone(),
             None => self.jacobian_at(&self.params).0,
@@ -425,7 +426,7 @@ impl Calibration {
     }
 
     fn compute_statistics(&self) -> Statistics {
-        let d = self.current_jacobian();
+        let d = self.jacobian();
         let t = scale_factors(self.options.scaling, &d, &self.identified, &self.extremal);
         let a = scale_columns(d, &t);
         let ls = LeastSquares::new(a, None);
