@@ -2,10 +2,10 @@
 //! analysis, analyze, and a 1000-trial Monte Carlo run.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use fingercal::calibration::{analyze, Calibration, Options};
-use fingercal::io::Trial;
+use fingercal::calibration::{analyze, Calibration, Options, ReductionRule};
 use fingercal::kinematics::Model;
 use fingercal::sim::{montecarlo, MonteCarloOptions};
+use fingercal::Trial;
 
 fn trial(model: &Model) -> Trial {
     Trial::from_bytes(fingercal::samples::SAMPLES[0].text.as_bytes(), "trial1.csv", model).unwrap()
@@ -28,7 +28,9 @@ fn benches(c: &mut Criterion) {
             black_box(cal.statistics());
         })
     });
-    c.bench_function("analyze_500_poses", |b| b.iter(|| black_box(analyze(&model, &model.nominal(), &trial))));
+    c.bench_function("analyze_500_poses", |b| {
+        b.iter(|| black_box(analyze(&model, &model.nominal(), &trial, ReductionRule::Subset)))
+    });
     let mut group = c.benchmark_group("montecarlo");
     group.sample_size(10);
     group.bench_function("montecarlo_1000_trials", |b| {

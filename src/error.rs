@@ -42,7 +42,7 @@ impl Error {
         };
         let mut e = Error::new(message);
         if err.line() > 0 {
-            e = e.at(err.line(), Some(err.column()));
+            e = e.at(err.line(), Some(err.column().max(1)));
         }
         e
     }
@@ -68,25 +68,37 @@ impl fmt::Display for Error {
 
 impl std::error::Error for Error {}
 
-/// Reads a file for the loaders, turning I/O failures into messages that name it.
-pub fn read_file(path: &std::path::Path, max_bytes: u64) -> Result<Vec<u8>> {
+/// Reads a file for the loaders, at most `max_bytes` of it (`limit` names the
+/// limit in the message), turning I/O failures into messages that name it.
+/// Reads through `take`, so a device or pipe that never ends cannot hang us.
+pub fn read_file(path: &std::path::Path, max_bytes: u64, limit: &str) -> Result<Vec<u8>> {
+    use std::io::Read;
     let name = path.display().to_string();
-    let meta = std::fs::metadata(path).map_err(|e| Error::new(io_message(&e)).in_file(&name))?;
+    let unreadable = |e: std::io::Error| Error::new(format!("cannot read: {}", os_message(&e))).in_file(&name);
+    let meta = std::fs::metadata(path).map_err(unreadable)?;
     if meta.is_dir() {
         return Err(Error::new("is a directory, not a file").in_file(&name));
     }
+    let too_big =
+        |n: u64| Error::new(format!("file is {n} bytes; the limit is {max_bytes} bytes ({limit})")).in_file(&name);
     if meta.len() > max_bytes {
-        return Err(
-            Error::new(format!("file is {} bytes; the limit is {} bytes", meta.len(), max_bytes)).in_file(&name)
-        );
+        return Err(too_big(meta.len()));
     }
-    std::fs::read(path).map_err(|e| Error::new(io_message(&e)).in_file(&name))
+    let file = std::fs::File::open(path).map_err(unreadable)?;
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    file.take(max_bytes + 1).read_to_end(&mut bytes).map_err(unreadable)?;
+    if bytes.len() as u64 > max_bytes {
+        return Err(too_big(bytes.len() as u64));
+    }
+    Ok(bytes)
 }
 
-fn io_message(e: &std::io::Error) -> String {
-    match e.kind() {
-        std::io::ErrorKind::NotFound => "no such file".into(),
-        std::io::ErrorKind::PermissionDenied => "permission denied".into(),
-        _ => e.to_string(),
+/// The OS error as a phrase: "no such file or directory (os error 2)".
+fn os_message(e: &std::io::Error) -> String {
+    let text = e.to_string();
+    let mut chars = text.chars();
+    match chars.next() {
+        Some(c) => c.to_lowercase().chain(chars).collect(),
+        None => "unknown I/O error".into(),
     }
 }

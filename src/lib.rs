@@ -2,7 +2,7 @@
 //! (Modeling and Parameter Estimation of the Human Index Finger), and a
 //! visualiser that steps through it.
 //!
-//! The engine (`kinematics`, `calibration`, `sim`, `io`) is GUI-free and builds
+//! The engine (`trial`, `kinematics`, `calibration`, `sim`, `io`, `limits`) is GUI-free and builds
 //! with `--no-default-features`. The `app` feature adds the egui app and our
 //! wgpu linkage renderer.
 
@@ -10,8 +10,10 @@ pub mod calibration;
 pub mod error;
 pub mod io;
 pub mod kinematics;
+pub mod limits;
 pub mod samples;
 pub mod sim;
+pub mod trial;
 
 #[cfg(feature = "app")]
 pub mod app;
@@ -21,3 +23,4 @@ pub mod render;
 mod web;
 
 pub use error::{Error, Result};
+pub use trial::Trial;

@@ -7,10 +7,14 @@ use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
-use fingercal::calibration::{analyze, Calibration, Method, Options, Scaling};
-use fingercal::io::{AnalyzeReport, Report, Timing, Trial};
+use fingercal::calibration::{
+    analyze, Calibration, Method, Options, ReductionRule, Scaling, COST_TOLERANCE, MAX_REJECTED_TRIES,
+    PARAMETER_TOLERANCE,
+};
+use fingercal::io::{AnalyzeReport, Report, Timing};
 use fingercal::kinematics::Model;
 use fingercal::sim::{self, CurlOptions, MonteCarloOptions, Noise};
+use fingercal::Trial;
 use fingercal::{Error, Result};
 
 #[derive(Parser)]
@@ -18,7 +22,8 @@ use fingercal::{Error, Result};
     name = "fingercal",
     version,
     about = "Open-loop kinematic calibration of the human index finger.",
-    long_about = "Open-loop kinematic calibration of the human index finger.\n\nWith no subcommand, opens the visualiser with a sample trial loaded."
+    long_about = "Open-loop kinematic calibration of the human index finger.\n\nWith no subcommand, opens the visualiser with a sample trial loaded.",
+    after_long_help = LIMITS_HELP.as_str()
 )]
 struct Cli {
     #[command(subcommand)]
@@ -84,7 +89,28 @@ enum ScalingArg {
     Extremal,
 }
 
+/// The hard limits, listed under `fingercal --help`.
+static LIMITS_HELP: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| {
+    let mut s = String::from("Limits (each exceeded limit is a one-line error naming it):\n");
+    for (name, value, what) in fingercal::limits::table() {
+        s.push_str(&format!("  {name:<22} {value:>12}  {what}\n"));
+    }
+    s
+});
+
+/// How the solver decides it has converged, under each solver's `--help`.
+static CONVERGENCE_HELP: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| {
+    format!(
+        "Convergence (MINPACK's scale-free test): a step converges when it changes the cost \
+         F = 1/2 sum |e_p|^2 by at most --cost-tol times F, or when |W dphi| <= --param-tol (|W phi| + --param-tol), \
+         W being the column norms of the unscaled D; W makes the test free of units (rad, mm), of the number of \
+         poses and of the scaling. Levenberg-Marquardt stops as `stalled` after {MAX_REJECTED_TRIES} rejected \
+         tries in one step; a stall is not convergence."
+    )
+});
+
 #[derive(Args)]
+#[command(after_long_help = CONVERGENCE_HELP.as_str())]
 struct SolverArgs {
     /// Parameter scaling.
     #[arg(long, value_enum, default_value_t = ScalingArg::Extremal)]
@@ -95,6 +121,12 @@ struct SolverArgs {
     /// Iteration cap.
     #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u64).range(1..=100_000))]
     max_iter: u64,
+    /// Converged when a step changes the cost by at most this fraction of it.
+    #[arg(long, default_value_t = COST_TOLERANCE, value_parser = positive)]
+    cost_tol: f64,
+    /// Converged when |W dphi| <= TOL (|W phi| + TOL), W = column norms of the unscaled D.
+    #[arg(long, default_value_t = PARAMETER_TOLERANCE, value_parser = positive)]
+    param_tol: f64,
 }
 
 impl SolverArgs {
@@ -110,6 +142,8 @@ impl SolverArgs {
                 ScalingArg::Extremal => Scaling::Extremal,
             },
             max_iterations: self.max_iter as usize,
+            cost_tolerance: self.cost_tol,
+            parameter_tolerance: self.param_tol,
             ..Options::default()
         }
     }
@@ -145,6 +179,17 @@ struct AnalyzeArgs {
     /// Print JSON.
     #[arg(long)]
     json: bool,
+    /// How model reduction picks what to remove while D is rank deficient:
+    /// subset (lowest kappa over the null space's parameter sets) or
+    /// null-vector (largest component of the last column of V).
+    #[arg(long, value_enum, default_value_t = RuleArg::Subset)]
+    reduction: RuleArg,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum RuleArg {
+    Subset,
+    NullVector,
 }
 
 #[derive(Args)]
@@ -272,8 +317,11 @@ fn simulate(a: SimulateArgs) -> Result<()> {
     };
     let curl =
         CurlOptions { poses: a.poses as usize, cycles: a.cycles, coupled_dip: a.coupled_dip, ..CurlOptions::default() };
-    let inputs =
-        if a.random { sim::random_poses(&model, curl.poses, a.seed ^ 0x7261_6e64) } else { model.curl_inputs(&curl) };
+    let inputs = if a.random {
+        sim::random_poses(&model, curl.poses, a.seed ^ 0x7261_6e64)
+    } else {
+        sim::curl_inputs(&model, &curl)
+    };
     let noise = Noise { angle_rad: a.noise_angle, position_mm: a.noise_pos };
     let trial = sim::simulate(&model, &truth, &inputs, curl.rate_hz, noise, a.seed);
     let truth_text: Vec<String> =
@@ -312,8 +360,7 @@ fn calibrate(a: CalibrateArgs) -> Result<()> {
             std::hint::black_box(c.parameters());
             times.push(start.elapsed().as_secs_f64());
         }
-        times.sort_by(f64::total_cmp);
-        report.timing = Some(Timing { best_solve_s: times[0], median_solve_s: times[times.len() / 2] });
+        report.timing = Timing::of(times);
     }
     if let Some(path) = &a.save_model {
         let calibrated = cal.model().with_nominal(cal.parameters());
@@ -331,6 +378,11 @@ fn fmt_opt(v: Option<f64>) -> String {
     v.map_or("-".into(), |x| format!("{x:.4}"))
 }
 
+/// A number for a table, or "-" where the report has none.
+fn cell(v: Option<f64>, width: usize, decimals: usize) -> String {
+    v.map_or(format!("{:>width$}", "-"), |x| format!("{x:>width$.decimals$}"))
+}
+
 fn print_report(r: &Report, trial: &Trial) {
     println!("trial {} ({} poses), scaling {}, method {}", trial.name, r.poses, r.scaling.name(), r.method);
     println!();
@@ -339,32 +391,38 @@ fn print_report(r: &Report, trial: &Trial) {
         "parameter", "unit", "identify", "initial", "value", "change", "std error"
     );
     for (name, p) in &r.parameters {
+        let change = p.value.zip(p.initial).map(|(v, i)| v - i);
         println!(
-            "{:<10} {:<5} {:>8} {:>14.6} {:>14.6} {:>12.6} {:>12}",
+            "{:<10} {:<5} {:>8} {} {} {} {:>12}",
             name,
             p.unit,
             if p.identified { "yes" } else { "no" },
-            p.initial,
-            p.value,
-            p.value - p.initial,
+            cell(p.initial, 14, 6),
+            cell(p.value, 14, 6),
+            cell(change, 12, 6),
             fmt_opt(p.std_error)
         );
     }
     println!();
-    println!("RMS error   {:>10.4} mm  (initial {:.4} mm)", r.rms_mm, r.initial_rms_mm);
-    println!("VAF         {:>10.3} %   (initial {:.3} %)", r.vaf_percent, r.initial_vaf_percent);
+    println!("RMS error   {} mm  (initial {} mm)", cell(r.rms_mm, 10, 4), fmt_opt(r.initial_rms_mm));
+    println!("VAF         {} %   (initial {} %)", cell(r.vaf_percent, 10, 3), fmt_opt(r.initial_vaf_percent));
+    println!("iterations  {:>10}     stopped: {}", r.iterations, r.stop_message.as_deref().unwrap_or("not stopped"));
     println!(
-        "iterations  {:>10}     stopped: {}",
-        r.iterations,
-        r.stop_reason.as_deref().unwrap_or("not stopped").replace('_', " ")
+        "condition   {:>10}     (scaled D, {} scaling)",
+        r.condition_number.map_or("rank deficient".into(), |k| format!("{k:.4}")),
+        r.scaling.name()
     );
-    println!(
-        "condition   {:>10}     (scaled D)",
-        r.condition_number.map_or("none (rank deficient)".into(), |k| format!("{k:.4}"))
-    );
-    println!("O1          {:>10.4e}", r.observability_index);
+    println!("O1          {:>10}", r.observability_index.map_or("-".into(), |o| format!("{o:.4e}")));
     if let Some(t) = r.timing {
-        println!("solve time  best {:.1} us, median {:.1} us", t.best_solve_s * 1e6, t.median_solve_s * 1e6);
+        println!(
+            "solve time  best {:.1} us, median {:.1} us over {} runs",
+            t.best_solve_s * 1e6,
+            t.median_solve_s * 1e6,
+            t.runs
+        );
+    }
+    for w in &r.warnings {
+        println!("warning: {w}");
     }
 }
 
@@ -373,14 +431,18 @@ fn analyze_cmd(a: AnalyzeArgs) -> Result<()> {
     let trial = Trial::load(&a.trial, &model)?;
     let planar = model.planar_parameters();
     fingercal::calibration::check_problem(&model, &trial, &planar)?;
-    let analysis = analyze(&model, &model.nominal(), &trial);
+    let rule = match a.reduction {
+        RuleArg::Subset => ReductionRule::Subset,
+        RuleArg::NullVector => ReductionRule::NullVector,
+    };
+    let analysis = analyze(&model, &model.nominal(), &trial, rule);
     let names: Vec<String> = model.parameters().iter().map(|p| p.name.clone()).collect();
     let r = AnalyzeReport::new(&analysis, &names);
     if a.json {
         println!("{}", r.to_json());
         return Ok(());
     }
-    let sci = |v: Option<f64>| v.map_or("inf".into(), |k| format!("{k:.3e}"));
+    let sci = |v: Option<f64>| v.map_or("rank deficient".into(), |k| format!("{k:.3e}"));
     println!("trial {} ({} poses)", trial.name, trial.len());
     println!(
         "\nSingular values of the unscaled D, {} parameters (Table 2): rank {} of {}",
@@ -391,24 +453,30 @@ fn analyze_cmd(a: AnalyzeArgs) -> Result<()> {
     for (k, s) in r.full.singular_values.iter().enumerate() {
         println!("  {:>2}  {:.4e}", k + 1, s);
     }
-    println!("\nModel reduction (Table 3)");
-    println!("  {:>10}  {:<18} {:>12} {:>6}", "parameters", "eliminated", "kappa", "rank");
+    println!("\nModel reduction (Table 3), rule: {} ({})", rule.name(), rule.describe());
+    println!("  {:>10}  {:<26} {:>16} {:>6}", "parameters", "eliminated", "kappa (unscaled)", "rank");
     println!(
-        "  {:>10}  {:<18} {:>12} {:>6}",
+        "  {:>10}  {:<26} {:>16} {:>6}",
         r.full.parameters.len(),
         "",
         sci(analysis.full.condition_number),
         r.full.rank
     );
     for s in &r.reduction {
-        println!("  {:>10}  {:<18} {:>12} {:>6}", s.parameters_left, s.removed, sci(s.condition_number), s.rank);
+        println!("  {:>10}  {:<26} {:>16} {:>6}", s.parameters_left, s.removed, sci(s.condition_number), s.rank);
     }
     println!(
-        "  {:>10}  {:<18} {:>12}",
+        "  {:>10}  {:<26} {:>16}",
         r.reduced.parameters.len(),
-        "parameter scaling",
-        sci(r.reduced.condition_number_scaled)
+        "extremal parameter scaling",
+        sci(analysis.reduction.scaled_condition_number)
     );
+    for s in &r.reduction {
+        println!("  - {}: {}", s.removed, s.why);
+    }
+    for n in &r.reduction_notes {
+        println!("  note: {n}");
+    }
     println!("\nOptimized model: {}", r.reduced.parameters.join(", "));
     println!("  {:>2}  {:>12}  {:>12}", "k", "unscaled", "scaled");
     for (k, (u, s)) in r.reduced.singular_values_unscaled.iter().zip(&r.reduced.singular_values_scaled).enumerate() {
@@ -416,15 +484,16 @@ fn analyze_cmd(a: AnalyzeArgs) -> Result<()> {
     }
     let o = &r.reduced.observability;
     println!(
-        "  kappa unscaled {}, scaled {}",
+        "  kappa unscaled {}, scaled (extremal) {}",
         sci(r.reduced.condition_number_unscaled),
         sci(r.reduced.condition_number_scaled)
     );
-    println!("  O1 {:.4e}  O2 {:.4e}  O3 {:.4e}  O4 {:.4e}  O5 {:.4e}", o.o1, o.o2, o.o3, o.o4, o.o5);
-    println!("\nConditioning against the number of poses (Fig. 7), scaled");
-    println!("  {:>6}  {:>12}  {:>12}", "poses", "kappa", "O1");
+    let ob = |v: Option<f64>| v.map_or("-".into(), |x| format!("{x:.4e}"));
+    println!("  O1 {}  O2 {}  O3 {}  O4 {}  O5 {}", ob(o.o1), ob(o.o2), ob(o.o3), ob(o.o4), ob(o.o5));
+    println!("\nConditioning against the number of poses (Fig. 7), extremal scaling");
+    println!("  {:>6}  {:>16}  {:>12}", "poses", "kappa", "O1");
     for p in &r.by_pose_count {
-        println!("  {:>6}  {:>12}  {:>12.4e}", p.poses, sci(p.condition_number), p.observability_index);
+        println!("  {:>6}  {:>16}  {:>12}", p.poses, sci(p.condition_number), ob(p.observability_index));
     }
     Ok(())
 }
@@ -440,13 +509,7 @@ fn montecarlo(a: MonteCarloArgs) -> Result<()> {
         seed: a.seed,
         solver: a.solver.options(),
     };
-    if opts.poses < model.identified().len() {
-        return Err(Error::new(format!(
-            "--poses {} is fewer than the {} identified parameters",
-            opts.poses,
-            model.identified().len()
-        )));
-    }
+    opts.check(&model)?;
     let bar = (!a.json && std::io::stderr().is_terminal()).then(|| {
         let b = indicatif::ProgressBar::new(opts.trials as u64);
         b.set_style(
@@ -479,12 +542,18 @@ fn montecarlo(a: MonteCarloArgs) -> Result<()> {
         opts.noise.position_mm
     );
     println!("converged   {} of {} ({:.1} %)", mc.converged, mc.trials, 100.0 * mc.convergence_rate);
-    println!("iterations  {:.2} on average", mc.mean_iterations);
+    for (reason, n) in &mc.not_converged {
+        println!("            {n} stopped: {}", reason.replace('_', " "));
+    }
+    println!("iterations  {} on average", mc.mean_iterations.map_or("-".into(), |m| format!("{m:.2}")));
     println!("time        {:.3} s", elapsed);
     println!("\n{:<10} {:>16} {:>16}", "parameter", "mean |error|", "std of error");
     for name in &mc.order {
         let p = &mc.parameters[name];
-        println!("{:<10} {:>16.6} {:>16.6}", name, p.mean_abs_error, p.std_error);
+        println!("{:<10} {} {}", name, cell(p.mean_abs_error, 16, 6), cell(p.std_error, 16, 6));
+    }
+    for w in &mc.warnings {
+        println!("warning: {w}");
     }
     Ok(())
 }
@@ -492,7 +561,7 @@ fn montecarlo(a: MonteCarloArgs) -> Result<()> {
 #[cfg(feature = "app")]
 fn render(a: RenderArgs) -> Result<()> {
     let name = a.trial.display().to_string();
-    let bytes = fingercal::error::read_file(&a.trial, fingercal::io::MAX_TRIAL_BYTES)?;
+    let bytes = fingercal::error::read_file(&a.trial, fingercal::limits::MAX_TRIAL_BYTES, "MAX_TRIAL_BYTES")?;
     // Parse first so that a bad file fails before any rendering starts.
     Trial::from_bytes(&bytes, &name, &Model::index_finger())?;
     let steps = if a.converged {

@@ -1,6 +1,6 @@
 //! The browser entry point and the JS API for embedding and tests:
 //! `start(canvas_id)`, `load_trial_csv(text)`, `step()`, `run()`, `reset()`,
-//! `report_json()`, `frame_stats_json()`.
+//! `report_json()`, `frame_stats_json()`, `layout_json()`, `time_solve_json(n)`.
 
 use std::cell::RefCell;
 
@@ -92,30 +92,59 @@ pub fn error_message() -> Result<Option<String>, JsValue> {
     with_app(|a| a.state.error.clone())
 }
 
-/// Frame timing: {"last_ui_ms", "max_ui_ms", "last_frame_ms", "frames", "running",
-/// "step_frames_ms": [...], "step_frames_cpu_ms": [...]}: the `ui` time and
-/// eframe's whole-frame CPU time of each frame that took a step.
+/// Frame timing (serde of `FrameStats`): {"last_ui_ms", "last_frame_ms",
+/// "max_ui_ms", "frames", "first_frame_at_ms", "running", "step_frames_ms": [...],
+/// "step_frames_cpu_ms": [...]}: the `ui` time and eframe's whole-frame CPU
+/// time of each frame that took a step, and when the first frame began
+/// (`performance.now()`, ms).
 #[wasm_bindgen]
 pub fn frame_stats_json() -> Result<String, JsValue> {
-    with_app(|a| {
-        let list = |v: &[f64]| v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(",");
-        format!(
-            "{{\"last_ui_ms\":{},\"max_ui_ms\":{},\"last_frame_ms\":{},\"frames\":{},\"running\":{},\"step_frames_ms\":[{}],\"step_frames_cpu_ms\":[{}]}}",
-            a.stats.last_ui_ms,
-            a.stats.max_ui_ms,
-            a.stats.last_frame_ms,
-            a.stats.frames,
-            a.state.running,
-            list(&a.stats.step_frames_ms),
-            list(&a.stats.step_frames_cpu_ms)
-        )
-    })
+    with_app(|a| a.driver.stats.to_json())
 }
 
-/// Resets the maximum frame time (before a measurement).
+/// Resets the frame statistics (before a measurement).
 #[wasm_bindgen]
 pub fn reset_frame_stats() -> Result<(), JsValue> {
-    with_app(|a| a.stats = Default::default())
+    with_app(|a| a.driver.reset_stats())
+}
+
+/// Where the named widgets were drawn last frame, in CSS pixels:
+/// {"step": {"x", "y", "w", "h"}, "finger_view": {...}, "export_report": {...}, ...}.
+#[wasm_bindgen]
+pub fn layout_json() -> Result<String, JsValue> {
+    with_app(|a| a.state.layout.to_json())
+}
+
+/// Times `n` solves of the loaded trial from its initial estimate (a copy of
+/// the calibration, reset each time; the app's own state is untouched):
+/// {"best_solve_s", "median_solve_s", "mean_solve_s", "runs", "iterations",
+/// "stop_reason"}. The browser's clock is coarse (0.1 ms in Chromium), so
+/// `mean_solve_s` (all runs timed together) is the figure to quote.
+#[wasm_bindgen]
+pub fn time_solve_json(n: u32) -> Result<String, JsValue> {
+    with_app(|a| {
+        let mut cal = a.state.cal.clone();
+        let n = n.max(1);
+        let mut times = Vec::with_capacity(n as usize);
+        let all = crate::app::now_ms();
+        for _ in 0..n {
+            cal.reset();
+            let start = crate::app::now_ms();
+            cal.solve();
+            times.push((crate::app::now_ms() - start) / 1e3);
+        }
+        let mean = (crate::app::now_ms() - all) / 1e3 / n as f64;
+        let timing = crate::io::Timing::of(times);
+        serde_json::json!({
+            "best_solve_s": timing.map(|t| t.best_solve_s),
+            "median_solve_s": timing.map(|t| t.median_solve_s),
+            "mean_solve_s": mean,
+            "runs": timing.map_or(0, |t| t.runs),
+            "iterations": cal.iterations(),
+            "stop_reason": cal.stop_reason().map(|r| r.name()),
+        })
+        .to_string()
+    })
 }
 
 /// Offers `text` as a file download.

@@ -24,6 +24,8 @@ fn bad_files() -> Vec<(&'static str, Vec<u8>)> {
         ("dup.csv", b"t,theta2,theta3,theta4,x,y,z,x\n0,0.1,0.2,0.1,1,2,3,4\n".to_vec()),
         ("trunc.json", good.as_bytes()[..good.len() / 3].to_vec()),
         ("wrong_type.json", br#"{"poses": [{"theta2": "a"}]}"#.to_vec()),
+        ("oversized.csv", vec![b' '; fingercal::limits::MAX_TRIAL_BYTES as usize + 1]),
+        ("many_poses.csv", (header.to_string() + &row.repeat(fingercal::limits::MAX_POSES + 1)).into_bytes()),
     ]
 }
 

@@ -224,3 +224,82 @@ fn huge_but_finite_numbers_fail_cleanly() {
     let msg = model_fails(&m.to_string());
     assert!(msg.contains("no inputs"), "{msg}");
 }
+
+/// A message that names the limit and the file.
+fn names_limit(msg: &str, limit: &str, file: &str) {
+    assert!(msg.contains(limit), "should name {limit}: {msg}");
+    assert!(msg.contains(file), "should name {file}: {msg}");
+}
+
+#[test]
+fn trial_byte_limit() {
+    let d = dir();
+    let p = d.path().join("huge.csv");
+    // A sparse file one byte over the limit: the size is refused before reading.
+    let f = std::fs::File::create(&p).unwrap();
+    f.set_len(fingercal::limits::MAX_TRIAL_BYTES + 1).unwrap();
+    let msg = fails(&["calibrate", p.to_str().unwrap()]);
+    names_limit(&msg, "MAX_TRIAL_BYTES", "huge.csv");
+    // The app and the JS API hand bytes over directly: the same limit holds.
+    let bytes = vec![b' '; fingercal::limits::MAX_TRIAL_BYTES as usize + 1];
+    let err = fingercal::Trial::from_bytes(&bytes, "dropped.csv", &fingercal::kinematics::Model::index_finger())
+        .unwrap_err()
+        .to_string();
+    names_limit(&err, "MAX_TRIAL_BYTES", "dropped.csv");
+}
+
+#[test]
+fn pose_limit() {
+    let n = fingercal::limits::MAX_POSES + 1;
+    let mut text = String::with_capacity(n * 24 + 64);
+    text.push_str("theta2,theta3,theta4,x,y,z\n");
+    for _ in 0..n {
+        text.push_str("0.1,0.2,0.1,1,2,3\n");
+    }
+    let msg = calibrate_fails("many.csv", text.as_bytes());
+    names_limit(&msg, "MAX_POSES", "many.csv");
+    // It stops at the first pose over the limit and says where.
+    assert!(msg.contains(&format!(":{}:", n + 1)), "{msg}");
+}
+
+#[test]
+fn column_limit() {
+    let mut header: Vec<String> = ["theta2", "theta3", "theta4", "x", "y", "z"].map(String::from).to_vec();
+    header.extend((0..300).map(|i| format!("extra{i}")));
+    let text = header.join(",") + "\n";
+    let msg = calibrate_fails("wide.csv", text.as_bytes());
+    names_limit(&msg, "MAX_COLUMNS", "wide.csv");
+    assert!(msg.contains(":1:"), "{msg}");
+}
+
+#[test]
+fn parameter_limit() {
+    let mut m: serde_json::Value =
+        serde_json::from_str(&fingercal::kinematics::Model::index_finger().to_json()).unwrap();
+    let params = m["parameters"].as_array_mut().unwrap();
+    for i in 0..fingercal::limits::MAX_PARAMETERS {
+        params.push(serde_json::json!({"name": format!("p{i}"), "unit": "mm", "nominal": 0.0, "identify": false}));
+    }
+    let msg = model_fails(&m.to_string());
+    names_limit(&msg, "MAX_PARAMETERS", "model.json");
+}
+
+#[test]
+fn montecarlo_size_limit() {
+    let out = Command::new(env!("CARGO_BIN_EXE_fingercal"))
+        .args(["montecarlo", "--trials", "100000", "--poses", "500"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("MAX_MONTECARLO_POSES") && err.contains("50000000"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+}
+
+#[test]
+fn unreadable_file_is_reported_with_the_os_error() {
+    // A path through a regular file: the OS says "not a directory", not "empty file".
+    let msg = fails(&["calibrate", "assets/trial1.csv/inner.csv"]);
+    assert!(msg.contains("cannot read: not a directory"), "{msg}");
+    assert!(!msg.contains("empty"), "{msg}");
+}

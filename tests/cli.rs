@@ -112,6 +112,21 @@ fn render_writes_the_app_screenshot() {
 
 #[cfg(feature = "app")]
 #[test]
+fn render_with_a_huge_iteration_count_stops_when_the_solver_stops() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("shot.png");
+    std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+    let o = Command::new(env!("CARGO_BIN_EXE_fingercal"))
+        .args(["render", "assets/trial1.csv", "--out", out.to_str().unwrap(), "--size", "640x400"])
+        .args(["--iterations", "18446744073709551615"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.exists());
+}
+
+#[cfg(feature = "app")]
+#[test]
 fn render_rejects_bad_arguments() {
     let bad = |args: &[&str], want: &str| {
         let o = Command::new(env!("CARGO_BIN_EXE_fingercal")).args(args).output().unwrap();

@@ -4,7 +4,7 @@
 
 mod common;
 
-use fingercal::calibration::{analyze, Calibration, Method, Options, Scaling, StopReason};
+use fingercal::calibration::{analyze, Calibration, Method, Options, ReductionRule, Scaling, StopReason};
 use fingercal::kinematics::Model;
 use fingercal::sim::Noise;
 
@@ -12,7 +12,7 @@ use fingercal::sim::Noise;
 fn rank_nine_of_twelve_with_three_zero_singular_values() {
     let model = Model::index_finger();
     let trial = common::curl_trial(Noise::PAPER, 1);
-    let a = analyze(&model, &model.nominal(), &trial);
+    let a = analyze(&model, &model.nominal(), &trial, ReductionRule::Subset);
     assert_eq!(a.full_parameters.len(), 12);
     assert_eq!(a.full.rank, 9, "singular values {:?}", a.full.singular_values);
     let s = &a.full.singular_values;
@@ -30,7 +30,7 @@ fn elimination_order_is_m_a0_alpha0() {
     let model = Model::index_finger();
     for seed in [1, 2, 3] {
         let trial = common::curl_trial(Noise::PAPER, seed);
-        let a = analyze(&model, &model.nominal(), &trial);
+        let a = analyze(&model, &model.nominal(), &trial, ReductionRule::Subset);
         let removed: Vec<&str> = a.reduction.steps.iter().map(|s| s.removed.as_str()).collect();
         assert_eq!(removed, ["m", "a0", "alpha0"], "seed {seed}");
         let left: Vec<usize> = a.reduction.steps.iter().map(|s| s.parameters_left).collect();
@@ -51,7 +51,7 @@ fn elimination_order_is_m_a0_alpha0() {
 fn conditioning_unscaled_in_1e3_decade_and_scaled_below_100() {
     let model = Model::index_finger();
     let trial = common::curl_trial(Noise::PAPER, 1);
-    let a = analyze(&model, &model.nominal(), &trial);
+    let a = analyze(&model, &model.nominal(), &trial, ReductionRule::Subset);
     let unscaled = a.reduced_unscaled.condition_number.expect("full rank after reduction");
     let scaled = a.reduced_scaled.condition_number.expect("full rank after reduction");
     assert!((1e3..1e4).contains(&unscaled), "unscaled kappa {unscaled} (paper 2.86e3)");
@@ -61,7 +61,7 @@ fn conditioning_unscaled_in_1e3_decade_and_scaled_below_100() {
     let last = a.by_pose_count.last().unwrap();
     assert_eq!(last.poses, 500);
     assert!(a.by_pose_count.iter().all(|p| p.condition_number.is_some()));
-    assert!(last.observability_index > 0.0);
+    assert!(last.observability_index.unwrap() > 0.0);
 }
 
 fn table4_start(noise: Noise, method: Method) -> Calibration {
@@ -100,8 +100,9 @@ fn paper_noise_gives_vaf_above_99_percent() {
     let mut cal = table4_start(Noise::PAPER, Method::default());
     cal.solve();
     assert!(cal.converged());
-    assert!(cal.fit().vaf_percent > 99.0, "VAF {}", cal.fit().vaf_percent);
-    assert!(cal.initial_fit().vaf_percent < cal.fit().vaf_percent);
+    let vaf = cal.fit().vaf_percent.unwrap();
+    assert!(vaf > 99.0, "VAF {vaf}");
+    assert!(cal.initial_fit().vaf_percent.unwrap() < vaf);
     // Section 3.6: noise at the expected level gives errors < 0.036 rad and about 0.5 mm.
     let truth = Model::index_finger_truth();
     let model = cal.model().clone();

@@ -58,7 +58,7 @@ fn snapshot_converged_after_run() {
     }
     let cal = &h.state().state.cal;
     assert!(cal.converged(), "{:?}", cal.stop_reason());
-    assert!(cal.fit().vaf_percent > 99.0);
+    assert!(cal.fit().vaf_percent.unwrap() > 99.0);
     h.run_steps(3);
     h.snapshot("03_converged");
 }
@@ -69,7 +69,7 @@ fn snapshot_reduced_model_with_singular_values() {
     h.get_by_label("Reduce model").click();
     h.run_steps(3);
     let s = &h.state().state;
-    let r = s.reduction.as_ref().expect("reduction log");
+    let r = s.reduction().expect("reduction log");
     let removed: Vec<&str> = r.steps.iter().map(|s| s.removed.as_str()).collect();
     assert_eq!(removed, ["m", "a0", "alpha0"]);
     assert_eq!(s.cal.identified().len(), 9);

@@ -73,9 +73,18 @@ fn rank_deficient_model_stops_with_that_reason() {
     let stats = c.statistics();
     assert_eq!(stats.rank, 9);
     assert!(stats.condition_number.is_none());
+    // Never numbers from a truncated pseudo-inverse: null, with the reason.
+    assert!(stats.std_errors.iter().all(|e| e.is_none()));
+    assert!(stats.correlation.is_none());
     let report = Report::new(&c);
     assert!(report.condition_number.is_none());
-    assert!(report.to_json().contains("\"stop_reason\": \"rank_deficient\""));
+    assert!(report.correlation.is_none());
+    assert!(report.warnings.iter().any(|w| w.contains("rank deficient")), "{:?}", report.warnings);
+    let json = report.to_json();
+    assert!(json.contains("\"stop_reason\": \"rank_deficient\""));
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert!(v["parameters"]["d2"]["std_error"].is_null());
+    assert!(v["correlation"].is_null());
 }
 
 #[test]
@@ -90,11 +99,12 @@ fn std_errors_and_correlation_are_sane() {
         }
     }
     let n = c.identified().len();
+    let corr = s.correlation.as_ref().expect("full rank: correlations exist");
     for i in 0..n {
-        assert!((s.correlation[(i, i)] - 1.0).abs() < 1e-9);
+        assert!((corr[(i, i)] - 1.0).abs() < 1e-9);
         for k in 0..n {
-            assert!(s.correlation[(i, k)].abs() <= 1.0);
-            assert!((s.correlation[(i, k)] - s.correlation[(k, i)]).abs() < 1e-12);
+            assert!(corr[(i, k)].abs() <= 1.0);
+            assert!((corr[(i, k)] - corr[(k, i)]).abs() < 1e-12);
         }
     }
 }
@@ -142,10 +152,12 @@ fn montecarlo_from_80_percent_error_converges_every_time() {
     let mc = montecarlo(&Model::index_finger(), &Model::index_finger_truth(), &opts, &|| {});
     assert_eq!(mc.trials, 200);
     assert_eq!(mc.converged, 200, "converged {} of 200", mc.converged);
-    assert!(mc.mean_iterations > 1.0 && mc.mean_iterations <= 20.0);
+    let it = mc.mean_iterations.unwrap();
+    assert!(it > 1.0 && it <= 20.0);
     // Section 3.6: errors of less than 0.036 rad for angles, about 0.5 mm for lengths.
-    assert!(mc.parameters["theta0"].mean_abs_error < 0.036);
-    assert!(mc.parameters["d3"].mean_abs_error < 1.0);
+    assert!(mc.parameters["theta0"].mean_abs_error.unwrap() < 0.036);
+    assert!(mc.parameters["d3"].mean_abs_error.unwrap() < 1.0);
+    assert!(mc.not_converged.is_empty(), "{:?}", mc.not_converged);
 }
 
 #[test]

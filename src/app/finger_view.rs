@@ -5,6 +5,7 @@ use std::sync::Arc;
 
 use nalgebra::Vector3;
 
+use super::panel::Panel;
 use super::state::AppState;
 use crate::kinematics::Frame;
 use crate::render::{FingerViewCallback, OrbitCamera, Scene, Segment, Sphere};
@@ -19,8 +20,10 @@ const AXIS: [[f32; 4]; 3] = [[0.90, 0.20, 0.20, 1.0], [0.20, 0.80, 0.25, 1.0], [
 
 pub struct FingerView {
     pub camera: OrbitCamera,
-    /// Set when the camera must be fitted again (new trial, F, double-click).
+    /// Set when the camera must be fitted again (F, double-click).
     pub needs_fit: bool,
+    /// The trial the camera was last fitted to (`AppState::trial_revision`).
+    fitted_trial: Option<u64>,
     pub show_frames: bool,
     pub show_tracker_frame: bool,
     pub show_initial_trace: bool,
@@ -33,6 +36,7 @@ impl FingerView {
         FingerView {
             camera: OrbitCamera::default(),
             needs_fit: true,
+            fitted_trial: None,
             show_frames: false,
             show_tracker_frame: false,
             show_initial_trace: false,
@@ -65,6 +69,7 @@ impl FingerView {
         self.camera.yaw = 0.45;
         self.camera.pitch = 0.30;
         self.needs_fit = false;
+        self.fitted_trial = Some(state.trial_revision);
     }
 
     pub fn scene(&self, state: &AppState, dark: bool) -> Scene {
@@ -142,13 +147,17 @@ impl FingerView {
         }
         scene
     }
+}
 
-    pub fn ui(&mut self, ui: &mut egui::Ui, state: &AppState) {
-        if self.needs_fit {
+impl Panel for FingerView {
+    fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
+        let fit_key = !ui.ctx().egui_wants_keyboard_input() && ui.input(|i| i.key_pressed(egui::Key::F));
+        if self.needs_fit || fit_key || self.fitted_trial != Some(state.trial_revision) {
             self.fit(state);
         }
         let size = ui.available_size().max(egui::vec2(64.0, 64.0));
         let (rect, response) = ui.allocate_exact_size(size, egui::Sense::click_and_drag());
+        state.layout.record("finger_view", rect);
         if response.double_clicked() {
             self.fit(state);
         } else if response.dragged() {

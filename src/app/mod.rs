@@ -1,59 +1,68 @@
 //! The visualiser: an eframe app that lays out the panels and nothing else.
 //! It owns one `AppState` (one `Calibration`); every panel reads it each frame.
 
-mod calibration_panel;
-mod data_panel;
+mod correlation_view;
+mod derived;
+mod driver;
 mod finger_view;
+mod fit_summary;
 mod help;
+mod layout;
+mod panel;
+mod parameter_table;
 mod platform;
 mod plots;
+mod reduction_log;
+mod simulate_panel;
+mod solver_controls;
 mod state;
 mod timeline;
+mod trial_loader;
 
-use std::sync::mpsc::{channel, Receiver};
-
+pub use derived::Derived;
+pub use driver::{summary, Driver, FrameStats};
 pub use finger_view::FingerView;
 pub use help::{HelpWindow, SHORTCUTS};
+pub use layout::{Layout, NamedRect};
+pub use panel::Panel;
+pub use platform::now_ms;
 pub use state::{AppState, SimulateSettings};
 
-use calibration_panel::CalibrationPanel;
-use data_panel::DataPanel;
-use platform::Picked;
+use correlation_view::CorrelationView;
+use fit_summary::FitSummary;
+use parameter_table::ParameterTable;
 use plots::PlotGrid;
+use reduction_log::ReductionLog;
+use simulate_panel::SimulatePanel;
+use solver_controls::SolverControls;
 use timeline::Timeline;
+use trial_loader::TrialLoader;
 
-/// Frame times of the last frames, for the debug overlay and the JS API.
-#[derive(Debug, Clone, Default)]
-pub struct FrameStats {
-    /// Wall time of `ui` (step + scene + plots), ms.
-    pub last_ui_ms: f64,
-    /// eframe's whole-frame CPU time of the previous frame, ms.
-    pub last_frame_ms: f64,
-    pub max_ui_ms: f64,
-    pub frames: u64,
-    /// `ui` time of each frame that took a calibration step (the last 1000).
-    pub step_frames_ms: Vec<f64>,
-    /// eframe's whole-frame CPU time (ui, tessellation, painting) of those frames.
-    pub step_frames_cpu_ms: Vec<f64>,
+/// The side panel's panels, top to bottom.
+struct SidePanels {
+    loader: TrialLoader,
+    simulate: SimulatePanel,
+    solver: SolverControls,
+    fit: FitSummary,
+    reduction: ReductionLog,
+    parameters: ParameterTable,
+    correlation: CorrelationView,
 }
 
-fn push_capped(v: &mut Vec<f64>, x: f64) {
-    if v.len() >= 1000 {
-        v.remove(0);
-    }
-    v.push(x);
-}
-
-impl FrameStats {
-    /// (median, 90th percentile, max) of the step frames, ms.
-    pub fn step_frame_summary(&self) -> Option<(f64, f64, f64)> {
-        let mut v = self.step_frames_ms.clone();
-        if v.is_empty() {
-            return None;
-        }
-        v.sort_by(f64::total_cmp);
-        let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
-        Some((at(0.5), at(0.9), v[v.len() - 1]))
+impl Panel for SidePanels {
+    fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
+        ui.heading("Data");
+        self.loader.ui(ui, state);
+        ui.collapsing("Simulate a trial", |ui| self.simulate.ui(ui, state));
+        ui.separator();
+        ui.heading("Calibration");
+        self.solver.ui(ui, state);
+        self.fit.ui(ui, state);
+        ui.separator();
+        self.reduction.ui(ui, state);
+        ui.separator();
+        self.parameters.ui(ui, state);
+        ui.collapsing("Correlation of the estimates", |ui| self.correlation.ui(ui, state));
     }
 }
 
@@ -61,20 +70,15 @@ pub struct FingercalApp {
     pub state: AppState,
     pub view: FingerView,
     pub help: HelpWindow,
-    pub plots: PlotGrid,
-    pub calibration: CalibrationPanel,
-    pub timeline: Timeline,
-    data: DataPanel,
-    rx: Receiver<Picked>,
+    pub driver: Driver,
+    plots: PlotGrid,
+    timeline: Timeline,
+    side: SidePanels,
     pub dark: bool,
     pub debug_overlay: bool,
-    pub stats: FrameStats,
     pub ctx: egui::Context,
     /// The graphics backend in use ("vulkan", "gl", "webgpu", ...).
     pub backend: String,
-    /// Whether this frame (and the one before) took a calibration step.
-    stepped: bool,
-    previous_stepped: bool,
 }
 
 impl FingercalApp {
@@ -90,72 +94,44 @@ impl FingercalApp {
             }
             None => false,
         };
-        let (tx, rx) = channel();
         cc.egui_ctx.set_theme(egui::Theme::Dark);
+        let driver = Driver::default();
+        let side = SidePanels {
+            loader: TrialLoader { tx: driver.tx.clone() },
+            simulate: SimulatePanel,
+            solver: SolverControls,
+            fit: FitSummary,
+            reduction: ReductionLog,
+            parameters: ParameterTable,
+            correlation: CorrelationView,
+        };
         FingercalApp {
             state: AppState::new(),
             view: FingerView::new(has_renderer),
             help: HelpWindow { open: false },
+            driver,
             plots: PlotGrid::default(),
-            calibration: CalibrationPanel,
             timeline: Timeline,
-            data: DataPanel { tx },
-            rx,
+            side,
             dark: true,
             debug_overlay: false,
-            stats: FrameStats::default(),
             ctx: cc.egui_ctx.clone(),
             backend,
-            stepped: false,
-            previous_stepped: false,
         }
     }
 
     /// Loads trial text (the JS API and drops); on error the state is unchanged.
     pub fn load_trial(&mut self, bytes: &[u8], name: &str) -> Result<(), String> {
         let r = self.state.load_trial(bytes, name);
-        if r.is_ok() {
-            self.view.needs_fit = true;
-        }
         self.ctx.request_repaint();
         r
-    }
-
-    fn shortcuts(&mut self, ctx: &egui::Context) {
-        if ctx.egui_wants_keyboard_input() {
-            return;
-        }
-        let (space, r, back, f, p) = ctx.input(|i| {
-            (
-                i.key_pressed(egui::Key::Space),
-                i.key_pressed(egui::Key::R),
-                i.key_pressed(egui::Key::Backspace),
-                i.key_pressed(egui::Key::F),
-                i.key_pressed(egui::Key::P),
-            )
-        });
-        if space && !self.state.running {
-            self.stepped |= self.state.step();
-        }
-        if r && self.state.cal.stop_reason().is_none() {
-            self.state.running = true;
-        }
-        if back {
-            self.state.reset();
-        }
-        if f {
-            self.view.needs_fit = true;
-        }
-        if p {
-            self.state.playing = !self.state.playing;
-        }
     }
 
     fn menu(&mut self, ui: &mut egui::Ui) {
         egui::MenuBar::new().ui(ui, |ui| {
             ui.menu_button("File", |ui| {
                 if ui.button("Open trial…").clicked() {
-                    platform::pick_file(self.data.tx.clone(), ui.ctx().clone());
+                    platform::pick_file(self.driver.tx.clone(), ui.ctx().clone());
                     ui.close();
                 }
                 if ui.button("Export report JSON").clicked() {
@@ -188,64 +164,40 @@ impl FingercalApp {
         });
     }
 
-    /// The whole UI for one frame. `cpu_ms` is eframe's time for the previous frame.
+    /// The whole UI for one frame: the driver's work, then layout.
+    /// `cpu_ms` is eframe's time for the previous frame.
     pub fn frame(&mut self, ui: &mut egui::Ui, cpu_ms: Option<f64>) {
-        let start = platform::now_ms();
-        // eframe reports a frame's CPU time in the next one.
-        if let (true, Some(ms)) = (self.previous_stepped, cpu_ms) {
-            push_capped(&mut self.stats.step_frames_cpu_ms, ms);
-        }
         let ctx = ui.ctx().clone();
-        while let Ok((name, bytes)) = self.rx.try_recv() {
-            let _ = self.load_trial(&bytes, &name);
-        }
-        platform::take_dropped(&ctx, &self.data.tx);
-        self.shortcuts(&ctx);
-        if self.state.running {
-            if self.state.step() {
-                self.stepped = true;
-            } else {
-                self.state.running = false;
-            }
-            ctx.request_repaint();
-        }
-
+        self.driver.begin_frame(&ctx, &mut self.state, cpu_ms);
+        let iterations = self.state.cal.iterations();
         egui::Panel::top("menu").show(ui, |ui| self.menu(ui));
         egui::Panel::left("side").resizable(true).default_size(430.0).show(ui, |ui| {
-            egui::ScrollArea::vertical().show(ui, |ui| {
-                self.data.ui(ui, &mut self.state);
-                ui.separator();
-                self.calibration.ui(ui, &mut self.state);
-            });
+            egui::ScrollArea::vertical().show(ui, |ui| self.side.ui(ui, &mut self.state));
         });
         egui::Panel::bottom("plots").resizable(true).default_size(340.0).show(ui, |ui| {
-            self.plots.ui(ui, &self.state);
+            self.plots.ui(ui, &mut self.state);
         });
         egui::CentralPanel::default().show(ui, |ui| {
             egui::Panel::bottom("timeline").show(ui, |ui| self.timeline.ui(ui, &mut self.state));
-            egui::CentralPanel::default().show(ui, |ui| self.view.ui(ui, &self.state));
+            egui::CentralPanel::default().show(ui, |ui| self.view.ui(ui, &mut self.state));
         });
         self.help.show(&ctx);
         if self.debug_overlay {
+            let s = &self.driver.stats;
             egui::Area::new(egui::Id::unique("frame_time")).anchor(egui::Align2::RIGHT_TOP, [-12.0, 36.0]).show(
                 &ctx,
                 |ui| {
                     ui.monospace(format!(
                         "ui {:.2} ms (max {:.2}) | frame {:.2} ms",
-                        self.stats.last_ui_ms, self.stats.max_ui_ms, self.stats.last_frame_ms
+                        s.last_ui_ms, s.max_ui_ms, s.last_frame_ms
                     ));
                 },
             );
         }
-        let ui_ms = platform::now_ms() - start;
-        self.stats.last_ui_ms = ui_ms;
-        self.stats.max_ui_ms = self.stats.max_ui_ms.max(ui_ms);
-        self.stats.last_frame_ms = cpu_ms.unwrap_or(ui_ms);
-        self.stats.frames += 1;
-        self.previous_stepped = std::mem::take(&mut self.stepped);
-        if self.previous_stepped {
-            push_capped(&mut self.stats.step_frames_ms, ui_ms);
+        if self.state.cal.iterations() != iterations {
+            self.driver.note_step();
         }
+        self.driver.end_frame(&self.state);
     }
 }
 
@@ -306,33 +258,13 @@ pub fn harness(size: (u32, u32), dark: bool) -> crate::Result<egui_kittest::Harn
 #[cfg(not(target_arch = "wasm32"))]
 pub fn check_adapter() -> crate::Result<()> {
     let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-    let adapters = pollster_block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+    let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
     if adapters.is_empty() {
         return Err(crate::Error::new(
             "no wgpu adapter found: install Mesa's software Vulkan driver (apt-get install -y mesa-vulkan-drivers)",
         ));
     }
     Ok(())
-}
-
-/// A minimal executor for wgpu's adapter futures (they complete at once natively).
-#[cfg(not(target_arch = "wasm32"))]
-fn pollster_block_on<F: std::future::Future>(f: F) -> F::Output {
-    use std::task::{Context, Poll, RawWaker, RawWakerVTable, Waker};
-    fn noop(_: *const ()) {}
-    fn clone(p: *const ()) -> RawWaker {
-        RawWaker::new(p, &VTABLE)
-    }
-    static VTABLE: RawWakerVTable = RawWakerVTable::new(clone, noop, noop, noop);
-    let waker = unsafe { Waker::from_raw(RawWaker::new(std::ptr::null(), &VTABLE)) };
-    let mut cx = Context::from_waker(&waker);
-    let mut f = std::pin::pin!(f);
-    loop {
-        if let Poll::Ready(v) = f.as_mut().poll(&mut cx) {
-            return v;
-        }
-        std::thread::yield_now();
-    }
 }
 
 /// Renders the whole app for a trial file's bytes headlessly (`fingercal render`).
@@ -348,11 +280,10 @@ pub fn render_screenshot(
     {
         let app = h.state_mut();
         app.load_trial(trial_bytes, trial_name).map_err(crate::Error::new)?;
+        // Stops when the solver stops, however large n is.
         match steps {
             Steps::Iterations(n) => {
-                for _ in 0..n {
-                    app.state.step();
-                }
+                app.state.cal.run(n);
             }
             Steps::Converged => app.state.run_to_end(),
         }

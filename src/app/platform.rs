@@ -3,17 +3,23 @@
 
 use std::sync::mpsc::Sender;
 
-/// A file picked or dropped by the user: (name, bytes).
-pub type Picked = (String, Vec<u8>);
+/// A file picked or dropped by the user: its name, and its bytes or why they
+/// could not be read (never an empty stand-in, which would read as "empty file").
+pub type Picked = (String, Result<Vec<u8>, String>);
+
+/// Reads a picked or dropped file natively, within the trial byte limit.
+#[cfg(not(target_arch = "wasm32"))]
+fn read_picked(path: &std::path::Path) -> Picked {
+    let bytes = crate::error::read_file(path, crate::limits::MAX_TRIAL_BYTES, "MAX_TRIAL_BYTES");
+    (path.display().to_string(), bytes.map_err(|e| e.to_string()))
+}
 
 /// Opens a file picker; the chosen file arrives on `tx`.
 pub fn pick_file(tx: Sender<Picked>, ctx: egui::Context) {
     #[cfg(not(target_arch = "wasm32"))]
     std::thread::spawn(move || {
         if let Some(path) = rfd::FileDialog::new().add_filter("trial", &["csv", "json"]).pick_file() {
-            let name = path.display().to_string();
-            let bytes = std::fs::read(&path).unwrap_or_default();
-            let _ = tx.send((name, bytes));
+            let _ = tx.send(read_picked(&path));
             ctx.request_repaint();
         }
     });
@@ -21,7 +27,7 @@ pub fn pick_file(tx: Sender<Picked>, ctx: egui::Context) {
     wasm_bindgen_futures::spawn_local(async move {
         if let Some(file) = rfd::AsyncFileDialog::new().add_filter("trial", &["csv", "json"]).pick_file().await {
             let bytes = file.read().await;
-            let _ = tx.send((file.file_name(), bytes));
+            let _ = tx.send((file.file_name(), Ok(bytes)));
             ctx.request_repaint();
         }
     });
@@ -31,18 +37,19 @@ pub fn pick_file(tx: Sender<Picked>, ctx: egui::Context) {
 pub fn take_dropped(ctx: &egui::Context, tx: &Sender<Picked>) {
     let dropped = ctx.input(|i| i.raw.dropped_files.clone());
     for f in dropped {
-        let name = f.path().display().to_string();
+        // Natively a drop is a path, read here within the byte limit; on the
+        // web the browser hands the bytes over asynchronously.
         #[cfg(not(target_arch = "wasm32"))]
         {
-            let bytes = f.bytes().unwrap_or_default();
-            let _ = tx.send((name, bytes));
+            let _ = tx.send(read_picked(f.path()));
         }
         #[cfg(target_arch = "wasm32")]
         {
             let tx = tx.clone();
             let ctx = ctx.clone();
+            let name = f.path().display().to_string();
             wasm_bindgen_futures::spawn_local(async move {
-                let bytes = f.bytes_async().await.unwrap_or_default();
+                let bytes = f.bytes_async().await.map_err(|e| format!("{name}: cannot read: {e}"));
                 let _ = tx.send((name, bytes));
                 ctx.request_repaint();
             });

@@ -3,6 +3,7 @@
 
 use egui_plot::{GridMark, Legend, Line, LineStyle, Plot, PlotPoints, Points, VLine};
 
+use super::panel::Panel;
 use super::state::AppState;
 
 const X: egui::Color32 = egui::Color32::from_rgb(230, 80, 70);
@@ -47,14 +48,19 @@ fn time_plot(
     id: &str,
     y_label: &str,
     state: &AppState,
-    height: f32,
+    legend: bool,
     body: impl FnOnce(&mut egui_plot::PlotUi<'_>),
 ) {
+    let height = ui.available_height();
     let t_now = state.trial().time.get(state.pose).copied().unwrap_or(0.0);
     let marker = ui.visuals().warn_fg_color;
-    base_plot(id, height).x_axis_label("t (s)").y_axis_label(y_label.to_string()).show(ui, |p| {
+    let mut plot = base_plot(id, height).x_axis_label("t (s)").y_axis_label(y_label.to_string());
+    if legend {
+        plot = plot.legend(small_legend());
+    }
+    plot.show(ui, |p| {
         body(p);
-        p.vline(VLine::new("pose", t_now).color(marker));
+        p.vline(VLine::new("", t_now).color(marker));
     });
 }
 
@@ -66,9 +72,9 @@ fn against_time(state: &AppState, f: impl Fn(usize) -> f64) -> PlotPoints<'stati
 
 /// Fig. 8: joint angles against time.
 pub struct JointAnglePlot;
-impl JointAnglePlot {
-    pub fn ui(&mut self, ui: &mut egui::Ui, state: &AppState, height: f32) {
-        time_plot(ui, "joint_angles", "deg", state, height, |p| {
+impl Panel for JointAnglePlot {
+    fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
+        time_plot(ui, "joint_angles", "deg", state, true, |p| {
             for (k, name) in state.trial().input_names.iter().enumerate() {
                 let color = if k == 0 { egui::Color32::GRAY } else { XYZ[(k - 1) % 3] };
                 p.line(
@@ -82,11 +88,11 @@ impl JointAnglePlot {
 
 /// Fig. 9: measured (solid) and predicted (dashed) endpoint coordinates.
 pub struct EndpointPlot;
-impl EndpointPlot {
-    pub fn ui(&mut self, ui: &mut egui::Ui, state: &AppState, height: f32) {
+impl Panel for EndpointPlot {
+    fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
         let trial = state.trial();
         let n = trial.len().max(1) as f64;
-        time_plot(ui, "endpoint", "mm from mean", state, height, |p| {
+        time_plot(ui, "endpoint", "mm from mean", state, false, |p| {
             for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
                 let mean = trial.measured.iter().map(|y| y[k]).sum::<f64>() / n;
                 let meas = against_time(state, |i| trial.measured[i][k] - mean);
@@ -100,9 +106,9 @@ impl EndpointPlot {
 
 /// Fig. 10: endpoint errors with the initial estimate (faint) and now.
 pub struct ErrorPlot;
-impl ErrorPlot {
-    pub fn ui(&mut self, ui: &mut egui::Ui, state: &AppState, height: f32) {
-        time_plot(ui, "errors", "error (mm)", state, height, |p| {
+impl Panel for ErrorPlot {
+    fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
+        time_plot(ui, "errors", "error (mm)", state, false, |p| {
             for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
                 let init = against_time(state, |i| state.cal.initial_fit().errors[i][k]);
                 let now = against_time(state, |i| state.cal.fit().errors[i][k]);
@@ -115,13 +121,16 @@ impl ErrorPlot {
 
 /// Table 2: singular values on a log scale, unscaled and scaled.
 pub struct SingularValuePlot;
-impl SingularValuePlot {
-    pub fn ui(&mut self, ui: &mut egui::Ui, state: &AppState, height: f32) {
+impl Panel for SingularValuePlot {
+    fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
+        let height = ui.available_height();
         let stats = state.cal.statistics();
+        let derived = state.derived();
+        let scaled = format!("identified, {} scaling", state.cal.options().scaling.name());
         let series = [
-            ("12 planar, unscaled", &state.analysis.planar_unscaled, egui::Color32::GRAY),
-            ("identified, unscaled", &state.current_unscaled, egui::Color32::from_rgb(235, 160, 60)),
-            ("identified, scaled", &stats.singular_values, egui::Color32::from_rgb(90, 170, 240)),
+            ("12 planar, unscaled", &derived.planar.singular_values, egui::Color32::GRAY),
+            ("identified, unscaled", &derived.current_unscaled.singular_values, egui::Color32::from_rgb(235, 160, 60)),
+            (scaled.as_str(), &stats.singular_values, egui::Color32::from_rgb(90, 170, 240)),
         ];
         base_plot("singular_values", height)
             .legend(small_legend())
@@ -149,18 +158,22 @@ impl SingularValuePlot {
 
 /// Fig. 7: condition number and observability index against the number of poses.
 pub struct ConditioningPlot;
-impl ConditioningPlot {
-    pub fn ui(&mut self, ui: &mut egui::Ui, state: &AppState, height: f32) {
-        let pts = &state.by_pose_count;
+impl Panel for ConditioningPlot {
+    fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
+        let height = ui.available_height();
+        let derived = state.derived();
+        let pts = &derived.by_pose_count;
+        let kappa_label = format!("log10 κ ({} scaling)", derived.scaling.name());
         base_plot("conditioning", height)
             .legend(small_legend())
             .x_axis_label("poses")
-            .y_axis_label("log10 kappa, O1")
+            .y_axis_label("log10 κ, O1")
             .show(ui, |p| {
                 let kappa: PlotPoints =
                     pts.iter().filter_map(|q| q.condition_number.map(|k| [q.poses as f64, k.log10()])).collect();
-                let o1: PlotPoints = pts.iter().map(|q| [q.poses as f64, q.observability_index]).collect();
-                p.line(Line::new("log10 kappa (scaled)", kappa).color(egui::Color32::from_rgb(235, 160, 60)));
+                let o1: PlotPoints =
+                    pts.iter().filter_map(|q| q.observability_index.map(|o| [q.poses as f64, o])).collect();
+                p.line(Line::new(kappa_label, kappa).color(egui::Color32::from_rgb(235, 160, 60)));
                 p.line(Line::new("O1", o1).color(egui::Color32::from_rgb(90, 170, 240)));
             });
     }
@@ -168,8 +181,9 @@ impl ConditioningPlot {
 
 /// RMS error per iteration (convergence).
 pub struct ConvergencePlot;
-impl ConvergencePlot {
-    pub fn ui(&mut self, ui: &mut egui::Ui, state: &AppState, height: f32) {
+impl Panel for ConvergencePlot {
+    fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
+        let height = ui.available_height();
         let mut pts = vec![[0.0, log10(state.cal.initial_fit().rms_mm)]];
         pts.extend(state.cal.history().iter().map(|h| [h.iteration as f64, log10(h.rms_mm)]));
         base_plot("convergence", height)
@@ -210,26 +224,33 @@ impl Default for PlotGrid {
     }
 }
 
-impl PlotGrid {
-    pub fn ui(&mut self, ui: &mut egui::Ui, state: &AppState) {
-        let w = (ui.available_width() - 16.0) / 3.0;
-        let h = ((ui.available_height() - 48.0) / 2.0).max(60.0);
-        let cell = |ui: &mut egui::Ui, title: &str, f: &mut dyn FnMut(&mut egui::Ui)| {
+impl Panel for PlotGrid {
+    fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
+        // The grid fills exactly the panel's size: titles never wrap and the
+        // cells never ask for more height than there is, so the panel cannot
+        // grow frame by frame.
+        let spacing = ui.spacing().item_spacing;
+        let title_h = ui.text_style_height(&egui::TextStyle::Body);
+        let w = ((ui.available_width() - 2.0 * spacing.x) / 3.0).max(60.0);
+        let h = ((ui.available_height() - 2.0 * title_h - 3.0 * spacing.y) / 2.0).max(60.0);
+        let cell = |ui: &mut egui::Ui, title: &str, plot: &mut dyn Panel, state: &mut AppState| {
             ui.vertical(|ui| {
                 ui.set_width(w);
-                ui.label(egui::RichText::new(title).strong());
-                f(ui);
+                ui.add(egui::Label::new(egui::RichText::new(title).strong()).truncate());
+                ui.allocate_ui(egui::vec2(w, h), |ui| plot.ui(ui, state));
             });
         };
-        ui.horizontal(|ui| {
-            cell(ui, "Joint angles (Fig. 8): MCP red, PIP green, DIP blue", &mut |ui| self.joint.ui(ui, state, h));
-            cell(ui, "Endpoint (Fig. 9): measured solid, predicted dashed", &mut |ui| self.endpoint.ui(ui, state, h));
-            cell(ui, "Errors (Fig. 10): initial faint, now bright", &mut |ui| self.errors.ui(ui, state, h));
-        });
-        ui.horizontal(|ui| {
-            cell(ui, "Singular values (Table 2); zeros on the floor", &mut |ui| self.singular.ui(ui, state, h));
-            cell(ui, "Conditioning vs poses (Fig. 7)", &mut |ui| self.conditioning.ui(ui, state, h));
-            cell(ui, "Convergence", &mut |ui| self.convergence.ui(ui, state, h));
+        egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| {
+            ui.horizontal(|ui| {
+                cell(ui, "Joint angles (Fig. 8)", &mut self.joint, state);
+                cell(ui, "Endpoint (Fig. 9): measured solid, predicted dashed", &mut self.endpoint, state);
+                cell(ui, "Errors (Fig. 10): initial faint, now bright", &mut self.errors, state);
+            });
+            ui.horizontal(|ui| {
+                cell(ui, "Singular values (Table 2); zeros on the floor", &mut self.singular, state);
+                cell(ui, "Conditioning vs poses (Fig. 7)", &mut self.conditioning, state);
+                cell(ui, "Convergence", &mut self.convergence, state);
+            });
         });
     }
 }

@@ -1,14 +1,17 @@
-//! What the app owns: one `Calibration` plus view settings. Panels read it each
-//! frame and call into it; nothing mirrors engine state.
+//! What the app owns: one `Calibration` plus view settings, and the derived
+//! views of it. Panels read it each frame and call into it; nothing mirrors
+//! engine state by hand.
 
-use crate::calibration::{
-    conditioning_by_pose_count, jacobian_of, model_reduction, Calibration, Options, PoseCountPoint, Reduction,
-    Spectrum, WELL_CONDITIONED,
-};
-use crate::io::{Report, Trial};
+use std::cell::{Ref, RefCell};
+
+use super::derived::Derived;
+use super::layout::Layout;
+use crate::calibration::{model_reduction, Calibration, Options, Reduction, ReductionRule, WELL_CONDITIONED};
+use crate::io::Report;
 use crate::kinematics::Model;
 use crate::samples::SAMPLES;
 use crate::sim::{perturb, simulate, CurlOptions, Noise};
+use crate::trial::Trial;
 
 /// Settings of the simulate panel.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -25,31 +28,32 @@ impl Default for SimulateSettings {
     }
 }
 
-/// Spectra that change only with the trial or the identified set.
-#[derive(Debug, Clone)]
-pub struct TrialAnalysis {
-    /// Unscaled D of the 12 planar parameters at the initial estimate (Table 2, left).
-    pub planar_unscaled: Vec<f64>,
-    pub planar_rank: usize,
+/// The Table 3 log of the last *Reduce model*, valid for one problem.
+struct ReductionLog {
+    reduction: Reduction,
+    /// The problem (trial, initial values, identified set) it was made for.
+    problem_revision: u64,
 }
 
 pub struct AppState {
     pub cal: Calibration,
     pub trial_label: String,
     pub error: Option<String>,
-    pub analysis: TrialAnalysis,
-    /// Fig. 7 at the current parameters, recomputed after each step.
-    pub by_pose_count: Vec<PoseCountPoint>,
-    /// Unscaled spectrum of the identified set at the current parameters.
-    pub current_unscaled: Vec<f64>,
-    pub reduction: Option<Reduction>,
     pub pose: usize,
     pub playing: bool,
     /// Run to convergence, one step per frame so the learner sees it happen.
     pub running: bool,
     pub simulate: SimulateSettings,
-    /// Poses the view advanced while playing, for deterministic playback.
+    /// Poses the view advances per frame while playing.
     pub play_speed: usize,
+    /// Which rule *Reduce model* uses.
+    pub reduction_rule: ReductionRule,
+    /// Changes with every trial loaded (the finger view refits its camera).
+    pub trial_revision: u64,
+    /// Named widget rectangles of the last frame (for tests and the lesson).
+    pub layout: Layout,
+    reduction: Option<ReductionLog>,
+    derived: RefCell<Derived>,
 }
 
 impl AppState {
@@ -59,22 +63,21 @@ impl AppState {
         let trial =
             Trial::from_bytes(sample.text.as_bytes(), sample.file, &model).expect("the shipped sample trial parses");
         let cal = Calibration::new(model, trial, Options::default()).expect("the shipped sample trial calibrates");
-        let mut s = AppState {
-            analysis: analyse_trial(&cal),
+        AppState {
+            derived: RefCell::new(Derived::of(&cal)),
             cal,
             trial_label: sample.name.to_string(),
             error: None,
-            by_pose_count: Vec::new(),
-            current_unscaled: Vec::new(),
-            reduction: None,
             pose: 0,
             playing: false,
             running: false,
             simulate: SimulateSettings::default(),
             play_speed: 1,
-        };
-        s.refresh();
-        s
+            reduction_rule: ReductionRule::default(),
+            trial_revision: 0,
+            layout: Layout::default(),
+            reduction: None,
+        }
     }
 
     pub fn model(&self) -> &Model {
@@ -84,13 +87,16 @@ impl AppState {
         self.cal.trial()
     }
 
-    /// Recomputes what depends on the current parameters.
-    fn refresh(&mut self) {
-        let d = self.cal.jacobian();
-        let t: Vec<f64> = self.cal.identified().iter().map(|&j| self.cal.extremal_factors()[j]).collect();
-        self.by_pose_count = conditioning_by_pose_count(&d, &t);
-        self.current_unscaled = Spectrum::of(d).singular_values;
-        self.pose = self.pose.min(self.trial().len().saturating_sub(1));
+    /// Everything computed from the calibration (spectra, Fig. 7), brought up
+    /// to date with it first: it can never be stale.
+    pub fn derived(&self) -> Ref<'_, Derived> {
+        self.derived.borrow_mut().update(&self.cal);
+        self.derived.borrow()
+    }
+
+    /// The Table 3 log, while it still describes the current problem.
+    pub fn reduction(&self) -> Option<&Reduction> {
+        self.reduction.as_ref().filter(|r| r.problem_revision == self.cal.problem_revision()).map(|r| &r.reduction)
     }
 
     /// Replaces the trial; on error nothing changes and the message is kept.
@@ -117,11 +123,9 @@ impl AppState {
         self.cal = cal;
         self.trial_label = label;
         self.error = None;
-        self.analysis = analyse_trial(&self.cal);
-        self.reduction = None;
         self.pose = 0;
         self.running = false;
-        self.refresh();
+        self.trial_revision += 1;
     }
 
     pub fn load_sample(&mut self, index: usize) {
@@ -138,7 +142,7 @@ impl AppState {
         let s = self.simulate;
         let model = self.model().clone();
         let curl = CurlOptions { poses: s.poses.max(1), ..CurlOptions::default() };
-        let inputs = model.curl_inputs(&curl);
+        let inputs = crate::sim::curl_inputs(&model, &curl);
         let trial = simulate(&model, &Model::index_finger_truth(), &inputs, curl.rate_hz, s.noise, s.seed);
         let initial = perturb(&model.nominal(), self.cal.identified(), s.init_error, s.seed ^ 0xdead_beef);
         match Calibration::with_initial(model, trial, *self.cal.options(), initial) {
@@ -149,30 +153,24 @@ impl AppState {
 
     /// One iteration; returns false once the solver has stopped.
     pub fn step(&mut self) -> bool {
-        let stepped = self.cal.step().is_some();
-        if stepped {
-            self.refresh();
-        }
-        stepped
+        self.cal.step().is_some()
     }
 
     /// Runs to convergence at once (the JS API; the UI animates instead).
     pub fn run_to_end(&mut self) {
         self.running = false;
-        while self.step() {}
+        self.cal.solve();
     }
 
     pub fn reset(&mut self) {
         self.running = false;
         self.cal.reset();
-        self.refresh();
     }
 
     pub fn set_options(&mut self, options: Options) {
         if options != *self.cal.options() {
             self.running = false;
             self.cal.set_options(options);
-            self.refresh();
         }
     }
 
@@ -180,11 +178,7 @@ impl AppState {
     pub fn set_problem(&mut self, initial: Vec<f64>, identified: Vec<usize>) {
         self.running = false;
         match self.cal.set_problem(initial, identified) {
-            Ok(()) => {
-                self.error = None;
-                self.analysis = analyse_trial(&self.cal);
-                self.refresh();
-            }
+            Ok(()) => self.error = None,
             Err(e) => self.error = Some(e.to_string()),
         }
     }
@@ -193,10 +187,11 @@ impl AppState {
     pub fn reduce_model(&mut self) {
         let model = self.model().clone();
         let start = model.planar_parameters();
-        let r = model_reduction(&model, self.cal.initial_parameters(), self.trial(), &start, WELL_CONDITIONED);
+        let initial = self.cal.initial_parameters().to_vec();
+        let r = model_reduction(&model, &initial, self.trial(), &start, WELL_CONDITIONED, self.reduction_rule);
         let remaining = r.remaining.clone();
-        self.reduction = Some(r);
-        self.set_problem(self.cal.initial_parameters().to_vec(), remaining);
+        self.set_problem(initial, remaining);
+        self.reduction = Some(ReductionLog { reduction: r, problem_revision: self.cal.problem_revision() });
     }
 
     pub fn report_json(&self) -> String {
@@ -212,10 +207,4 @@ impl Default for AppState {
     fn default() -> Self {
         AppState::new()
     }
-}
-
-fn analyse_trial(cal: &Calibration) -> TrialAnalysis {
-    let planar = cal.model().planar_parameters();
-    let s = Spectrum::of(jacobian_of(cal.model(), cal.initial_parameters(), cal.trial(), &planar));
-    TrialAnalysis { planar_unscaled: s.singular_values, planar_rank: s.rank }
 }

@@ -1,12 +1,13 @@
 //! The pose scrubber with play/pause.
 
+use super::panel::Panel;
 use super::state::AppState;
 
 #[derive(Default)]
 pub struct Timeline;
 
-impl Timeline {
-    pub fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
+impl Panel for Timeline {
+    fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
         let n = state.trial().len();
         ui.horizontal(|ui| {
             let label = if state.playing { "Pause" } else { "Play" };

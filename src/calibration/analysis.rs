@@ -3,13 +3,13 @@
 //! poses (Fig. 7).
 
 use nalgebra::DMatrix;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::linalg::LeastSquares;
 use super::measures::{observability, observability_index, Observability};
-use super::scaling::{extremal_scaling_of, scale_columns};
-use crate::io::Trial;
+use super::scaling::{extremal_scaling_of, scale_columns, scale_factors, Scaling};
 use crate::kinematics::Model;
+use crate::trial::Trial;
 
 /// Largest scaled condition number accepted as well conditioned ([10] in the paper).
 pub const WELL_CONDITIONED: f64 = 100.0;
@@ -41,6 +41,38 @@ pub fn jacobian_of(model: &Model, params: &[f64], trial: &Trial, columns: &[usiz
     model.identification_jacobian(params, &trial.inputs, columns).0
 }
 
+/// Which rule picks the parameter to remove while D is rank deficient.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ReductionRule {
+    /// Of the k-sets of parameters the k-dimensional null space involves, the
+    /// one whose removal restores full rank with the lowest condition number
+    /// (the paper's "their removal results in the lowest condition number");
+    /// its members go in the order the null vectors point at them.
+    #[default]
+    Subset,
+    /// One at a time, the parameter that the singular vector of the smallest
+    /// singular value points at most (the paper's "inspection of the last
+    /// column of V").
+    NullVector,
+}
+
+impl ReductionRule {
+    pub const ALL: [ReductionRule; 2] = [ReductionRule::Subset, ReductionRule::NullVector];
+    pub fn name(self) -> &'static str {
+        match self {
+            ReductionRule::Subset => "subset",
+            ReductionRule::NullVector => "null_vector",
+        }
+    }
+    pub fn describe(self) -> &'static str {
+        match self {
+            ReductionRule::Subset => "lowest condition number over the null space's parameter sets",
+            ReductionRule::NullVector => "largest component of the last column of V, one at a time",
+        }
+    }
+}
+
 /// One row of Table 3.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ReductionStep {
@@ -49,17 +81,41 @@ pub struct ReductionStep {
     /// kappa of the unscaled D after the removal; `null` while rank deficient.
     pub condition_number: Option<f64>,
     pub rank: usize,
+    /// One sentence, built from the numbers, saying why this parameter goes.
+    pub why: String,
+    /// Model index of the removed parameter.
+    #[serde(skip)]
+    pub removed_index: usize,
+    /// The parameters before the removal, and the unscaled spectrum there.
+    #[serde(skip)]
+    pub before: Vec<usize>,
+    #[serde(skip)]
+    pub spectrum_before: Spectrum,
+    #[serde(skip)]
+    pub singular_values_after: Vec<f64>,
+    /// Scaled (extremal) step: true once D is full rank and the removal lowers the scaled kappa.
+    #[serde(skip)]
+    pub scaled: bool,
 }
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Reduction {
+    pub rule: ReductionRule,
+    /// The starting parameters, and their unscaled spectrum (Table 3's first row).
+    pub start: Vec<usize>,
+    pub start_spectrum: Spectrum,
     pub steps: Vec<ReductionStep>,
     /// The parameters left, in Table 1 order.
     pub remaining: Vec<usize>,
+    /// kappa of the remaining parameters' D under extremal scaling (Table 3's
+    /// "parameter scaling" row); `None` if still rank deficient.
+    pub scaled_condition_number: Option<f64>,
+    /// What the log must say besides its rows, e.g. that a search was capped.
+    pub notes: Vec<String>,
 }
 
 /// Largest number of candidate sets tried when looking for the best removal.
-const MAX_SUBSETS: usize = 20_000;
+pub const MAX_SUBSETS: usize = 20_000;
 
 /// Row norms of the null-space basis: how much the singular vectors of the
 /// (numerically) zero singular values point at each parameter.
@@ -68,38 +124,28 @@ fn null_participation(s: &Spectrum) -> Vec<f64> {
     (0..n).map(|r| (s.rank..s.v.ncols()).map(|k| s.v[(r, k)].powi(2)).sum::<f64>().sqrt()).collect()
 }
 
-/// All k-subsets of `items`, in lexicographic order.
-fn subsets(items: &[usize], k: usize, out: &mut Vec<Vec<usize>>) {
-    fn rec(items: &[usize], k: usize, start: usize, cur: &mut Vec<usize>, out: &mut Vec<Vec<usize>>) {
-        if out.len() >= MAX_SUBSETS {
-            return;
-        }
-        if cur.len() == k {
-            out.push(cur.clone());
-            return;
-        }
-        for i in start..items.len() {
-            cur.push(items[i]);
-            rec(items, k, i + 1, cur, out);
-            cur.pop();
-        }
-    }
-    rec(items, k, 0, &mut Vec::with_capacity(k), out);
+/// n choose k, saturating.
+fn binomial(n: usize, k: usize) -> u128 {
+    let k = k.min(n.saturating_sub(k));
+    (0..k).fold(1u128, |acc, i| acc.saturating_mul((n - i) as u128) / (i as u128 + 1))
 }
 
 /// The paper's model reduction (section 3.4, Table 3, DESIGN §3).
 ///
-/// While the unscaled D of the parameters left is rank deficient with a
-/// null space of dimension k, the k parameters to remove are the set whose
-/// removal makes D full rank with the lowest condition number (near-ties within
-/// 1 % go to the set earliest in Table 1 order). Its members are removed, and
-/// logged, in the order the null-space singular vectors point at them most
-/// ("inspection of the last column of V": a parameter with no effect, such as
-/// `m` in a planar trial, comes first). Once full rank, parameters are removed
-/// one at a time by lowest scaled kappa until the scaled kappa is at most
-/// `kappa_max`. The condition numbers of rank-deficient steps are infinite
-/// (`None`), not the round-off ratios that the paper prints.
-pub fn model_reduction(model: &Model, params: &[f64], trial: &Trial, start: &[usize], kappa_max: f64) -> Reduction {
+/// While the unscaled D of the parameters left is rank deficient, `rule`
+/// picks what goes (see `ReductionRule`). Once full rank, parameters are
+/// removed one at a time by lowest scaled (extremal) kappa until that kappa is
+/// at most `kappa_max`. The condition numbers of rank-deficient steps are
+/// infinite (`None`), not the round-off ratios that the paper prints.
+pub fn model_reduction(
+    model: &Model,
+    params: &[f64],
+    trial: &Trial,
+    start: &[usize],
+    kappa_max: f64,
+    rule: ReductionRule,
+) -> Reduction {
+    use itertools::Itertools;
     let extremal = extremal_scaling_of(model);
     let full = jacobian_of(model, params, trial, &(0..model.n_parameters()).collect::<Vec<_>>());
     let sub = |cols: &[usize]| DMatrix::from_fn(full.nrows(), cols.len(), |r, c| full[(r, cols[c])]);
@@ -107,18 +153,37 @@ pub fn model_reduction(model: &Model, params: &[f64], trial: &Trial, start: &[us
         let t: Vec<f64> = cols.iter().map(|&j| extremal[j]).collect();
         Spectrum::of(scale_columns(sub(cols), &t))
     };
+    let name = |j: usize| model.parameters()[j].name.as_str();
     let mut current: Vec<usize> = start.to_vec();
     current.sort_unstable();
-    let mut steps = Vec::new();
-    let log = |current: &mut Vec<usize>, j: usize, steps: &mut Vec<ReductionStep>| {
-        current.retain(|&c| c != j);
-        let s = Spectrum::of(sub(current));
-        steps.push(ReductionStep {
-            removed: model.parameters()[j].name.clone(),
-            parameters_left: current.len(),
-            condition_number: s.condition_number,
-            rank: s.rank,
-        });
+    let start_spectrum = Spectrum::of(sub(&current));
+    let mut steps: Vec<ReductionStep> = Vec::new();
+    let mut notes = Vec::new();
+    let remove =
+        |current: &mut Vec<usize>, j: usize, why: String, scaled_step: bool, steps: &mut Vec<ReductionStep>| {
+            let before = current.clone();
+            let spectrum_before = Spectrum::of(sub(&before));
+            current.retain(|&c| c != j);
+            let after = Spectrum::of(sub(current));
+            steps.push(ReductionStep {
+                removed: name(j).to_string(),
+                parameters_left: current.len(),
+                condition_number: after.condition_number,
+                rank: after.rank,
+                why,
+                removed_index: j,
+                before,
+                spectrum_before,
+                singular_values_after: after.singular_values,
+                scaled: scaled_step,
+            });
+        };
+    // The null vector v_k's largest component, as (parameter, |v|).
+    let pointed = |s: &Spectrum, cols: &[usize], k: usize| -> (usize, f64) {
+        (0..cols.len())
+            .map(|i| (cols[i], s.v[(i, k)].abs()))
+            .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
+            .unwrap_or((cols[0], 0.0))
     };
     loop {
         let now = Spectrum::of(sub(&current));
@@ -126,40 +191,79 @@ pub fn model_reduction(model: &Model, params: &[f64], trial: &Trial, start: &[us
         if k == 0 || now.rank == 0 {
             break;
         }
+        let n = current.len();
+        let zero_list = if k == 1 { format!("σ{n} ≈ 0") } else { format!("σ{}–σ{n} ≈ 0", now.rank + 1) };
+        if rule == ReductionRule::NullVector {
+            let (j, v) = pointed(&now, &current, n - 1);
+            let why = format!("{zero_list}: v{n} is {v:.2} on {}, so {} goes", name(j), name(j));
+            remove(&mut current, j, why, false, &mut steps);
+            continue;
+        }
         // Only parameters that the null space involves can restore the rank.
         let part = null_participation(&now);
-        let involved: Vec<usize> = (0..current.len()).filter(|&i| part[i] > 1e-8).map(|i| current[i]).collect();
-        let mut sets = Vec::new();
-        subsets(&involved, k, &mut sets);
-        let scored: Vec<(f64, Vec<usize>)> = sets
-            .into_iter()
+        let involved: Vec<usize> = (0..n).filter(|&i| part[i] > 1e-8).map(|i| current[i]).collect();
+        let total = binomial(involved.len(), k);
+        if total > MAX_SUBSETS as u128 {
+            notes.push(format!(
+                "subset search capped: {MAX_SUBSETS} of {total} candidate {k}-sets of {} parameters tried, so the removal may not give the lowest κ",
+                involved.len()
+            ));
+        }
+        let scored: Vec<(f64, Vec<usize>)> = involved
+            .iter()
+            .copied()
+            .combinations(k)
+            .take(MAX_SUBSETS)
             .filter_map(|set| {
                 let cols: Vec<usize> = current.iter().copied().filter(|j| !set.contains(j)).collect();
-                let s = Spectrum::of(sub(&cols));
-                s.condition_number.map(|kappa| (kappa, set))
+                Spectrum::of(sub(&cols)).condition_number.map(|kappa| (kappa, set))
             })
             .collect();
         let Some(best) = scored.iter().map(|s| s.0).min_by(f64::total_cmp) else {
-            // No set of k removals restores the rank: remove the parameter the
-            // null space points at most, and look again.
-            let i = (0..current.len()).max_by(|&a, &b| part[a].total_cmp(&part[b])).unwrap_or(0);
-            let j = current[i];
-            log(&mut current, j, &mut steps);
+            // No set of k removals restores the rank: remove what the last
+            // null vector points at most, and look again.
+            let (j, v) = pointed(&now, &current, n - 1);
+            let why = format!(
+                "{zero_list}, and no {k} removals restore full rank: v{n} is {v:.2} on {}, so {} goes",
+                name(j),
+                name(j)
+            );
+            remove(&mut current, j, why, false, &mut steps);
             continue;
         };
         let mut set = scored.into_iter().filter(|s| s.0 <= best * 1.01).map(|s| s.1).min().unwrap_or_default();
+        let set_names = set.iter().map(|&j| name(j)).collect::<Vec<_>>().join(", ");
+        let mut first = true;
         while !set.is_empty() {
             let s = Spectrum::of(sub(&current));
             let part = null_participation(&s);
             let weight = |j: usize| current.iter().position(|&c| c == j).map_or(0.0, |i| part[i]);
             let pick =
                 set.iter().copied().max_by(|&a, &b| weight(a).total_cmp(&weight(b)).then(b.cmp(&a))).unwrap_or(set[0]);
+            let why = if first {
+                format!(
+                    "{zero_list}: of the {k}-sets the null space involves, removing {{{set_names}}} restores full rank with the lowest κ ({best:.3e}); the null vectors point most at {} ({:.2}), so it goes first",
+                    name(pick),
+                    weight(pick)
+                )
+            } else {
+                format!(
+                    "{} is next in {{{set_names}}}: the null vectors' weight on it is {:.2}",
+                    name(pick),
+                    weight(pick)
+                )
+            };
+            first = false;
             set.retain(|&j| j != pick);
-            log(&mut current, pick, &mut steps);
+            remove(&mut current, pick, why, false, &mut steps);
         }
     }
     // Full rank: remove more only while the scaled D is still ill conditioned.
-    while current.len() > 1 && scaled(&current).condition_number.is_none_or(|k| k > kappa_max) {
+    loop {
+        let kappa_now = scaled(&current).condition_number;
+        if current.len() <= 1 || kappa_now.is_some_and(|k| k <= kappa_max) {
+            break;
+        }
         let pick = current
             .iter()
             .copied()
@@ -168,10 +272,16 @@ pub fn model_reduction(model: &Model, params: &[f64], trial: &Trial, start: &[us
                 (scaled(&cols).condition_number.unwrap_or(f64::INFINITY), j)
             })
             .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        let Some((_, j)) = pick else { break };
-        log(&mut current, j, &mut steps);
+        let Some((kappa, j)) = pick else { break };
+        let why = format!(
+            "the scaled κ is {} > {kappa_max}: removing {} gives the lowest scaled κ ({kappa:.3e})",
+            kappa_now.map_or("infinite".to_string(), |k| format!("{k:.3e}")),
+            name(j)
+        );
+        remove(&mut current, j, why, true, &mut steps);
     }
-    Reduction { steps, remaining: current }
+    let scaled_condition_number = scaled(&current).condition_number;
+    Reduction { rule, start: start.to_vec(), start_spectrum, steps, remaining: current, scaled_condition_number, notes }
 }
 
 /// Conditioning of a sub-sample of the trial (a point of Fig. 7).
@@ -180,7 +290,7 @@ pub struct PoseCountPoint {
     pub poses: usize,
     /// kappa of the scaled D; `null` when rank deficient.
     pub condition_number: Option<f64>,
-    pub observability_index: f64,
+    pub observability_index: Option<f64>,
 }
 
 /// Evenly spaced indices of `n` poses out of `m`.
@@ -189,24 +299,32 @@ pub fn even_subsample(m: usize, n: usize) -> Vec<usize> {
     (0..n).map(|i| i * m / n).collect()
 }
 
-/// kappa and O1 of the scaled D against the number of poses (Fig. 7), from
-/// evenly sub-sampled poses of the unscaled D (3 rows a pose) and the scale
-/// factors of its columns.
-pub fn conditioning_by_pose_count(d: &DMatrix<f64>, scale: &[f64]) -> Vec<PoseCountPoint> {
-    let m = d.nrows() / 3;
-    let n_cols = d.ncols();
+/// The pose counts of Fig. 7 for a trial of `m` poses and `columns` parameters.
+pub fn pose_counts(m: usize, columns: usize) -> Vec<usize> {
     let mut counts: Vec<usize> =
         [5, 10, 15, 20, 30, 40, 50, 75, 100, 150, 200, 250, 300, 400, 500, 750, 1000, 1500, 2000]
             .into_iter()
-            .filter(|&n| n >= n_cols.max(1) && n < m)
+            .filter(|&n| 3 * n > columns && n < m)
             .collect();
     counts.push(m);
     counts
+}
+
+/// kappa and O1 of the scaled D against the number of poses (Fig. 7), from
+/// evenly sub-sampled poses of the unscaled D (3 rows a pose). `scaling` is
+/// applied to each sub-sample as the solver would: column norms of that D,
+/// or the `extremal` factors of its columns.
+pub fn conditioning_by_pose_count(d: &DMatrix<f64>, scaling: Scaling, extremal: &[f64]) -> Vec<PoseCountPoint> {
+    let m = d.nrows() / 3;
+    let n_cols = d.ncols();
+    let columns: Vec<usize> = (0..n_cols).collect();
+    pose_counts(m, n_cols)
         .into_iter()
         .map(|n| {
             let idx = even_subsample(m, n);
-            let sub = DMatrix::from_fn(3 * n, n_cols, |r, c| d[(3 * idx[r / 3] + r % 3, c)] * scale[c]);
-            let s = Spectrum::of(sub);
+            let sub = DMatrix::from_fn(3 * n, n_cols, |r, c| d[(3 * idx[r / 3] + r % 3, c)]);
+            let t = scale_factors(scaling, &sub, &columns, extremal);
+            let s = Spectrum::of(scale_columns(sub, &t));
             PoseCountPoint {
                 poses: n,
                 condition_number: s.condition_number,
@@ -230,16 +348,17 @@ pub struct Analysis {
 }
 
 /// Analyses a trial at `params` (usually the nominal model), starting from the
-/// 12 planar parameters.
-pub fn analyze(model: &Model, params: &[f64], trial: &Trial) -> Analysis {
+/// 12 planar parameters and reducing by `rule`. Everything after the reduction
+/// uses extremal scaling, as Table 3 and Fig. 7 do.
+pub fn analyze(model: &Model, params: &[f64], trial: &Trial, rule: ReductionRule) -> Analysis {
     let start = model.planar_parameters();
     let full = Spectrum::of(jacobian_of(model, params, trial, &start));
-    let reduction = model_reduction(model, params, trial, &start, WELL_CONDITIONED);
+    let reduction = model_reduction(model, params, trial, &start, WELL_CONDITIONED, rule);
     let cols = &reduction.remaining;
     let extremal = extremal_scaling_of(model);
     let t: Vec<f64> = cols.iter().map(|&j| extremal[j]).collect();
     let d = jacobian_of(model, params, trial, cols);
-    let by_pose_count = conditioning_by_pose_count(&d, &t);
+    let by_pose_count = conditioning_by_pose_count(&d, Scaling::Extremal, &t);
     let reduced_unscaled = Spectrum::of(d.clone());
     let reduced_scaled = Spectrum::of(scale_columns(d, &t));
     let observability = observability(&reduced_scaled.singular_values, trial.len());

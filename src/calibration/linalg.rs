@@ -84,8 +84,9 @@ impl LeastSquares {
         x
     }
 
-    /// (A^T A)^+ by the truncated SVD.
-    pub fn normal_pseudo_inverse(&self) -> DMatrix<f64> {
+    /// (A^T A)^-1 = V S^-2 V^T. Only meaningful at full rank (the caller
+    /// checks `rank`); a truncated pseudo-inverse would hide the deficiency.
+    pub fn normal_inverse(&self) -> DMatrix<f64> {
         let n = self.cols();
         let mut out = DMatrix::zeros(n, n);
         for k in 0..self.rank.min(self.v.ncols()) {
@@ -162,4 +163,97 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     }
     let tail: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn random(rows: usize, cols: usize, seed: u64) -> DMatrix<f64> {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        DMatrix::from_fn(rows, cols, |_, _| rng.random_range(-1.0..1.0))
+    }
+
+    /// Singular values largest first, as nalgebra computes them on A itself.
+    fn reference_singular_values(a: &DMatrix<f64>) -> Vec<f64> {
+        let mut s: Vec<f64> = a.clone().svd(false, false).singular_values.iter().copied().collect();
+        s.sort_by(|x, y| y.total_cmp(x));
+        s
+    }
+
+    #[test]
+    fn singular_values_match_nalgebra_on_random_and_tall_matrices() {
+        for (rows, cols, seed) in [(12, 12, 1), (30, 5, 2), (1500, 9, 3), (7, 3, 4), (200, 18, 5)] {
+            let a = random(rows, cols, seed);
+            let ls = LeastSquares::new(a.clone(), None);
+            let want = reference_singular_values(&a);
+            assert_eq!(ls.rank, cols, "{rows}x{cols}");
+            for (k, (s, w)) in ls.singular_values.iter().zip(&want).enumerate() {
+                assert!((s - w).abs() <= 1e-12 * want[0], "{rows}x{cols} sigma_{}: {s} vs {w}", k + 1);
+            }
+        }
+    }
+
+    #[test]
+    fn least_squares_step_matches_the_svd_pseudo_inverse() {
+        for (rows, cols, seed) in [(40, 6, 11), (1500, 9, 12), (9, 9, 13)] {
+            let a = random(rows, cols, seed);
+            let b = DVector::from_iterator(rows, random(rows, 1, seed + 100).iter().copied());
+            let x = LeastSquares::new(a.clone(), Some(&b)).solve(0.0);
+            let want = a.clone().svd(true, true).solve(&b, 1e-14).unwrap();
+            assert!((&x - &want).norm() <= 1e-10 * want.norm().max(1.0), "{rows}x{cols}");
+            // The residual is orthogonal to the columns (normal equations hold).
+            let r = &b - &a * &x;
+            assert!((a.transpose() * r).norm() <= 1e-9 * b.norm());
+        }
+    }
+
+    #[test]
+    fn rank_deficient_matrix_reports_its_rank_and_the_minimum_norm_step() {
+        // Column 3 = column 0 + column 1; column 4 is zero: rank 3 of 5.
+        let mut a = random(50, 5, 21);
+        let c = a.column(0) + a.column(1);
+        a.set_column(3, &c);
+        a.column_mut(4).fill(0.0);
+        let b = DVector::from_iterator(50, random(50, 1, 22).iter().copied());
+        let ls = LeastSquares::new(a.clone(), Some(&b));
+        assert_eq!(ls.rank, 3);
+        assert_eq!(ls.condition_number(), None);
+        let want = reference_singular_values(&a);
+        for k in 0..3 {
+            assert!((ls.singular_values[k] - want[k]).abs() <= 1e-12 * want[0]);
+        }
+        assert!(ls.singular_values[3] <= ls.tolerance && ls.singular_values[4] <= ls.tolerance);
+        // Minimum norm: the step has no component along the null space.
+        let x = ls.solve(0.0);
+        let pinv = a.clone().pseudo_inverse(1e-10).unwrap() * &b;
+        assert!((&x - &pinv).norm() <= 1e-9 * pinv.norm());
+        assert!(x[4].abs() < 1e-12);
+    }
+
+    #[test]
+    fn damped_step_is_the_levenberg_marquardt_formula() {
+        let a = random(60, 4, 31);
+        let b = DVector::from_iterator(60, random(60, 1, 32).iter().copied());
+        let lambda = 0.7;
+        let x = LeastSquares::new(a.clone(), Some(&b)).solve(lambda);
+        // (A^T A + lambda I) x = A^T b
+        let lhs = a.transpose() * &a + DMatrix::identity(4, 4) * lambda;
+        let want = lhs.lu().solve(&(a.transpose() * &b)).unwrap();
+        assert!((&x - &want).norm() <= 1e-12 * want.norm());
+    }
+
+    #[test]
+    fn condition_number_is_sigma1_over_sigma_r() {
+        assert_eq!(condition_number(&[10.0, 2.0, 0.5], 3), Some(20.0));
+        assert_eq!(condition_number(&[10.0, 2.0, 0.0], 2), None, "rank deficient");
+        assert_eq!(condition_number(&[], 0), None);
+        let a = DMatrix::from_diagonal(&DVector::from_vec(vec![4.0, 1.0, 0.25]));
+        let ls = LeastSquares::new(a, None);
+        assert!((ls.condition_number().unwrap() - 16.0).abs() < 1e-12);
+        let n = ls.normal_inverse();
+        // (A^T A)^-1 = diag(1/16, 1, 16).
+        assert!((n[(0, 0)] - 1.0 / 16.0).abs() < 1e-12 && (n[(2, 2)] - 16.0).abs() < 1e-9 && n[(0, 2)].abs() < 1e-12);
+    }
 }

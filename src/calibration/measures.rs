@@ -1,86 +1,153 @@
 //! Measures of identifiability and fit (sections 3.4, 3.5, 4.2; DESIGN §3).
+//! A measure that does not exist for its input is `None`, never a made-up 0.
 
 use nalgebra::Vector3;
 use serde::Serialize;
 
-/// The five common observability indices of a spectrum (DESIGN §3).
+/// The five common observability indices of a spectrum (DESIGN §3). Each is
+/// `None` where it is undefined (no singular values, or sigma_1 = 0).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
 pub struct Observability {
     /// (sigma_1 ... sigma_L)^(1/L) / sqrt(m)  (Borm and Menq; the paper's O).
     #[serde(rename = "O1")]
-    pub o1: f64,
+    pub o1: Option<f64>,
     /// sigma_L / sigma_1 (Driels and Pathre).
     #[serde(rename = "O2")]
-    pub o2: f64,
+    pub o2: Option<f64>,
     /// sigma_L (Nahvi).
     #[serde(rename = "O3")]
-    pub o3: f64,
+    pub o3: Option<f64>,
     /// sigma_L^2 / sigma_1 (noise amplification, Nahvi and Hollerbach).
     #[serde(rename = "O4")]
-    pub o4: f64,
+    pub o4: Option<f64>,
     /// 1 / sum(1 / sigma_i) (Sun and Hollerbach).
     #[serde(rename = "O5")]
-    pub o5: f64,
+    pub o5: Option<f64>,
+}
+
+fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
 }
 
 /// O1 = (sigma_1 ... sigma_L)^(1/L) / sqrt(m), in logarithms so that it cannot
-/// overflow; 0 when any singular value is zero.
-pub fn observability_index(singular_values: &[f64], poses: usize) -> f64 {
-    if singular_values.is_empty() || poses == 0 || singular_values.iter().any(|&s| s <= 0.0) {
-        return 0.0;
+/// overflow. A zero singular value makes the product, and O1, exactly 0 (a
+/// rank-deficient D). `None` without singular values or poses.
+pub fn observability_index(singular_values: &[f64], poses: usize) -> Option<f64> {
+    if singular_values.is_empty() || poses == 0 || singular_values.iter().any(|s| !s.is_finite() || *s < 0.0) {
+        return None;
+    }
+    if singular_values.iter().any(|&s| s == 0.0) {
+        return Some(0.0);
     }
     let mean_log = singular_values.iter().map(|s| s.ln()).sum::<f64>() / singular_values.len() as f64;
-    finite_or_zero(mean_log.exp() / (poses as f64).sqrt())
+    finite(mean_log.exp() / (poses as f64).sqrt())
 }
 
+/// O1-O5 of a spectrum sorted largest first.
 pub fn observability(singular_values: &[f64], poses: usize) -> Observability {
     let (Some(&s1), Some(&sl)) = (singular_values.first(), singular_values.last()) else {
         return Observability::default();
     };
+    if !(s1 > 0.0 && s1.is_finite()) {
+        return Observability { o1: observability_index(singular_values, poses), ..Observability::default() };
+    }
+    // A zero sigma_i makes sum(1/sigma_i) infinite: O5's limit is 0.
     let o5 = if singular_values.iter().all(|&s| s > 0.0) {
-        1.0 / singular_values.iter().map(|s| 1.0 / s).sum::<f64>()
+        finite(1.0 / singular_values.iter().map(|s| 1.0 / s).sum::<f64>())
     } else {
-        0.0
+        Some(0.0)
     };
     Observability {
         o1: observability_index(singular_values, poses),
-        o2: if s1 > 0.0 { finite_or_zero(sl / s1) } else { 0.0 },
-        o3: finite_or_zero(sl),
-        o4: if s1 > 0.0 { finite_or_zero(sl * sl / s1) } else { 0.0 },
-        o5: finite_or_zero(o5),
+        o2: finite(sl / s1),
+        o3: finite(sl),
+        o4: finite(sl * sl / s1),
+        o5,
     }
 }
 
-fn finite_or_zero(x: f64) -> f64 {
-    if x.is_finite() {
-        x
-    } else {
-        0.0
-    }
-}
-
-/// RMS error sqrt(mean_p ||e_p||^2), mm.
-pub fn rms_error(errors: &[Vector3<f64>]) -> f64 {
+/// RMS error sqrt(mean_p ||e_p||^2), mm; `None` for no poses.
+pub fn rms_error(errors: &[Vector3<f64>]) -> Option<f64> {
     if errors.is_empty() {
-        return 0.0;
+        return None;
     }
-    (errors.iter().map(|e| e.norm_squared()).sum::<f64>() / errors.len() as f64).sqrt()
+    finite((errors.iter().map(|e| e.norm_squared()).sum::<f64>() / errors.len() as f64).sqrt())
 }
 
 /// Variance accounted for, 100 (1 - sum_k var(e_k) / sum_k var(y_k)) over the
-/// x, y, z components. 0 when the measurements have no variance.
-pub fn vaf(errors: &[Vector3<f64>], measured: &[Vector3<f64>]) -> f64 {
+/// x, y, z components. `None` when the measurements have no variance (every
+/// pose at one point): the ratio does not exist.
+pub fn vaf(errors: &[Vector3<f64>], measured: &[Vector3<f64>]) -> Option<f64> {
     let var = |v: &[Vector3<f64>]| -> f64 {
-        if v.is_empty() {
-            return 0.0;
-        }
         let n = v.len() as f64;
         let mean = v.iter().fold(Vector3::zeros(), |a, b| a + b) / n;
         v.iter().map(|x| (x - mean).norm_squared()).sum::<f64>() / n
     };
-    let vy = var(measured);
-    if vy <= 0.0 || !vy.is_finite() {
-        return 0.0;
+    if measured.is_empty() || errors.len() != measured.len() {
+        return None;
     }
-    finite_or_zero(100.0 * (1.0 - var(errors) / vy))
+    let vy = var(measured);
+    if !(vy > 0.0 && vy.is_finite()) {
+        return None;
+    }
+    finite(100.0 * (1.0 - var(errors) / vy))
+}
+
+/// Why a VAF is missing, for reports and the app.
+pub const VAF_UNDEFINED: &str = "VAF is undefined: the measured endpoints have no variance";
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn observability_indices_of_a_hand_computed_spectrum() {
+        // sigma = (4, 2, 1), m = 4 poses: geometric mean 2, O1 = 2 / 2 = 1.
+        let o = observability(&[4.0, 2.0, 1.0], 4);
+        assert!((o.o1.unwrap() - 1.0).abs() < 1e-15);
+        assert_eq!(o.o2, Some(0.25));
+        assert_eq!(o.o3, Some(1.0));
+        assert_eq!(o.o4, Some(0.25));
+        // 1 / (1/4 + 1/2 + 1) = 4/7.
+        assert!((o.o5.unwrap() - 4.0 / 7.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn observability_of_rank_deficient_and_empty_spectra() {
+        let o = observability(&[3.0, 1.0, 0.0], 10);
+        assert_eq!(o.o1, Some(0.0), "a zero singular value makes the product zero");
+        assert_eq!(o.o2, Some(0.0));
+        assert_eq!(o.o5, Some(0.0));
+        let none = observability(&[], 10);
+        assert_eq!(none, Observability::default());
+        let zero = observability(&[0.0, 0.0], 10);
+        assert_eq!(zero.o2, None, "0/0 is not a number");
+        assert_eq!(observability_index(&[2.0], 0), None);
+        // Huge values do not overflow: the product is taken in logarithms.
+        let big = observability_index(&[1e200, 1e200, 1e200], 1).unwrap();
+        assert!((big / 1e200 - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rms_and_vaf_on_hand_computed_data() {
+        let e = [Vector3::new(3.0, 4.0, 0.0), Vector3::new(0.0, 0.0, 0.0)];
+        // sqrt((25 + 0) / 2)
+        assert!((rms_error(&e).unwrap() - 12.5f64.sqrt()).abs() < 1e-15);
+        assert_eq!(rms_error(&[]), None);
+        // Measured x = -1, +1: var 1. Errors x = -0.5, +0.5: var 0.25. VAF = 75 %.
+        let y = [Vector3::new(-1.0, 0.0, 0.0), Vector3::new(1.0, 0.0, 0.0)];
+        let err = [Vector3::new(-0.5, 0.0, 0.0), Vector3::new(0.5, 0.0, 0.0)];
+        assert!((vaf(&err, &y).unwrap() - 75.0).abs() < 1e-12);
+        // A constant error (an offset) has no variance: VAF 100 %.
+        let offset = [Vector3::new(2.0, 2.0, 2.0), Vector3::new(2.0, 2.0, 2.0)];
+        assert!((vaf(&offset, &y).unwrap() - 100.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn vaf_without_data_variance_is_none() {
+        let y = [Vector3::new(1.0, 2.0, 3.0); 4];
+        let e = [Vector3::new(0.1, 0.0, 0.0); 4];
+        assert_eq!(vaf(&e, &y), None);
+        assert_eq!(vaf(&[], &[]), None);
+    }
 }

@@ -7,10 +7,13 @@ mod scaling;
 mod solver;
 
 pub use analysis::{
-    analyze, conditioning_by_pose_count, even_subsample, jacobian_of, model_reduction, Analysis, PoseCountPoint,
-    Reduction, ReductionStep, Spectrum, WELL_CONDITIONED,
+    analyze, conditioning_by_pose_count, even_subsample, jacobian_of, model_reduction, pose_counts, Analysis,
+    PoseCountPoint, Reduction, ReductionRule, ReductionStep, Spectrum, MAX_SUBSETS, WELL_CONDITIONED,
 };
 pub use linalg::{condition_number, LeastSquares};
-pub use measures::{observability, observability_index, rms_error, vaf, Observability};
+pub use measures::{observability, observability_index, rms_error, vaf, Observability, VAF_UNDEFINED};
 pub use scaling::{extremal_scaling, extremal_scaling_of, scale_columns, scale_factors, Scaling, EXTREMAL_POSES};
-pub use solver::{check_problem, Calibration, Fit, IterationRecord, Method, Options, Statistics, StopReason};
+pub use solver::{
+    check_problem, Calibration, Fit, IterationRecord, Method, Options, Statistics, StopReason, COST_TOLERANCE,
+    MAX_REJECTED_TRIES, PARAMETER_TOLERANCE, STD_ERRORS_NO_DOF, STD_ERRORS_RANK_DEFICIENT,
+};

@@ -109,3 +109,43 @@ pub fn scale_columns(mut d: DMatrix<f64>, t: &[f64]) -> DMatrix<f64> {
     }
     d
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn extremal_factors_are_one_for_the_unit_vector_columns() {
+        // d_i moves the endpoint along x' and s_i along z_{i-1}: unit vectors in
+        // every pose, so 1 mm / ||column|| = 1 (to the last bit or two).
+        let model = Model::index_finger();
+        let t = extremal_scaling(&model, &model.nominal());
+        for name in ["s0", "s1", "d2", "d3", "d4", "a0", "a1"] {
+            let j = model.parameter_index(name).unwrap();
+            assert!((t[j] - 1.0).abs() <= 4.0 * f64::EPSILON, "{name}: t = {}", t[j]);
+        }
+        // Angles move the endpoint by their lever arm: the factor is 1 mm over
+        // the longest arm, well below 1 for theta0 (the endpoint lies some
+        // 230 mm off the tracker's z axis, so t is about 1/230).
+        let theta0 = model.parameter_index("theta0").unwrap();
+        assert!(t[theta0] > 1e-3 && t[theta0] < 1e-2, "theta0: {}", t[theta0]);
+        // A parameter with no effect on the endpoint (alpha4, beta4) gets 1.
+        for name in ["alpha4", "beta4"] {
+            assert_eq!(t[model.parameter_index(name).unwrap()], 1.0, "{name}");
+        }
+    }
+
+    #[test]
+    fn column_factors_normalise_every_column() {
+        let d = DMatrix::from_row_slice(3, 2, &[3.0, 0.0, 4.0, 2.0, 0.0, 0.0]);
+        let t = scale_factors(Scaling::Column, &d, &[0, 1], &[]);
+        assert_eq!(t, vec![0.2, 0.5]);
+        let scaled = scale_columns(d, &t);
+        for c in 0..2 {
+            assert!((scaled.column(c).norm() - 1.0).abs() < 1e-15);
+        }
+        // A zero column keeps factor 1 rather than dividing by zero.
+        let z = DMatrix::zeros(3, 1);
+        assert_eq!(scale_factors(Scaling::Column, &z, &[0], &[]), vec![1.0]);
+    }
+}

@@ -10,8 +10,8 @@ use super::linalg::LeastSquares;
 use super::measures::{observability_index, rms_error, vaf};
 use super::scaling::{extremal_scaling_of, scale_columns, scale_factors, Scaling};
 use crate::error::{Error, Result};
-use crate::io::Trial;
 use crate::kinematics::Model;
+use crate::trial::Trial;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 pub enum Method {
@@ -39,12 +39,19 @@ impl Method {
     }
 }
 
+/// Default `max_rejected_tries`: Levenberg-Marquardt tries (lambda x10 each)
+/// before a step stalls.
+pub const MAX_REJECTED_TRIES: usize = 20;
+
 /// Why the solver stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StopReason {
-    /// The scaled step became tiny or the RMS stopped changing.
+    /// The relative change of the cost or of the parameters fell below its tolerance.
     Converged,
+    /// Levenberg-Marquardt: no damped step lowered the cost in `max_rejected_tries`
+    /// tries. The parameters are the best found, but the convergence test was not met.
+    Stalled,
     /// `max_iterations` steps were taken.
     IterationCap,
     /// The scaled D lost rank: the parameters have no unique solution; reduce the model.
@@ -57,12 +64,28 @@ impl StopReason {
     pub fn describe(self) -> &'static str {
         match self {
             StopReason::Converged => "converged",
+            StopReason::Stalled => "stalled: no damped step lowered the cost (best parameters kept)",
             StopReason::IterationCap => "iteration cap reached",
             StopReason::RankDeficient => "rank deficient: reduce the model",
             StopReason::Diverged => "diverged",
         }
     }
+    /// The name used in reports (`stop_reason`).
+    pub fn name(self) -> &'static str {
+        match self {
+            StopReason::Converged => "converged",
+            StopReason::Stalled => "stalled",
+            StopReason::IterationCap => "iteration_cap",
+            StopReason::RankDeficient => "rank_deficient",
+            StopReason::Diverged => "diverged",
+        }
+    }
 }
+
+/// Default `cost_tolerance` (MINPACK's ftol; Ceres' function_tolerance is 1e-6).
+pub const COST_TOLERANCE: f64 = 1e-10;
+/// Default `parameter_tolerance` (MINPACK's xtol is sqrt(eps) = 1.5e-8).
+pub const PARAMETER_TOLERANCE: f64 = 1e-8;
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Options {
@@ -71,10 +94,16 @@ pub struct Options {
     pub max_iterations: usize,
     /// Levenberg-Marquardt: initial lambda as a fraction of sigma_1^2.
     pub damping: f64,
-    /// Stop when the scaled step norm falls below this.
-    pub step_tolerance: f64,
-    /// Stop when the RMS changes by less than this fraction.
-    pub rms_tolerance: f64,
+    /// Converged when a step changes the cost F = 1/2 ||e||^2 by at most this
+    /// fraction of F: |F_k - F_k+1| <= tol F_k.
+    pub cost_tolerance: f64,
+    /// Converged when the step is small against the parameters:
+    /// ||W dphi|| <= tol (||W phi|| + tol), with W the column norms of the
+    /// unscaled D. W makes the test free of units (rad or mm), of the number
+    /// of poses and of the chosen scaling, as MINPACK's `diag` does.
+    pub parameter_tolerance: f64,
+    /// Levenberg-Marquardt: rejected tries in one step before it stops as `Stalled`.
+    pub max_rejected_tries: usize,
 }
 
 impl Default for Options {
@@ -84,8 +113,9 @@ impl Default for Options {
             scaling: Scaling::default(),
             max_iterations: 50,
             damping: 1e-3,
-            step_tolerance: 1e-9,
-            rms_tolerance: 1e-12,
+            cost_tolerance: COST_TOLERANCE,
+            parameter_tolerance: PARAMETER_TOLERANCE,
+            max_rejected_tries: MAX_REJECTED_TRIES,
         }
     }
 }
@@ -97,9 +127,13 @@ pub struct IterationRecord {
     /// All model parameters after the step.
     pub parameters: Vec<f64>,
     pub rms_mm: f64,
-    pub vaf_percent: f64,
+    pub vaf_percent: Option<f64>,
     /// Norm of the scaled step H^-1 dphi.
     pub step_norm: f64,
+    /// |F_before - F_after| / F_before (the cost test).
+    pub relative_cost_change: f64,
+    /// ||W dphi|| / ||W phi|| (the parameter test).
+    pub relative_step: f64,
     /// Singular values of the scaled D at which the step was linearised.
     pub singular_values: Vec<f64>,
     pub condition_number: Option<f64>,
@@ -115,8 +149,10 @@ pub struct Fit {
     /// measured - predicted, per pose, mm.
     pub errors: Vec<Vector3<f64>>,
     pub predicted: Vec<Vector3<f64>>,
+    /// RMS error, mm; not finite only when the endpoints are not (never reported).
     pub rms_mm: f64,
-    pub vaf_percent: f64,
+    /// `None` when the measurements have no variance.
+    pub vaf_percent: Option<f64>,
 }
 
 impl Fit {
@@ -127,11 +163,17 @@ impl Fit {
     /// The fit of endpoints already computed (e.g. alongside a Jacobian).
     pub fn from_predicted(trial: &Trial, predicted: Vec<Vector3<f64>>) -> Fit {
         let errors: Vec<Vector3<f64>> = trial.measured.iter().zip(&predicted).map(|(y, x)| y - x).collect();
-        let rms_mm = rms_error(&errors);
+        let rms_mm = rms_error(&errors).unwrap_or(f64::NAN);
         let vaf_percent = vaf(&errors, &trial.measured);
         Fit { errors, predicted, rms_mm, vaf_percent }
     }
-    fn is_finite(&self) -> bool {
+
+    /// The least-squares cost F = 1/2 sum ||e_p||^2.
+    pub fn cost(&self) -> f64 {
+        0.5 * self.errors.iter().map(|e| e.norm_squared()).sum::<f64>()
+    }
+
+    pub fn is_finite(&self) -> bool {
         self.rms_mm.is_finite() && self.errors.iter().all(|e| e.iter().all(|x| x.is_finite()))
     }
 }
@@ -143,13 +185,22 @@ pub struct Statistics {
     pub singular_values: Vec<f64>,
     pub rank: usize,
     pub condition_number: Option<f64>,
-    pub observability_index: f64,
-    /// One per model parameter; `None` for parameters not identified or when
+    pub observability_index: Option<f64>,
+    /// One per model parameter; `None` for parameters not identified, when D
+    /// is rank deficient (no truncated pseudo-inverse is ever reported) or when
     /// there are no degrees of freedom left.
     pub std_errors: Vec<Option<f64>>,
-    /// Correlation of the identified parameters (identified x identified).
-    pub correlation: DMatrix<f64>,
+    /// Correlation of the identified parameters (identified x identified);
+    /// `None` exactly when the standard errors are.
+    pub correlation: Option<DMatrix<f64>>,
+    /// Why the standard errors are missing, if they are.
+    pub std_error_note: Option<&'static str>,
 }
+
+/// Why standard errors are missing.
+pub const STD_ERRORS_RANK_DEFICIENT: &str =
+    "standard errors and correlations are undefined: D is rank deficient (reduce the model)";
+pub const STD_ERRORS_NO_DOF: &str = "standard errors are undefined: no degrees of freedom left (3m <= L)";
 
 /// A calibration that the app owns and steps.
 #[derive(Debug, Clone)]
@@ -169,8 +220,21 @@ pub struct Calibration {
     statistics: OnceCell<Statistics>,
     /// (sin, cos) of the trial's inputs, computed once.
     trig: Vec<(f64, f64)>,
-    /// Unscaled D at the current parameters, when already computed.
-    jacobian: Option<DMatrix<f64>>,
+    /// Unscaled D of the identified parameters at the current parameters,
+    /// computed when first needed.
+    jacobian: OnceCell<DMatrix<f64>>,
+    /// Changes with every change of state (see `revision`).
+    revision: u64,
+    /// Changes with the trial, the initial estimate or the identified set.
+    problem_revision: u64,
+}
+
+/// A revision number unique in the process, so that two calibrations never
+/// share one and a cache keyed by it cannot confuse them.
+fn next_revision() -> u64 {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static NEXT: AtomicU64 = AtomicU64::new(1);
+    NEXT.fetch_add(1, Ordering::Relaxed)
 }
 
 impl Calibration {
@@ -198,7 +262,7 @@ impl Calibration {
         }
         Ok(Calibration {
             trig,
-            jacobian: Some(d),
+            jacobian: OnceCell::from(d),
             model,
             trial,
             identified,
@@ -212,7 +276,20 @@ impl Calibration {
             stop: None,
             lambda: None,
             statistics: OnceCell::new(),
+            revision: next_revision(),
+            problem_revision: next_revision(),
         })
+    }
+
+    /// A number that changes whenever the parameters, options, history or
+    /// problem change: what derived views key their caches on.
+    pub fn revision(&self) -> u64 {
+        self.revision
+    }
+    /// A number that changes whenever the trial, the initial estimate or the
+    /// identified set change (not with steps).
+    pub fn problem_revision(&self) -> u64 {
+        self.problem_revision
     }
 
     pub fn model(&self) -> &Model {
@@ -263,7 +340,8 @@ impl Calibration {
         self.stop = None;
         self.lambda = None;
         self.statistics = OnceCell::new();
-        self.jacobian = None;
+        self.jacobian = OnceCell::new();
+        self.revision = next_revision();
     }
 
     /// Changes the options and starts over.
@@ -290,40 +368,29 @@ impl Calibration {
         self.identified = identified;
         self.initial = initial;
         self.initial_fit = fit;
+        self.problem_revision = next_revision();
         self.reset();
         Ok(())
     }
 
-    /// D and the predicted endpoints at `params`.
-    fn jacobian_at(&self, params: &[f64]) -> (DMatrix<f64>, Vec<Vector3<f64>>) {
-        self.model.identification_jacobian_trig(params, &self.trial.inputs, Some(&self.trig), &self.identified)
-    }
-
     /// The unscaled D of the identified parameters at the current parameters
-    /// (cached after each step, so this is usually a copy).
-    pub fn jacobian(&self) -> DMatrix<f64> {
-        match &self.jacobian {
-            Some(d) => d.clone(),
-            None => self.jacobian_at(&self.params).0,
-        }
+    /// (computed once per state).
+    pub fn jacobian(&self) -> &DMatrix<f64> {
+        self.jacobian.get_or_init(|| {
+            self.model
+                .identification_jacobian_trig(&self.params, &self.trial.inputs, Some(&self.trig), &self.identified)
+                .0
+        })
     }
 
-    /// The scaled D at the current parameters, its factors and e = measured - predicted.
-    fn linearise(&mut self) -> (DMatrix<f64>, Vec<f64>, DVector<f64>) {
-        let d = self.jacobian.take().unwrap_or_else(|| self.jacobian_at(&self.params).0);
-        let t = scale_factors(self.options.scaling, &d, &self.identified, &self.extremal);
-        let e = DVector::from_iterator(3 * self.fit.errors.len(), self.fit.errors.iter().flat_map(|e| [e.x, e.y, e.z]));
-        (scale_columns(d, &t), t, e)
-    }
-
-    /// The parameters after a scaled step `x`, with their Jacobian and fit.
-    fn candidate(&self, t: &[f64], x: &DVector<f64>) -> (Vec<f64>, DMatrix<f64>, Fit) {
+    /// The fit at `params` from the endpoints alone: what a try costs.
+    fn try_params(&self, t: &[f64], x: &DVector<f64>) -> (Vec<f64>, Fit) {
         let mut next = self.params.clone();
         for (c, &j) in self.identified.iter().enumerate() {
             next[j] += t[c] * x[c];
         }
-        let (d, predicted) = self.jacobian_at(&next);
-        (next, d, Fit::from_predicted(&self.trial, predicted))
+        let predicted = self.model.endpoints_trig(&next, &self.trial.inputs, Some(&self.trig));
+        (next, Fit::from_predicted(&self.trial, predicted))
     }
 
     /// One iteration. Returns its record, or `None` once the solver has stopped
@@ -336,37 +403,41 @@ impl Calibration {
             self.stop = Some(StopReason::IterationCap);
             return None;
         }
-        let (a, t, e) = self.linearise();
-        let ls = LeastSquares::new(a, Some(&e));
+        self.jacobian();
+        let d = self.jacobian.take().unwrap_or_else(|| DMatrix::zeros(0, 0));
+        // MINPACK's diag: the column norms of the unscaled D.
+        let w: Vec<f64> = d.column_iter().map(|c| c.norm()).collect();
+        let t = scale_factors(self.options.scaling, &d, &self.identified, &self.extremal);
+        let e = DVector::from_iterator(3 * self.fit.errors.len(), self.fit.errors.iter().flat_map(|e| [e.x, e.y, e.z]));
+        let ls = LeastSquares::new(scale_columns(d, &t), Some(&e));
         if ls.rank < self.identified.len() {
             self.stop = Some(StopReason::RankDeficient);
             return None;
         }
         let s1 = ls.singular_values[0];
-        let rms_before = self.fit.rms_mm;
-        let (x, next, d_next, fit, damping, rejected) = match self.options.method {
+        let cost_before = self.fit.cost();
+        let (x, next, fit, damping, rejected) = match self.options.method {
             Method::GaussNewton => {
                 let x = ls.solve(0.0);
-                let (next, d, fit) = self.candidate(&t, &x);
-                (x, next, d, fit, None, 0)
+                let (next, fit) = self.try_params(&t, &x);
+                (x, next, fit, None, 0)
             }
             Method::LevenbergMarquardt => {
                 let mut lambda = self.lambda.unwrap_or(self.options.damping.max(0.0) * s1 * s1);
                 let mut rejected = 0;
                 loop {
                     let x = ls.solve(lambda);
-                    let (next, d, fit) = self.candidate(&t, &x);
-                    if fit.is_finite() && fit.rms_mm <= rms_before {
+                    let (next, fit) = self.try_params(&t, &x);
+                    if fit.is_finite() && fit.cost() <= cost_before {
                         self.lambda = Some((lambda / 10.0).max(s1 * s1 * 1e-16));
-                        break (x, next, d, fit, Some(lambda), rejected);
+                        break (x, next, fit, Some(lambda), rejected);
                     }
                     rejected += 1;
-                    lambda = if lambda > 0.0 { lambda * 10.0 } else { s1 * s1 * 1e-6 };
-                    if rejected > 20 {
-                        // No damped step lowers the RMS: we are at a minimum.
-                        self.stop = Some(StopReason::Converged);
+                    if rejected >= self.options.max_rejected_tries.max(1) {
+                        self.stop = Some(StopReason::Stalled);
                         return None;
                     }
+                    lambda = if lambda > 0.0 { lambda * 10.0 } else { s1 * s1 * 1e-6 };
                 }
             }
         };
@@ -375,25 +446,32 @@ impl Calibration {
             self.stop = Some(StopReason::Diverged);
             return None;
         }
-        let step_norm = x.norm();
+        let cost_after = fit.cost();
+        let relative_cost_change = if cost_before > 0.0 { (cost_before - cost_after).abs() / cost_before } else { 0.0 };
+        let w_step = (0..t.len()).map(|c| (w[c] * t[c] * x[c]).powi(2)).sum::<f64>().sqrt();
+        let w_params = self.identified.iter().enumerate().map(|(c, &j)| (w[c] * next[j]).powi(2)).sum::<f64>().sqrt();
+        let xtol = self.options.parameter_tolerance;
         let record = IterationRecord {
             iteration: self.history.len() + 1,
             parameters: next.clone(),
             rms_mm: fit.rms_mm,
             vaf_percent: fit.vaf_percent,
-            step_norm,
+            step_norm: x.norm(),
+            relative_cost_change,
+            relative_step: if w_params > 0.0 { w_step / w_params } else { w_step },
             condition_number: ls.condition_number(),
             singular_values: ls.singular_values,
             damping,
             rejected,
         };
-        let rms_change = (rms_before - fit.rms_mm).abs();
         self.params = next;
         self.fit = fit;
-        self.jacobian = Some(d_next);
+        self.jacobian = OnceCell::new();
         self.statistics = OnceCell::new();
-        if step_norm < self.options.step_tolerance
-            || rms_change <= self.options.rms_tolerance * rms_before.max(f64::MIN_POSITIVE)
+        self.revision = next_revision();
+        if cost_after == 0.0
+            || relative_cost_change <= self.options.cost_tolerance
+            || w_step <= xtol * (w_params + xtol)
         {
             self.stop = Some(StopReason::Converged);
         } else if self.history.len() + 1 >= self.options.max_iterations {
@@ -426,37 +504,35 @@ impl Calibration {
     }
 
     fn compute_statistics(&self) -> Statistics {
-        let d = self.jacobian();
+        let d = self.jacobian().clone();
         let t = scale_factors(self.options.scaling, &d, &self.identified, &self.extremal);
-        let a = scale_columns(d, &t);
-        let ls = LeastSquares::new(a, None);
+        let ls = LeastSquares::new(scale_columns(d, &t), None);
         let n = self.identified.len();
         let m = self.trial.len();
         let dof = (3 * m).saturating_sub(n);
-        let ssr: f64 = self.fit.errors.iter().map(|e| e.norm_squared()).sum();
         let mut std_errors = vec![None; self.model.n_parameters()];
-        let mut correlation = DMatrix::zeros(n, n);
-        if dof > 0 {
-            let sigma2 = ssr / dof as f64;
-            // cov = sigma^2 H (A^T A)^+ H, back in parameter units.
-            let mut cov = ls.normal_pseudo_inverse();
+        let (correlation, std_error_note) = if ls.rank < n {
+            (None, Some(STD_ERRORS_RANK_DEFICIENT))
+        } else if dof == 0 {
+            (None, Some(STD_ERRORS_NO_DOF))
+        } else {
+            let sigma2 = 2.0 * self.fit.cost() / dof as f64;
+            // cov = sigma^2 H (A^T A)^-1 H, back in parameter units; A has full
+            // rank here. The correlations do not depend on sigma^2.
+            let mut c0 = ls.normal_inverse();
             for r in 0..n {
                 for c in 0..n {
-                    cov[(r, c)] *= sigma2 * t[r] * t[c];
+                    c0[(r, c)] *= t[r] * t[c];
                 }
             }
             for (c, &j) in self.identified.iter().enumerate() {
-                let v = cov[(c, c)].max(0.0).sqrt();
+                let v = (sigma2 * c0[(c, c)]).max(0.0).sqrt();
                 std_errors[j] = v.is_finite().then_some(v);
             }
-            for r in 0..n {
-                for c in 0..n {
-                    let den = (cov[(r, r)] * cov[(c, c)]).sqrt();
-                    let v = if den > 0.0 { cov[(r, c)] / den } else { 0.0 };
-                    correlation[(r, c)] = if v.is_finite() { v.clamp(-1.0, 1.0) } else { 0.0 };
-                }
-            }
-        }
+            let correlation =
+                DMatrix::from_fn(n, n, |r, c| (c0[(r, c)] / (c0[(r, r)] * c0[(c, c)]).sqrt()).clamp(-1.0, 1.0));
+            (Some(correlation), None)
+        };
         Statistics {
             observability_index: observability_index(&ls.singular_values, m),
             condition_number: ls.condition_number(),
@@ -464,6 +540,7 @@ impl Calibration {
             singular_values: ls.singular_values,
             std_errors,
             correlation,
+            std_error_note,
         }
     }
 }
@@ -489,4 +566,192 @@ pub fn check_problem(model: &Model, trial: &Trial, identified: &[usize]) -> Resu
         .in_file(trial.name.clone()));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::{Input, Joint, Link, ModelFile, Parameter};
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+
+    /// A chain whose endpoint is linear in its two identified parameters:
+    /// Rz(0) Tz(s0) Tx(a0) Rx(0), then a measured joint with no length, so
+    /// the endpoint is (a0, 0, s0) and each pose's C is [[0, 1], [0, 0], [1, 0]].
+    fn linear_model() -> Model {
+        let p = |name: &str, nominal: f64, identify: bool| Parameter {
+            name: name.into(),
+            unit: "mm".into(),
+            nominal,
+            identify,
+        };
+        let file = ModelFile {
+            name: "linear".into(),
+            inputs: vec![Input { name: "q".into(), unit: "rad".into(), range: [0.0, 1.0], default: None }],
+            parameters: vec![
+                p("theta0", 0.0, false),
+                p("s0", 10.0, true),
+                p("a0", 20.0, true),
+                p("alpha0", 0.0, false),
+                p("d1", 0.0, false),
+                p("alpha1", 0.0, false),
+                p("beta1", 0.0, false),
+            ],
+            links: vec![
+                Link::Dh {
+                    joint: Joint::Fixed { theta: "theta0".into() },
+                    s: "s0".into(),
+                    a: "a0".into(),
+                    alpha: "alpha0".into(),
+                },
+                Link::Hayati {
+                    joint: Joint::Measured { input: "q".into() },
+                    d: "d1".into(),
+                    alpha: "alpha1".into(),
+                    beta: "beta1".into(),
+                },
+            ],
+        };
+        Model::new(file).unwrap()
+    }
+
+    fn noisy_linear_trial(m: usize, sigma: f64, seed: u64) -> Trial {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let n = Normal::new(0.0, sigma).unwrap();
+        let (s_true, a_true) = (12.0, 18.5);
+        let measured = (0..m)
+            .map(|_| Vector3::new(a_true + n.sample(&mut rng), n.sample(&mut rng), s_true + n.sample(&mut rng)))
+            .collect();
+        Trial {
+            name: "linear".into(),
+            input_names: vec!["q".into()],
+            inputs: (0..m).map(|p| p as f64 / m as f64).collect(),
+            measured,
+            time: (0..m).map(|p| p as f64).collect(),
+        }
+    }
+
+    #[test]
+    fn standard_errors_match_the_closed_form_linear_case() {
+        let m = 40;
+        let trial = noisy_linear_trial(m, 0.3, 5);
+        let options = Options { method: Method::GaussNewton, scaling: Scaling::None, ..Options::default() };
+        let mut cal = Calibration::new(linear_model(), trial.clone(), options).unwrap();
+        assert_eq!(cal.solve(), StopReason::Converged);
+        // OLS: s0 = mean(z), a0 = mean(x); D^T D = m I; sigma^2 = SSR / (3m - 2).
+        let mean = |k: usize| trial.measured.iter().map(|y| y[k]).sum::<f64>() / m as f64;
+        let (s_hat, a_hat) = (mean(2), mean(0));
+        assert!((cal.parameters()[1] - s_hat).abs() < 1e-10 && (cal.parameters()[2] - a_hat).abs() < 1e-10);
+        let ssr: f64 = trial.measured.iter().map(|y| (y.x - a_hat).powi(2) + y.y.powi(2) + (y.z - s_hat).powi(2)).sum();
+        let se = (ssr / (3 * m - 2) as f64 / m as f64).sqrt();
+        let stats = cal.statistics();
+        for j in [1, 2] {
+            let got = stats.std_errors[j].unwrap();
+            assert!((got - se).abs() <= 1e-9 * se, "parameter {j}: {got} vs {se}");
+        }
+        // s0 and a0 act on orthogonal axes: uncorrelated.
+        assert!(stats.correlation.as_ref().unwrap()[(0, 1)].abs() < 1e-12);
+        // The standard errors do not depend on the scaling.
+        for scaling in [Scaling::Column, Scaling::Extremal] {
+            let mut c = Calibration::new(linear_model(), trial.clone(), Options { scaling, ..options }).unwrap();
+            c.solve();
+            assert!((c.statistics().std_errors[1].unwrap() - se).abs() <= 1e-9 * se, "{scaling:?}");
+        }
+    }
+
+    fn index_finger_from(init_error: f64, seed: u64, options: Options) -> Calibration {
+        let model = Model::index_finger();
+        let truth = Model::index_finger_truth();
+        let curl = crate::sim::CurlOptions { poses: 200, ..Default::default() };
+        let inputs = crate::sim::curl_inputs(&model, &curl);
+        let trial = crate::sim::simulate(&model, &truth, &inputs, 25.0, crate::sim::Noise::PAPER, seed);
+        let initial = crate::sim::perturb(&truth, &model.identified(), init_error, seed);
+        Calibration::with_initial(model, trial, options, initial).unwrap()
+    }
+
+    #[test]
+    fn levenberg_marquardt_rejects_a_step_that_raises_the_cost_then_converges() {
+        // Almost no damping from a poor start: the Gauss-Newton-like first try overshoots.
+        let options = Options { damping: 1e-12, ..Options::default() };
+        let mut found = None;
+        for seed in 1..40 {
+            let mut cal = index_finger_from(0.8, seed, options);
+            let reason = cal.solve();
+            if cal.history().iter().any(|h| h.rejected > 0) {
+                found = Some((seed, reason, cal));
+                break;
+            }
+        }
+        let (seed, reason, cal) = found.expect("some 80 % start needs a rejected try");
+        assert_eq!(reason, StopReason::Converged, "seed {seed}");
+        // The cost never rose over an accepted step.
+        let mut rms = cal.initial_fit().rms_mm;
+        for h in cal.history() {
+            assert!(h.rms_mm <= rms * (1.0 + 1e-12), "seed {seed}, iteration {}", h.iteration);
+            rms = h.rms_mm;
+            if h.rejected > 0 {
+                assert!(h.damping.unwrap() > 0.0);
+            }
+        }
+    }
+
+    #[test]
+    fn a_step_without_any_acceptable_try_stalls_and_is_not_converged() {
+        let options = Options { damping: 1e-12, max_rejected_tries: 1, ..Options::default() };
+        let mut stalled = None;
+        for seed in 1..40 {
+            let mut cal = index_finger_from(0.8, seed, options);
+            if cal.solve() == StopReason::Stalled {
+                stalled = Some(cal);
+                break;
+            }
+        }
+        let cal = stalled.expect("one rejected try allowed: some start stalls");
+        assert!(!cal.converged());
+        assert!(cal.fit().is_finite());
+        assert!(StopReason::Stalled.describe().contains("stalled"));
+    }
+
+    #[test]
+    fn gauss_newton_that_blows_up_reports_diverged_and_keeps_the_last_good_parameters() {
+        let model = Model::index_finger();
+        let truth = Model::index_finger_truth();
+        let inputs = crate::sim::curl_inputs(&model, &crate::sim::CurlOptions { poses: 100, ..Default::default() });
+        let trial = crate::sim::simulate(&model, &truth, &inputs, 25.0, crate::sim::Noise::NONE, 1);
+        let mut diverged = false;
+        // Wild starts for the joint offset: GN's linearisation is useless there.
+        for (k, b) in [3.0, 2.5, 2.0, -2.0, 4.0].into_iter().enumerate() {
+            let mut init = truth.clone();
+            init[model.parameter_index("b").unwrap()] = b;
+            init[model.parameter_index("alpha1").unwrap()] = 1.2 + k as f64;
+            let options = Options { method: Method::GaussNewton, ..Options::default() };
+            let mut cal = Calibration::with_initial(model.clone(), trial.clone(), options, init).unwrap();
+            if cal.solve() == StopReason::Diverged {
+                let last = cal.history().last().map_or(cal.initial_parameters().to_vec(), |h| h.parameters.clone());
+                assert_eq!(cal.parameters(), &last[..], "the last good parameters are kept");
+                assert!(cal.fit().is_finite());
+                diverged = true;
+                break;
+            }
+        }
+        assert!(diverged, "one of the wild starts must diverge");
+    }
+
+    #[test]
+    fn convergence_test_is_free_of_units_and_poses() {
+        // Rescaling a length parameter's unit changes nothing: the same
+        // iteration count under scaling none for 200 and 400 poses.
+        let its = |poses: usize| {
+            let model = Model::index_finger();
+            let truth = Model::index_finger_truth();
+            let inputs = crate::sim::curl_inputs(&model, &crate::sim::CurlOptions { poses, ..Default::default() });
+            let trial = crate::sim::simulate(&model, &truth, &inputs, 25.0, crate::sim::Noise::PAPER, 3);
+            let options = Options { scaling: Scaling::None, ..Options::default() };
+            let mut cal = Calibration::new(model, trial, options).unwrap();
+            assert_eq!(cal.solve(), StopReason::Converged);
+            cal.iterations()
+        };
+        let (a, b) = (its(200), its(400));
+        assert!(a.abs_diff(b) <= 1, "{a} vs {b} iterations");
+    }
 }

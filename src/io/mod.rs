@@ -1,7 +1,6 @@
-//! Files: trials in, reports out (DESIGN §4).
+//! Files: trials in (`impl Trial { load, from_bytes, to_csv }`), reports out (DESIGN §4).
 
 mod report;
-mod trial;
+mod trial_file;
 
-pub use report::{AnalyzeReport, Correlation, HistoryEntry, ParameterReport, Report, Timing};
-pub use trial::{Trial, DEFAULT_RATE_HZ, MAX_TRIAL_BYTES};
+pub use report::{AnalyzeReport, Correlation, HistoryEntry, ParameterReport, Report, Timing, Tolerances};

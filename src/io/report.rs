@@ -3,25 +3,28 @@
 
 use serde::Serialize;
 
-use crate::calibration::{Analysis, Calibration, Observability, PoseCountPoint, ReductionStep, Scaling};
+use crate::calibration::{
+    Analysis, Calibration, Observability, PoseCountPoint, ReductionRule, ReductionStep, Scaling, VAF_UNDEFINED,
+};
 
+/// A number as it may be reported: itself when finite, else `None` (`null`).
 fn finite(x: f64) -> Option<f64> {
     x.is_finite().then_some(x)
 }
 
-/// Finite or zero, for fields whose schema is a plain number.
-fn num(x: f64) -> f64 {
-    if x.is_finite() {
-        x
-    } else {
-        0.0
+/// `finite`, noting in `warnings` what went missing and why.
+fn checked(x: f64, what: &str, warnings: &mut Vec<String>) -> Option<f64> {
+    let v = finite(x);
+    if v.is_none() {
+        warnings.push(format!("{what} is not a finite number and is reported as null"));
     }
+    v
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ParameterReport {
-    pub value: f64,
-    pub initial: f64,
+    pub value: Option<f64>,
+    pub initial: Option<f64>,
     pub identified: bool,
     pub std_error: Option<f64>,
     pub unit: String,
@@ -30,16 +33,38 @@ pub struct ParameterReport {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct HistoryEntry {
     pub iteration: usize,
-    pub rms_mm: f64,
-    pub vaf_percent: f64,
-    pub step_norm: f64,
+    pub rms_mm: Option<f64>,
+    pub vaf_percent: Option<f64>,
+    pub step_norm: Option<f64>,
+    pub relative_cost_change: Option<f64>,
+    pub relative_step: Option<f64>,
     pub condition_number: Option<f64>,
+    pub damping: Option<f64>,
+    pub rejected: usize,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Timing {
     pub best_solve_s: f64,
     pub median_solve_s: f64,
+    pub runs: usize,
+}
+
+impl Timing {
+    /// Best and median of `times` (seconds); `None` for no times.
+    pub fn of(mut times: Vec<f64>) -> Option<Timing> {
+        times.retain(|t| t.is_finite());
+        times.sort_by(f64::total_cmp);
+        Some(Timing { best_solve_s: *times.first()?, median_solve_s: times[times.len() / 2], runs: times.len() })
+    }
+}
+
+/// The convergence test in force (see `Options`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Tolerances {
+    pub cost_tolerance: f64,
+    pub parameter_tolerance: f64,
+    pub max_iterations: usize,
 }
 
 /// What `fingercal calibrate --json` prints.
@@ -48,22 +73,29 @@ pub struct Report {
     /// Parameters by name; serialised in Table 1 order.
     #[serde(serialize_with = "ordered")]
     pub parameters: Vec<(String, ParameterReport)>,
-    pub rms_mm: f64,
-    pub vaf_percent: f64,
-    pub initial_rms_mm: f64,
-    pub initial_vaf_percent: f64,
+    pub rms_mm: Option<f64>,
+    pub vaf_percent: Option<f64>,
+    pub initial_rms_mm: Option<f64>,
+    pub initial_vaf_percent: Option<f64>,
     pub iterations: usize,
     pub converged: bool,
     pub stop_reason: Option<String>,
+    /// `stop_reason` in words.
+    pub stop_message: Option<String>,
     pub condition_number: Option<f64>,
-    pub observability_index: f64,
-    pub singular_values: Vec<f64>,
+    pub observability_index: Option<f64>,
+    /// Of the scaled D; `null` if any is not finite.
+    pub singular_values: Option<Vec<f64>>,
     pub scaling: Scaling,
     pub method: String,
+    pub tolerances: Tolerances,
     pub poses: usize,
     pub history: Vec<HistoryEntry>,
-    /// Correlation of the identified parameters' estimates.
-    pub correlation: Correlation,
+    /// Correlation of the identified parameters' estimates; `null` when the
+    /// standard errors are undefined (see `warnings`).
+    pub correlation: Option<Correlation>,
+    /// Every value reported as null, and why.
+    pub warnings: Vec<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub timing: Option<Timing>,
 }
@@ -88,57 +120,81 @@ impl Report {
     pub fn new(cal: &Calibration) -> Report {
         let stats = cal.statistics();
         let model = cal.model();
+        let mut warnings = Vec::new();
+        let w = &mut warnings;
         let parameters = model
             .parameters()
             .iter()
             .enumerate()
             .map(|(j, p)| {
-                (
-                    p.name.clone(),
-                    ParameterReport {
-                        value: num(cal.parameters()[j]),
-                        initial: num(cal.initial_parameters()[j]),
-                        identified: cal.identified().contains(&j),
-                        std_error: stats.std_errors[j].and_then(finite),
-                        unit: p.unit.clone(),
-                    },
-                )
+                let report = ParameterReport {
+                    value: checked(cal.parameters()[j], &format!("{}'s value", p.name), w),
+                    initial: checked(cal.initial_parameters()[j], &format!("{}'s initial value", p.name), w),
+                    identified: cal.identified().contains(&j),
+                    std_error: stats.std_errors[j].and_then(finite),
+                    unit: p.unit.clone(),
+                };
+                (p.name.clone(), report)
             })
             .collect();
+        if let Some(note) = stats.std_error_note {
+            warnings.push(note.to_string());
+        }
+        if cal.fit().vaf_percent.is_none() {
+            warnings.push(VAF_UNDEFINED.to_string());
+        }
+        if stats.condition_number.is_none() {
+            warnings.push("condition_number is null: the scaled D is rank deficient".into());
+        }
+        let singular_values =
+            stats.singular_values.iter().all(|s| s.is_finite()).then(|| stats.singular_values.clone());
+        if singular_values.is_none() {
+            warnings.push("singular_values are null: the Jacobian is not finite".into());
+        }
+        let rms_mm = checked(cal.fit().rms_mm, "rms_mm", &mut warnings);
+        let initial_rms_mm = checked(cal.initial_fit().rms_mm, "initial_rms_mm", &mut warnings);
+        let options = cal.options();
         Report {
             parameters,
-            rms_mm: num(cal.fit().rms_mm),
-            vaf_percent: num(cal.fit().vaf_percent),
-            initial_rms_mm: num(cal.initial_fit().rms_mm),
-            initial_vaf_percent: num(cal.initial_fit().vaf_percent),
+            rms_mm,
+            vaf_percent: cal.fit().vaf_percent.and_then(finite),
+            initial_rms_mm,
+            initial_vaf_percent: cal.initial_fit().vaf_percent.and_then(finite),
             iterations: cal.iterations(),
             converged: cal.converged(),
-            stop_reason: cal
-                .stop_reason()
-                .map(|r| serde_json::to_value(r).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()),
+            stop_reason: cal.stop_reason().map(|r| r.name().to_string()),
+            stop_message: cal.stop_reason().map(|r| r.describe().to_string()),
             condition_number: stats.condition_number.and_then(finite),
-            observability_index: num(stats.observability_index),
-            singular_values: stats.singular_values.iter().map(|&s| num(s)).collect(),
-            scaling: cal.options().scaling,
-            method: cal.options().method.name().into(),
+            observability_index: stats.observability_index.and_then(finite),
+            singular_values,
+            scaling: options.scaling,
+            method: options.method.name().into(),
+            tolerances: Tolerances {
+                cost_tolerance: options.cost_tolerance,
+                parameter_tolerance: options.parameter_tolerance,
+                max_iterations: options.max_iterations,
+            },
             poses: cal.trial().len(),
             history: cal
                 .history()
                 .iter()
                 .map(|h| HistoryEntry {
                     iteration: h.iteration,
-                    rms_mm: num(h.rms_mm),
-                    vaf_percent: num(h.vaf_percent),
-                    step_norm: num(h.step_norm),
+                    rms_mm: finite(h.rms_mm),
+                    vaf_percent: h.vaf_percent.and_then(finite),
+                    step_norm: finite(h.step_norm),
+                    relative_cost_change: finite(h.relative_cost_change),
+                    relative_step: finite(h.relative_step),
                     condition_number: h.condition_number.and_then(finite),
+                    damping: h.damping.and_then(finite),
+                    rejected: h.rejected,
                 })
                 .collect(),
-            correlation: Correlation {
+            correlation: stats.correlation.as_ref().map(|c| Correlation {
                 parameters: cal.identified().iter().map(|&j| model.parameters()[j].name.clone()).collect(),
-                matrix: (0..stats.correlation.nrows())
-                    .map(|r| (0..stats.correlation.ncols()).map(|c| num(stats.correlation[(r, c)])).collect())
-                    .collect(),
-            },
+                matrix: (0..c.nrows()).map(|r| (0..c.ncols()).map(|k| c[(r, k)]).collect()).collect(),
+            }),
+            warnings,
             timing: None,
         }
     }
@@ -152,7 +208,11 @@ impl Report {
 pub struct FullSection {
     pub parameters: Vec<String>,
     pub singular_values: Vec<f64>,
+    /// Entry k is v_k, the right singular vector of sigma_k, in the order of
+    /// `parameters` (unit norm, any sign).
+    pub right_singular_vectors: Vec<Vec<f64>>,
     pub rank: usize,
+    pub condition_number: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -162,6 +222,7 @@ pub struct ReducedSection {
     pub singular_values_scaled: Vec<f64>,
     pub condition_number_unscaled: Option<f64>,
     pub condition_number_scaled: Option<f64>,
+    /// Of the scaled D.
     pub observability: Observability,
 }
 
@@ -169,31 +230,39 @@ pub struct ReducedSection {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct AnalyzeReport {
     pub full: FullSection,
+    pub reduction_rule: ReductionRule,
     pub reduction: Vec<ReductionStep>,
+    /// What the reduction log must say besides its rows (e.g. a capped search).
+    pub reduction_notes: Vec<String>,
     pub reduced: ReducedSection,
+    /// Extremal scaling.
     pub by_pose_count: Vec<PoseCountPoint>,
 }
 
 impl AnalyzeReport {
     pub fn new(a: &Analysis, names: &[String]) -> AnalyzeReport {
         let pick = |idx: &[usize]| idx.iter().map(|&j| names[j].clone()).collect::<Vec<_>>();
-        let clean = |v: &[f64]| v.iter().map(|&s| num(s)).collect::<Vec<_>>();
+        let v = &a.full.v;
         AnalyzeReport {
             full: FullSection {
                 parameters: pick(&a.full_parameters),
-                singular_values: clean(&a.full.singular_values),
+                singular_values: a.full.singular_values.clone(),
+                right_singular_vectors: (0..v.ncols()).map(|k| v.column(k).iter().copied().collect()).collect(),
                 rank: a.full.rank,
+                condition_number: a.full.condition_number.and_then(finite),
             },
+            reduction_rule: a.reduction.rule,
             reduction: a
                 .reduction
                 .steps
                 .iter()
                 .map(|s| ReductionStep { condition_number: s.condition_number.and_then(finite), ..s.clone() })
                 .collect(),
+            reduction_notes: a.reduction.notes.clone(),
             reduced: ReducedSection {
                 parameters: pick(&a.reduction.remaining),
-                singular_values_unscaled: clean(&a.reduced_unscaled.singular_values),
-                singular_values_scaled: clean(&a.reduced_scaled.singular_values),
+                singular_values_unscaled: a.reduced_unscaled.singular_values.clone(),
+                singular_values_scaled: a.reduced_scaled.singular_values.clone(),
                 condition_number_unscaled: a.reduced_unscaled.condition_number.and_then(finite),
                 condition_number_scaled: a.reduced_scaled.condition_number.and_then(finite),
                 observability: a.observability,
@@ -203,7 +272,7 @@ impl AnalyzeReport {
                 .iter()
                 .map(|p| PoseCountPoint {
                     condition_number: p.condition_number.and_then(finite),
-                    observability_index: num(p.observability_index),
+                    observability_index: p.observability_index.and_then(finite),
                     ..*p
                 })
                 .collect(),

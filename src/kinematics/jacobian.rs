@@ -81,4 +81,12 @@ impl Model {
         let prepared = Prepared::new(&self.links, params);
         super::stacked::stacked_jacobian(&prepared, self.n_parameters(), k, inputs, trig, columns)
     }
+
+    /// The predicted endpoints of many poses (row-major inputs, their (sin, cos)
+    /// precomputed or not) by the stacked lanes, without the Jacobian.
+    pub fn endpoints_trig(&self, params: &[f64], inputs: &[f64], trig: Option<&[(f64, f64)]>) -> Vec<Vector3<f64>> {
+        let k = self.n_inputs().max(1);
+        let prepared = Prepared::new(&self.links, params);
+        super::stacked::stacked_endpoints(&prepared, k, inputs, trig)
+    }
 }

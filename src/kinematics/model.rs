@@ -112,6 +112,26 @@ impl Model {
         if file.inputs.is_empty() {
             return Err(Error::new("model has no inputs: every pose would be the same"));
         }
+        use crate::limits::{MAX_LINKS, MAX_PARAMETERS};
+        if file.parameters.len() > MAX_PARAMETERS {
+            return Err(Error::new(format!(
+                "model has {} parameters; the limit is {MAX_PARAMETERS} (MAX_PARAMETERS)",
+                file.parameters.len()
+            )));
+        }
+        if file.links.len() > MAX_LINKS {
+            return Err(Error::new(format!(
+                "model has {} links; the limit is {MAX_LINKS} (MAX_LINKS)",
+                file.links.len()
+            )));
+        }
+        if file.inputs.len() > crate::limits::MAX_COLUMNS {
+            return Err(Error::new(format!(
+                "model has {} inputs; the limit is {} (MAX_COLUMNS)",
+                file.inputs.len(),
+                crate::limits::MAX_COLUMNS
+            )));
+        }
         let mut seen = std::collections::HashSet::new();
         for p in &file.parameters {
             if p.name.is_empty() {
@@ -172,7 +192,7 @@ impl Model {
     }
 
     pub fn load(path: &std::path::Path) -> Result<Model> {
-        let bytes = crate::error::read_file(path, 16 << 20)?;
+        let bytes = crate::error::read_file(path, crate::limits::MAX_MODEL_BYTES, "MAX_MODEL_BYTES")?;
         let text = std::str::from_utf8(&bytes)
             .map_err(|_| Error::new("model file is not UTF-8 text").in_file(path.display().to_string()))?;
         Model::from_json(text.trim_start_matches('\u{feff}')).map_err(|e| e.in_file(path.display().to_string()))

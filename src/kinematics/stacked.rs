@@ -10,18 +10,19 @@ use super::forward::Prepared;
 use super::model::{Convention, JointIndex};
 
 const W: usize = 4;
-type L = [f64; W];
+/// One f64 for each of the W poses of a batch.
+type Lane = [f64; W];
 /// A 3-vector for each of the W poses of a batch.
-type V = [L; 3];
+type V = [Lane; 3];
 
 #[inline(always)]
-fn lane(f: impl Fn(usize) -> f64) -> L {
+fn lane(f: impl Fn(usize) -> f64) -> Lane {
     std::array::from_fn(f)
 }
 
 /// a * s + b * t, with per-pose factors.
 #[inline(always)]
-fn lin(a: &V, s: &L, b: &V, t: &L) -> V {
+fn lin(a: &V, s: &Lane, b: &V, t: &Lane) -> V {
     std::array::from_fn(|r| lane(|i| a[r][i] * s[i] + b[r][i] * t[i]))
 }
 
@@ -51,6 +52,101 @@ struct LinkLanes {
     o_after: V,
 }
 
+/// The poses `start..start + n` of a batch (n <= W); lanes past the last pose
+/// repeat it and are never written out.
+struct Batch<'a> {
+    k: usize,
+    inputs: &'a [f64],
+    trig: Option<&'a [(f64, f64)]>,
+    start: usize,
+    n: usize,
+}
+
+impl Batch<'_> {
+    #[inline(always)]
+    fn pose(&self, i: usize) -> usize {
+        self.start + i.min(self.n - 1)
+    }
+    #[inline(always)]
+    fn input(&self, i: usize, which: usize) -> f64 {
+        self.inputs[self.pose(i) * self.k + which]
+    }
+}
+
+/// The forward kinematics of a batch: the endpoints, and each link's axes and
+/// origins in `states` when given (what the screw Jacobian needs).
+#[inline(always)]
+fn forward_batch(prepared: &Prepared, b: &Batch<'_>, mut states: Option<&mut Vec<LinkLanes>>) -> V {
+    let mut c0: V = [[1.0; W], [0.0; W], [0.0; W]];
+    let mut c1: V = [[0.0; W], [1.0; W], [0.0; W]];
+    let mut c2: V = [[0.0; W], [0.0; W], [1.0; W]];
+    let mut o: V = [[0.0; W]; 3];
+    if let Some(s) = states.as_deref_mut() {
+        s.clear();
+    }
+    for link in &prepared.links {
+        let (st, ct): (Lane, Lane) = match link.joint {
+            JointIndex::Fixed(_) => ([link.fixed.0; W], [link.fixed.1; W]),
+            JointIndex::Measured(which) => {
+                let sc: [(f64, f64); W] = std::array::from_fn(|i| match b.trig {
+                    Some(t) => t[b.pose(i) * b.k + which],
+                    None => b.input(i, which).sin_cos(),
+                });
+                (lane(|i| sc[i].0), lane(|i| sc[i].1))
+            }
+            JointIndex::Linear { input: which, .. } => {
+                let sc: [(f64, f64); W] =
+                    std::array::from_fn(|i| (link.slope * b.input(i, which) + link.offset).sin_cos());
+                (lane(|i| sc[i].0), lane(|i| sc[i].1))
+            }
+        };
+        let neg_st = lane(|i| -st[i]);
+        let x1 = lin(&c0, &ct, &c1, &st);
+        let y1 = lin(&c1, &ct, &c0, &neg_st);
+        let o_after = match link.convention {
+            Convention::Dh => {
+                let t = lin_c(&c2, link.lengths[0], &x1, link.lengths[1]);
+                lin_c(&o, 1.0, &t, 1.0)
+            }
+            Convention::Hayati => lin_c(&o, 1.0, &x1, link.lengths[0]),
+        };
+        let (sa, ca) = link.alpha;
+        let y2 = lin_c(&y1, ca, &c2, sa);
+        let z2 = lin_c(&c2, ca, &y1, -sa);
+        let (sb, cb) = link.beta;
+        let x3 = lin_c(&x1, cb, &z2, -sb);
+        let z3 = lin_c(&x1, sb, &z2, cb);
+        if let Some(s) = states.as_deref_mut() {
+            s.push(LinkLanes { z_prev: c2, o_prev: o, x_turned: x1, y_beta: y2, o_after });
+        }
+        c0 = x3;
+        c1 = y2;
+        c2 = z3;
+        o = o_after;
+    }
+    o
+}
+
+/// The predicted endpoints of every pose, by the same lanes as the Jacobian
+/// (what a rejected Levenberg-Marquardt try evaluates).
+pub(crate) fn stacked_endpoints(
+    prepared: &Prepared,
+    k: usize,
+    inputs: &[f64],
+    trig: Option<&[(f64, f64)]>,
+) -> Vec<Vector3<f64>> {
+    let m = inputs.len() / k;
+    let mut predicted = Vec::with_capacity(m);
+    for start in (0..m).step_by(W) {
+        let b = Batch { k, inputs, trig, start, n: W.min(m - start) };
+        let p = forward_batch(prepared, &b, None);
+        for i in 0..b.n {
+            predicted.push(Vector3::new(p[0][i], p[1][i], p[2][i]));
+        }
+    }
+    predicted
+}
+
 /// D (3m x columns.len(), column-major) and the predicted endpoints.
 pub(crate) fn stacked_jacobian(
     prepared: &Prepared,
@@ -70,56 +166,11 @@ pub(crate) fn stacked_jacobian(
         col_of[j] = Some(c);
     }
     let mut states: Vec<LinkLanes> = Vec::with_capacity(prepared.links.len());
-    let zero: V = [[0.0; W]; 3];
     for start in (0..m).step_by(W) {
-        let n = W.min(m - start);
-        // Lanes past the last pose repeat it; they are never written out.
-        let pose = |i: usize| start + i.min(n - 1);
-        let input = |i: usize, which: usize| inputs[pose(i) * k + which];
-        let mut c0: V = [[1.0; W], [0.0; W], [0.0; W]];
-        let mut c1: V = [[0.0; W], [1.0; W], [0.0; W]];
-        let mut c2: V = [[0.0; W], [0.0; W], [1.0; W]];
-        let mut o: V = zero;
-        states.clear();
-        for link in &prepared.links {
-            let (st, ct): (L, L) = match link.joint {
-                JointIndex::Fixed(_) => ([link.fixed.0; W], [link.fixed.1; W]),
-                JointIndex::Measured(which) => {
-                    let sc: [(f64, f64); W] = std::array::from_fn(|i| match trig {
-                        Some(t) => t[pose(i) * k + which],
-                        None => input(i, which).sin_cos(),
-                    });
-                    (lane(|i| sc[i].0), lane(|i| sc[i].1))
-                }
-                JointIndex::Linear { input: which, .. } => {
-                    let sc: [(f64, f64); W] =
-                        std::array::from_fn(|i| (link.slope * input(i, which) + link.offset).sin_cos());
-                    (lane(|i| sc[i].0), lane(|i| sc[i].1))
-                }
-            };
-            let neg_st = lane(|i| -st[i]);
-            let x1 = lin(&c0, &ct, &c1, &st);
-            let y1 = lin(&c1, &ct, &c0, &neg_st);
-            let o_after = match link.convention {
-                Convention::Dh => {
-                    let t = lin_c(&c2, link.lengths[0], &x1, link.lengths[1]);
-                    lin_c(&o, 1.0, &t, 1.0)
-                }
-                Convention::Hayati => lin_c(&o, 1.0, &x1, link.lengths[0]),
-            };
-            let (sa, ca) = link.alpha;
-            let y2 = lin_c(&y1, ca, &c2, sa);
-            let z2 = lin_c(&c2, ca, &y1, -sa);
-            let (sb, cb) = link.beta;
-            let x3 = lin_c(&x1, cb, &z2, -sb);
-            let z3 = lin_c(&x1, sb, &z2, cb);
-            states.push(LinkLanes { z_prev: c2, o_prev: o, x_turned: x1, y_beta: y2, o_after });
-            c0 = x3;
-            c1 = y2;
-            c2 = z3;
-            o = o_after;
-        }
-        let p = o;
+        let batch = Batch { k, inputs, trig, start, n: W.min(m - start) };
+        let n = batch.n;
+        let p = forward_batch(prepared, &batch, Some(&mut states));
+        let input = |i: usize, which: usize| batch.input(i, which);
         let mut put = |j: usize, v: &V| {
             if let Some(c) = col_of[j] {
                 let col = &mut data[c * rows..(c + 1) * rows];

@@ -75,6 +75,8 @@ pub struct LinkageRenderer {
     targets: Option<Targets>,
     /// Instances drawn last frame: spheres, then cylinders.
     counts: (u32, u32),
+    /// Instances of the last scene that did not fit the device's buffer limit.
+    dropped: usize,
 }
 
 impl LinkageRenderer {
@@ -185,6 +187,7 @@ impl LinkageRenderer {
             instance_capacity,
             targets: None,
             counts: (0, 0),
+            dropped: 0,
         }
     }
 
@@ -249,10 +252,25 @@ impl LinkageRenderer {
             color: s.color,
         }));
         instances.extend(scene.segments.iter().filter_map(segment_instance));
-        let n_spheres = scene.spheres.len() as u32;
+        // Never ask for a buffer the device cannot have: draw what fits, and say so.
+        let limit = max_instances(device.limits().max_buffer_size);
+        if instances.len() > limit {
+            if self.dropped == 0 {
+                log::warn!(
+                    "the finger view has {} shapes; {} fit the device's buffer limit, the rest are not drawn",
+                    instances.len(),
+                    limit
+                );
+            }
+            self.dropped = instances.len() - limit;
+            instances.truncate(limit);
+        } else {
+            self.dropped = 0;
+        }
+        let n_spheres = (scene.spheres.len() as u32).min(instances.len() as u32);
         let n_cylinders = instances.len() as u32 - n_spheres;
         if instances.len() > self.instance_capacity {
-            self.instance_capacity = instances.len().next_power_of_two();
+            self.instance_capacity = instances.len().next_power_of_two().min(limit);
             self.instances = instance_buffer(device, self.instance_capacity);
         }
         if !instances.is_empty() {
@@ -313,6 +331,11 @@ impl LinkageRenderer {
     pub fn instance_counts(&self) -> (u32, u32) {
         self.counts
     }
+
+    /// Instances of the last scene left out for the device's buffer limit.
+    pub fn dropped_instances(&self) -> usize {
+        self.dropped
+    }
 }
 
 /// A pipeline with entry points `vs_main` and `fs_main` drawing into `target`.
@@ -346,6 +369,13 @@ fn pipeline(
         multiview_mask: None,
         cache: None,
     })
+}
+
+/// The most instances one frame may upload: `MAX_SCENE_INSTANCES`, and no more
+/// than a buffer of `max_buffer_size` bytes holds.
+pub fn max_instances(max_buffer_size: u64) -> usize {
+    let fit = max_buffer_size / std::mem::size_of::<Instance>() as u64;
+    (fit.min(crate::limits::MAX_SCENE_INSTANCES as u64) as usize).max(1)
 }
 
 fn instance_buffer(device: &wgpu::Device, capacity: usize) -> wgpu::Buffer {
@@ -411,4 +441,21 @@ impl egui_wgpu::CallbackTrait for FingerViewCallback {
 pub fn install(render_state: &egui_wgpu::RenderState) {
     let renderer = LinkageRenderer::new(&render_state.device, render_state.target_format);
     render_state.renderer.write().callback_resources.insert(renderer);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn instance_uploads_stay_under_the_device_buffer_limit() {
+        let size = std::mem::size_of::<Instance>() as u64;
+        assert_eq!(size, 80);
+        // WebGL2's usual 256 MiB and a small 1 MiB device.
+        assert_eq!(max_instances(256 << 20), crate::limits::MAX_SCENE_INSTANCES.min((256 << 20) / 80));
+        assert_eq!(max_instances(1 << 20), (1 << 20) / 80);
+        assert!(max_instances(1 << 20) as u64 * size <= 1 << 20);
+        assert_eq!(max_instances(u64::MAX), crate::limits::MAX_SCENE_INSTANCES);
+        assert_eq!(max_instances(0), 1);
+    }
 }

@@ -2,8 +2,8 @@ use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal};
 
-use crate::io::Trial;
 use crate::kinematics::Model;
+use crate::trial::Trial;
 
 /// A typical finger curling/uncurling motion (Fig. 8).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -115,24 +115,22 @@ pub fn simulate(model: &Model, truth: &[f64], inputs: &[f64], rate_hz: f64, nois
     }
 }
 
-impl Model {
-    /// Row-major inputs for a curl motion: flexion angles from `curl_motion`,
-    /// every other input at its default (planar: base = 0).
-    pub fn curl_inputs(&self, opts: &CurlOptions) -> Vec<f64> {
-        let motion = curl_motion(opts);
-        let flexion: Vec<usize> = (0..self.n_inputs()).filter(|&i| self.inputs()[i].default.is_none()).collect();
-        let mut out = Vec::with_capacity(motion.len() * self.n_inputs());
-        for row in &motion {
-            for (i, input) in self.inputs().iter().enumerate() {
-                let v = match flexion.iter().position(|&f| f == i) {
-                    Some(f) if f < 3 => row[f].clamp(input.range[0], input.range[1]),
-                    _ => input.default.unwrap_or(0.5 * (input.range[0] + input.range[1])),
-                };
-                out.push(v);
-            }
+/// Row-major inputs of `model` for a curl motion: flexion angles from
+/// `curl_motion`, every other input at its default (planar: base = 0).
+pub fn curl_inputs(model: &Model, opts: &CurlOptions) -> Vec<f64> {
+    let motion = curl_motion(opts);
+    let flexion: Vec<usize> = (0..model.n_inputs()).filter(|&i| model.inputs()[i].default.is_none()).collect();
+    let mut out = Vec::with_capacity(motion.len() * model.n_inputs());
+    for row in &motion {
+        for (i, input) in model.inputs().iter().enumerate() {
+            let v = match flexion.iter().position(|&f| f == i) {
+                Some(f) if f < 3 => row[f].clamp(input.range[0], input.range[1]),
+                _ => input.default.unwrap_or(0.5 * (input.range[0] + input.range[1])),
+            };
+            out.push(v);
         }
-        out
     }
+    out
 }
 
 /// The identified parameters of `values`, each off by a relative error drawn

@@ -1,18 +1,19 @@
-//! Data: sample trials, opening and dropping files, simulation, export.
+//! Data in and out: sample trials, opening and dropping files, the error of a
+//! bad file (the data already loaded stays), and export.
 
 use std::sync::mpsc::Sender;
 
+use super::panel::Panel;
 use super::platform::{self, Picked};
 use super::state::AppState;
 use crate::samples::SAMPLES;
 
-pub struct DataPanel {
+pub struct TrialLoader {
     pub tx: Sender<Picked>,
 }
 
-impl DataPanel {
-    pub fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
-        ui.heading("Data");
+impl Panel for TrialLoader {
+    fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
         ui.horizontal(|ui| {
             ui.label("Trial:");
             ui.strong(&state.trial_label);
@@ -30,7 +31,8 @@ impl DataPanel {
             state.load_sample(k);
         }
         ui.horizontal(|ui| {
-            if ui.button("Open CSV/JSON…").clicked() {
+            let open = ui.button("Open CSV/JSON…");
+            if state.layout.named("open_trial", open).clicked() {
                 platform::pick_file(self.tx.clone(), ui.ctx().clone());
             }
             ui.weak("or drop a file");
@@ -49,34 +51,13 @@ impl DataPanel {
                     }
                 });
         }
-        ui.collapsing("Simulate a trial", |ui| {
-            let s = &mut state.simulate;
-            egui::Grid::new("simulate").num_columns(2).show(ui, |ui| {
-                ui.label("Poses");
-                ui.add(egui::DragValue::new(&mut s.poses).range(10..=20_000));
-                ui.end_row();
-                ui.label("Glove noise (rad)");
-                ui.add(egui::DragValue::new(&mut s.noise.angle_rad).range(0.0..=0.5).speed(0.001));
-                ui.end_row();
-                ui.label("Tracker noise (mm)");
-                ui.add(egui::DragValue::new(&mut s.noise.position_mm).range(0.0..=20.0).speed(0.01));
-                ui.end_row();
-                ui.label("Seed");
-                ui.add(egui::DragValue::new(&mut s.seed));
-                ui.end_row();
-                ui.label("Initial error (fraction)");
-                ui.add(egui::DragValue::new(&mut s.init_error).range(0.0..=0.9).speed(0.01));
-                ui.end_row();
-            });
-            if ui.button("Simulate").clicked() {
-                state.simulate();
-            }
-        });
         ui.horizontal(|ui| {
-            if ui.button("Export report JSON").clicked() {
+            let report = ui.button("Export report JSON");
+            if state.layout.named("export_report", report).clicked() {
                 platform::save_text("fingercal-report.json", state.report_json());
             }
-            if ui.button("Export model JSON").clicked() {
+            let model = ui.button("Export model JSON");
+            if state.layout.named("export_model", model).clicked() {
                 platform::save_text("fingercal-model.json", state.calibrated_model_json());
             }
         });

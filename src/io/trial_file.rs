@@ -9,66 +9,26 @@ use serde_json::Value;
 
 use crate::error::{Error, Result};
 use crate::kinematics::Model;
-
-/// Largest trial file accepted (a 25 Hz trial of an hour is ~10 MB).
-pub const MAX_TRIAL_BYTES: u64 = 256 << 20;
-
-/// Sample rate assumed for the time axis when a trial has no `t` column.
-pub const DEFAULT_RATE_HZ: f64 = 25.0;
-
-/// A calibration trial: m poses of glove readings and tracker measurements.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Trial {
-    pub name: String,
-    /// Input names, in the model's input order.
-    pub input_names: Vec<String>,
-    /// Row-major m x k glove readings, in the model's input order.
-    pub inputs: Vec<f64>,
-    /// Measured endpoint (tracker, frame -1), mm.
-    pub measured: Vec<Vector3<f64>>,
-    /// Time of each pose, s.
-    pub time: Vec<f64>,
-}
+use crate::limits::{MAX_COLUMNS, MAX_POSES, MAX_TRIAL_BYTES};
+use crate::trial::{Trial, DEFAULT_RATE_HZ};
 
 impl Trial {
-    pub fn len(&self) -> usize {
-        self.measured.len()
-    }
-    pub fn is_empty(&self) -> bool {
-        self.measured.is_empty()
-    }
-    pub fn n_inputs(&self) -> usize {
-        self.input_names.len()
-    }
-    /// Glove readings of pose p.
-    pub fn pose(&self, p: usize) -> &[f64] {
-        let k = self.n_inputs();
-        &self.inputs[p * k..(p + 1) * k]
-    }
-    /// The poses at the given indices (e.g. an even sub-sample).
-    pub fn subset(&self, indices: &[usize]) -> Trial {
-        let mut inputs = Vec::with_capacity(indices.len() * self.n_inputs());
-        for &p in indices {
-            inputs.extend_from_slice(self.pose(p));
-        }
-        Trial {
-            name: self.name.clone(),
-            input_names: self.input_names.clone(),
-            inputs,
-            measured: indices.iter().map(|&p| self.measured[p]).collect(),
-            time: indices.iter().map(|&p| self.time[p]).collect(),
-        }
-    }
-
     /// Loads a `.csv` or `.json` trial (chosen by content: JSON starts with `{`).
     pub fn load(path: &std::path::Path, model: &Model) -> Result<Trial> {
-        let bytes = crate::error::read_file(path, MAX_TRIAL_BYTES)?;
+        let bytes = crate::error::read_file(path, MAX_TRIAL_BYTES, "MAX_TRIAL_BYTES")?;
         let name = path.display().to_string();
         Trial::from_bytes(&bytes, &name, model)
     }
 
     /// Parses trial text handed over without a path (the app, the JS API).
     pub fn from_bytes(bytes: &[u8], name: &str, model: &Model) -> Result<Trial> {
+        if bytes.len() as u64 > MAX_TRIAL_BYTES {
+            return Err(Error::new(format!(
+                "file is {} bytes; the limit is {MAX_TRIAL_BYTES} bytes (MAX_TRIAL_BYTES)",
+                bytes.len()
+            ))
+            .in_file(name));
+        }
         let text = text_of(bytes).map_err(|e| e.in_file(name))?;
         let result = if text.trim_start().starts_with('{') { from_json(text, model) } else { from_csv(text, model) };
         result
@@ -112,7 +72,7 @@ fn short_name(name: &str) -> String {
 /// Checks that the bytes are text: no NUL bytes, valid UTF-8; strips a BOM.
 fn text_of(bytes: &[u8]) -> Result<&str> {
     if bytes.is_empty() {
-        return Err(Error::new("empty file: expected a header row"));
+        return Err(Error::new("empty file: expected a header row").at(1, Some(1)));
     }
     if let Some(i) = bytes.iter().take(1 << 16).position(|&b| b == 0) {
         let (line, col) = line_col(bytes, i);
@@ -177,9 +137,15 @@ enum Source {
     Default(f64),
 }
 
+fn too_many_poses(line: usize) -> Error {
+    Error::new(format!("more than {MAX_POSES} poses (MAX_POSES); split the trial")).at(line, Some(1))
+}
+
 fn from_csv(text: &str, model: &Model) -> Result<Trial> {
     let raw_lines: Vec<&str> = text.split('\n').collect();
-    let raw = |line: u64| raw_lines.get(line as usize - 1).copied().unwrap_or("").trim_end_matches('\r');
+    // csv positions are 1-based; a missing one (never expected) reads as line 1.
+    let raw = |line: usize| raw_lines.get(line.saturating_sub(1)).copied().unwrap_or("").trim_end_matches('\r');
+    let line_of = |r: &csv::StringRecord| r.position().map_or(1, |p| p.line().max(1) as usize);
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(false)
         .flexible(true)
@@ -189,18 +155,29 @@ fn from_csv(text: &str, model: &Model) -> Result<Trial> {
     let mut records = reader.records();
     let header = loop {
         match records.next() {
-            None => return Err(Error::new("empty file: expected a header row such as `t,theta2,theta3,theta4,x,y,z`")),
+            None => {
+                return Err(Error::new("empty file: expected a header row such as `t,theta2,theta3,theta4,x,y,z`")
+                    .at(1, Some(1)))
+            }
             Some(Err(e)) => return Err(csv_error(&e)),
             Some(Ok(r)) if r.iter().all(|f| f.is_empty()) => continue,
             Some(Ok(r)) => break r,
         }
     };
-    let header_line = header.position().map_or(1, |p| p.line());
+    let header_line = line_of(&header);
+    if header.len() > MAX_COLUMNS {
+        return Err(Error::new(format!(
+            "the header has {} columns; the limit is {MAX_COLUMNS} (MAX_COLUMNS)",
+            header.len()
+        ))
+        .at(header_line, Some(field_column(raw(header_line), MAX_COLUMNS))));
+    }
     let names: Vec<String> = header.iter().map(|s| s.to_ascii_lowercase()).collect();
+    let mut first_seen = std::collections::HashMap::with_capacity(names.len());
     for (i, n) in names.iter().enumerate() {
-        if let Some(first) = names[..i].iter().position(|m| m == n) {
+        if let Some(first) = first_seen.insert(n.as_str(), i) {
             return Err(Error::new(format!("duplicate column `{n}` (columns {} and {})", first + 1, i + 1))
-                .at(header_line as usize, Some(field_column(raw(header_line), i))));
+                .at(header_line, Some(field_column(raw(header_line), i))));
         }
     }
     let find = |n: &str| names.iter().position(|m| m == n);
@@ -226,7 +203,7 @@ fn from_csv(text: &str, model: &Model) -> Result<Trial> {
             missing.join("`, `"),
             names.join(", ")
         ))
-        .at(header_line as usize, None));
+        .at(header_line, Some(1)));
     }
     let xyz: Vec<usize> = xyz.into_iter().flatten().collect();
     let t_col = find("t");
@@ -236,9 +213,12 @@ fn from_csv(text: &str, model: &Model) -> Result<Trial> {
     let mut time = Vec::new();
     for rec in records {
         let rec = rec.map_err(|e| csv_error(&e))?;
-        let line = rec.position().map_or(0, |p| p.line());
+        let line = line_of(&rec);
         if rec.iter().all(|f| f.is_empty()) {
             continue; // blank line
+        }
+        if measured.len() == MAX_POSES {
+            return Err(too_many_poses(line));
         }
         if rec.len() != names.len() {
             return Err(Error::new(format!(
@@ -247,11 +227,11 @@ fn from_csv(text: &str, model: &Model) -> Result<Trial> {
                 if rec.len() == 1 { "" } else { "s" },
                 names.len()
             ))
-            .at(line as usize, Some(field_column(raw(line), rec.len().min(names.len())))));
+            .at(line, Some(field_column(raw(line), rec.len().min(names.len())))));
         }
         let get = |c: usize| -> Result<f64> {
             parse_number(&rec[c]).map_err(|msg| {
-                Error::new(format!("column `{}`: {msg}", names[c])).at(line as usize, Some(field_column(raw(line), c)))
+                Error::new(format!("column `{}`: {msg}", names[c])).at(line, Some(field_column(raw(line), c)))
             })
         };
         for s in &sources {
@@ -267,7 +247,7 @@ fn from_csv(text: &str, model: &Model) -> Result<Trial> {
         });
     }
     if measured.is_empty() {
-        return Err(Error::new("header only: the file has no data rows").at(header_line as usize, None));
+        return Err(Error::new("header only: the file has no data rows").at(header_line, Some(1)));
     }
     Ok(Trial {
         name: String::new(),
@@ -284,34 +264,176 @@ fn csv_error(e: &csv::Error) -> Error {
         csv::ErrorKind::Utf8 { .. } => "not UTF-8 text".to_string(),
         _ => e.to_string(),
     };
-    let err = Error::new(msg);
-    match line {
-        Some(l) => err.at(l, None),
-        None => err,
+    Error::new(msg).at(line.unwrap_or(1).max(1), Some(1))
+}
+
+/// Byte offsets into a JSON text that serde_json has already accepted, so that
+/// errors about its content can name a line and column: the top-level object,
+/// the `poses` value, and each pose's start and keys.
+struct JsonPlaces {
+    poses: Option<usize>,
+    /// Per pose: its start and (key, offset of the value) pairs.
+    items: Vec<(usize, Vec<(String, usize)>)>,
+}
+
+impl JsonPlaces {
+    fn scan(text: &str) -> JsonPlaces {
+        let b = text.as_bytes();
+        let mut places = JsonPlaces { poses: None, items: Vec::new() };
+        let mut i = skip_ws(b, 0);
+        if b.get(i) != Some(&b'{') {
+            return places;
+        }
+        i += 1;
+        loop {
+            i = skip_ws(b, i);
+            if b.get(i) != Some(&b'"') {
+                return places;
+            }
+            let (key, after) = json_string(text, i);
+            i = skip_ws(b, after) + 1; // ':'
+            i = skip_ws(b, i);
+            if key == "poses" && b.get(i) == Some(&b'[') {
+                places.poses = Some(i);
+                let mut j = i + 1;
+                loop {
+                    j = skip_ws(b, j);
+                    if j >= b.len() || b[j] == b']' {
+                        break;
+                    }
+                    let keys = if b[j] == b'{' { object_keys(text, j) } else { Vec::new() };
+                    places.items.push((j, keys));
+                    j = skip_ws(b, skip_value(b, j));
+                    if b.get(j) == Some(&b',') {
+                        j += 1;
+                    }
+                }
+            }
+            i = skip_ws(b, skip_value(b, i));
+            if b.get(i) != Some(&b',') {
+                return places;
+            }
+            i += 1;
+        }
+    }
+}
+
+fn skip_ws(b: &[u8], mut i: usize) -> usize {
+    while i < b.len() && b[i].is_ascii_whitespace() {
+        i += 1;
+    }
+    i
+}
+
+/// The string starting at the quote `i`, and the offset after its closing quote.
+fn json_string(text: &str, i: usize) -> (String, usize) {
+    let after = skip_string(text.as_bytes(), i);
+    let raw = &text[i..after.min(text.len())];
+    (serde_json::from_str(raw).unwrap_or_default(), after)
+}
+
+fn skip_string(b: &[u8], mut i: usize) -> usize {
+    i += 1;
+    while i < b.len() {
+        match b[i] {
+            b'\\' => i += 2,
+            b'"' => return i + 1,
+            _ => i += 1,
+        }
+    }
+    i
+}
+
+/// The offset after the value starting at `i` (valid JSON assumed).
+fn skip_value(b: &[u8], i: usize) -> usize {
+    match b.get(i) {
+        Some(b'"') => skip_string(b, i),
+        Some(b'{' | b'[') => {
+            let mut depth = 0usize;
+            let mut j = i;
+            while j < b.len() {
+                match b[j] {
+                    b'"' => {
+                        j = skip_string(b, j);
+                        continue;
+                    }
+                    b'{' | b'[' => depth += 1,
+                    b'}' | b']' => {
+                        depth -= 1;
+                        if depth == 0 {
+                            return j + 1;
+                        }
+                    }
+                    _ => {}
+                }
+                j += 1;
+            }
+            j
+        }
+        _ => {
+            let mut j = i;
+            while j < b.len() && !matches!(b[j], b',' | b'}' | b']') && !b[j].is_ascii_whitespace() {
+                j += 1;
+            }
+            j
+        }
+    }
+}
+
+fn object_keys(text: &str, start: usize) -> Vec<(String, usize)> {
+    let b = text.as_bytes();
+    let mut keys = Vec::new();
+    let mut i = start + 1;
+    loop {
+        i = skip_ws(b, i);
+        if b.get(i) != Some(&b'"') {
+            return keys;
+        }
+        let (key, after) = json_string(text, i);
+        let value = skip_ws(b, skip_ws(b, after) + 1);
+        keys.push((key, value));
+        i = skip_ws(b, skip_value(b, value));
+        if b.get(i) != Some(&b',') {
+            return keys;
+        }
+        i += 1;
     }
 }
 
 fn from_json(text: &str, model: &Model) -> Result<Trial> {
     let value: Value = serde_json::from_str(text).map_err(|e| Error::from_json(&e))?;
+    let places = JsonPlaces::scan(text);
+    let at = |offset: usize, e: Error| {
+        let (line, col) = line_col(text.as_bytes(), offset);
+        e.at(line, Some(col))
+    };
+    let top = skip_ws(text.as_bytes(), 0);
     let poses = value
         .get("poses")
         .and_then(Value::as_array)
-        .ok_or_else(|| Error::new("a JSON trial needs a `poses` array of objects"))?;
+        .ok_or_else(|| at(top, Error::new("a JSON trial needs a `poses` array of objects")))?;
+    let poses_at = places.poses.unwrap_or(top);
     if poses.is_empty() {
-        return Err(Error::new("`poses` is empty: the trial has no poses"));
+        return Err(at(poses_at, Error::new("`poses` is empty: the trial has no poses")));
+    }
+    if poses.len() > MAX_POSES {
+        return Err(at(poses_at, Error::new(format!("{} poses; the limit is {MAX_POSES} (MAX_POSES)", poses.len()))));
     }
     let mut inputs = Vec::with_capacity(poses.len() * model.n_inputs());
     let mut measured = Vec::with_capacity(poses.len());
     let mut time = Vec::with_capacity(poses.len());
     for (p, pose) in poses.iter().enumerate() {
-        let obj = pose.as_object().ok_or_else(|| Error::new(format!("pose {} is not an object", p + 1)))?;
+        let (start, keys) = places.items.get(p).map_or((poses_at, &[][..]), |(s, k)| (*s, &k[..]));
+        let obj = pose.as_object().ok_or_else(|| at(start, Error::new(format!("pose {} is not an object", p + 1))))?;
         let get = |key: &str, default: Option<f64>| -> Result<f64> {
+            // The last occurrence wins in serde_json, so point at the last one.
+            let key_at = keys.iter().rev().find(|(k, _)| k == key).map_or(start, |(_, o)| *o);
             match obj.get(key) {
                 Some(v) => v
                     .as_f64()
                     .filter(|x| x.is_finite())
-                    .ok_or_else(|| Error::new(format!("pose {}: `{key}` is not a finite number", p + 1))),
-                None => default.ok_or_else(|| Error::new(format!("pose {}: missing `{key}`", p + 1))),
+                    .ok_or_else(|| at(key_at, Error::new(format!("pose {}: `{key}` is not a finite number", p + 1)))),
+                None => default.ok_or_else(|| at(start, Error::new(format!("pose {}: missing `{key}`", p + 1)))),
             }
         };
         for input in model.inputs() {

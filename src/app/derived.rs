@@ -1,0 +1,64 @@
+//! Data derived from the calibration for the panels, kept in one place and
+//! recomputed by one function when its inputs change (keyed on the
+//! calibration's revisions), so no panel can show a stale spectrum.
+
+use crate::calibration::{conditioning_by_pose_count, jacobian_of, Calibration, PoseCountPoint, Scaling, Spectrum};
+
+pub struct Derived {
+    /// (problem revision, revision, scaling) this was computed for.
+    key: (u64, u64, Scaling),
+    /// The 12 planar parameters (section 3.4).
+    pub planar_parameters: Vec<usize>,
+    /// Unscaled D of the planar parameters at the initial estimate (Table 2, left).
+    pub planar: Spectrum,
+    /// Unscaled D of the identified set at the current parameters.
+    pub current_unscaled: Spectrum,
+    /// Fig. 7 at the current parameters, under the selected scaling.
+    pub by_pose_count: Vec<PoseCountPoint>,
+    /// The scaling `by_pose_count` used.
+    pub scaling: Scaling,
+}
+
+impl Derived {
+    pub fn of(cal: &Calibration) -> Derived {
+        let planar_parameters = cal.model().planar_parameters();
+        let planar = Spectrum::of(jacobian_of(cal.model(), cal.initial_parameters(), cal.trial(), &planar_parameters));
+        let (current_unscaled, by_pose_count) = Self::at_parameters(cal);
+        Derived {
+            key: Self::key_of(cal),
+            planar_parameters,
+            planar,
+            current_unscaled,
+            by_pose_count,
+            scaling: cal.options().scaling,
+        }
+    }
+
+    fn key_of(cal: &Calibration) -> (u64, u64, Scaling) {
+        (cal.problem_revision(), cal.revision(), cal.options().scaling)
+    }
+
+    fn at_parameters(cal: &Calibration) -> (Spectrum, Vec<PoseCountPoint>) {
+        let d = cal.jacobian();
+        let extremal: Vec<f64> = cal.identified().iter().map(|&j| cal.extremal_factors()[j]).collect();
+        let by_pose_count = conditioning_by_pose_count(d, cal.options().scaling, &extremal);
+        (Spectrum::of(d.clone()), by_pose_count)
+    }
+
+    /// Recomputes what the calibration's changes made stale.
+    pub fn update(&mut self, cal: &Calibration) {
+        let key = Self::key_of(cal);
+        if key == self.key {
+            return;
+        }
+        if key.0 != self.key.0 {
+            *self = Derived::of(cal);
+            return;
+        }
+        let (current_unscaled, by_pose_count) = Self::at_parameters(cal);
+        self.current_unscaled = current_unscaled;
+        self.by_pose_count = by_pose_count;
+        self.scaling = cal.options().scaling;
+        self.key = key;
+    }
+}

@@ -1,0 +1,161 @@
+//! What happens each frame besides layout: files picked or dropped arrive,
+//! keyboard shortcuts act, the animated run takes its step, and the frame is
+//! timed. The app calls `begin_frame`, lays out, then calls `end_frame`.
+
+use std::collections::VecDeque;
+use std::sync::mpsc::{channel, Receiver, Sender};
+
+use serde::Serialize;
+
+use super::platform::{self, Picked};
+use super::state::AppState;
+
+/// Frames kept for the step-frame statistics.
+const FRAME_RING: usize = 1000;
+
+/// Frame times, for the debug overlay and the JS API (`frame_stats_json`).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct FrameStats {
+    /// Wall time of `ui` (step + scene + plots) of the last frame, ms.
+    pub last_ui_ms: f64,
+    /// eframe's whole-frame CPU time of the previous frame, ms.
+    pub last_frame_ms: f64,
+    pub max_ui_ms: f64,
+    pub frames: u64,
+    /// Clock time (`performance.now()` on the web) when the first frame began, ms.
+    pub first_frame_at_ms: Option<f64>,
+    /// `ui` time of each frame that took a calibration step (the last 1000).
+    pub step_frames_ms: VecDeque<f64>,
+    /// eframe's whole-frame CPU time (ui, tessellation, painting) of those frames.
+    pub step_frames_cpu_ms: VecDeque<f64>,
+    /// Whether an animated run is in progress.
+    pub running: bool,
+}
+
+fn push_capped(v: &mut VecDeque<f64>, x: f64) {
+    if v.len() >= FRAME_RING {
+        v.pop_front();
+    }
+    v.push_back(x);
+}
+
+/// (median, 90th percentile, max) of a list of times.
+pub fn summary(values: &VecDeque<f64>) -> Option<(f64, f64, f64)> {
+    let mut v: Vec<f64> = values.iter().copied().collect();
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+    Some((at(0.5), at(0.9), v[v.len() - 1]))
+}
+
+impl FrameStats {
+    /// (median, 90th percentile, max) of the step frames' `ui` time, ms.
+    pub fn step_frame_summary(&self) -> Option<(f64, f64, f64)> {
+        summary(&self.step_frames_ms)
+    }
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(self).unwrap_or_else(|_| "{}".into())
+    }
+}
+
+pub struct Driver {
+    /// Where file pickers and drops send what they read.
+    pub tx: Sender<Picked>,
+    rx: Receiver<Picked>,
+    pub stats: FrameStats,
+    /// Whether this frame (and the one before) took a calibration step.
+    stepped: bool,
+    previous_stepped: bool,
+    frame_start_ms: f64,
+}
+
+impl Default for Driver {
+    fn default() -> Self {
+        let (tx, rx) = channel();
+        Driver { tx, rx, stats: FrameStats::default(), stepped: false, previous_stepped: false, frame_start_ms: 0.0 }
+    }
+}
+
+impl Driver {
+    /// Before layout: timing, arrived files, shortcuts, the animated run's step.
+    /// `cpu_ms` is eframe's CPU time of the previous frame.
+    pub fn begin_frame(&mut self, ctx: &egui::Context, state: &mut AppState, cpu_ms: Option<f64>) {
+        self.frame_start_ms = platform::now_ms();
+        self.stats.first_frame_at_ms.get_or_insert(self.frame_start_ms);
+        // eframe reports a frame's CPU time in the next one.
+        if let (true, Some(ms)) = (self.previous_stepped, cpu_ms) {
+            push_capped(&mut self.stats.step_frames_cpu_ms, ms);
+        }
+        self.stats.last_frame_ms = cpu_ms.unwrap_or(self.stats.last_ui_ms);
+        while let Ok((name, bytes)) = self.rx.try_recv() {
+            match bytes {
+                Ok(bytes) => {
+                    let _ = state.load_trial(&bytes, &name);
+                }
+                Err(e) => state.error = Some(e),
+            }
+        }
+        platform::take_dropped(ctx, &self.tx);
+        self.shortcuts(ctx, state);
+        if state.running {
+            if state.step() {
+                self.stepped = true;
+            } else {
+                state.running = false;
+            }
+            ctx.request_repaint();
+        }
+    }
+
+    fn shortcuts(&mut self, ctx: &egui::Context, state: &mut AppState) {
+        if ctx.egui_wants_keyboard_input() {
+            return;
+        }
+        let (space, r, back, p) = ctx.input(|i| {
+            (
+                i.key_pressed(egui::Key::Space),
+                i.key_pressed(egui::Key::R),
+                i.key_pressed(egui::Key::Backspace),
+                i.key_pressed(egui::Key::P),
+            )
+        });
+        if space && !state.running {
+            self.stepped |= state.step();
+        }
+        if r && state.cal.stop_reason().is_none() {
+            state.running = true;
+        }
+        if back {
+            state.reset();
+        }
+        if p {
+            state.playing = !state.playing;
+        }
+    }
+
+    /// Notes a step taken by a widget this frame (the Step button).
+    pub fn note_step(&mut self) {
+        self.stepped = true;
+    }
+
+    /// After layout: the frame's `ui` time.
+    pub fn end_frame(&mut self, state: &AppState) {
+        let ui_ms = platform::now_ms() - self.frame_start_ms;
+        self.stats.last_ui_ms = ui_ms;
+        self.stats.max_ui_ms = self.stats.max_ui_ms.max(ui_ms);
+        self.stats.frames += 1;
+        self.stats.running = state.running;
+        self.previous_stepped = std::mem::take(&mut self.stepped);
+        if self.previous_stepped {
+            push_capped(&mut self.stats.step_frames_ms, ui_ms);
+        }
+    }
+
+    /// Clears the statistics before a measurement (the first frame's time is kept).
+    pub fn reset_stats(&mut self) {
+        let first = self.stats.first_frame_at_ms;
+        self.stats = FrameStats { first_frame_at_ms: first, ..FrameStats::default() };
+    }
+}

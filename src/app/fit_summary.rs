@@ -1,0 +1,48 @@
+//! The fit at the current iteration: RMS, VAF, conditioning and why the
+//! solver stopped. Every label says what its number is.
+
+use super::panel::Panel;
+use super::state::AppState;
+
+#[derive(Default)]
+pub struct FitSummary;
+
+/// A value, or the reason it has none.
+fn or_reason(v: Option<f64>, fmt: impl Fn(f64) -> String, reason: &str) -> String {
+    v.map_or_else(|| reason.to_string(), fmt)
+}
+
+impl Panel for FitSummary {
+    fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
+        let cal = &state.cal;
+        let stats = cal.statistics();
+        egui::Grid::new("fit").num_columns(2).show(ui, |ui| {
+            ui.label("Iteration");
+            ui.strong(cal.iterations().to_string());
+            ui.end_row();
+            ui.label("RMS error");
+            ui.strong(format!("{:.4} mm (initial {:.3})", cal.fit().rms_mm, cal.initial_fit().rms_mm));
+            ui.end_row();
+            ui.label("VAF");
+            let pct = |v: f64| format!("{v:.2} %");
+            ui.strong(format!(
+                "{} (initial {})",
+                or_reason(cal.fit().vaf_percent, pct, "undefined"),
+                or_reason(cal.initial_fit().vaf_percent, pct, "undefined")
+            ))
+            .on_hover_text("undefined when the measured endpoints have no variance");
+            ui.end_row();
+            ui.label(format!("κ, {} scaling", cal.options().scaling.name()));
+            ui.strong(or_reason(stats.condition_number, |k| format!("{k:.2}"), "rank deficient"))
+                .on_hover_text("condition number sigma_1 / sigma_r of the scaled D at the current parameters");
+            ui.end_row();
+            ui.label("Status");
+            ui.strong(match cal.stop_reason() {
+                Some(r) => format!("stopped: {}", r.describe()),
+                None if state.running => "running".into(),
+                None => "ready".into(),
+            });
+            ui.end_row();
+        });
+    }
+}

@@ -1,0 +1,42 @@
+//! Named rectangles of the widgets drawn last frame: the browser test finds
+//! buttons and views through them (`layout_json()`), not by pixel positions.
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
+/// A rectangle in CSS/egui points: left, top, width, height.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct NamedRect {
+    pub x: f32,
+    pub y: f32,
+    pub w: f32,
+    pub h: f32,
+}
+
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Layout {
+    rects: BTreeMap<&'static str, NamedRect>,
+}
+
+impl Layout {
+    /// Records where `name` was drawn this frame.
+    pub fn record(&mut self, name: &'static str, rect: egui::Rect) {
+        self.rects.insert(name, NamedRect { x: rect.min.x, y: rect.min.y, w: rect.width(), h: rect.height() });
+    }
+
+    /// Records a widget's response rectangle and hands the response back.
+    pub fn named(&mut self, name: &'static str, response: egui::Response) -> egui::Response {
+        self.record(name, response.rect);
+        response
+    }
+
+    pub fn get(&self, name: &str) -> Option<NamedRect> {
+        self.rects.get(name).copied()
+    }
+
+    /// `{"name": {"x", "y", "w", "h"}, ...}`.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(&self.rects).unwrap_or_else(|_| "{}".into())
+    }
+}

@@ -1,0 +1,54 @@
+//! Step, Run and Reset, and the solver's options (method, damping, scaling).
+
+use super::panel::Panel;
+use super::state::AppState;
+use crate::calibration::{Method, Scaling};
+
+#[derive(Default)]
+pub struct SolverControls;
+
+impl Panel for SolverControls {
+    fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
+        ui.horizontal(|ui| {
+            let stopped = state.cal.stop_reason().is_some();
+            let idle = !stopped && !state.running;
+            let step = ui.add_enabled(idle, egui::Button::new("Step")).on_hover_text("Space");
+            if state.layout.named("step", step).clicked() {
+                state.step();
+            }
+            let run_label = if state.running { "Running…" } else { "Run" };
+            let run = ui.add_enabled(idle, egui::Button::new(run_label)).on_hover_text("R");
+            if state.layout.named("run", run).clicked() {
+                state.running = true;
+            }
+            let reset = ui.button("Reset").on_hover_text("Backspace");
+            if state.layout.named("reset", reset).clicked() {
+                state.reset();
+            }
+        });
+        let mut options = *state.cal.options();
+        egui::Grid::new("solver_options").num_columns(2).show(ui, |ui| {
+            ui.label("Method");
+            egui::ComboBox::from_id_salt("method").selected_text(options.method.label()).show_ui(ui, |ui| {
+                for m in [Method::GaussNewton, Method::LevenbergMarquardt] {
+                    ui.selectable_value(&mut options.method, m, m.label());
+                }
+            });
+            ui.end_row();
+            if options.method == Method::LevenbergMarquardt {
+                ui.label("Damping");
+                ui.add(egui::DragValue::new(&mut options.damping).range(0.0..=1e3).speed(1e-4).max_decimals(6))
+                    .on_hover_text("initial lambda as a fraction of sigma_1 squared");
+                ui.end_row();
+            }
+            ui.label("Scaling");
+            egui::ComboBox::from_id_salt("scaling").selected_text(options.scaling.name()).show_ui(ui, |ui| {
+                for s in Scaling::ALL {
+                    ui.selectable_value(&mut options.scaling, s, s.name());
+                }
+            });
+            ui.end_row();
+        });
+        state.set_options(options);
+    }
+}
