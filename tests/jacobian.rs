@@ -60,6 +60,10 @@ fn stacked_jacobian_equals_the_per_pose_screw_jacobian() {
         for t in [None, Some(&trig[..])] {
             let (d, predicted) = model.identification_jacobian_trig(&params, &inputs, t, cols);
             assert_eq!(d.shape(), (69, cols.len()));
+            // Assembled from a kept forward pass (an accepted LM try): the same D and endpoints.
+            let forward = model.forward_trig(&params, &inputs, t);
+            assert_eq!(model.jacobian_from_forward(&params, &inputs, &forward, cols), d);
+            assert_eq!(forward.endpoints(), predicted);
             let mut c = vec![Vector3::zeros(); model.n_parameters()];
             for p in 0..23 {
                 let q = &inputs[p * 4..p * 4 + 4];

@@ -125,3 +125,46 @@ fn scaling_choices_all_converge_to_the_same_fit() {
     }
     assert!((rms[0] - rms[2]).abs() < 1e-6 && (rms[1] - rms[2]).abs() < 1e-6, "{rms:?}");
 }
+
+/// The scale-free convergence test never takes more iterations on the
+/// samples than the old test (a step norm in mixed units and an RMS change)
+/// did. The counts are those of `fingercal calibrate` before the change.
+#[test]
+fn iteration_counts_on_the_samples_do_not_get_worse() {
+    use fingercal::samples::SAMPLES;
+    #[rustfmt::skip]
+    let before: [(&str, Method, Scaling, usize); 18] = [
+        ("trial1.csv", Method::LevenbergMarquardt, Scaling::None, 9),
+        ("trial1.csv", Method::LevenbergMarquardt, Scaling::Column, 6),
+        ("trial1.csv", Method::LevenbergMarquardt, Scaling::Extremal, 5),
+        ("trial1.csv", Method::GaussNewton, Scaling::None, 5),
+        ("trial1.csv", Method::GaussNewton, Scaling::Column, 5),
+        ("trial1.csv", Method::GaussNewton, Scaling::Extremal, 5),
+        ("trial2.csv", Method::LevenbergMarquardt, Scaling::None, 9),
+        ("trial2.csv", Method::LevenbergMarquardt, Scaling::Column, 5),
+        ("trial2.csv", Method::LevenbergMarquardt, Scaling::Extremal, 5),
+        ("trial2.csv", Method::GaussNewton, Scaling::None, 4),
+        ("trial2.csv", Method::GaussNewton, Scaling::Column, 4),
+        ("trial2.csv", Method::GaussNewton, Scaling::Extremal, 4),
+        ("noise_free.csv", Method::LevenbergMarquardt, Scaling::None, 10),
+        ("noise_free.csv", Method::LevenbergMarquardt, Scaling::Column, 6),
+        ("noise_free.csv", Method::LevenbergMarquardt, Scaling::Extremal, 6),
+        ("noise_free.csv", Method::GaussNewton, Scaling::None, 5),
+        ("noise_free.csv", Method::GaussNewton, Scaling::Column, 5),
+        ("noise_free.csv", Method::GaussNewton, Scaling::Extremal, 5),
+    ];
+    let model = Model::index_finger();
+    let mut rms_by_file = std::collections::BTreeMap::new();
+    for (file, method, scaling, old) in before {
+        let sample = SAMPLES.iter().find(|s| s.file == file).unwrap();
+        let trial = fingercal::Trial::from_bytes(sample.text.as_bytes(), file, &model).unwrap();
+        let mut cal =
+            Calibration::new(model.clone(), trial, Options { method, scaling, ..Options::default() }).unwrap();
+        assert_eq!(cal.solve(), StopReason::Converged, "{file} {method:?} {scaling:?}");
+        eprintln!("{file} {} {}: {} iterations (before: {old})", method.name(), scaling.name(), cal.iterations());
+        assert!(cal.iterations() <= old, "{file} {method:?} {scaling:?}: {} > {old}", cal.iterations());
+        // Every method and scaling reaches the same minimum.
+        let rms = *rms_by_file.entry(file).or_insert(cal.fit().rms_mm);
+        assert!((cal.fit().rms_mm - rms).abs() <= 1e-6 * rms.max(1e-3), "{file}: {} vs {rms}", cal.fit().rms_mm);
+    }
+}

@@ -82,8 +82,10 @@ impl StopReason {
     }
 }
 
-/// Default `cost_tolerance` (MINPACK's ftol; Ceres' function_tolerance is 1e-6).
-pub const COST_TOLERANCE: f64 = 1e-10;
+/// Default `cost_tolerance`: Ceres' function_tolerance. At the paper's noise a
+/// step that changes the cost by 1e-6 of itself changes the RMS in the 7th
+/// digit and the parameters far inside their standard errors.
+pub const COST_TOLERANCE: f64 = 1e-6;
 /// Default `parameter_tolerance` (MINPACK's xtol is sqrt(eps) = 1.5e-8).
 pub const PARAMETER_TOLERANCE: f64 = 1e-8;
 
@@ -223,6 +225,8 @@ pub struct Calibration {
     /// Unscaled D of the identified parameters at the current parameters,
     /// computed when first needed.
     jacobian: OnceCell<DMatrix<f64>>,
+    /// The forward pass of the accepted try, from which that D is assembled.
+    forward: Option<crate::kinematics::Forward>,
     /// Changes with every change of state (see `revision`).
     revision: u64,
     /// Changes with the trial, the initial estimate or the identified set.
@@ -263,6 +267,7 @@ impl Calibration {
         Ok(Calibration {
             trig,
             jacobian: OnceCell::from(d),
+            forward: None,
             model,
             trial,
             identified,
@@ -341,6 +346,7 @@ impl Calibration {
         self.lambda = None;
         self.statistics = OnceCell::new();
         self.jacobian = OnceCell::new();
+        self.forward = None;
         self.revision = next_revision();
     }
 
@@ -376,21 +382,26 @@ impl Calibration {
     /// The unscaled D of the identified parameters at the current parameters
     /// (computed once per state).
     pub fn jacobian(&self) -> &DMatrix<f64> {
-        self.jacobian.get_or_init(|| {
-            self.model
-                .identification_jacobian_trig(&self.params, &self.trial.inputs, Some(&self.trig), &self.identified)
-                .0
+        self.jacobian.get_or_init(|| match &self.forward {
+            Some(f) => self.model.jacobian_from_forward(&self.params, &self.trial.inputs, f, &self.identified),
+            None => {
+                let (inputs, trig) = (&self.trial.inputs, Some(&self.trig[..]));
+                self.model.identification_jacobian_trig(&self.params, inputs, trig, &self.identified).0
+            }
         })
     }
 
-    /// The fit at `params` from the endpoints alone: what a try costs.
-    fn try_params(&self, t: &[f64], x: &DVector<f64>) -> (Vec<f64>, Fit) {
+    /// The fit at the parameters after a scaled step `x`, from the forward
+    /// pass alone (no Jacobian): what a try costs. The pass is kept so that an
+    /// accepted try's D needs no second one.
+    fn try_params(&self, t: &[f64], x: &DVector<f64>) -> (Vec<f64>, Fit, crate::kinematics::Forward) {
         let mut next = self.params.clone();
         for (c, &j) in self.identified.iter().enumerate() {
             next[j] += t[c] * x[c];
         }
-        let predicted = self.model.endpoints_trig(&next, &self.trial.inputs, Some(&self.trig));
-        (next, Fit::from_predicted(&self.trial, predicted))
+        let forward = self.model.forward_trig(&next, &self.trial.inputs, Some(&self.trig));
+        let fit = Fit::from_predicted(&self.trial, forward.endpoints());
+        (next, fit, forward)
     }
 
     /// One iteration. Returns its record, or `None` once the solver has stopped
@@ -416,21 +427,21 @@ impl Calibration {
         }
         let s1 = ls.singular_values[0];
         let cost_before = self.fit.cost();
-        let (x, next, fit, damping, rejected) = match self.options.method {
+        let (x, next, fit, forward, damping, rejected) = match self.options.method {
             Method::GaussNewton => {
                 let x = ls.solve(0.0);
-                let (next, fit) = self.try_params(&t, &x);
-                (x, next, fit, None, 0)
+                let (next, fit, forward) = self.try_params(&t, &x);
+                (x, next, fit, forward, None, 0)
             }
             Method::LevenbergMarquardt => {
                 let mut lambda = self.lambda.unwrap_or(self.options.damping.max(0.0) * s1 * s1);
                 let mut rejected = 0;
                 loop {
                     let x = ls.solve(lambda);
-                    let (next, fit) = self.try_params(&t, &x);
+                    let (next, fit, forward) = self.try_params(&t, &x);
                     if fit.is_finite() && fit.cost() <= cost_before {
                         self.lambda = Some((lambda / 10.0).max(s1 * s1 * 1e-16));
-                        break (x, next, fit, Some(lambda), rejected);
+                        break (x, next, fit, forward, Some(lambda), rejected);
                     }
                     rejected += 1;
                     if rejected >= self.options.max_rejected_tries.max(1) {
@@ -467,6 +478,7 @@ impl Calibration {
         self.params = next;
         self.fit = fit;
         self.jacobian = OnceCell::new();
+        self.forward = Some(forward);
         self.statistics = OnceCell::new();
         self.revision = next_revision();
         if cost_after == 0.0

@@ -4,6 +4,7 @@ use nalgebra::{DMatrix, Vector3};
 
 use super::forward::{apply_link, Frame, Prepared};
 use super::model::{Convention, JointIndex, Model};
+use super::stacked::Forward;
 
 impl Model {
     /// `C_p`: the 3 x P derivative of the endpoint with respect to every parameter,
@@ -79,14 +80,26 @@ impl Model {
     ) -> (DMatrix<f64>, Vec<Vector3<f64>>) {
         let k = self.n_inputs().max(1);
         let prepared = Prepared::new(&self.links, params);
-        super::stacked::stacked_jacobian(&prepared, self.n_parameters(), k, inputs, trig, columns)
+        super::stacked::stacked_jacobian(&prepared, self.n_parameters(), k, inputs, trig, columns, None)
     }
 
-    /// The predicted endpoints of many poses (row-major inputs, their (sin, cos)
-    /// precomputed or not) by the stacked lanes, without the Jacobian.
-    pub fn endpoints_trig(&self, params: &[f64], inputs: &[f64], trig: Option<&[(f64, f64)]>) -> Vec<Vector3<f64>> {
+    /// The forward pass of many poses, kept for `jacobian_from_forward`.
+    pub fn forward_trig(&self, params: &[f64], inputs: &[f64], trig: Option<&[(f64, f64)]>) -> Forward {
+        let k = self.n_inputs().max(1);
+        super::stacked::stacked_forward(&Prepared::new(&self.links, params), k, inputs, trig)
+    }
+
+    /// `identification_jacobian_trig` from a forward pass already run at the
+    /// same `params` and inputs (`forward_trig`).
+    pub fn jacobian_from_forward(
+        &self,
+        params: &[f64],
+        inputs: &[f64],
+        forward: &Forward,
+        columns: &[usize],
+    ) -> DMatrix<f64> {
         let k = self.n_inputs().max(1);
         let prepared = Prepared::new(&self.links, params);
-        super::stacked::stacked_endpoints(&prepared, k, inputs, trig)
+        super::stacked::stacked_jacobian(&prepared, self.n_parameters(), k, inputs, None, columns, Some(forward)).0
     }
 }

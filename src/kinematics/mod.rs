@@ -7,3 +7,4 @@ mod stacked;
 
 pub use forward::{input_trig, Frame};
 pub use model::{Convention, Input, Joint, Link, Model, ModelFile, Parameter};
+pub use stacked::Forward;

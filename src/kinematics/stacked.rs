@@ -127,27 +127,58 @@ fn forward_batch(prepared: &Prepared, b: &Batch<'_>, mut states: Option<&mut Vec
     o
 }
 
-/// The predicted endpoints of every pose, by the same lanes as the Jacobian
-/// (what a rejected Levenberg-Marquardt try evaluates).
-pub(crate) fn stacked_endpoints(
-    prepared: &Prepared,
-    k: usize,
-    inputs: &[f64],
-    trig: Option<&[(f64, f64)]>,
-) -> Vec<Vector3<f64>> {
-    let m = inputs.len() / k;
-    let mut predicted = Vec::with_capacity(m);
-    for start in (0..m).step_by(W) {
-        let b = Batch { k, inputs, trig, start, n: W.min(m - start) };
-        let p = forward_batch(prepared, &b, None);
-        for i in 0..b.n {
-            predicted.push(Vector3::new(p[0][i], p[1][i], p[2][i]));
-        }
-    }
-    predicted
+/// The forward pass of every pose, kept: each batch's link axes and origins
+/// and its endpoints. A Levenberg-Marquardt try needs only the endpoints; once
+/// the try is accepted its Jacobian is assembled from these states without
+/// running the forward kinematics again.
+#[derive(Clone, Default)]
+pub struct Forward {
+    links: usize,
+    poses: usize,
+    /// `links` entries per batch.
+    states: Vec<LinkLanes>,
+    /// The endpoints of each batch.
+    ends: Vec<V>,
 }
 
-/// D (3m x columns.len(), column-major) and the predicted endpoints.
+impl std::fmt::Debug for Forward {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Forward {{ poses: {}, links: {} }}", self.poses, self.links)
+    }
+}
+
+impl Forward {
+    /// The predicted endpoints, one per pose.
+    pub fn endpoints(&self) -> Vec<Vector3<f64>> {
+        let mut out = Vec::with_capacity(self.poses);
+        for (b, p) in self.ends.iter().enumerate() {
+            for i in 0..W.min(self.poses - b * W) {
+                out.push(Vector3::new(p[0][i], p[1][i], p[2][i]));
+            }
+        }
+        out
+    }
+}
+
+/// The forward pass of every pose by the Jacobian's lanes.
+pub(crate) fn stacked_forward(prepared: &Prepared, k: usize, inputs: &[f64], trig: Option<&[(f64, f64)]>) -> Forward {
+    let m = inputs.len() / k;
+    let links = prepared.links.len();
+    let batches = m.div_ceil(W);
+    let mut f =
+        Forward { links, poses: m, states: Vec::with_capacity(batches * links), ends: Vec::with_capacity(batches) };
+    let mut states = Vec::with_capacity(links);
+    for start in (0..m).step_by(W) {
+        let b = Batch { k, inputs, trig, start, n: W.min(m - start) };
+        f.ends.push(forward_batch(prepared, &b, Some(&mut states)));
+        f.states.extend_from_slice(&states);
+    }
+    f
+}
+
+/// D (3m x columns.len(), column-major) and the predicted endpoints; from the
+/// kept forward pass `forward` when given (it must be of these parameters and
+/// inputs), else running it.
 pub(crate) fn stacked_jacobian(
     prepared: &Prepared,
     n_params: usize,
@@ -155,6 +186,7 @@ pub(crate) fn stacked_jacobian(
     inputs: &[f64],
     trig: Option<&[(f64, f64)]>,
     columns: &[usize],
+    forward: Option<&Forward>,
 ) -> (DMatrix<f64>, Vec<Vector3<f64>>) {
     let m = inputs.len() / k;
     let rows = 3 * m;
@@ -165,11 +197,18 @@ pub(crate) fn stacked_jacobian(
     for (c, &j) in columns.iter().enumerate() {
         col_of[j] = Some(c);
     }
-    let mut states: Vec<LinkLanes> = Vec::with_capacity(prepared.links.len());
-    for start in (0..m).step_by(W) {
+    let links = prepared.links.len();
+    let mut own: Vec<LinkLanes> = Vec::with_capacity(links);
+    for (b, start) in (0..m).step_by(W).enumerate() {
         let batch = Batch { k, inputs, trig, start, n: W.min(m - start) };
         let n = batch.n;
-        let p = forward_batch(prepared, &batch, Some(&mut states));
+        let (p, states): (V, &[LinkLanes]) = match forward {
+            Some(f) => (f.ends[b], &f.states[b * links..(b + 1) * links]),
+            None => {
+                let p = forward_batch(prepared, &batch, Some(&mut own));
+                (p, &own[..])
+            }
+        };
         let input = |i: usize, which: usize| batch.input(i, which);
         let mut put = |j: usize, v: &V| {
             if let Some(c) = col_of[j] {
@@ -182,7 +221,7 @@ pub(crate) fn stacked_jacobian(
                 }
             }
         };
-        for (link, s) in prepared.links.iter().zip(&states) {
+        for (link, s) in prepared.links.iter().zip(states) {
             let wanted = |j: usize| col_of[j].is_some();
             match link.joint {
                 JointIndex::Fixed(j) => {
