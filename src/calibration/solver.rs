@@ -392,16 +392,16 @@ impl Calibration {
     }
 
     /// The fit at the parameters after a scaled step `x`, from the forward
-    /// pass alone (no Jacobian): what a try costs. The pass is kept so that an
-    /// accepted try's D needs no second one.
-    fn try_params(&self, t: &[f64], x: &DVector<f64>) -> (Vec<f64>, Fit, crate::kinematics::Forward) {
+    /// pass alone (no Jacobian): what a try costs. The pass is left in `pass`
+    /// so that an accepted try's D needs no second one.
+    fn try_params(&self, t: &[f64], x: &DVector<f64>, pass: &mut crate::kinematics::Forward) -> (Vec<f64>, Fit) {
         let mut next = self.params.clone();
         for (c, &j) in self.identified.iter().enumerate() {
             next[j] += t[c] * x[c];
         }
-        let forward = self.model.forward_trig(&next, &self.trial.inputs, Some(&self.trig));
-        let fit = Fit::from_predicted(&self.trial, forward.endpoints());
-        (next, fit, forward)
+        self.model.forward_into(&next, &self.trial.inputs, Some(&self.trig), pass);
+        let fit = Fit::from_predicted(&self.trial, pass.endpoints());
+        (next, fit)
     }
 
     /// One iteration. Returns its record, or `None` once the solver has stopped
@@ -427,21 +427,23 @@ impl Calibration {
         }
         let s1 = ls.singular_values[0];
         let cost_before = self.fit.cost();
-        let (x, next, fit, forward, damping, rejected) = match self.options.method {
+        // D is built, so the forward pass it came from is free for the tries.
+        let mut pass = self.forward.take().unwrap_or_default();
+        let (x, next, fit, damping, rejected) = match self.options.method {
             Method::GaussNewton => {
                 let x = ls.solve(0.0);
-                let (next, fit, forward) = self.try_params(&t, &x);
-                (x, next, fit, forward, None, 0)
+                let (next, fit) = self.try_params(&t, &x, &mut pass);
+                (x, next, fit, None, 0)
             }
             Method::LevenbergMarquardt => {
                 let mut lambda = self.lambda.unwrap_or(self.options.damping.max(0.0) * s1 * s1);
                 let mut rejected = 0;
                 loop {
                     let x = ls.solve(lambda);
-                    let (next, fit, forward) = self.try_params(&t, &x);
+                    let (next, fit) = self.try_params(&t, &x, &mut pass);
                     if fit.is_finite() && fit.cost() <= cost_before {
                         self.lambda = Some((lambda / 10.0).max(s1 * s1 * 1e-16));
-                        break (x, next, fit, forward, Some(lambda), rejected);
+                        break (x, next, fit, Some(lambda), rejected);
                     }
                     rejected += 1;
                     if rejected >= self.options.max_rejected_tries.max(1) {
@@ -478,7 +480,7 @@ impl Calibration {
         self.params = next;
         self.fit = fit;
         self.jacobian = OnceCell::new();
-        self.forward = Some(forward);
+        self.forward = Some(pass);
         self.statistics = OnceCell::new();
         self.revision = next_revision();
         if cost_after == 0.0

@@ -85,8 +85,15 @@ impl Model {
 
     /// The forward pass of many poses, kept for `jacobian_from_forward`.
     pub fn forward_trig(&self, params: &[f64], inputs: &[f64], trig: Option<&[(f64, f64)]>) -> Forward {
+        let mut f = Forward::default();
+        self.forward_into(params, inputs, trig, &mut f);
+        f
+    }
+
+    /// `forward_trig` into an existing `Forward`, reusing its buffers.
+    pub fn forward_into(&self, params: &[f64], inputs: &[f64], trig: Option<&[(f64, f64)]>, out: &mut Forward) {
         let k = self.n_inputs().max(1);
-        super::stacked::stacked_forward(&Prepared::new(&self.links, params), k, inputs, trig)
+        super::stacked::stacked_forward(&Prepared::new(&self.links, params), k, inputs, trig, out);
     }
 
     /// `identification_jacobian_trig` from a forward pass already run at the

@@ -160,20 +160,28 @@ impl Forward {
     }
 }
 
-/// The forward pass of every pose by the Jacobian's lanes.
-pub(crate) fn stacked_forward(prepared: &Prepared, k: usize, inputs: &[f64], trig: Option<&[(f64, f64)]>) -> Forward {
+/// The forward pass of every pose by the Jacobian's lanes, into `f` (its
+/// buffers are reused: a solver runs one per try, and a fresh 300 kB
+/// allocation each time costs more than the pass).
+pub(crate) fn stacked_forward(
+    prepared: &Prepared,
+    k: usize,
+    inputs: &[f64],
+    trig: Option<&[(f64, f64)]>,
+    f: &mut Forward,
+) {
     let m = inputs.len() / k;
     let links = prepared.links.len();
-    let batches = m.div_ceil(W);
-    let mut f =
-        Forward { links, poses: m, states: Vec::with_capacity(batches * links), ends: Vec::with_capacity(batches) };
+    f.links = links;
+    f.poses = m;
+    f.states.clear();
+    f.ends.clear();
     let mut states = Vec::with_capacity(links);
     for start in (0..m).step_by(W) {
         let b = Batch { k, inputs, trig, start, n: W.min(m - start) };
         f.ends.push(forward_batch(prepared, &b, Some(&mut states)));
         f.states.extend_from_slice(&states);
     }
-    f
 }
 
 /// D (3m x columns.len(), column-major) and the predicted endpoints; from the
