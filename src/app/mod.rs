@@ -49,6 +49,20 @@ struct SidePanels {
     correlation: CorrelationView,
 }
 
+impl SidePanels {
+    fn new(tx: std::sync::mpsc::Sender<platform::Picked>) -> SidePanels {
+        SidePanels {
+            loader: TrialLoader { tx },
+            simulate: SimulatePanel,
+            solver: SolverControls,
+            fit: FitSummary,
+            reduction: ReductionLog,
+            parameters: ParameterTable,
+            correlation: CorrelationView,
+        }
+    }
+}
+
 impl Panel for SidePanels {
     fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
         ui.heading("Data");
@@ -96,15 +110,7 @@ impl FingercalApp {
         };
         cc.egui_ctx.set_theme(egui::Theme::Dark);
         let driver = Driver::default();
-        let side = SidePanels {
-            loader: TrialLoader { tx: driver.tx.clone() },
-            simulate: SimulatePanel,
-            solver: SolverControls,
-            fit: FitSummary,
-            reduction: ReductionLog,
-            parameters: ParameterTable,
-            correlation: CorrelationView,
-        };
+        let side = SidePanels::new(driver.tx.clone());
         FingercalApp {
             state: AppState::new(),
             view: FingerView::new(has_renderer),

@@ -130,6 +130,152 @@ fn binomial(n: usize, k: usize) -> u128 {
     (0..k).fold(1u128, |acc, i| acc.saturating_mul((n - i) as u128) / (i as u128 + 1))
 }
 
+/// The state of a reduction in progress: the full D once, the parameters
+/// left, and the log so far.
+struct Reducer<'a> {
+    model: &'a Model,
+    full: DMatrix<f64>,
+    extremal: std::sync::Arc<Vec<f64>>,
+    current: Vec<usize>,
+    steps: Vec<ReductionStep>,
+    notes: Vec<String>,
+}
+
+impl Reducer<'_> {
+    fn name(&self, j: usize) -> &str {
+        &self.model.parameters()[j].name
+    }
+
+    /// The unscaled spectrum of D restricted to `cols`.
+    fn spectrum(&self, cols: &[usize]) -> Spectrum {
+        Spectrum::of(DMatrix::from_fn(self.full.nrows(), cols.len(), |r, c| self.full[(r, cols[c])]))
+    }
+
+    /// The same under extremal scaling.
+    fn scaled(&self, cols: &[usize]) -> Spectrum {
+        let d = DMatrix::from_fn(self.full.nrows(), cols.len(), |r, c| self.full[(r, cols[c])]);
+        let t: Vec<f64> = cols.iter().map(|&j| self.extremal[j]).collect();
+        Spectrum::of(scale_columns(d, &t))
+    }
+
+    /// The parameters left without `set`.
+    fn without(&self, set: &[usize]) -> Vec<usize> {
+        self.current.iter().copied().filter(|j| !set.contains(j)).collect()
+    }
+
+    fn remove(&mut self, j: usize, why: String, scaled: bool) {
+        let before = self.current.clone();
+        let spectrum_before = self.spectrum(&before);
+        self.current.retain(|&c| c != j);
+        let after = self.spectrum(&self.current);
+        self.steps.push(ReductionStep {
+            removed: self.name(j).to_string(),
+            parameters_left: self.current.len(),
+            condition_number: after.condition_number,
+            rank: after.rank,
+            why,
+            removed_index: j,
+            before,
+            spectrum_before,
+            singular_values_after: after.singular_values,
+            scaled,
+        });
+    }
+
+    /// The parameter the null vector v_k points at most, and |v|.
+    fn pointed(&self, s: &Spectrum, k: usize) -> (usize, f64) {
+        (0..self.current.len())
+            .map(|i| (self.current[i], s.v[(i, k)].abs()))
+            .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
+            .unwrap_or((self.current[0], 0.0))
+    }
+
+    /// "Inspection of the last column of V": remove what it points at most.
+    fn null_vector_step(&mut self, now: &Spectrum, zeros: &str, prefix: &str) {
+        let n = self.current.len();
+        let (j, v) = self.pointed(now, n - 1);
+        let why = format!("{zeros}{prefix}: v{n} is {v:.2} on {}, so {} goes", self.name(j), self.name(j));
+        self.remove(j, why, false);
+    }
+
+    /// Of the k-sets the k-dimensional null space involves, remove the one
+    /// that restores full rank with the lowest kappa, in the order the null
+    /// vectors point at its members.
+    fn subset_step(&mut self, now: &Spectrum, zeros: &str) {
+        use itertools::Itertools;
+        let k = self.current.len() - now.rank;
+        let part = null_participation(now);
+        let involved: Vec<usize> =
+            (0..self.current.len()).filter(|&i| part[i] > 1e-8).map(|i| self.current[i]).collect();
+        let total = binomial(involved.len(), k);
+        if total > MAX_SUBSETS as u128 {
+            self.notes.push(format!(
+                "subset search capped: {MAX_SUBSETS} of {total} candidate {k}-sets of {} parameters tried, so the removal may not give the lowest κ",
+                involved.len()
+            ));
+        }
+        let scored: Vec<(f64, Vec<usize>)> = involved
+            .iter()
+            .copied()
+            .combinations(k)
+            .take(MAX_SUBSETS)
+            .filter_map(|set| self.spectrum(&self.without(&set)).condition_number.map(|kappa| (kappa, set)))
+            .collect();
+        let Some(best) = scored.iter().map(|s| s.0).min_by(f64::total_cmp) else {
+            // No set of k removals restores the rank: fall back on the last null vector.
+            self.null_vector_step(now, zeros, &format!(", and no {k} removals restore full rank"));
+            return;
+        };
+        let mut set = scored.into_iter().filter(|s| s.0 <= best * 1.01).map(|s| s.1).min().unwrap_or_default();
+        let set_names = set.iter().map(|&j| self.name(j)).collect::<Vec<_>>().join(", ");
+        let mut first = true;
+        while !set.is_empty() {
+            let part = null_participation(&self.spectrum(&self.current));
+            let weight = |j: usize| self.current.iter().position(|&c| c == j).map_or(0.0, |i| part[i]);
+            let pick =
+                set.iter().copied().max_by(|&a, &b| weight(a).total_cmp(&weight(b)).then(b.cmp(&a))).unwrap_or(set[0]);
+            let why = if first {
+                format!(
+                    "{zeros}: of the {k}-sets the null space involves, removing {{{set_names}}} restores full rank with the lowest κ ({best:.3e}); the null vectors point most at {} ({:.2}), so it goes first",
+                    self.name(pick),
+                    weight(pick)
+                )
+            } else {
+                format!(
+                    "{} is next in {{{set_names}}}: the null vectors' weight on it is {:.2}",
+                    self.name(pick),
+                    weight(pick)
+                )
+            };
+            first = false;
+            set.retain(|&j| j != pick);
+            self.remove(pick, why, false);
+        }
+    }
+
+    /// Full rank but ill conditioned: remove the parameter whose removal gives
+    /// the lowest scaled kappa. Returns false when nothing is left to do.
+    fn scaled_step(&mut self, kappa_max: f64) -> bool {
+        let kappa_now = self.scaled(&self.current).condition_number;
+        if self.current.len() <= 1 || kappa_now.is_some_and(|k| k <= kappa_max) {
+            return false;
+        }
+        let pick = self
+            .current
+            .iter()
+            .map(|&j| (self.scaled(&self.without(&[j])).condition_number.unwrap_or(f64::INFINITY), j))
+            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let Some((kappa, j)) = pick else { return false };
+        let why = format!(
+            "the scaled κ is {} > {kappa_max}: removing {} gives the lowest scaled κ ({kappa:.3e})",
+            kappa_now.map_or("infinite".to_string(), |k| format!("{k:.3e}")),
+            self.name(j)
+        );
+        self.remove(j, why, true);
+        true
+    }
+}
+
 /// The paper's model reduction (section 3.4, Table 3, DESIGN §3).
 ///
 /// While the unscaled D of the parameters left is rank deficient, `rule`
@@ -145,143 +291,40 @@ pub fn model_reduction(
     kappa_max: f64,
     rule: ReductionRule,
 ) -> Reduction {
-    use itertools::Itertools;
-    let extremal = extremal_scaling_of(model);
-    let full = jacobian_of(model, params, trial, &(0..model.n_parameters()).collect::<Vec<_>>());
-    let sub = |cols: &[usize]| DMatrix::from_fn(full.nrows(), cols.len(), |r, c| full[(r, cols[c])]);
-    let scaled = |cols: &[usize]| {
-        let t: Vec<f64> = cols.iter().map(|&j| extremal[j]).collect();
-        Spectrum::of(scale_columns(sub(cols), &t))
-    };
-    let name = |j: usize| model.parameters()[j].name.as_str();
     let mut current: Vec<usize> = start.to_vec();
     current.sort_unstable();
-    let start_spectrum = Spectrum::of(sub(&current));
-    let mut steps: Vec<ReductionStep> = Vec::new();
-    let mut notes = Vec::new();
-    let remove =
-        |current: &mut Vec<usize>, j: usize, why: String, scaled_step: bool, steps: &mut Vec<ReductionStep>| {
-            let before = current.clone();
-            let spectrum_before = Spectrum::of(sub(&before));
-            current.retain(|&c| c != j);
-            let after = Spectrum::of(sub(current));
-            steps.push(ReductionStep {
-                removed: name(j).to_string(),
-                parameters_left: current.len(),
-                condition_number: after.condition_number,
-                rank: after.rank,
-                why,
-                removed_index: j,
-                before,
-                spectrum_before,
-                singular_values_after: after.singular_values,
-                scaled: scaled_step,
-            });
-        };
-    // The null vector v_k's largest component, as (parameter, |v|).
-    let pointed = |s: &Spectrum, cols: &[usize], k: usize| -> (usize, f64) {
-        (0..cols.len())
-            .map(|i| (cols[i], s.v[(i, k)].abs()))
-            .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
-            .unwrap_or((cols[0], 0.0))
+    let mut r = Reducer {
+        model,
+        full: jacobian_of(model, params, trial, &(0..model.n_parameters()).collect::<Vec<_>>()),
+        extremal: extremal_scaling_of(model),
+        current,
+        steps: Vec::new(),
+        notes: Vec::new(),
     };
+    let start_spectrum = r.spectrum(&r.current);
     loop {
-        let now = Spectrum::of(sub(&current));
-        let k = current.len() - now.rank;
-        if k == 0 || now.rank == 0 {
+        let now = r.spectrum(&r.current);
+        let (n, rank) = (r.current.len(), now.rank);
+        if rank == n || rank == 0 {
             break;
         }
-        let n = current.len();
-        let zero_list = if k == 1 { format!("σ{n} ≈ 0") } else { format!("σ{}–σ{n} ≈ 0", now.rank + 1) };
-        if rule == ReductionRule::NullVector {
-            let (j, v) = pointed(&now, &current, n - 1);
-            let why = format!("{zero_list}: v{n} is {v:.2} on {}, so {} goes", name(j), name(j));
-            remove(&mut current, j, why, false, &mut steps);
-            continue;
-        }
-        // Only parameters that the null space involves can restore the rank.
-        let part = null_participation(&now);
-        let involved: Vec<usize> = (0..n).filter(|&i| part[i] > 1e-8).map(|i| current[i]).collect();
-        let total = binomial(involved.len(), k);
-        if total > MAX_SUBSETS as u128 {
-            notes.push(format!(
-                "subset search capped: {MAX_SUBSETS} of {total} candidate {k}-sets of {} parameters tried, so the removal may not give the lowest κ",
-                involved.len()
-            ));
-        }
-        let scored: Vec<(f64, Vec<usize>)> = involved
-            .iter()
-            .copied()
-            .combinations(k)
-            .take(MAX_SUBSETS)
-            .filter_map(|set| {
-                let cols: Vec<usize> = current.iter().copied().filter(|j| !set.contains(j)).collect();
-                Spectrum::of(sub(&cols)).condition_number.map(|kappa| (kappa, set))
-            })
-            .collect();
-        let Some(best) = scored.iter().map(|s| s.0).min_by(f64::total_cmp) else {
-            // No set of k removals restores the rank: remove what the last
-            // null vector points at most, and look again.
-            let (j, v) = pointed(&now, &current, n - 1);
-            let why = format!(
-                "{zero_list}, and no {k} removals restore full rank: v{n} is {v:.2} on {}, so {} goes",
-                name(j),
-                name(j)
-            );
-            remove(&mut current, j, why, false, &mut steps);
-            continue;
-        };
-        let mut set = scored.into_iter().filter(|s| s.0 <= best * 1.01).map(|s| s.1).min().unwrap_or_default();
-        let set_names = set.iter().map(|&j| name(j)).collect::<Vec<_>>().join(", ");
-        let mut first = true;
-        while !set.is_empty() {
-            let s = Spectrum::of(sub(&current));
-            let part = null_participation(&s);
-            let weight = |j: usize| current.iter().position(|&c| c == j).map_or(0.0, |i| part[i]);
-            let pick =
-                set.iter().copied().max_by(|&a, &b| weight(a).total_cmp(&weight(b)).then(b.cmp(&a))).unwrap_or(set[0]);
-            let why = if first {
-                format!(
-                    "{zero_list}: of the {k}-sets the null space involves, removing {{{set_names}}} restores full rank with the lowest κ ({best:.3e}); the null vectors point most at {} ({:.2}), so it goes first",
-                    name(pick),
-                    weight(pick)
-                )
-            } else {
-                format!(
-                    "{} is next in {{{set_names}}}: the null vectors' weight on it is {:.2}",
-                    name(pick),
-                    weight(pick)
-                )
-            };
-            first = false;
-            set.retain(|&j| j != pick);
-            remove(&mut current, pick, why, false, &mut steps);
+        let zeros = if n - rank == 1 { format!("σ{n} ≈ 0") } else { format!("σ{}–σ{n} ≈ 0", rank + 1) };
+        match rule {
+            ReductionRule::NullVector => r.null_vector_step(&now, &zeros, ""),
+            ReductionRule::Subset => r.subset_step(&now, &zeros),
         }
     }
-    // Full rank: remove more only while the scaled D is still ill conditioned.
-    loop {
-        let kappa_now = scaled(&current).condition_number;
-        if current.len() <= 1 || kappa_now.is_some_and(|k| k <= kappa_max) {
-            break;
-        }
-        let pick = current
-            .iter()
-            .copied()
-            .map(|j| {
-                let cols: Vec<usize> = current.iter().copied().filter(|&c| c != j).collect();
-                (scaled(&cols).condition_number.unwrap_or(f64::INFINITY), j)
-            })
-            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        let Some((kappa, j)) = pick else { break };
-        let why = format!(
-            "the scaled κ is {} > {kappa_max}: removing {} gives the lowest scaled κ ({kappa:.3e})",
-            kappa_now.map_or("infinite".to_string(), |k| format!("{k:.3e}")),
-            name(j)
-        );
-        remove(&mut current, j, why, true, &mut steps);
+    while r.scaled_step(kappa_max) {}
+    let scaled_condition_number = r.scaled(&r.current).condition_number;
+    Reduction {
+        rule,
+        start: start.to_vec(),
+        start_spectrum,
+        steps: r.steps,
+        remaining: r.current,
+        scaled_condition_number,
+        notes: r.notes,
     }
-    let scaled_condition_number = scaled(&current).condition_number;
-    Reduction { rule, start: start.to_vec(), start_spectrum, steps, remaining: current, scaled_condition_number, notes }
 }
 
 /// Conditioning of a sub-sample of the trial (a point of Fig. 7).

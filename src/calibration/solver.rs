@@ -204,6 +204,16 @@ pub const STD_ERRORS_RANK_DEFICIENT: &str =
     "standard errors and correlations are undefined: D is rank deficient (reduce the model)";
 pub const STD_ERRORS_NO_DOF: &str = "standard errors are undefined: no degrees of freedom left (3m <= L)";
 
+/// A try that the solver takes: the scaled step, the parameters and fit after
+/// it, the damping it was solved with and how many tries were rejected first.
+struct Accepted {
+    x: DVector<f64>,
+    next: Vec<f64>,
+    fit: Fit,
+    damping: Option<f64>,
+    rejected: usize,
+}
+
 /// A calibration that the app owns and steps.
 #[derive(Debug, Clone)]
 pub struct Calibration {
@@ -404,6 +414,35 @@ impl Calibration {
         (next, fit)
     }
 
+    /// The step of this iteration: Gauss-Newton's, or the first
+    /// Levenberg-Marquardt try that does not raise the cost (lambda x10 after
+    /// each rejection). `None` when `max_rejected_tries` tries were rejected.
+    fn accepted_try(
+        &mut self,
+        ls: &LeastSquares,
+        t: &[f64],
+        cost_before: f64,
+        pass: &mut crate::kinematics::Forward,
+    ) -> Option<Accepted> {
+        let s1 = ls.singular_values[0];
+        if self.options.method == Method::GaussNewton {
+            let x = ls.solve(0.0);
+            let (next, fit) = self.try_params(t, &x, pass);
+            return Some(Accepted { x, next, fit, damping: None, rejected: 0 });
+        }
+        let mut lambda = self.lambda.unwrap_or(self.options.damping.max(0.0) * s1 * s1);
+        for rejected in 0..self.options.max_rejected_tries.max(1) {
+            let x = ls.solve(lambda);
+            let (next, fit) = self.try_params(t, &x, pass);
+            if fit.is_finite() && fit.cost() <= cost_before {
+                self.lambda = Some((lambda / 10.0).max(s1 * s1 * 1e-16));
+                return Some(Accepted { x, next, fit, damping: Some(lambda), rejected });
+            }
+            lambda = if lambda > 0.0 { lambda * 10.0 } else { s1 * s1 * 1e-6 };
+        }
+        None
+    }
+
     /// One iteration. Returns its record, or `None` once the solver has stopped
     /// (see `stop_reason`).
     pub fn step(&mut self) -> Option<&IterationRecord> {
@@ -425,34 +464,13 @@ impl Calibration {
             self.stop = Some(StopReason::RankDeficient);
             return None;
         }
-        let s1 = ls.singular_values[0];
         let cost_before = self.fit.cost();
         // D is built, so the forward pass it came from is free for the tries.
         let mut pass = self.forward.take().unwrap_or_default();
-        let (x, next, fit, damping, rejected) = match self.options.method {
-            Method::GaussNewton => {
-                let x = ls.solve(0.0);
-                let (next, fit) = self.try_params(&t, &x, &mut pass);
-                (x, next, fit, None, 0)
-            }
-            Method::LevenbergMarquardt => {
-                let mut lambda = self.lambda.unwrap_or(self.options.damping.max(0.0) * s1 * s1);
-                let mut rejected = 0;
-                loop {
-                    let x = ls.solve(lambda);
-                    let (next, fit) = self.try_params(&t, &x, &mut pass);
-                    if fit.is_finite() && fit.cost() <= cost_before {
-                        self.lambda = Some((lambda / 10.0).max(s1 * s1 * 1e-16));
-                        break (x, next, fit, Some(lambda), rejected);
-                    }
-                    rejected += 1;
-                    if rejected >= self.options.max_rejected_tries.max(1) {
-                        self.stop = Some(StopReason::Stalled);
-                        return None;
-                    }
-                    lambda = if lambda > 0.0 { lambda * 10.0 } else { s1 * s1 * 1e-6 };
-                }
-            }
+        let Some(Accepted { x, next, fit, damping, rejected }) = self.accepted_try(&ls, &t, cost_before, &mut pass)
+        else {
+            self.stop = Some(StopReason::Stalled);
+            return None;
         };
         let diverged_at = 1e4 * self.initial_fit.rms_mm.max(1.0);
         if !fit.is_finite() || fit.rms_mm > diverged_at || next.iter().any(|v| !v.is_finite()) {

@@ -249,13 +249,18 @@ fn from_csv(text: &str, model: &Model) -> Result<Trial> {
     if measured.is_empty() {
         return Err(Error::new("header only: the file has no data rows").at(header_line, Some(1)));
     }
-    Ok(Trial {
+    Ok(parsed(model, inputs, measured, time))
+}
+
+/// A parsed trial in the model's input order (the name is set by `from_bytes`).
+fn parsed(model: &Model, inputs: Vec<f64>, measured: Vec<Vector3<f64>>, time: Vec<f64>) -> Trial {
+    Trial {
         name: String::new(),
         input_names: model.inputs().iter().map(|i| i.name.clone()).collect(),
         inputs,
         measured,
         time,
-    })
+    }
 }
 
 fn csv_error(e: &csv::Error) -> Error {
@@ -442,11 +447,5 @@ fn from_json(text: &str, model: &Model) -> Result<Trial> {
         measured.push(Vector3::new(get("x", None)?, get("y", None)?, get("z", None)?));
         time.push(get("t", Some(p as f64 / DEFAULT_RATE_HZ))?);
     }
-    Ok(Trial {
-        name: String::new(),
-        input_names: model.inputs().iter().map(|i| i.name.clone()).collect(),
-        inputs,
-        measured,
-        time,
-    })
+    Ok(parsed(model, inputs, measured, time))
 }
