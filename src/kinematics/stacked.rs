@@ -74,16 +74,13 @@ impl Batch<'_> {
 }
 
 /// The forward kinematics of a batch: the endpoints, and each link's axes and
-/// origins in `states` when given (what the screw Jacobian needs).
+/// origins appended to `states` when given (what the screw Jacobian needs).
 #[inline(always)]
 fn forward_batch(prepared: &Prepared, b: &Batch<'_>, mut states: Option<&mut Vec<LinkLanes>>) -> V {
     let mut c0: V = [[1.0; W], [0.0; W], [0.0; W]];
     let mut c1: V = [[0.0; W], [1.0; W], [0.0; W]];
     let mut c2: V = [[0.0; W], [0.0; W], [1.0; W]];
     let mut o: V = [[0.0; W]; 3];
-    if let Some(s) = states.as_deref_mut() {
-        s.clear();
-    }
     for link in &prepared.links {
         let (st, ct): (Lane, Lane) = match link.joint {
             JointIndex::Fixed(_) => ([link.fixed.0; W], [link.fixed.1; W]),
@@ -95,8 +92,13 @@ fn forward_batch(prepared: &Prepared, b: &Batch<'_>, mut states: Option<&mut Vec
                 (lane(|i| sc[i].0), lane(|i| sc[i].1))
             }
             JointIndex::Linear { input: which, .. } => {
-                let sc: [(f64, f64); W] =
-                    std::array::from_fn(|i| (link.slope * b.input(i, which) + link.offset).sin_cos());
+                let theta: Lane = lane(|i| link.slope * b.input(i, which) + link.offset);
+                // A planar trial's base reading is constant: one sin_cos serves the batch.
+                let sc: [(f64, f64); W] = if theta.iter().all(|&t| t == theta[0]) {
+                    [theta[0].sin_cos(); W]
+                } else {
+                    std::array::from_fn(|i| theta[i].sin_cos())
+                };
                 (lane(|i| sc[i].0), lane(|i| sc[i].1))
             }
         };
@@ -176,11 +178,11 @@ pub(crate) fn stacked_forward(
     f.poses = m;
     f.states.clear();
     f.ends.clear();
-    let mut states = Vec::with_capacity(links);
+    f.states.reserve(m.div_ceil(W) * links);
     for start in (0..m).step_by(W) {
         let b = Batch { k, inputs, trig, start, n: W.min(m - start) };
-        f.ends.push(forward_batch(prepared, &b, Some(&mut states)));
-        f.states.extend_from_slice(&states);
+        // Appended in place: no per-batch copy.
+        f.ends.push(forward_batch(prepared, &b, Some(&mut f.states)));
     }
 }
 
@@ -213,6 +215,7 @@ pub(crate) fn stacked_jacobian(
         let (p, states): (V, &[LinkLanes]) = match forward {
             Some(f) => (f.ends[b], &f.states[b * links..(b + 1) * links]),
             None => {
+                own.clear();
                 let p = forward_batch(prepared, &batch, Some(&mut own));
                 (p, &own[..])
             }

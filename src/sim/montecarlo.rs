@@ -33,6 +33,9 @@ impl MonteCarloOptions {
     /// The limits of a run: enough poses for the identified parameters, and
     /// trials x poses within `MAX_MONTECARLO_POSES`.
     pub fn check(&self, model: &Model) -> Result<()> {
+        if self.trials == 0 {
+            return Err(Error::new("a Monte Carlo run needs at least one trial"));
+        }
         let n = model.identified().len();
         if 3 * self.poses <= n {
             return Err(Error::new(format!(
