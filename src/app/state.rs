@@ -90,7 +90,11 @@ impl AppState {
     /// Everything computed from the calibration (spectra, Fig. 7), brought up
     /// to date with it first: it can never be stale.
     pub fn derived(&self) -> Ref<'_, Derived> {
-        self.derived.borrow_mut().update(&self.cal);
+        // While another `Ref` is alive the state is borrowed, so the
+        // calibration cannot have changed since that `Ref` brought it up to date.
+        if let Ok(mut d) = self.derived.try_borrow_mut() {
+            d.update(&self.cal);
+        }
         self.derived.borrow()
     }
 
