@@ -11,8 +11,24 @@ const Y: egui::Color32 = egui::Color32::from_rgb(80, 190, 90);
 const Z: egui::Color32 = egui::Color32::from_rgb(80, 130, 235);
 const XYZ: [egui::Color32; 3] = [X, Y, Z];
 
+/// Labels of an axis that plots log10 values: "1e3" at each decade.
 fn log_axis(m: GridMark, _r: &std::ops::RangeInclusive<f64>) -> String {
     format!("1e{}", m.value.round() as i64)
+}
+
+/// Grid marks of a log10 axis at whole decades only (every 1, 2 or 5 decades
+/// as the range grows), so that each decade is labelled once.
+fn decade_grid(input: egui_plot::GridInput) -> Vec<GridMark> {
+    let (lo, hi) = input.bounds;
+    if !(lo.is_finite() && hi.is_finite()) || hi <= lo {
+        return Vec::new();
+    }
+    // At least about 18 px between labels: base_step_size is the value of one minimum step.
+    let step =
+        [1.0, 2.0, 5.0, 10.0, 20.0, 50.0].into_iter().find(|&s| s >= input.base_step_size * 3.0).unwrap_or(100.0);
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    (first..=last.min(first + 200)).map(|k| GridMark { value: k as f64 * step, step_size: step }).collect()
 }
 
 /// Where the singular-value plot draws numerically zero values (log10).
@@ -137,6 +153,7 @@ impl Panel for SingularValuePlot {
             .x_axis_label("k")
             .y_axis_label("sigma_k")
             .y_axis_formatter(log_axis)
+            .y_grid_spacer(decade_grid)
             .include_y(NUMERICAL_ZERO)
             .include_y(4.0)
             .show(ui, |p| {
@@ -190,6 +207,7 @@ impl Panel for ConvergencePlot {
             .x_axis_label("iteration")
             .y_axis_label("RMS (mm)")
             .y_axis_formatter(log_axis)
+            .y_grid_spacer(decade_grid)
             .include_x(0.0)
             .include_x(5.0)
             .show(ui, |p| {
@@ -252,5 +270,25 @@ impl Panel for PlotGrid {
                 cell(ui, "Convergence", &mut self.convergence, state);
             });
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log_axes_label_each_decade_once() {
+        for (lo, hi, base) in [(-0.3, 1.7, 0.01), (-16.0, 4.0, 0.05), (-16.0, 4.0, 0.5), (0.0, 0.4, 0.001)] {
+            let marks = decade_grid(egui_plot::GridInput { bounds: (lo, hi), base_step_size: base });
+            let labels: Vec<String> = marks.iter().map(|m| log_axis(*m, &(lo..=hi))).collect();
+            let mut unique = labels.clone();
+            unique.dedup();
+            assert_eq!(labels, unique, "repeated labels for {lo}..{hi}");
+            assert!(marks.iter().all(|m| m.value.fract() == 0.0 && m.value >= lo && m.value <= hi));
+        }
+        // 20 decades on a small plot: every 5th, not 21 crowded labels.
+        let marks = decade_grid(egui_plot::GridInput { bounds: (-16.0, 4.0), base_step_size: 1.0 });
+        assert!(marks.len() <= 5, "{marks:?}");
     }
 }
