@@ -8,8 +8,6 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
 const WASM_BINDGEN_VERSION: &str = "0.2.130";
-/// The cargo profile of the web bundle (Cargo.toml: release, optimised for size).
-const WASM_PROFILE: &str = "wasm-release";
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("xtask lives in the repo").to_path_buf()
@@ -111,9 +109,9 @@ fn check_bindgen_version() -> Result<(), String> {
 fn build_web(optimise: bool) -> Result<(), String> {
     ensure_wasm_target()?;
     check_bindgen_version()?;
-    run(cargo().args(["build", "--profile", WASM_PROFILE, "--lib", "--target", "wasm32-unknown-unknown"]))?;
+    run(cargo().args(["build", "--release", "--lib", "--target", "wasm32-unknown-unknown"]))?;
     let target = std::env::var("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|_| root().join("target"));
-    let wasm = target.join(format!("wasm32-unknown-unknown/{WASM_PROFILE}/fingercal.wasm"));
+    let wasm = target.join("wasm32-unknown-unknown/release/fingercal.wasm");
     let dist = root().join("dist");
     std::fs::create_dir_all(&dist).map_err(|e| format!("{}: {e}", dist.display()))?;
     eprintln!("xtask: wasm-bindgen {WASM_BINDGEN_VERSION} {}", wasm.display());
