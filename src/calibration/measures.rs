@@ -36,7 +36,7 @@ pub fn observability_index(singular_values: &[f64], poses: usize) -> Option<f64>
     if singular_values.is_empty() || poses == 0 || singular_values.iter().any(|s| !s.is_finite() || *s < 0.0) {
         return None;
     }
-    if singular_values.iter().any(|&s| s == 0.0) {
+    if singular_values.contains(&0.0) {
         return Some(0.0);
     }
     let mean_log = singular_values.iter().map(|s| s.ln()).sum::<f64>() / singular_values.len() as f64;
