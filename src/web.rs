@@ -86,6 +86,14 @@ pub fn report_json() -> Result<String, JsValue> {
     with_app(|a| a.state.report_json())
 }
 
+/// The SVD of Table 2: {"planar": {...}, "identified": {...}}, each with
+/// `parameters`, `singular_values`, `right_singular_vectors` (v_k, unit norm),
+/// `rank` and `condition_number` (see `AppState::analysis_json`).
+#[wasm_bindgen]
+pub fn analysis_json() -> Result<String, JsValue> {
+    with_app(|a| a.state.analysis_json())
+}
+
 /// The error shown in the app, if any.
 #[wasm_bindgen]
 pub fn error_message() -> Result<Option<String>, JsValue> {

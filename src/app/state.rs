@@ -202,6 +202,39 @@ impl AppState {
         Report::new(&self.cal).to_json()
     }
 
+    /// The SVD behind Table 2, for the singular-vector explorer and the JS API:
+    /// `{"planar": {...}, "identified": {...}}`, each with `parameters`,
+    /// `singular_values` (largest first) and `right_singular_vectors` (entry k
+    /// is v_k in the order of `parameters`, unit norm, any sign). `planar` is
+    /// the unscaled D of the planar parameters at the initial estimate;
+    /// `identified` the D of the identified set at the current parameters,
+    /// scaled as selected (`scaling`).
+    pub fn analysis_json(&self) -> String {
+        let names = |idx: &[usize]| idx.iter().map(|&j| self.model().parameters()[j].name.clone()).collect::<Vec<_>>();
+        let section = |idx: &[usize], s: &crate::calibration::Spectrum| {
+            serde_json::json!({
+                "parameters": names(idx),
+                "singular_values": s.singular_values,
+                "right_singular_vectors": (0..s.v.ncols()).map(|k| s.v.column(k).iter().copied().collect::<Vec<f64>>()).collect::<Vec<_>>(),
+                "rank": s.rank,
+                "condition_number": s.condition_number,
+            })
+        };
+        let d = self.cal.jacobian();
+        let t = crate::calibration::scale_factors(
+            self.cal.options().scaling,
+            d,
+            self.cal.identified(),
+            self.cal.extremal_factors(),
+        );
+        let scaled = crate::calibration::Spectrum::of(crate::calibration::scale_columns(d.clone(), &t));
+        let derived = self.derived();
+        let mut identified = section(self.cal.identified(), &scaled);
+        identified["scaling"] = serde_json::json!(self.cal.options().scaling.name());
+        serde_json::json!({ "planar": section(&derived.planar_parameters, &derived.planar), "identified": identified })
+            .to_string()
+    }
+
     pub fn calibrated_model_json(&self) -> String {
         self.model().with_nominal(self.cal.parameters()).to_json()
     }

@@ -94,6 +94,20 @@ test('the app draws, calibrates through the JS API and stays on 127.0.0.1', asyn
   assert.equal(done.converged, true, stop);
   assert.ok(done.rms_mm < r0.rms_mm && done.vaf_percent > 99, JSON.stringify({ rms: done.rms_mm, vaf: done.vaf_percent }));
 
+  // The SVD of Table 2 through the JS API: 12 planar singular values, 3 of
+  // them numerically zero, and unit-norm right singular vectors.
+  const analysis = JSON.parse(await page.evaluate(() => window.fingercal.analysis_json()));
+  const sv = analysis.planar.singular_values;
+  assert.equal(sv.length, 12);
+  assert.equal(sv.filter((s) => s <= 1e-12 * sv[0]).length, 3, JSON.stringify(sv));
+  for (const section of [analysis.planar, analysis.identified]) {
+    assert.equal(section.right_singular_vectors.length, section.parameters.length);
+    for (const v of section.right_singular_vectors) {
+      const norm = Math.hypot(...v);
+      assert.ok(Math.abs(norm - 1) < 1e-9, `|v| = ${norm}`);
+    }
+  }
+
   // Export report JSON (the button in the data panel, found by name) is a download in the browser.
   const exportButton = (await layout()).export_report;
   assert.ok(exportButton && exportButton.w > 0, JSON.stringify(await layout()));
