@@ -220,14 +220,9 @@ impl AppState {
                 "condition_number": s.condition_number,
             })
         };
-        let d = self.cal.jacobian();
-        let t = crate::calibration::scale_factors(
-            self.cal.options().scaling,
-            d,
-            self.cal.identified(),
-            self.cal.extremal_factors(),
-        );
-        let scaled = crate::calibration::Spectrum::of(crate::calibration::scale_columns(d.clone(), &t));
+        let t = self.cal.scale_factors();
+        let scaled =
+            crate::calibration::Spectrum::of(crate::calibration::scale_columns(self.cal.jacobian().clone(), &t));
         let derived = self.derived();
         let mut identified = section(self.cal.identified(), &scaled);
         identified["scaling"] = serde_json::json!(self.cal.options().scaling.name());

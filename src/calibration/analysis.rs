@@ -146,16 +146,20 @@ impl Reducer<'_> {
         &self.model.parameters()[j].name
     }
 
+    /// D restricted to the parameters `cols`.
+    fn columns(&self, cols: &[usize]) -> DMatrix<f64> {
+        DMatrix::from_fn(self.full.nrows(), cols.len(), |r, c| self.full[(r, cols[c])])
+    }
+
     /// The unscaled spectrum of D restricted to `cols`.
     fn spectrum(&self, cols: &[usize]) -> Spectrum {
-        Spectrum::of(DMatrix::from_fn(self.full.nrows(), cols.len(), |r, c| self.full[(r, cols[c])]))
+        Spectrum::of(self.columns(cols))
     }
 
     /// The same under extremal scaling.
     fn scaled(&self, cols: &[usize]) -> Spectrum {
-        let d = DMatrix::from_fn(self.full.nrows(), cols.len(), |r, c| self.full[(r, cols[c])]);
         let t: Vec<f64> = cols.iter().map(|&j| self.extremal[j]).collect();
-        Spectrum::of(scale_columns(d, &t))
+        Spectrum::of(scale_columns(self.columns(cols), &t))
     }
 
     /// The parameters left without `set`.

@@ -401,6 +401,11 @@ impl Calibration {
         })
     }
 
+    /// The factors of the selected scaling for the current D (one per identified parameter).
+    pub fn scale_factors(&self) -> Vec<f64> {
+        scale_factors(self.options.scaling, self.jacobian(), &self.identified, &self.extremal)
+    }
+
     /// The fit at the parameters after a scaled step `x`, from the forward
     /// pass alone (no Jacobian): what a try costs. The pass is left in `pass`
     /// so that an accepted try's D needs no second one.
@@ -536,9 +541,8 @@ impl Calibration {
     }
 
     fn compute_statistics(&self) -> Statistics {
-        let d = self.jacobian().clone();
-        let t = scale_factors(self.options.scaling, &d, &self.identified, &self.extremal);
-        let ls = LeastSquares::new(scale_columns(d, &t), None);
+        let t = self.scale_factors();
+        let ls = LeastSquares::new(scale_columns(self.jacobian().clone(), &t), None);
         let n = self.identified.len();
         let m = self.trial.len();
         let dof = (3 * m).saturating_sub(n);
