@@ -1,14 +1,20 @@
-//! Engine speed: a full solve (500 poses, 9 parameters), one step plus its
-//! analysis, analyze, and a 1000-trial Monte Carlo run.
+//! Engine speed: a full solve (500 poses, 9 parameters) with the linear and
+//! the Huber loss, one step plus its analysis, analyze, compare on the two
+//! samples, and a 1000-trial Monte Carlo run.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use fingercal::calibration::{analyze, Calibration, Options, ReductionRule};
+use fingercal::calibration::{analyze, compare, Calibration, Loss, Options, ReductionRule};
 use fingercal::kinematics::Model;
 use fingercal::sim::{montecarlo, MonteCarloOptions};
 use fingercal::Trial;
 
 fn trial(model: &Model) -> Trial {
-    Trial::from_bytes(fingercal::samples::SAMPLES[0].text.as_bytes(), "trial1.csv", model).unwrap()
+    sample(model, 0)
+}
+
+fn sample(model: &Model, k: usize) -> Trial {
+    let s = &fingercal::samples::SAMPLES[k];
+    Trial::from_bytes(s.text.as_bytes(), s.file, model).unwrap()
 }
 
 fn benches(c: &mut Criterion) {
@@ -18,6 +24,24 @@ fn benches(c: &mut Criterion) {
         b.iter(|| {
             let mut cal = Calibration::new(model.clone(), trial.clone(), Options::default()).unwrap();
             black_box(cal.solve());
+        })
+    });
+    c.bench_function("huber_solve_500_poses_9_params", |b| {
+        let options = Options { loss: Loss::Huber, ..Options::default() };
+        b.iter(|| {
+            let mut cal = Calibration::new(model.clone(), trial.clone(), options).unwrap();
+            black_box(cal.solve());
+        })
+    });
+    c.bench_function("compare_trial1_trial2", |b| {
+        let second = fingercal::samples::SAMPLES.iter().position(|s| s.file == "trial2.csv").unwrap();
+        let other = sample(&model, second);
+        b.iter(|| {
+            let mut a = Calibration::new(model.clone(), trial.clone(), Options::default()).unwrap();
+            let mut c = Calibration::new(model.clone(), other.clone(), Options::default()).unwrap();
+            a.solve();
+            c.solve();
+            black_box(compare(&a, &c).unwrap())
         })
     });
     c.bench_function("one_step_plus_analysis", |b| {

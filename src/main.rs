@@ -8,10 +8,10 @@ use std::time::Instant;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use fingercal::calibration::{
-    analyze, Calibration, Method, Options, ReductionRule, Scaling, COST_TOLERANCE, MAX_REJECTED_TRIES,
-    PARAMETER_TOLERANCE,
+    analyze, compare, Calibration, Comparison, Holdout, Loss, Method, Options, ReductionRule, Scaling,
+    AUTO_SCALE_FACTOR, COST_TOLERANCE, MAX_HOLDOUT, MAX_REJECTED_TRIES, OUTLIER_FACTOR, PARAMETER_TOLERANCE,
 };
-use fingercal::io::{AnalyzeReport, Report, Timing};
+use fingercal::io::{residuals_csv, AnalyzeReport, Report, Timing};
 use fingercal::kinematics::Model;
 use fingercal::sim::{self, CurlOptions, MonteCarloOptions, Noise};
 use fingercal::Trial;
@@ -40,6 +40,8 @@ enum Command {
     Analyze(AnalyzeArgs),
     /// Monte Carlo robustness: many simulated trials from perturbed initial estimates.
     Montecarlo(MonteCarloArgs),
+    /// Repeatability: calibrate two trials with one model and compare the parameters (Table 4).
+    Compare(CompareArgs),
     /// Write a screenshot of the whole app for a trial, headlessly.
     #[cfg(feature = "app")]
     Render(RenderArgs),
@@ -83,6 +85,13 @@ enum MethodArg {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
+enum LossArg {
+    Linear,
+    Huber,
+    Cauchy,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
 enum ScalingArg {
     None,
     Column,
@@ -105,7 +114,13 @@ static CONVERGENCE_HELP: std::sync::LazyLock<String> = std::sync::LazyLock::new(
          F = 1/2 sum |e_p|^2 by at most --cost-tol times F, or when |W dphi| <= --param-tol (|W phi| + --param-tol), \
          W being the column norms of the unscaled D; W makes the test free of units (rad, mm), of the number of \
          poses and of the scaling. Levenberg-Marquardt stops as `stalled` after {MAX_REJECTED_TRIES} rejected \
-         tries in one step; a stall is not convergence."
+         tries in one step; a stall is not convergence.\n\n\
+         Robust loss (--loss huber|cauchy): each pose's 3-D error norm r_p goes through the loss, by iteratively \
+         reweighted least squares inside the same steps: pose p's rows of D and e are weighted by sqrt(w_p), \
+         w_p = rho'(r_p)/r_p. Without --loss-scale the scale k is re-estimated at every iteration as \
+         {AUTO_SCALE_FACTOR} times the median error norm of the fitted poses. Outliers are the poses whose error \
+         norm at the solution exceeds --outlier-factor (default {OUTLIER_FACTOR}) times that median; they are \
+         flagged under every loss, the linear one included."
     )
 });
 
@@ -127,6 +142,15 @@ struct SolverArgs {
     /// Converged when |W dphi| <= TOL (|W phi| + TOL), W = column norms of the unscaled D.
     #[arg(long, default_value_t = PARAMETER_TOLERANCE, value_parser = positive)]
     param_tol: f64,
+    /// Loss on each pose's error norm: linear (least squares, the paper's), huber or cauchy.
+    #[arg(long, value_enum, default_value_t = LossArg::Linear)]
+    loss: LossArg,
+    /// Scale k of the robust loss, mm (default: re-estimated each iteration from the median pose error).
+    #[arg(long, value_name = "MM", value_parser = positive)]
+    loss_scale: Option<f64>,
+    /// Outliers: poses whose error norm exceeds this times the median pose error norm.
+    #[arg(long, default_value_t = OUTLIER_FACTOR, value_parser = positive)]
+    outlier_factor: f64,
 }
 
 impl SolverArgs {
@@ -144,6 +168,13 @@ impl SolverArgs {
             max_iterations: self.max_iter as usize,
             cost_tolerance: self.cost_tol,
             parameter_tolerance: self.param_tol,
+            loss: match self.loss {
+                LossArg::Linear => Loss::Linear,
+                LossArg::Huber => Loss::Huber,
+                LossArg::Cauchy => Loss::Cauchy,
+            },
+            loss_scale: self.loss_scale,
+            outlier_factor: self.outlier_factor,
             ..Options::default()
         }
     }
@@ -167,6 +198,34 @@ struct CalibrateArgs {
     /// Write the calibrated model (identified values as nominal) to this JSON file.
     #[arg(long, value_name = "MODEL.json")]
     save_model: Option<PathBuf>,
+    /// Hold out this fraction of the poses (seeded, random), fit on the rest and report the test RMS.
+    #[arg(long, value_name = "FRAC", value_parser = holdout_fraction)]
+    holdout: Option<f64>,
+    /// Seed of the hold-out draw.
+    #[arg(long, default_value_t = 1, requires = "holdout")]
+    seed: u64,
+    /// Also report this trial's RMS and VAF at the calibrated parameters (may be repeated).
+    #[arg(long, value_name = "TRIAL.csv")]
+    validate: Vec<PathBuf>,
+    /// Write the per-pose residuals (pose,t,ex,ey,ez,norm,weight,outlier,set) to this CSV ('-' for stdout).
+    #[arg(long, value_name = "OUT.csv")]
+    residuals: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct CompareArgs {
+    /// First trial (CSV or JSON).
+    a: PathBuf,
+    /// Second trial, calibrated with the same model and options.
+    b: PathBuf,
+    /// Model JSON for both (default: the built-in index finger).
+    #[arg(long, value_name = "MODEL.json")]
+    model: Option<PathBuf>,
+    #[command(flatten)]
+    solver: SolverArgs,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args)]
@@ -254,6 +313,13 @@ fn non_negative(s: &str) -> std::result::Result<f64, String> {
     }
 }
 
+fn holdout_fraction(s: &str) -> std::result::Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v > 0.0 && v <= MAX_HOLDOUT => Ok(v),
+        _ => Err(format!("`{s}` is not a fraction in (0, {MAX_HOLDOUT}], e.g. 0.3")),
+    }
+}
+
 fn positive(s: &str) -> std::result::Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
@@ -268,6 +334,7 @@ fn main() -> ExitCode {
         Some(Command::Calibrate(a)) => calibrate(a),
         Some(Command::Analyze(a)) => analyze_cmd(a),
         Some(Command::Montecarlo(a)) => montecarlo(a),
+        Some(Command::Compare(a)) => compare_cmd(a),
         #[cfg(feature = "app")]
         Some(Command::Render(a)) => render(a),
         None => open_app(),
@@ -349,13 +416,28 @@ fn calibrate(a: CalibrateArgs) -> Result<()> {
     let options = a.solver.options();
     let source = a.trial.display().to_string();
     let mut cal = Calibration::new(model.clone(), trial.clone(), options).map_err(|e| e.in_file(&source))?;
+    if a.json && a.residuals.as_deref() == Some(Path::new("-")) {
+        return Err(Error::new("--json and --residuals - both write to standard output: give --residuals a file"));
+    }
+    let holdout = a.holdout.map(|f| Holdout::new(f, a.seed)).transpose()?;
+    cal.set_holdout(holdout).map_err(|e| e.in_file(&source))?;
+    // Every --validate file parses before the solve: a typo costs nothing.
+    let others = a.validate.iter().map(|p| Trial::load(p, &model).map(|t| (p, t))).collect::<Result<Vec<_>>>()?;
     cal.solve();
     let mut report = Report::new(&cal);
+    for (path, other) in &others {
+        let fit = cal.validate_on(other)?;
+        report.add_other_trial(&cal, &path.display().to_string(), fit);
+    }
+    if let Some(path) = &a.residuals {
+        write_output(path, &residuals_csv(&cal))?;
+    }
     if let Some(n) = a.repeat {
         let mut times = Vec::with_capacity(n as usize);
         for _ in 0..n {
             let start = Instant::now();
             let mut c = Calibration::new(model.clone(), trial.clone(), options)?;
+            c.set_holdout(holdout)?;
             c.solve();
             std::hint::black_box(c.parameters());
             times.push(start.elapsed().as_secs_f64());
@@ -368,10 +450,64 @@ fn calibrate(a: CalibrateArgs) -> Result<()> {
     }
     if a.json {
         println!("{}", report.to_json());
-    } else {
+    } else if a.residuals.as_deref() != Some(Path::new("-")) {
         print_report(&report, &trial);
     }
     Ok(())
+}
+
+fn compare_cmd(a: CompareArgs) -> Result<()> {
+    let model = load_model(a.model.as_deref())?;
+    let options = a.solver.options();
+    let solved = |path: &Path| -> Result<Calibration> {
+        let trial = Trial::load(path, &model)?;
+        let mut cal =
+            Calibration::new(model.clone(), trial, options).map_err(|e| e.in_file(path.display().to_string()))?;
+        cal.solve();
+        Ok(cal)
+    };
+    let (ca, cb) = (solved(&a.a)?, solved(&a.b)?);
+    let c = compare(&ca, &cb)?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&c).unwrap_or_default());
+        return Ok(());
+    }
+    print_comparison(&c);
+    Ok(())
+}
+
+fn print_comparison(c: &Comparison) {
+    println!("A: {} ({} poses)\nB: {} ({} poses)\n", c.a.trial, c.a.poses, c.b.trial, c.b.poses);
+    println!(
+        "{:<10} {:<5} {:>14} {:>14} {:>12} {:>12}  |B - A| > 2 se",
+        "parameter", "unit", "A", "B", "B - A", "std error"
+    );
+    for p in &c.parameters {
+        println!(
+            "{:<10} {:<5} {:>14.6} {:>14.6} {:>12.6} {} {}",
+            p.name,
+            p.unit,
+            p.a,
+            p.b,
+            p.difference,
+            cell(p.std_error, 12, 6),
+            match p.significant {
+                Some(true) => "  yes",
+                Some(false) => "  no",
+                None => "  -",
+            }
+        );
+    }
+    println!();
+    for (label, s) in [("A", &c.a), ("B", &c.b)] {
+        println!(
+            "{label}: RMS {} mm at its own parameters, {} mm at the other's  (stopped: {})",
+            cell(s.rms_mm, 8, 4),
+            cell(s.rms_at_other_mm, 8, 4),
+            s.stop_reason.as_deref().unwrap_or("-")
+        );
+    }
+    println!("{} of {} parameters differ by more than 2 standard errors", c.significant, c.parameters.len());
 }
 
 fn fmt_opt(v: Option<f64>) -> String {
@@ -406,6 +542,37 @@ fn print_report(r: &Report, trial: &Trial) {
     println!();
     println!("RMS error   {} mm  (initial {} mm)", cell(r.rms_mm, 10, 4), fmt_opt(r.initial_rms_mm));
     println!("VAF         {} %   (initial {} %)", cell(r.vaf_percent, 10, 3), fmt_opt(r.initial_vaf_percent));
+    println!(
+        "inliers     {} mm, VAF {} %  ({} outlier{} above {} mm; loss {}{})",
+        cell(r.inlier_rms_mm, 10, 4),
+        fmt_opt(r.inlier_vaf_percent),
+        r.outliers.len(),
+        if r.outliers.len() == 1 { "" } else { "s" },
+        fmt_opt(r.outlier_threshold_mm),
+        r.loss.name(),
+        r.loss_scale_mm.map_or(String::new(), |k| format!(", scale {k:.4} mm"))
+    );
+    if let Some(v) = &r.validation {
+        if !v.test_poses.is_empty() {
+            println!(
+                "hold-out    train {} mm ({} poses), test {} mm ({} poses), test VAF {} %",
+                cell(v.train_rms_mm, 8, 4),
+                v.train_poses.len(),
+                cell(v.test_rms_mm, 8, 4),
+                v.test_poses.len(),
+                fmt_opt(v.test_vaf_percent)
+            );
+        }
+        for o in &v.other {
+            println!(
+                "validate    {}: {} mm, VAF {} % ({} poses)",
+                o.file,
+                cell(o.rms_mm, 8, 4),
+                fmt_opt(o.vaf_percent),
+                o.poses
+            );
+        }
+    }
     println!("iterations  {:>10}     stopped: {}", r.iterations, r.stop_message.as_deref().unwrap_or("not stopped"));
     println!(
         "condition   {:>10}     (scaled D, {} scaling)",

@@ -303,3 +303,50 @@ fn unreadable_file_is_reported_with_the_os_error() {
     assert!(msg.contains("cannot read: not a directory"), "{msg}");
     assert!(!msg.contains("empty"), "{msg}");
 }
+
+/// A bad argument: clap's error, whose first line says what is wrong.
+fn arg_fails(args: &[&str]) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_fingercal")).args(args).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!out.status.success() && !stderr.contains("panicked"), "{args:?}: {stderr}");
+    stderr.lines().next().unwrap_or("").to_string()
+}
+
+#[test]
+fn holdout_loss_scale_and_validate_arguments() {
+    let d = dir();
+    let t = write(d.path(), "t.csv", rows(30).as_bytes());
+    let t = t.to_str().unwrap();
+    for bad in ["0", "0.95", "-0.2", "1", "nan", "abc"] {
+        let e = arg_fails(&["calibrate", t, &format!("--holdout={bad}")]);
+        assert!(e.contains("--holdout") && e.contains("(0, 0.9]"), "{bad}: {e}");
+    }
+    // 30 poses, 0.9 held out: 3 left for 9 parameters (3m > L needs 4).
+    let e = fails(&["calibrate", t, "--holdout", "0.9"]);
+    assert!(e.contains("too few poses left to fit: 3 of 30") && e.contains("t.csv"), "{e}");
+    for bad in ["0", "-1", "inf", "NaN"] {
+        let e = arg_fails(&["calibrate", t, "--loss", "huber", &format!("--loss-scale={bad}")]);
+        assert!(e.contains("--loss-scale") && e.contains("finite number > 0"), "{bad}: {e}");
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_fingercal")).args(["calibrate", t, "--loss", "tukey"]).output().unwrap();
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && e.contains("tukey") && e.contains("huber") && e.contains("cauchy"), "{e}");
+    // A --validate file that fails to parse: file, line and column.
+    let v = write(d.path(), "v.csv", format!("{HEADER}\n{ROW}\n0,0,0.1,oops,0.1,-160,100,-2392\n").as_bytes());
+    let e = fails(&["calibrate", t, "--validate", v.to_str().unwrap()]);
+    assert!(e.contains("v.csv:3:") && e.contains("oops"), "{e}");
+    let e = fails(&["calibrate", t, "--validate", d.path().join("none.csv").to_str().unwrap()]);
+    assert!(e.contains("none.csv"), "{e}");
+}
+
+#[test]
+fn compare_needs_two_trials_of_one_model() {
+    let d = dir();
+    let a = write(d.path(), "a.csv", rows(30).as_bytes());
+    // A trial of another model: no theta4 column.
+    let b = write(d.path(), "b.csv", b"t,theta2,theta3,x,y,z\n0,0.1,0.2,-160,100,-2392\n");
+    let e = fails(&["compare", a.to_str().unwrap(), b.to_str().unwrap()]);
+    assert!(e.contains("b.csv:1:1") && e.contains("theta4"), "{e}");
+    let e = arg_fails(&["compare", a.to_str().unwrap()]);
+    assert!(e.contains("required"), "{e}");
+}

@@ -145,3 +145,92 @@ fn render_rejects_bad_arguments() {
     bad(&["render", "assets/trial1.csv"], "--out");
     bad(&["render", "assets/trial1.csv", "--out", "/no/dir/x.png"], "cannot write PNG");
 }
+
+#[test]
+fn calibrate_with_holdout_validate_robust_loss_and_residuals() {
+    let d = tempfile::tempdir().unwrap();
+    let res = d.path().join("res.csv");
+    let v: serde_json::Value = serde_json::from_str(&run(&[
+        "calibrate",
+        "assets/trial1.csv",
+        "--json",
+        "--holdout",
+        "0.3",
+        "--seed",
+        "4",
+        "--validate",
+        "assets/trial2.csv",
+        "--validate",
+        "assets/noise_free.csv",
+        "--loss",
+        "huber",
+        "--residuals",
+        res.to_str().unwrap(),
+    ]))
+    .unwrap();
+    let val = &v["validation"];
+    let (train, test) = (val["train_poses"].as_array().unwrap(), val["test_poses"].as_array().unwrap());
+    assert_eq!((train.len(), test.len()), (350, 150));
+    assert_eq!(v["fit_poses"], 350);
+    let (tr, te) = (val["train_rms_mm"].as_f64().unwrap(), val["test_rms_mm"].as_f64().unwrap());
+    assert!(tr > 3.0 && tr < 4.0 && te > 3.0 && te < 4.0, "{tr} {te}");
+    assert!(val["test_vaf_percent"].as_f64().unwrap() > 99.0);
+    let other = val["other"].as_array().unwrap();
+    assert_eq!(other.len(), 2);
+    assert_eq!(other[0]["file"], "assets/trial2.csv");
+    assert!(other[0]["rms_mm"].as_f64().unwrap() > 3.0);
+    assert_eq!(v["loss"], "huber");
+    assert!(v["loss_scale_mm"].as_f64().unwrap() > 1.0);
+    let threshold = v["outlier_threshold_mm"].as_f64().unwrap();
+    assert_eq!(v["outlier_factor"], 4.0);
+    assert!(v["inlier_rms_mm"].as_f64().unwrap() <= v["rms_mm"].as_f64().unwrap());
+    // Residuals: one row per pose; outlier flags match the report.
+    let text = std::fs::read_to_string(&res).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "pose,t,ex,ey,ez,norm,weight,outlier,set");
+    assert_eq!(lines.len(), 501);
+    let flagged: Vec<u64> = lines[1..]
+        .iter()
+        .filter(|l| l.split(',').nth(7) == Some("1"))
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    let outliers: Vec<u64> = v["outliers"].as_array().unwrap().iter().map(|x| x.as_u64().unwrap()).collect();
+    assert_eq!(flagged, outliers);
+    for l in &lines[1..] {
+        let f: Vec<&str> = l.split(',').collect();
+        let norm: f64 = f[5].parse().unwrap();
+        assert_eq!(f[7] == "1", norm > threshold, "{l}");
+        assert!(f[8] == "train" || f[8] == "test");
+        if f[8] == "test" {
+            assert_eq!(f[6], "0");
+        }
+    }
+    assert_eq!(lines[1..].iter().filter(|l| l.ends_with(",test")).count(), 150);
+    // The text report shows the same figures.
+    let text = run(&["calibrate", "assets/trial1.csv", "--holdout", "0.3", "--seed", "4", "--loss", "huber"]);
+    assert!(text.contains("hold-out") && text.contains("(150 poses)") && text.contains("loss huber"), "{text}");
+}
+
+#[test]
+fn compare_the_samples_json_and_text() {
+    let v: serde_json::Value =
+        serde_json::from_str(&run(&["compare", "assets/trial1.csv", "assets/trial2.csv", "--json"])).unwrap();
+    let params = v["parameters"].as_array().unwrap();
+    assert_eq!(params.len(), 9);
+    for p in params {
+        let (a, b, diff, se) = (
+            p["a"].as_f64().unwrap(),
+            p["b"].as_f64().unwrap(),
+            p["difference"].as_f64().unwrap(),
+            p["std_error"].as_f64().unwrap(),
+        );
+        assert!((b - a - diff).abs() < 1e-12);
+        assert_eq!(p["significant"].as_bool().unwrap(), diff.abs() > 2.0 * se);
+    }
+    for side in ["a", "b"] {
+        let s = &v[side];
+        assert!(s["rms_at_other_mm"].as_f64().unwrap() > s["rms_mm"].as_f64().unwrap());
+    }
+    let text = run(&["compare", "assets/trial1.csv", "assets/trial2.csv"]);
+    assert!(text.contains("|B - A| > 2 se") && text.contains("at the other's"), "{text}");
+}

@@ -1,8 +1,12 @@
 //! Calibration: scaling, SVD analysis, model reduction and the steppable solver.
 
 mod analysis;
+mod compare;
 mod linalg;
 mod measures;
+mod pose_sets;
+mod residuals;
+mod robust;
 mod scaling;
 mod solver;
 
@@ -10,8 +14,12 @@ pub use analysis::{
     analyze, conditioning_by_pose_count, even_subsample, jacobian_of, model_reduction, pose_counts, Analysis,
     PoseCountPoint, Reduction, ReductionRule, ReductionStep, Spectrum, MAX_SUBSETS, WELL_CONDITIONED,
 };
+pub use compare::{compare, CompareSide, Comparison, ParameterComparison, SIGNIFICANT_SE};
 pub use linalg::{condition_number, LeastSquares};
 pub use measures::{observability, observability_index, rms_error, vaf, Observability, VAF_UNDEFINED};
+pub use pose_sets::{Holdout, PoseSet, MAX_HOLDOUT};
+pub use residuals::{Residuals, SetFit};
+pub use robust::{loss_scale, median, Loss, AUTO_SCALE_FACTOR, OUTLIER_FACTOR};
 pub use scaling::{extremal_scaling, extremal_scaling_of, scale_columns, scale_factors, Scaling, EXTREMAL_POSES};
 pub use solver::{
     check_problem, Calibration, Fit, IterationRecord, Method, Options, Statistics, StopReason, COST_TOLERANCE,

@@ -8,6 +8,9 @@ use serde::{Deserialize, Serialize};
 
 use super::linalg::LeastSquares;
 use super::measures::{observability_index, rms_error, vaf};
+use super::pose_sets::{Holdout, PoseSet};
+use super::residuals::Residuals;
+use super::robust::{loss_scale, Loss, OUTLIER_FACTOR};
 use super::scaling::{extremal_scaling_of, scale_columns, scale_factors, Scaling};
 use crate::error::{Error, Result};
 use crate::kinematics::Model;
@@ -106,6 +109,13 @@ pub struct Options {
     pub parameter_tolerance: f64,
     /// Levenberg-Marquardt: rejected tries in one step before it stops as `Stalled`.
     pub max_rejected_tries: usize,
+    /// The loss on each pose's error norm (IRLS; see `robust`).
+    pub loss: Loss,
+    /// The loss scale k, mm; `None`: re-estimated at each iteration as
+    /// `AUTO_SCALE_FACTOR` times the median pose error norm.
+    pub loss_scale: Option<f64>,
+    /// Outliers: poses whose error norm exceeds this times the median one.
+    pub outlier_factor: f64,
 }
 
 impl Default for Options {
@@ -118,6 +128,9 @@ impl Default for Options {
             cost_tolerance: COST_TOLERANCE,
             parameter_tolerance: PARAMETER_TOLERANCE,
             max_rejected_tries: MAX_REJECTED_TRIES,
+            loss: Loss::Linear,
+            loss_scale: None,
+            outlier_factor: OUTLIER_FACTOR,
         }
     }
 }
@@ -128,8 +141,13 @@ pub struct IterationRecord {
     pub iteration: usize,
     /// All model parameters after the step.
     pub parameters: Vec<f64>,
+    /// RMS over the fitted poses.
     pub rms_mm: f64,
     pub vaf_percent: Option<f64>,
+    /// RMS over the held-out poses, if any are held out.
+    pub test_rms_mm: Option<f64>,
+    /// The loss scale k this step was weighted with (robust losses only).
+    pub loss_scale_mm: Option<f64>,
     /// Norm of the scaled step H^-1 dphi.
     pub step_norm: f64,
     /// |F_before - F_after| / F_before (the cost test).
@@ -148,12 +166,13 @@ pub struct IterationRecord {
 /// Errors and fit at one parameter vector.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fit {
-    /// measured - predicted, per pose, mm.
+    /// measured - predicted, per pose (every pose of the trial), mm.
     pub errors: Vec<Vector3<f64>>,
     pub predicted: Vec<Vector3<f64>>,
-    /// RMS error, mm; not finite only when the endpoints are not (never reported).
+    /// RMS error over the fitted poses, mm; not finite only when the
+    /// endpoints are not (never reported).
     pub rms_mm: f64,
-    /// `None` when the measurements have no variance.
+    /// Over the fitted poses; `None` when their measurements have no variance.
     pub vaf_percent: Option<f64>,
 }
 
@@ -164,9 +183,20 @@ impl Fit {
 
     /// The fit of endpoints already computed (e.g. alongside a Jacobian).
     pub fn from_predicted(trial: &Trial, predicted: Vec<Vector3<f64>>) -> Fit {
+        Fit::from_predicted_in(trial, predicted, None)
+    }
+
+    /// As `from_predicted`, with RMS and VAF over the poses where `in_fit` is
+    /// true (all poses for `None`).
+    pub fn from_predicted_in(trial: &Trial, predicted: Vec<Vector3<f64>>, in_fit: Option<&[bool]>) -> Fit {
         let errors: Vec<Vector3<f64>> = trial.measured.iter().zip(&predicted).map(|(y, x)| y - x).collect();
-        let rms_mm = rms_error(&errors).unwrap_or(f64::NAN);
-        let vaf_percent = vaf(&errors, &trial.measured);
+        let (rms_mm, vaf_percent) = match in_fit {
+            None => (rms_error(&errors).unwrap_or(f64::NAN), vaf(&errors, &trial.measured)),
+            Some(mask) => {
+                let (e, y) = subset_pair(&errors, &trial.measured, |p| mask[p]);
+                (rms_error(&e).unwrap_or(f64::NAN), vaf(&e, &y))
+            }
+        };
         Fit { errors, predicted, rms_mm, vaf_percent }
     }
 
@@ -178,6 +208,15 @@ impl Fit {
     pub fn is_finite(&self) -> bool {
         self.rms_mm.is_finite() && self.errors.iter().all(|e| e.iter().all(|x| x.is_finite()))
     }
+}
+
+/// The errors and measurements of the poses that `keep` selects.
+pub(crate) fn subset_pair(
+    errors: &[Vector3<f64>],
+    measured: &[Vector3<f64>],
+    keep: impl Fn(usize) -> bool,
+) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
+    (0..errors.len().min(measured.len())).filter(|&p| keep(p)).map(|p| (errors[p], measured[p])).unzip()
 }
 
 /// Identifiability and uncertainty at the current parameters.
@@ -241,6 +280,13 @@ pub struct Calibration {
     revision: u64,
     /// Changes with the trial, the initial estimate or the identified set.
     problem_revision: u64,
+    /// Held-out poses (`holdout`) and poses excluded by hand.
+    test: Vec<bool>,
+    excluded: Vec<bool>,
+    holdout: Option<Holdout>,
+    /// Fitted poses: neither test nor excluded.
+    in_fit: Vec<bool>,
+    residuals: OnceCell<Residuals>,
 }
 
 /// A revision number unique in the process, so that two calibrations never
@@ -265,6 +311,7 @@ impl Calibration {
             return Err(Error::new("initial estimate must give a finite value for every parameter"));
         }
         let extremal = extremal_scaling_of(&model);
+        let m = trial.len();
         let trig = crate::kinematics::input_trig(&trial.inputs);
         let (d, predicted) = model.identification_jacobian_trig(&initial, &trial.inputs, Some(&trig), &identified);
         let fit = Fit::from_predicted(&trial, predicted);
@@ -293,6 +340,11 @@ impl Calibration {
             statistics: OnceCell::new(),
             revision: next_revision(),
             problem_revision: next_revision(),
+            test: vec![false; m],
+            excluded: vec![false; m],
+            holdout: None,
+            in_fit: vec![true; m],
+            residuals: OnceCell::new(),
         })
     }
 
@@ -355,9 +407,167 @@ impl Calibration {
         self.stop = None;
         self.lambda = None;
         self.statistics = OnceCell::new();
+        self.residuals = OnceCell::new();
         self.jacobian = OnceCell::new();
         self.forward = None;
         self.revision = next_revision();
+    }
+
+    /// The role of pose p.
+    pub fn pose_set(&self, p: usize) -> PoseSet {
+        if self.excluded.get(p).copied().unwrap_or(false) {
+            PoseSet::Excluded
+        } else if self.test.get(p).copied().unwrap_or(false) {
+            PoseSet::Test
+        } else {
+            PoseSet::Train
+        }
+    }
+    /// Which poses are fitted (neither held out nor excluded).
+    pub fn in_fit(&self) -> &[bool] {
+        &self.in_fit
+    }
+    /// The number of fitted poses.
+    pub fn fit_poses(&self) -> usize {
+        self.in_fit.iter().filter(|&&f| f).count()
+    }
+    pub fn holdout(&self) -> Option<Holdout> {
+        self.holdout
+    }
+    /// Indices of the poses with the given role, ascending.
+    pub fn poses_in(&self, set: PoseSet) -> Vec<usize> {
+        (0..self.trial.len()).filter(|&p| self.pose_set(p) == set).collect()
+    }
+    pub fn is_excluded(&self, p: usize) -> bool {
+        self.excluded.get(p).copied().unwrap_or(false)
+    }
+
+    /// Holds out a seeded random fraction of the poses (`None`: fit them all)
+    /// and starts over. On error nothing changes.
+    pub fn set_holdout(&mut self, holdout: Option<Holdout>) -> Result<()> {
+        let m = self.trial.len();
+        let mut test = vec![false; m];
+        if let Some(h) = holdout {
+            for p in h.test_poses(m) {
+                test[p] = true;
+            }
+        }
+        self.set_pose_sets(test, self.excluded.clone())?;
+        self.holdout = holdout;
+        Ok(())
+    }
+
+    /// Excludes pose p from the fit by hand (or brings it back) and starts
+    /// over. On error nothing changes.
+    pub fn set_excluded(&mut self, p: usize, excluded: bool) -> Result<()> {
+        if p >= self.trial.len() {
+            return Err(Error::new(format!("there is no pose {p}: the trial has {} poses", self.trial.len())));
+        }
+        let mut e = self.excluded.clone();
+        e[p] = excluded;
+        self.set_pose_sets(self.test.clone(), e)
+    }
+
+    /// Brings every excluded pose back and starts over.
+    pub fn clear_excluded(&mut self) {
+        let m = self.trial.len();
+        // All poses back in can only add poses to the fit: it cannot fail.
+        let _ = self.set_pose_sets(self.test.clone(), vec![false; m]);
+    }
+
+    fn set_pose_sets(&mut self, test: Vec<bool>, excluded: Vec<bool>) -> Result<()> {
+        let in_fit: Vec<bool> = test.iter().zip(&excluded).map(|(t, e)| !t && !e).collect();
+        let n_fit = in_fit.iter().filter(|&&f| f).count();
+        let l = self.identified.len();
+        if 3 * n_fit <= l {
+            return Err(Error::new(format!(
+                "too few poses left to fit: {n_fit} of {} (the rest held out or excluded); identifying {l} \
+                 parameters needs 3m > {l}, i.e. at least {} fitted poses",
+                self.trial.len(),
+                l / 3 + 1
+            ))
+            .in_file(self.trial.name.clone()));
+        }
+        let predicted = std::mem::take(&mut self.initial_fit.predicted);
+        self.initial_fit = Fit::from_predicted_in(&self.trial, predicted, Some(&in_fit));
+        self.test = test;
+        self.excluded = excluded;
+        self.in_fit = in_fit;
+        self.reset();
+        Ok(())
+    }
+
+    /// The mask passed to `Fit::from_predicted_in`: `None` while every pose is fitted.
+    fn fit_mask(&self) -> Option<&[bool]> {
+        (!self.in_fit.iter().all(|&f| f)).then_some(&self.in_fit[..])
+    }
+
+    /// The loss scale k at a fit (see `robust::loss_scale`).
+    pub fn loss_scale_at(&self, fit: &Fit) -> Option<f64> {
+        let norms = fit.errors.iter().zip(&self.in_fit).filter(|(_, &f)| f).map(|(e, _)| e.norm());
+        loss_scale(self.options.loss, self.options.loss_scale, norms)
+    }
+
+    /// The IRLS weight of each pose at a fit: 0 for poses not fitted.
+    pub fn weights_at(&self, fit: &Fit, scale: Option<f64>) -> Vec<f64> {
+        let loss = self.options.loss;
+        fit.errors.iter().zip(&self.in_fit).map(|(e, &f)| if f { loss.weight(e.norm(), scale) } else { 0.0 }).collect()
+    }
+
+    /// The cost sum_p rho(||e_p||) over the fitted poses at scale k (F = 1/2
+    /// sum ||e_p||^2 for the linear loss).
+    fn cost_at(&self, fit: &Fit, scale: Option<f64>) -> f64 {
+        let loss = self.options.loss;
+        fit.errors.iter().zip(&self.in_fit).filter(|(_, &f)| f).map(|(e, _)| loss.rho(e.norm(), scale)).sum()
+    }
+
+    /// Rows 3p..3p+3 of `d` and `e` times sqrt(w_p); nothing when every weight is 1.
+    fn weigh_rows(d: &mut DMatrix<f64>, e: Option<&mut DVector<f64>>, weights: &[f64]) {
+        if weights.iter().all(|&w| w == 1.0) {
+            return;
+        }
+        let roots: Vec<f64> = weights.iter().map(|w| w.sqrt()).collect();
+        for mut col in d.column_iter_mut() {
+            for (p, r) in roots.iter().enumerate() {
+                for k in 0..3 {
+                    col[3 * p + k] *= r;
+                }
+            }
+        }
+        if let Some(e) = e {
+            for (p, r) in roots.iter().enumerate() {
+                for k in 0..3 {
+                    e[3 * p + k] *= r;
+                }
+            }
+        }
+    }
+
+    /// The RMS over the held-out poses at a fit; `None` without any.
+    fn test_rms(&self, fit: &Fit) -> Option<f64> {
+        let e: Vec<Vector3<f64>> =
+            (0..fit.errors.len()).filter(|&p| self.pose_set(p) == PoseSet::Test).map(|p| fit.errors[p]).collect();
+        rms_error(&e)
+    }
+
+    /// Per-pose residuals, weights, outliers and the train / test / inlier
+    /// measures at the current parameters (computed once per state).
+    pub fn residuals(&self) -> &Residuals {
+        self.residuals.get_or_init(|| Residuals::of(self))
+    }
+
+    /// RMS and VAF of another trial at the current parameters (cross-trial validation).
+    pub fn validate_on(&self, other: &Trial) -> Result<super::residuals::SetFit> {
+        if other.input_names != self.trial.input_names {
+            return Err(Error::new(format!(
+                "its inputs ({}) are not the calibrated model's ({})",
+                other.input_names.join(", "),
+                self.trial.input_names.join(", ")
+            ))
+            .in_file(other.name.clone()));
+        }
+        let fit = Fit::new(&self.model, &self.params, other);
+        Ok(super::residuals::SetFit::of(&fit.errors, &other.measured, |_| true))
     }
 
     /// Changes the options and starts over.
@@ -376,7 +586,16 @@ impl Calibration {
         identified.sort_unstable();
         identified.dedup();
         check_problem(&self.model, &self.trial, &identified)?;
-        let fit = Fit::new(&self.model, &initial, &self.trial);
+        let n_fit = self.fit_poses();
+        if 3 * n_fit <= identified.len() {
+            return Err(Error::new(format!(
+                "too few fitted poses: {n_fit} (the rest held out or excluded); identifying {} parameters needs at least {}",
+                identified.len(),
+                identified.len() / 3 + 1
+            )));
+        }
+        let fit =
+            Fit::from_predicted_in(&self.trial, self.model.endpoints(&initial, &self.trial.inputs), self.fit_mask());
         if !fit.is_finite() {
             return Err(Error::new("the initial estimate gives non-finite endpoints"));
         }
@@ -415,7 +634,7 @@ impl Calibration {
             next[j] += t[c] * x[c];
         }
         self.model.forward_into(&next, &self.trial.inputs, Some(&self.trig), pass);
-        let fit = Fit::from_predicted(&self.trial, pass.endpoints());
+        let fit = Fit::from_predicted_in(&self.trial, pass.endpoints(), self.fit_mask());
         (next, fit)
     }
 
@@ -426,7 +645,7 @@ impl Calibration {
         &mut self,
         ls: &LeastSquares,
         t: &[f64],
-        cost_before: f64,
+        (cost_before, scale): (f64, Option<f64>),
         pass: &mut crate::kinematics::Forward,
     ) -> Option<Accepted> {
         let s1 = ls.singular_values[0];
@@ -439,7 +658,7 @@ impl Calibration {
         for rejected in 0..self.options.max_rejected_tries.max(1) {
             let x = ls.solve(lambda);
             let (next, fit) = self.try_params(t, &x, pass);
-            if fit.is_finite() && fit.cost() <= cost_before {
+            if fit.is_finite() && self.cost_at(&fit, scale) <= cost_before {
                 self.lambda = Some((lambda / 10.0).max(s1 * s1 * 1e-16));
                 return Some(Accepted { x, next, fit, damping: Some(lambda), rejected });
             }
@@ -459,20 +678,25 @@ impl Calibration {
             return None;
         }
         self.jacobian();
-        let d = self.jacobian.take().unwrap_or_else(|| DMatrix::zeros(0, 0));
-        // MINPACK's diag: the column norms of the unscaled D.
+        let mut d = self.jacobian.take().unwrap_or_else(|| DMatrix::zeros(0, 0));
+        let mut e =
+            DVector::from_iterator(3 * self.fit.errors.len(), self.fit.errors.iter().flat_map(|e| [e.x, e.y, e.z]));
+        // IRLS: the weights and the loss scale of this iteration, fixed for its tries.
+        let scale = self.loss_scale_at(&self.fit);
+        Self::weigh_rows(&mut d, Some(&mut e), &self.weights_at(&self.fit, scale));
+        // MINPACK's diag: the column norms of the (weighted) unscaled D.
         let w: Vec<f64> = d.column_iter().map(|c| c.norm()).collect();
         let t = scale_factors(self.options.scaling, &d, &self.identified, &self.extremal);
-        let e = DVector::from_iterator(3 * self.fit.errors.len(), self.fit.errors.iter().flat_map(|e| [e.x, e.y, e.z]));
         let ls = LeastSquares::new(scale_columns(d, &t), Some(&e));
         if ls.rank < self.identified.len() {
             self.stop = Some(StopReason::RankDeficient);
             return None;
         }
-        let cost_before = self.fit.cost();
+        let cost_before = self.cost_at(&self.fit, scale);
         // D is built, so the forward pass it came from is free for the tries.
         let mut pass = self.forward.take().unwrap_or_default();
-        let Some(Accepted { x, next, fit, damping, rejected }) = self.accepted_try(&ls, &t, cost_before, &mut pass)
+        let Some(Accepted { x, next, fit, damping, rejected }) =
+            self.accepted_try(&ls, &t, (cost_before, scale), &mut pass)
         else {
             self.stop = Some(StopReason::Stalled);
             return None;
@@ -482,7 +706,7 @@ impl Calibration {
             self.stop = Some(StopReason::Diverged);
             return None;
         }
-        let cost_after = fit.cost();
+        let cost_after = self.cost_at(&fit, scale);
         let relative_cost_change = if cost_before > 0.0 { (cost_before - cost_after).abs() / cost_before } else { 0.0 };
         let w_step = (0..t.len()).map(|c| (w[c] * t[c] * x[c]).powi(2)).sum::<f64>().sqrt();
         let w_params = self.identified.iter().enumerate().map(|(c, &j)| (w[c] * next[j]).powi(2)).sum::<f64>().sqrt();
@@ -492,6 +716,8 @@ impl Calibration {
             parameters: next.clone(),
             rms_mm: fit.rms_mm,
             vaf_percent: fit.vaf_percent,
+            test_rms_mm: self.test_rms(&fit),
+            loss_scale_mm: scale,
             step_norm: x.norm(),
             relative_cost_change,
             relative_step: if w_params > 0.0 { w_step / w_params } else { w_step },
@@ -505,6 +731,7 @@ impl Calibration {
         self.jacobian = OnceCell::new();
         self.forward = Some(pass);
         self.statistics = OnceCell::new();
+        self.residuals = OnceCell::new();
         self.revision = next_revision();
         if cost_after == 0.0
             || relative_cost_change <= self.options.cost_tolerance
@@ -541,10 +768,15 @@ impl Calibration {
     }
 
     fn compute_statistics(&self) -> Statistics {
-        let t = self.scale_factors();
-        let ls = LeastSquares::new(scale_columns(self.jacobian().clone(), &t), None);
+        // The D of the last step: fitted poses only, weighted as IRLS weighs them.
+        let scale = self.loss_scale_at(&self.fit);
+        let weights = self.weights_at(&self.fit, scale);
+        let mut d = self.jacobian().clone();
+        Self::weigh_rows(&mut d, None, &weights);
+        let t = scale_factors(self.options.scaling, &d, &self.identified, &self.extremal);
+        let ls = LeastSquares::new(scale_columns(d, &t), None);
         let n = self.identified.len();
-        let m = self.trial.len();
+        let m = self.fit_poses();
         let dof = (3 * m).saturating_sub(n);
         let mut std_errors = vec![None; self.model.n_parameters()];
         let (correlation, std_error_note) = if ls.rank < n {
@@ -552,7 +784,8 @@ impl Calibration {
         } else if dof == 0 {
             (None, Some(STD_ERRORS_NO_DOF))
         } else {
-            let sigma2 = 2.0 * self.fit.cost() / dof as f64;
+            let weighted_ssr: f64 = self.fit.errors.iter().zip(&weights).map(|(e, w)| w * e.norm_squared()).sum();
+            let sigma2 = weighted_ssr / dof as f64;
             // cov = sigma^2 H (A^T A)^-1 H, back in parameter units; A has full
             // rank here. The correlations do not depend on sigma^2.
             let mut c0 = ls.normal_inverse();

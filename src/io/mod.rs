@@ -3,4 +3,7 @@
 mod report;
 mod trial_file;
 
-pub use report::{AnalyzeReport, Correlation, HistoryEntry, ParameterReport, Report, Timing, Tolerances};
+pub use report::{
+    residuals_csv, AnalyzeReport, Correlation, HistoryEntry, OtherTrial, ParameterReport, Report, Timing, Tolerances,
+    Validation,
+};

@@ -4,7 +4,8 @@
 use serde::Serialize;
 
 use crate::calibration::{
-    Analysis, Calibration, Observability, PoseCountPoint, ReductionRule, ReductionStep, Scaling, VAF_UNDEFINED,
+    Analysis, Calibration, Loss, Observability, PoseCountPoint, PoseSet, ReductionRule, ReductionStep, Scaling, SetFit,
+    VAF_UNDEFINED,
 };
 
 /// A number as it may be reported: itself when finite, else `None` (`null`).
@@ -41,6 +42,32 @@ pub struct HistoryEntry {
     pub condition_number: Option<f64>,
     pub damping: Option<f64>,
     pub rejected: usize,
+    pub test_rms_mm: Option<f64>,
+    pub loss_scale_mm: Option<f64>,
+}
+
+/// RMS and VAF of another trial at the calibrated parameters (`--validate`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OtherTrial {
+    pub file: String,
+    pub poses: usize,
+    pub rms_mm: Option<f64>,
+    pub vaf_percent: Option<f64>,
+}
+
+/// Hold-out and cross-trial validation.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Validation {
+    /// The held-out fraction and its seed; `null` without `--holdout`.
+    pub holdout_fraction: Option<f64>,
+    pub seed: Option<u64>,
+    /// 0-based indices into the trial.
+    pub train_poses: Vec<usize>,
+    pub test_poses: Vec<usize>,
+    pub train_rms_mm: Option<f64>,
+    pub test_rms_mm: Option<f64>,
+    pub test_vaf_percent: Option<f64>,
+    pub other: Vec<OtherTrial>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -90,6 +117,22 @@ pub struct Report {
     pub method: String,
     pub tolerances: Tolerances,
     pub poses: usize,
+    /// Poses fitted: not held out, not excluded.
+    pub fit_poses: usize,
+    /// Poses excluded by hand (the app), 0-based.
+    pub excluded_poses: Vec<usize>,
+    pub loss: Loss,
+    /// The loss scale k at the solution, mm (robust losses only).
+    pub loss_scale_mm: Option<f64>,
+    /// Poses of error norm above `outlier_threshold_mm`, 0-based.
+    pub outliers: Vec<usize>,
+    pub outlier_threshold_mm: Option<f64>,
+    pub outlier_factor: f64,
+    /// RMS and VAF over the fitted poses that are not outliers.
+    pub inlier_rms_mm: Option<f64>,
+    pub inlier_vaf_percent: Option<f64>,
+    /// `null` without `--holdout` or `--validate`.
+    pub validation: Option<Validation>,
     pub history: Vec<HistoryEntry>,
     /// Correlation of the identified parameters' estimates; `null` when the
     /// standard errors are undefined (see `warnings`).
@@ -154,6 +197,7 @@ impl Report {
         let rms_mm = checked(cal.fit().rms_mm, "rms_mm", &mut warnings);
         let initial_rms_mm = checked(cal.initial_fit().rms_mm, "initial_rms_mm", &mut warnings);
         let options = cal.options();
+        let res = cal.residuals();
         Report {
             parameters,
             rms_mm,
@@ -175,6 +219,20 @@ impl Report {
                 max_iterations: options.max_iterations,
             },
             poses: cal.trial().len(),
+            fit_poses: cal.fit_poses(),
+            excluded_poses: cal.poses_in(PoseSet::Excluded),
+            loss: options.loss,
+            loss_scale_mm: res.loss_scale_mm.and_then(finite),
+            outliers: res.outliers(),
+            outlier_threshold_mm: res.threshold_mm.and_then(finite),
+            outlier_factor: options.outlier_factor,
+            inlier_rms_mm: res.inliers.rms_mm.and_then(finite),
+            inlier_vaf_percent: res.inliers.vaf_percent.and_then(finite),
+            validation: cal.holdout().map(|h| Validation {
+                holdout_fraction: Some(h.fraction),
+                seed: Some(h.seed),
+                ..Validation::of(cal)
+            }),
             history: cal
                 .history()
                 .iter()
@@ -188,6 +246,8 @@ impl Report {
                     condition_number: h.condition_number.and_then(finite),
                     damping: h.damping.and_then(finite),
                     rejected: h.rejected,
+                    test_rms_mm: h.test_rms_mm.and_then(finite),
+                    loss_scale_mm: h.loss_scale_mm.and_then(finite),
                 })
                 .collect(),
             correlation: stats.correlation.as_ref().map(|c| Correlation {
@@ -199,9 +259,67 @@ impl Report {
         }
     }
 
+    /// Adds another trial's RMS and VAF at the calibrated parameters
+    /// (`--validate`), creating the validation section if needed.
+    pub fn add_other_trial(&mut self, cal: &Calibration, file: &str, fit: SetFit) {
+        let v = self.validation.get_or_insert_with(|| Validation::of(cal));
+        v.other.push(OtherTrial {
+            file: file.to_string(),
+            poses: fit.poses,
+            rms_mm: fit.rms_mm.and_then(finite),
+            vaf_percent: fit.vaf_percent.and_then(finite),
+        });
+    }
+
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).unwrap_or_else(|_| "{}".into())
     }
+}
+
+impl Validation {
+    /// The train / test split of a calibration (no hold-out: every fitted pose trains).
+    fn of(cal: &Calibration) -> Validation {
+        let res = cal.residuals();
+        let test = res.test.unwrap_or(SetFit { poses: 0, rms_mm: None, vaf_percent: None });
+        Validation {
+            holdout_fraction: None,
+            seed: None,
+            train_poses: cal.poses_in(PoseSet::Train),
+            test_poses: cal.poses_in(PoseSet::Test),
+            train_rms_mm: res.train.rms_mm.and_then(finite),
+            test_rms_mm: test.rms_mm.and_then(finite),
+            test_vaf_percent: test.vaf_percent.and_then(finite),
+            other: Vec::new(),
+        }
+    }
+}
+
+/// The per-pose residuals file (`calibrate --residuals`, the app's export):
+/// `pose,t,ex,ey,ez,norm,weight,outlier,set`, one row per pose; `set` is
+/// train, test or excluded; `outlier` is 1 or 0. Errors are measured minus
+/// predicted, mm.
+pub fn residuals_csv(cal: &Calibration) -> String {
+    use std::fmt::Write;
+    let res = cal.residuals();
+    let errors = &cal.fit().errors;
+    let mut out = String::with_capacity(80 * (errors.len() + 1));
+    out.push_str("pose,t,ex,ey,ez,norm,weight,outlier,set\n");
+    let num = |x: f64| if x.is_finite() { format!("{x}") } else { String::new() };
+    for (p, e) in errors.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "{p},{},{},{},{},{},{},{},{}",
+            num(cal.trial().time[p]),
+            num(e.x),
+            num(e.y),
+            num(e.z),
+            num(res.norms[p]),
+            num(res.weights[p]),
+            u8::from(res.outlier[p]),
+            res.sets[p].name()
+        );
+    }
+    out
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
