@@ -1,6 +1,9 @@
 //! The browser entry point and the JS API for embedding and tests:
 //! `start(canvas_id)`, `load_trial_csv(text)`, `step()`, `run()`, `reset()`,
-//! `report_json()`, `frame_stats_json()`, `layout_json()`, `time_solve_json(n)`.
+//! `report_json()`, `frame_stats_json()`, `layout_json()`, `time_solve_json(n)`,
+//! and for judging a fit `set_options_json(json)`, `residuals_csv()`,
+//! `select_pose(p)`, `selected_pose()`, `exclude_pose(p, on)`,
+//! `compare_sample(k)` and `compare_json()`.
 
 use std::cell::RefCell;
 
@@ -155,12 +158,63 @@ pub fn time_solve_json(n: u32) -> Result<String, JsValue> {
     })
 }
 
+/// Sets solver, loss and hold-out options by name and starts over, e.g.
+/// `set_options_json('{"loss":"huber","holdout":0.3}')`. Keys: method (gn|lm),
+/// scaling (none|column|extremal), loss (linear|huber|cauchy), loss_scale
+/// (mm; null = automatic), outlier_factor, max_iterations, holdout (a fraction
+/// in (0, 0.9]; 0 or null = none) and seed. A bad key or value throws and
+/// changes nothing.
+#[wasm_bindgen]
+pub fn set_options_json(json: String) -> Result<(), JsValue> {
+    with_app(|a| a.state.set_options_json(&json))?.map_err(|e| JsValue::from_str(&e))
+}
+
+/// The per-pose residuals CSV: `pose,t,ex,ey,ez,norm,weight,outlier,set`.
+#[wasm_bindgen]
+pub fn residuals_csv() -> Result<String, JsValue> {
+    with_app(|a| a.state.residuals_csv())
+}
+
+/// Selects pose p (the timeline moves to it), as a click on a trace does.
+#[wasm_bindgen]
+pub fn select_pose(p: u32) -> Result<(), JsValue> {
+    with_app(|a| a.state.pose = (p as usize).min(a.state.trial().len().saturating_sub(1)))
+}
+
+/// The selected pose (0-based).
+#[wasm_bindgen]
+pub fn selected_pose() -> Result<u32, JsValue> {
+    with_app(|a| a.state.pose as u32)
+}
+
+/// Excludes pose p from the fit (or brings it back) and refits at once.
+#[wasm_bindgen]
+pub fn exclude_pose(p: u32, excluded: bool) -> Result<(), JsValue> {
+    with_app(|a| {
+        a.state.set_excluded(p as usize, excluded);
+        a.state.error.clone()
+    })?
+    .map_or(Ok(()), |e| Err(JsValue::from_str(&e)))
+}
+
+/// Compares the loaded trial with built-in sample k (0: trial 1, 1: trial 2, 2: noise-free).
+#[wasm_bindgen]
+pub fn compare_sample(k: u32) -> Result<(), JsValue> {
+    with_app(|a| a.state.compare_with_sample(k as usize))?.map_err(|e| JsValue::from_str(&e))
+}
+
+/// The comparison (serde of `Comparison`), or null without one.
+#[wasm_bindgen]
+pub fn compare_json() -> Result<String, JsValue> {
+    with_app(|a| serde_json::to_string(&a.state.comparison()).unwrap_or_else(|_| "null".into()))
+}
+
 /// Offers `text` as a file download.
 pub fn download(file_name: &str, text: &str) {
     let result = (|| -> Result<(), JsValue> {
         let parts = js_sys::Array::of1(&JsValue::from_str(text));
         let opts = web_sys::BlobPropertyBag::new();
-        opts.set_type("application/json");
+        opts.set_type(if file_name.ends_with(".csv") { "text/csv" } else { "application/json" });
         let blob = web_sys::Blob::new_with_str_sequence_and_options(&parts, &opts)?;
         let url = web_sys::Url::create_object_url_with_blob(&blob)?;
         let document = web_sys::window().and_then(|w| w.document()).ok_or("no document")?;

@@ -81,3 +81,64 @@ fn analysis_json_has_the_planar_null_space_and_unit_vectors() {
     assert_eq!(v["identified"]["parameters"].as_array().unwrap().len(), 9);
     assert_eq!(v["identified"]["scaling"], "extremal");
 }
+
+#[test]
+fn options_json_sets_loss_and_holdout_and_refuses_bad_values_whole() {
+    use fingercal::calibration::{Loss, PoseSet};
+    let mut s = AppState::new();
+    s.set_options_json(r#"{"loss":"huber","holdout":0.3,"seed":5}"#).unwrap();
+    assert_eq!(s.cal.options().loss, Loss::Huber);
+    assert_eq!(s.cal.holdout().unwrap().seed, 5);
+    assert_eq!(s.cal.poses_in(PoseSet::Test).len(), 150);
+    s.run_to_end();
+    assert!(s.cal.converged());
+    let r = s.cal.residuals();
+    assert!(r.test.unwrap().rms_mm.unwrap() > 3.0 && r.train.rms_mm.unwrap() > 3.0);
+    let report: serde_json::Value = serde_json::from_str(&s.report_json()).unwrap();
+    assert_eq!(report["loss"], "huber");
+    assert_eq!(report["validation"]["test_poses"].as_array().unwrap().len(), 150);
+    let before = (*s.cal.options(), s.cal.holdout(), s.cal.parameters().to_vec());
+    for (bad, says) in [
+        (r#"{"loss":"tukey"}"#, "unknown loss `tukey`"),
+        (r#"{"holdout":0.95}"#, "(0, 0.9]"),
+        (r#"{"loss":"cauchy","loss_scale":-1}"#, "loss_scale"),
+        (r#"{"colour":"red"}"#, "unknown key `colour`"),
+        ("[1]", "expected an object"),
+        ("{", "options JSON"),
+    ] {
+        let e = s.set_options_json(bad).unwrap_err();
+        assert!(e.contains(says), "{bad}: {e}");
+        assert_eq!((*s.cal.options(), s.cal.holdout(), s.cal.parameters().to_vec()), before, "{bad} changed the state");
+    }
+    s.set_options_json(r#"{"holdout":null,"loss":"linear"}"#).unwrap();
+    assert_eq!(s.cal.holdout(), None);
+    assert_eq!(s.cal.fit_poses(), 500);
+}
+
+#[test]
+fn excluding_a_pose_refits_at_once_and_compare_follows_the_options() {
+    let mut s = AppState::new();
+    s.run_to_end();
+    let worst = s.cal.residuals().worst(1)[0];
+    let rms = s.cal.fit().rms_mm;
+    s.set_excluded(worst, true);
+    assert!(s.cal.converged(), "refitted at once");
+    assert!(s.cal.fit().rms_mm < rms, "without its worst pose the fit is closer");
+    assert_eq!(s.cal.fit_poses(), 499);
+    s.compare_with_sample(1).unwrap();
+    let c = s.comparison().unwrap();
+    assert_eq!(c.b.trial, "trial2.csv");
+    assert_eq!(c.parameters.len(), 9);
+    assert!(s.compare.as_ref().unwrap().cal.converged());
+    // Another scaling: the compared trial is solved again with it.
+    s.set_options(fingercal::calibration::Options { scaling: Scaling::Column, ..*s.cal.options() });
+    s.refresh_compare();
+    assert_eq!(s.compare.as_ref().unwrap().cal.options().scaling, Scaling::Column);
+    assert!(s.compare.as_ref().unwrap().cal.converged());
+    // A bad second trial keeps the comparison and shows the error.
+    let e = s.compare_with(b"t,theta2\n0,1\n", "bad.csv", "bad").unwrap_err();
+    assert!(e.contains("bad.csv"), "{e}");
+    assert_eq!(s.comparison().unwrap().b.trial, "trial2.csv");
+    // The residuals export is the engine's file.
+    assert_eq!(s.residuals_csv().lines().count(), 501);
+}

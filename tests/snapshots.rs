@@ -88,3 +88,102 @@ fn snapshot_error_after_bad_file() {
     assert_eq!(h.state().state.cal.iterations(), 1);
     h.snapshot("05_bad_file_error");
 }
+
+/// A 500-pose trial with 6 % of its tracker points displaced by 20-60 mm
+/// (glove noise 0.01 rad), as CSV.
+fn trial_with_outliers() -> (String, Vec<usize>) {
+    use fingercal::kinematics::Model;
+    let model = Model::index_finger();
+    let inputs = fingercal::sim::curl_inputs(&model, &fingercal::sim::CurlOptions::default());
+    let noise = fingercal::sim::Noise { angle_rad: 0.01, position_mm: 0.5 };
+    let mut trial = fingercal::sim::simulate(&model, &Model::index_finger_truth(), &inputs, 25.0, noise, 7);
+    // Every 17th pose, pushed alternately along +-x, +-y and +-z by 20-60 mm.
+    let moved: Vec<usize> = (0..trial.len()).filter(|p| p % 17 == 5).collect();
+    for (k, &p) in moved.iter().enumerate() {
+        let mut d = nalgebra::Vector3::zeros();
+        d[k % 3] = if k % 2 == 0 { 1.0 } else { -1.0 };
+        trial.measured[p] += d * (20.0 + (k * 13 % 41) as f64);
+    }
+    (trial.to_csv("tracker points displaced for the outlier snapshot"), moved)
+}
+
+fn click(h: &mut egui_kittest::Harness<'static, FingercalApp>, at: egui::Pos2) {
+    h.hover_at(at);
+    h.run_steps(1);
+    h.drag_at(at);
+    h.run_steps(1);
+    h.drop_at(at);
+    h.run_steps(3);
+}
+
+/// Opens the collapsed "Is the fit good?" section by clicking its header.
+fn open_fit_check(h: &mut egui_kittest::Harness<'static, FingercalApp>) {
+    let r = h.state().state.layout.get("fit_check_header").expect("the header is drawn");
+    click(h, egui::pos2(r.x + 30.0, r.y + r.h / 2.0));
+    assert!(h.state().state.layout.get("worst_pose_0").is_some(), "the section opened");
+}
+
+fn converge(h: &mut egui_kittest::Harness<'static, FingercalApp>) {
+    h.state_mut().state.run_to_end();
+    assert!(h.state().state.cal.converged(), "{:?}", h.state().state.cal.stop_reason());
+    h.run_steps(3);
+}
+
+#[test]
+fn snapshot_outliers_drawn_under_a_huber_fit() {
+    let mut h = app();
+    let (csv, moved) = trial_with_outliers();
+    h.state_mut().load_trial(csv.as_bytes(), "outliers.csv").unwrap();
+    h.state_mut().state.set_options_json(r#"{"loss":"huber"}"#).unwrap();
+    converge(&mut h);
+    open_fit_check(&mut h);
+    let s = &h.state().state;
+    let outliers = s.cal.residuals().outliers();
+    assert!(moved.iter().all(|p| outliers.contains(p)), "every displaced pose is flagged: {outliers:?}");
+    // Clicking the worst pose in the list moves the timeline to it.
+    let worst = s.cal.residuals().worst(1)[0];
+    let r = s.layout.get("worst_pose_0").expect("the worst-poses list is drawn");
+    click(&mut h, egui::pos2(r.x + 20.0, r.y + r.h / 2.0));
+    assert_eq!(h.state().state.pose, worst);
+    // A click on the 3D trace selects the pose drawn there.
+    let view = h.state().state.layout.get("finger_view").unwrap();
+    let rect = egui::Rect::from_min_size(egui::pos2(view.x, view.y), egui::vec2(view.w, view.h));
+    let target = moved[3];
+    let at = h.state().view.screen_position(&h.state().state, rect, target).unwrap();
+    click(&mut h, at);
+    let picked = h.state().state.pose;
+    let d = h.state().view.screen_position(&h.state().state, rect, picked).unwrap().distance(at);
+    assert!(picked != worst && d < 1.0, "picked pose {picked} drawn {d} px from the click");
+    // A click in Fig. 10 selects the pose nearest in time.
+    let errors_plot = h.state().state.layout.get("errors").expect("Fig. 10 is drawn");
+    let (x0, w) = (errors_plot.x, errors_plot.w);
+    click(&mut h, egui::pos2(x0 + 0.5 * w, errors_plot.y + 0.5 * errors_plot.h));
+    let t = h.state().state.trial().time[h.state().state.pose];
+    assert!(t > 5.0 && t < 15.0, "a click mid-plot selects a pose mid-trial: t = {t}");
+    click(&mut h, egui::pos2(r.x + 20.0, r.y + r.h / 2.0));
+    h.snapshot("06_outliers_huber");
+}
+
+#[test]
+fn snapshot_compare_with_trial_two() {
+    let mut h = app();
+    converge(&mut h);
+    h.state_mut().state.compare_with_sample(1).unwrap();
+    h.run_steps(3);
+    let s = &h.state().state;
+    assert!(s.layout.get("compare_window").is_some(), "the comparison window is open");
+    let c = s.comparison().unwrap();
+    assert_eq!(c.parameters.len(), 9);
+    h.snapshot("07_compare_trials");
+}
+
+#[test]
+fn snapshot_holdout_colours() {
+    let mut h = app();
+    h.state_mut().state.set_options_json(r#"{"holdout":0.3,"seed":2}"#).unwrap();
+    converge(&mut h);
+    open_fit_check(&mut h);
+    let r = h.state().state.cal.residuals();
+    assert_eq!(r.test.unwrap().poses, 150);
+    h.snapshot("08_holdout");
+}

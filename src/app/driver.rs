@@ -7,7 +7,7 @@ use std::sync::mpsc::{channel, Receiver, Sender};
 
 use serde::Serialize;
 
-use super::platform::{self, Picked};
+use super::platform::{self, PickFor, Picked};
 use super::state::AppState;
 
 /// Frames kept for the step-frame statistics.
@@ -89,14 +89,18 @@ impl Driver {
             push_capped(&mut self.stats.step_frames_cpu_ms, ms);
         }
         self.stats.last_frame_ms = cpu_ms.unwrap_or(self.stats.last_ui_ms);
-        while let Ok((name, bytes)) = self.rx.try_recv() {
-            match bytes {
-                Ok(bytes) => {
+        while let Ok((purpose, name, bytes)) = self.rx.try_recv() {
+            match (bytes, purpose) {
+                (Ok(bytes), PickFor::Trial) => {
                     let _ = state.load_trial(&bytes, &name);
                 }
-                Err(e) => state.error = Some(e),
+                (Ok(bytes), PickFor::Compare) => {
+                    let _ = state.compare_with(&bytes, &name, &name);
+                }
+                (Err(e), _) => state.error = Some(e),
             }
         }
+        state.refresh_compare();
         platform::take_dropped(ctx, &self.tx);
         self.shortcuts(ctx, state);
         if state.running {

@@ -5,8 +5,10 @@ use std::sync::Arc;
 
 use nalgebra::Vector3;
 
+use super::palette::{self, COMPARE, EXCLUDED, OUTLIER, TEST};
 use super::panel::Panel;
 use super::state::AppState;
+use crate::calibration::{Fit, PoseSet};
 use crate::kinematics::Frame;
 use crate::render::{FingerViewCallback, OrbitCamera, Scene, Segment, Sphere};
 
@@ -92,6 +94,27 @@ impl FingerView {
             let initial: Vec<Vector3<f32>> = state.cal.initial_fit().predicted.iter().map(Self::v).collect();
             scene.polyline(&initial, 0.3 * scale, INITIAL, true);
         }
+        // The compared trial's parameters on this trial's motion.
+        if let Some(c) = &state.compare {
+            let other: Vec<Vector3<f32>> =
+                Fit::new(model, c.cal.parameters(), trial).predicted.iter().map(Self::v).collect();
+            scene.polyline(&other, 0.4 * scale, COMPARE, true);
+        }
+        // Held-out, excluded and outlying poses on the measured trace.
+        let res = state.cal.residuals();
+        for (q, y) in measured.iter().enumerate() {
+            let (radius, color) = match (res.sets[q], res.outlier[q]) {
+                (_, true) => (2.2, OUTLIER),
+                (PoseSet::Excluded, false) => (1.6, EXCLUDED),
+                (PoseSet::Test, false) => (1.3, TEST),
+                (PoseSet::Train, false) => continue,
+            };
+            scene.spheres.push(Sphere { center: *y, radius: radius * scale, color });
+            if res.outlier[q] {
+                let x = Self::v(&state.cal.fit().predicted[q]);
+                scene.segments.push(Segment { a: *y, b: x, radius: 0.35 * scale, color: OUTLIER });
+            }
+        }
         // The linkage at the current pose.
         let p = state.pose.min(trial.len().saturating_sub(1));
         let frames = model.frames(params, trial.pose(p));
@@ -147,6 +170,32 @@ impl FingerView {
         }
         scene
     }
+
+    /// The pose whose measured point is drawn nearest to `at` (within 12
+    /// points), for clicks on the trace.
+    pub fn pick(&self, state: &AppState, rect: egui::Rect, at: egui::Pos2) -> Option<usize> {
+        let mut best: Option<(usize, f32)> = None;
+        for p in 0..state.trial().len() {
+            let Some(d) = self.screen_position(state, rect, p).map(|s| s.distance(at)) else { continue };
+            if d <= 12.0 && best.is_none_or(|(_, b)| d < b) {
+                best = Some((p, d));
+            }
+        }
+        best.map(|(p, _)| p)
+    }
+
+    /// Where pose p's measured point is drawn in a view of `rect`; `None` behind the camera.
+    pub fn screen_position(&self, state: &AppState, rect: egui::Rect, p: usize) -> Option<egui::Pos2> {
+        let y = state.trial().measured.get(p)?;
+        let vp = self.camera.view_proj(rect.width() / rect.height().max(1.0));
+        let c = vp * nalgebra::Vector4::new(y.x as f32, y.y as f32, y.z as f32, 1.0);
+        (c.w > 0.0).then(|| {
+            egui::pos2(
+                rect.left() + (c.x / c.w + 1.0) * 0.5 * rect.width(),
+                rect.top() + (1.0 - c.y / c.w) * 0.5 * rect.height(),
+            )
+        })
+    }
 }
 
 impl Panel for FingerView {
@@ -160,6 +209,10 @@ impl Panel for FingerView {
         state.layout.record("finger_view", rect);
         if response.double_clicked() {
             self.fit(state);
+        } else if response.clicked() {
+            if let Some(p) = response.interact_pointer_pos().and_then(|at| self.pick(state, rect, at)) {
+                state.pose = p;
+            }
         } else if response.dragged() {
             let d = response.drag_delta();
             let pan = response.dragged_by(egui::PointerButton::Secondary)
@@ -195,8 +248,22 @@ impl Panel for FingerView {
         // Legend.
         let painter = ui.painter_at(rect);
         let mut y = rect.top() + 8.0;
-        for (label, c) in [("measured", MEASURED), ("predicted", PREDICTED), ("error", ERROR)] {
-            let color = egui::Color32::from_rgb((c[0] * 255.0) as u8, (c[1] * 255.0) as u8, (c[2] * 255.0) as u8);
+        let mut legend = vec![("measured", MEASURED), ("predicted", PREDICTED), ("error", ERROR)];
+        let res = state.cal.residuals();
+        if res.outlier.contains(&true) {
+            legend.push(("outlier", OUTLIER));
+        }
+        if res.sets.contains(&PoseSet::Test) {
+            legend.push(("held out (test)", TEST));
+        }
+        if res.sets.contains(&PoseSet::Excluded) {
+            legend.push(("excluded", EXCLUDED));
+        }
+        if state.compare.is_some() {
+            legend.push(("compared trial's fit", COMPARE));
+        }
+        for (label, c) in legend {
+            let color = palette::color32(c);
             painter.circle_filled(egui::pos2(rect.left() + 14.0, y + 7.0), 5.0, color);
             painter.text(
                 egui::pos2(rect.left() + 24.0, y),

@@ -5,9 +5,11 @@ mod correlation_view;
 mod derived;
 mod driver;
 mod finger_view;
+mod fit_check;
 mod fit_summary;
 mod help;
 mod layout;
+mod palette;
 mod panel;
 mod parameter_table;
 mod platform;
@@ -26,9 +28,10 @@ pub use help::{HelpWindow, SHORTCUTS};
 pub use layout::{Layout, NamedRect};
 pub use panel::Panel;
 pub use platform::now_ms;
-pub use state::{AppState, SimulateSettings};
+pub use state::{AppState, CompareTrial, SimulateSettings};
 
 use correlation_view::CorrelationView;
+use fit_check::{CompareWindow, FitCheck};
 use fit_summary::FitSummary;
 use parameter_table::ParameterTable;
 use plots::PlotGrid;
@@ -44,6 +47,7 @@ struct SidePanels {
     simulate: SimulatePanel,
     solver: SolverControls,
     fit: FitSummary,
+    check: FitCheck,
     reduction: ReductionLog,
     parameters: ParameterTable,
     correlation: CorrelationView,
@@ -52,10 +56,11 @@ struct SidePanels {
 impl SidePanels {
     fn new(tx: std::sync::mpsc::Sender<platform::Picked>) -> SidePanels {
         SidePanels {
-            loader: TrialLoader { tx },
+            loader: TrialLoader { tx: tx.clone() },
             simulate: SimulatePanel,
             solver: SolverControls,
             fit: FitSummary,
+            check: FitCheck::new(tx.clone()),
             reduction: ReductionLog,
             parameters: ParameterTable,
             correlation: CorrelationView,
@@ -73,6 +78,13 @@ impl Panel for SidePanels {
         self.solver.ui(ui, state);
         self.fit.ui(ui, state);
         ui.separator();
+        // Collapsed by default so that Table 3 stays in view; the header says
+        // what is inside.
+        let r = egui::CollapsingHeader::new(egui::RichText::new(fit_check::headline(state)).strong())
+            .id_salt("fit_check")
+            .show(ui, |ui| self.check.ui(ui, state));
+        state.layout.record("fit_check_header", r.header_response.rect);
+        ui.separator();
         self.reduction.ui(ui, state);
         ui.separator();
         self.parameters.ui(ui, state);
@@ -87,6 +99,7 @@ pub struct FingercalApp {
     pub driver: Driver,
     plots: PlotGrid,
     timeline: Timeline,
+    compare_window: CompareWindow,
     side: SidePanels,
     pub dark: bool,
     pub debug_overlay: bool,
@@ -118,6 +131,7 @@ impl FingercalApp {
             driver,
             plots: PlotGrid::default(),
             timeline: Timeline,
+            compare_window: CompareWindow,
             side,
             dark: true,
             debug_overlay: false,
@@ -137,7 +151,7 @@ impl FingercalApp {
         egui::MenuBar::new().ui(ui, |ui| {
             ui.menu_button("File", |ui| {
                 if ui.button("Open trial…").clicked() {
-                    platform::pick_file(self.driver.tx.clone(), ui.ctx().clone());
+                    platform::pick_file(self.driver.tx.clone(), ui.ctx().clone(), platform::PickFor::Trial);
                     ui.close();
                 }
                 if ui.button("Export report JSON").clicked() {
@@ -146,6 +160,10 @@ impl FingercalApp {
                 }
                 if ui.button("Export calibrated model JSON").clicked() {
                     platform::save_text("fingercal-model.json", self.state.calibrated_model_json());
+                    ui.close();
+                }
+                if ui.button("Export residuals CSV").clicked() {
+                    platform::save_text("fingercal-residuals.csv", self.state.residuals_csv());
                     ui.close();
                 }
             });
@@ -188,6 +206,23 @@ impl FingercalApp {
             egui::CentralPanel::default().show(ui, |ui| self.view.ui(ui, &mut self.state));
         });
         self.help.show(&ctx);
+        let mut open = self.state.compare.as_ref().is_some_and(|c| c.open);
+        if open {
+            let title = format!("Compare with {}", self.state.compare.as_ref().map_or("", |c| c.label.as_str()));
+            let shown = egui::Window::new(title)
+                .id(egui::Id::unique("compare_window"))
+                .open(&mut open)
+                .default_pos([ctx.content_rect().right() - 470.0, 40.0])
+                .default_width(440.0)
+                .resizable(false)
+                .show(&ctx, |ui| self.compare_window.ui(ui, &mut self.state));
+            if let Some(r) = shown {
+                self.state.layout.record("compare_window", r.response.rect);
+            }
+            if let Some(c) = self.state.compare.as_mut() {
+                c.open = open;
+            }
+        }
         if self.debug_overlay {
             let s = &self.driver.stats;
             egui::Area::new(egui::Id::unique("frame_time")).anchor(egui::Align2::RIGHT_TOP, [-12.0, 36.0]).show(

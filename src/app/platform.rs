@@ -3,23 +3,33 @@
 
 use std::sync::mpsc::Sender;
 
-/// A file picked or dropped by the user: its name, and its bytes or why they
-/// could not be read (never an empty stand-in, which would read as "empty file").
-pub type Picked = (String, Result<Vec<u8>, String>);
+/// What a picked file is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PickFor {
+    /// The trial to calibrate.
+    Trial,
+    /// A second trial to compare with (*Compare with…*).
+    Compare,
+}
+
+/// A file picked or dropped by the user: what it is for, its name, and its
+/// bytes or why they could not be read (never an empty stand-in, which would
+/// read as "empty file").
+pub type Picked = (PickFor, String, Result<Vec<u8>, String>);
 
 /// Reads a picked or dropped file natively, within the trial byte limit.
 #[cfg(not(target_arch = "wasm32"))]
-fn read_picked(path: &std::path::Path) -> Picked {
+fn read_picked(path: &std::path::Path, purpose: PickFor) -> Picked {
     let bytes = crate::error::read_file(path, crate::limits::MAX_TRIAL_BYTES, "MAX_TRIAL_BYTES");
-    (path.display().to_string(), bytes.map_err(|e| e.to_string()))
+    (purpose, path.display().to_string(), bytes.map_err(|e| e.to_string()))
 }
 
 /// Opens a file picker; the chosen file arrives on `tx`.
-pub fn pick_file(tx: Sender<Picked>, ctx: egui::Context) {
+pub fn pick_file(tx: Sender<Picked>, ctx: egui::Context, purpose: PickFor) {
     #[cfg(not(target_arch = "wasm32"))]
     std::thread::spawn(move || {
         if let Some(path) = rfd::FileDialog::new().add_filter("trial", &["csv", "json"]).pick_file() {
-            let _ = tx.send(read_picked(&path));
+            let _ = tx.send(read_picked(&path, purpose));
             ctx.request_repaint();
         }
     });
@@ -27,7 +37,7 @@ pub fn pick_file(tx: Sender<Picked>, ctx: egui::Context) {
     wasm_bindgen_futures::spawn_local(async move {
         if let Some(file) = rfd::AsyncFileDialog::new().add_filter("trial", &["csv", "json"]).pick_file().await {
             let bytes = file.read().await;
-            let _ = tx.send((file.file_name(), Ok(bytes)));
+            let _ = tx.send((purpose, file.file_name(), Ok(bytes)));
             ctx.request_repaint();
         }
     });
@@ -41,7 +51,7 @@ pub fn take_dropped(ctx: &egui::Context, tx: &Sender<Picked>) {
         // web the browser hands the bytes over asynchronously.
         #[cfg(not(target_arch = "wasm32"))]
         {
-            let _ = tx.send(read_picked(f.path()));
+            let _ = tx.send(read_picked(f.path(), PickFor::Trial));
         }
         #[cfg(target_arch = "wasm32")]
         {
@@ -50,7 +60,7 @@ pub fn take_dropped(ctx: &egui::Context, tx: &Sender<Picked>) {
             let name = f.path().display().to_string();
             wasm_bindgen_futures::spawn_local(async move {
                 let bytes = f.bytes_async().await.map_err(|e| format!("{name}: cannot read: {e}"));
-                let _ = tx.send((name, bytes));
+                let _ = tx.send((PickFor::Trial, name, bytes));
                 ctx.request_repaint();
             });
         }

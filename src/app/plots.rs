@@ -1,10 +1,12 @@
 //! The paper's figures as live egui_plot panels; each reads the calibration
 //! every frame, so every plot changes with every step.
 
-use egui_plot::{GridMark, Legend, Line, LineStyle, Plot, PlotPoints, Points, VLine};
+use egui_plot::{GridMark, Legend, Line, LineStyle, MarkerShape, Plot, PlotPoints, Points, VLine};
 
+use super::palette::{color32, EXCLUDED, OUTLIER, TEST};
 use super::panel::Panel;
 use super::state::AppState;
+use crate::calibration::PoseSet;
 
 const X: egui::Color32 = egui::Color32::from_rgb(230, 80, 70);
 const Y: egui::Color32 = egui::Color32::from_rgb(80, 190, 90);
@@ -58,14 +60,15 @@ fn small_legend() -> Legend {
     Legend::default().position(egui_plot::Corner::RightTop).text_style(egui::TextStyle::Small).background_alpha(0.6)
 }
 
-/// A plot against the trial's time with the current pose marked.
+/// A plot against the trial's time with the current pose marked; a click
+/// selects the pose nearest in time.
 fn time_plot(
     ui: &mut egui::Ui,
-    id: &str,
+    id: &'static str,
     y_label: &str,
-    state: &AppState,
+    state: &mut AppState,
     legend: bool,
-    body: impl FnOnce(&mut egui_plot::PlotUi<'_>),
+    body: impl FnOnce(&mut egui_plot::PlotUi<'_>, &AppState),
 ) {
     let height = ui.available_height();
     let t_now = state.trial().time.get(state.pose).copied().unwrap_or(0.0);
@@ -74,10 +77,40 @@ fn time_plot(
     if legend {
         plot = plot.legend(small_legend());
     }
-    plot.show(ui, |p| {
-        body(p);
+    let shown = plot.show(ui, |p| {
+        body(p, state);
         p.vline(VLine::new("", t_now).color(marker));
     });
+    state.layout.record(id, shown.response.rect);
+    if shown.response.clicked() {
+        if let Some(at) = shown.response.interact_pointer_pos() {
+            let t = shown.transform.value_from_position(at).x;
+            if let Some(p) = nearest_in_time(&state.trial().time, t) {
+                state.pose = p;
+            }
+        }
+    }
+}
+
+/// The pose whose time is nearest `t`.
+fn nearest_in_time(time: &[f64], t: f64) -> Option<usize> {
+    (0..time.len()).min_by(|&a, &b| (time[a] - t).abs().total_cmp(&(time[b] - t).abs()))
+}
+
+/// Markers at the held-out, excluded and outlying poses of one curve:
+/// `value(p)` is the curve's value at pose p.
+fn pose_markers(p: &mut egui_plot::PlotUi<'_>, state: &AppState, value: impl Fn(usize) -> f64) {
+    let res = state.cal.residuals();
+    let t = &state.trial().time;
+    let pick = |keep: &dyn Fn(usize) -> bool| -> PlotPoints<'static> {
+        (0..t.len()).filter(|&q| keep(q)).map(|q| [t[q], value(q)]).collect()
+    };
+    let test = pick(&|q| res.sets[q] == PoseSet::Test && !res.outlier[q]);
+    let excluded = pick(&|q| res.sets[q] == PoseSet::Excluded);
+    let outliers = pick(&|q| res.outlier[q]);
+    p.points(Points::new("held out", test).color(color32(TEST)).radius(1.8));
+    p.points(Points::new("excluded", excluded).color(color32(EXCLUDED)).shape(MarkerShape::Cross).radius(3.0));
+    p.points(Points::new("outliers", outliers).color(color32(OUTLIER)).filled(false).radius(3.5));
 }
 
 /// (t, f(pose)) for every pose of the trial.
@@ -90,7 +123,7 @@ fn against_time(state: &AppState, f: impl Fn(usize) -> f64) -> PlotPoints<'stati
 pub struct JointAnglePlot;
 impl Panel for JointAnglePlot {
     fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
-        time_plot(ui, "joint_angles", "deg", state, true, |p| {
+        time_plot(ui, "joint_angles", "deg", state, true, |p, state| {
             for (k, name) in state.trial().input_names.iter().enumerate() {
                 let color = if k == 0 { egui::Color32::GRAY } else { XYZ[(k - 1) % 3] };
                 p.line(
@@ -106,15 +139,16 @@ impl Panel for JointAnglePlot {
 pub struct EndpointPlot;
 impl Panel for EndpointPlot {
     fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
-        let trial = state.trial();
-        let n = trial.len().max(1) as f64;
-        time_plot(ui, "endpoint", "mm from mean", state, false, |p| {
+        time_plot(ui, "endpoint", "mm from mean", state, false, |p, state| {
+            let trial = state.trial();
+            let n = trial.len().max(1) as f64;
             for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
                 let mean = trial.measured.iter().map(|y| y[k]).sum::<f64>() / n;
                 let meas = against_time(state, |i| trial.measured[i][k] - mean);
                 let pred = against_time(state, |i| state.cal.fit().predicted[i][k] - mean);
                 p.line(Line::new(format!("{axis} measured"), meas).color(XYZ[k]));
                 p.line(Line::new(format!("{axis} predicted"), pred).color(XYZ[k]).style(LineStyle::dashed_loose()));
+                pose_markers(p, state, |q| trial.measured[q][k] - mean);
             }
         });
     }
@@ -124,12 +158,13 @@ impl Panel for EndpointPlot {
 pub struct ErrorPlot;
 impl Panel for ErrorPlot {
     fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
-        time_plot(ui, "errors", "error (mm)", state, false, |p| {
+        time_plot(ui, "errors", "error (mm)", state, false, |p, state| {
             for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
                 let init = against_time(state, |i| state.cal.initial_fit().errors[i][k]);
                 let now = against_time(state, |i| state.cal.fit().errors[i][k]);
                 p.line(Line::new(format!("{axis} initial"), init).color(XYZ[k].gamma_multiply(0.35)));
                 p.line(Line::new(format!("{axis} current"), now).color(XYZ[k]));
+                pose_markers(p, state, |q| state.cal.fit().errors[q][k]);
             }
         });
     }
@@ -203,6 +238,10 @@ impl Panel for ConvergencePlot {
         let height = ui.available_height();
         let mut pts = vec![[0.0, log10(state.cal.initial_fit().rms_mm)]];
         pts.extend(state.cal.history().iter().map(|h| [h.iteration as f64, log10(h.rms_mm)]));
+        let initial_test = state.cal.test_rms_mm(state.cal.initial_fit()).map(|r| [0.0, log10(r)]);
+        let test_rms: Vec<Option<[f64; 2]>> = std::iter::once(initial_test)
+            .chain(state.cal.history().iter().map(|h| h.test_rms_mm.map(|r| [h.iteration as f64, log10(r)])))
+            .collect();
         base_plot("convergence", height)
             .x_axis_label("iteration")
             .y_axis_label("RMS (mm)")
@@ -211,6 +250,12 @@ impl Panel for ConvergencePlot {
             .include_x(0.0)
             .include_x(5.0)
             .show(ui, |p| {
+                // Held-out poses: the test RMS at each iteration, beside the training RMS.
+                let test: Vec<[f64; 2]> = test_rms.iter().flatten().copied().collect();
+                if !test.is_empty() {
+                    p.line(Line::new("test RMS", PlotPoints::from(test.clone())).color(color32(TEST)));
+                    p.points(Points::new("test RMS", PlotPoints::from(test)).radius(2.5).color(color32(TEST)));
+                }
                 p.line(Line::new("RMS", PlotPoints::from(pts.clone())).color(egui::Color32::from_rgb(235, 160, 60)));
                 p.points(
                     Points::new("RMS", PlotPoints::from(pts)).radius(3.0).color(egui::Color32::from_rgb(235, 160, 60)),
@@ -267,7 +312,8 @@ impl Panel for PlotGrid {
             ui.horizontal(|ui| {
                 cell(ui, "Singular values (Table 2); zeros on the floor", &mut self.singular, state);
                 cell(ui, "Conditioning vs poses (Fig. 7)", &mut self.conditioning, state);
-                cell(ui, "Convergence", &mut self.convergence, state);
+                let title = if state.cal.holdout().is_some() { "Convergence: train, test (cyan)" } else { "Convergence" };
+                cell(ui, title, &mut self.convergence, state);
             });
         });
     }

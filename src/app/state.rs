@@ -6,7 +6,10 @@ use std::cell::{Ref, RefCell};
 
 use super::derived::Derived;
 use super::layout::Layout;
-use crate::calibration::{model_reduction, Calibration, Options, Reduction, ReductionRule, WELL_CONDITIONED};
+use crate::calibration::{
+    compare, model_reduction, Calibration, Comparison, Holdout, Loss, Method, Options, Reduction, ReductionRule,
+    Scaling, WELL_CONDITIONED,
+};
 use crate::io::Report;
 use crate::kinematics::Model;
 use crate::samples::SAMPLES;
@@ -35,6 +38,14 @@ struct ReductionLog {
     problem_revision: u64,
 }
 
+/// A second trial, calibrated with the first one's model and options (*Compare with…*).
+pub struct CompareTrial {
+    pub label: String,
+    pub cal: Calibration,
+    /// Whether the comparison window is open.
+    pub open: bool,
+}
+
 pub struct AppState {
     pub cal: Calibration,
     pub trial_label: String,
@@ -52,6 +63,8 @@ pub struct AppState {
     pub trial_revision: u64,
     /// Named widget rectangles of the last frame (for tests and the lesson).
     pub layout: Layout,
+    /// The trial compared with the loaded one, if any.
+    pub compare: Option<CompareTrial>,
     reduction: Option<ReductionLog>,
     derived: RefCell<Derived>,
 }
@@ -76,6 +89,7 @@ impl AppState {
             reduction_rule: ReductionRule::default(),
             trial_revision: 0,
             layout: Layout::default(),
+            compare: None,
             reduction: None,
         }
     }
@@ -123,6 +137,175 @@ impl AppState {
         }
     }
 
+    /// Calibrates a second trial with this one's model, identified set,
+    /// initial estimate and options, to compare. On error the current
+    /// comparison stays and the message is kept.
+    pub fn compare_with(&mut self, bytes: &[u8], name: &str, label: &str) -> Result<(), String> {
+        let result = Trial::from_bytes(bytes, name, self.model()).and_then(|trial| {
+            let mut model = self.model().clone();
+            model.set_identified(self.cal.identified());
+            let mut cal =
+                Calibration::with_initial(model, trial, *self.cal.options(), self.cal.initial_parameters().to_vec())?;
+            cal.solve();
+            compare(&self.cal, &cal)?;
+            Ok(cal)
+        });
+        match result {
+            Ok(cal) => {
+                self.compare = Some(CompareTrial { label: label.to_string(), cal, open: true });
+                self.error = None;
+                Ok(())
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                self.error = Some(msg.clone());
+                Err(msg)
+            }
+        }
+    }
+
+    pub fn compare_with_sample(&mut self, index: usize) -> Result<(), String> {
+        let s = SAMPLES.get(index).ok_or_else(|| format!("there is no sample {index}"))?;
+        self.compare_with(s.text.as_bytes(), s.file, s.name)
+    }
+
+    /// Keeps the compared trial calibrated like the loaded one: when the
+    /// options or the identified set change, it is solved again.
+    pub fn refresh_compare(&mut self) {
+        let (options, identified, initial) =
+            (*self.cal.options(), self.cal.identified().to_vec(), self.cal.initial_parameters().to_vec());
+        let Some(c) = self.compare.as_mut() else { return };
+        let stale = *c.cal.options() != options || c.cal.identified() != identified.as_slice();
+        if stale {
+            c.cal.set_options(options);
+            if c.cal.set_problem(initial, identified).is_err() {
+                self.compare = None;
+                return;
+            }
+            c.cal.solve();
+        } else if c.cal.stop_reason().is_none() {
+            c.cal.solve();
+        }
+    }
+
+    /// The comparison of the loaded trial (A, as it stands now) with the compared one (B).
+    pub fn comparison(&self) -> Option<Comparison> {
+        self.compare.as_ref().and_then(|c| compare(&self.cal, &c.cal).ok())
+    }
+
+    /// Holds out a fraction of the poses (`None`: fit them all) and starts over.
+    pub fn set_holdout(&mut self, holdout: Option<Holdout>) {
+        self.running = false;
+        match self.cal.set_holdout(holdout) {
+            Ok(()) => self.error = None,
+            Err(e) => self.error = Some(e.to_string()),
+        }
+    }
+
+    /// Excludes pose p from the fit by hand (or brings it back) and refits at once.
+    pub fn set_excluded(&mut self, p: usize, excluded: bool) {
+        self.running = false;
+        match self.cal.set_excluded(p, excluded) {
+            Ok(()) => {
+                self.error = None;
+                self.cal.solve();
+            }
+            Err(e) => self.error = Some(e.to_string()),
+        }
+    }
+
+    /// Options by name, for the JS API: `{"loss": "huber", "holdout": 0.3}`.
+    /// Keys: method (gn|lm), scaling (none|column|extremal), loss
+    /// (linear|huber|cauchy), loss_scale (mm, or null for automatic),
+    /// outlier_factor, max_iterations, holdout (a fraction in (0, 0.9], or
+    /// 0 / null for none) and seed. Any bad key or value is an error and
+    /// changes nothing.
+    pub fn set_options_json(&mut self, json: &str) -> Result<(), String> {
+        let value: serde_json::Value = serde_json::from_str(json).map_err(|e| format!("options JSON: {e}"))?;
+        let obj = value.as_object().ok_or("options JSON: expected an object such as {\"loss\": \"huber\"}")?;
+        let mut options = *self.cal.options();
+        let mut holdout = self.cal.holdout();
+        let mut seed = holdout.map_or(1, |h| h.seed);
+        let mut fraction = holdout.map(|h| h.fraction);
+        let num = |k: &str, v: &serde_json::Value| v.as_f64().ok_or(format!("options JSON: `{k}` must be a number"));
+        let name = |k: &str, v: &serde_json::Value| -> Result<String, String> {
+            v.as_str().map(str::to_string).ok_or(format!("options JSON: `{k}` must be a string"))
+        };
+        for (k, v) in obj {
+            match k.as_str() {
+                "method" => {
+                    options.method = match name(k, v)?.as_str() {
+                        "gn" => Method::GaussNewton,
+                        "lm" => Method::LevenbergMarquardt,
+                        other => return Err(format!("options JSON: unknown method `{other}` (gn, lm)")),
+                    }
+                }
+                "scaling" => {
+                    let n = name(k, v)?;
+                    options.scaling = Scaling::ALL
+                        .into_iter()
+                        .find(|s| s.name() == n)
+                        .ok_or(format!("options JSON: unknown scaling `{n}` (none, column, extremal)"))?;
+                }
+                "loss" => {
+                    let n = name(k, v)?;
+                    options.loss = Loss::ALL
+                        .into_iter()
+                        .find(|l| l.name() == n)
+                        .ok_or(format!("options JSON: unknown loss `{n}` (linear, huber, cauchy)"))?;
+                }
+                "loss_scale" if v.is_null() => options.loss_scale = None,
+                "loss_scale" => {
+                    let x = num(k, v)?;
+                    if !(x > 0.0 && x.is_finite()) {
+                        return Err(format!("options JSON: `loss_scale` must be a number > 0 (mm), got {x}"));
+                    }
+                    options.loss_scale = Some(x);
+                }
+                "outlier_factor" => {
+                    let x = num(k, v)?;
+                    if !(x > 0.0 && x.is_finite()) {
+                        return Err(format!("options JSON: `outlier_factor` must be a number > 0, got {x}"));
+                    }
+                    options.outlier_factor = x;
+                }
+                "max_iterations" => {
+                    let x = v.as_u64().filter(|&n| (1..=100_000).contains(&n));
+                    options.max_iterations =
+                        x.ok_or("options JSON: `max_iterations` must be a whole number in 1-100000")? as usize;
+                }
+                "holdout" if v.is_null() => fraction = None,
+                "holdout" => {
+                    let x = num(k, v)?;
+                    fraction = (x != 0.0).then_some(x);
+                }
+                "seed" => seed = v.as_u64().ok_or("options JSON: `seed` must be a whole number >= 0")?,
+                other => {
+                    return Err(format!(
+                        "options JSON: unknown key `{other}` (method, scaling, loss, loss_scale, outlier_factor, \
+                     max_iterations, holdout, seed)"
+                    ))
+                }
+            }
+        }
+        if let Some(f) = fraction {
+            holdout = Some(Holdout::new(f, seed).map_err(|e| format!("options JSON: {e}"))?);
+        } else {
+            holdout = None;
+        }
+        // Everything else is checked: a hold-out that fails changes nothing either.
+        if holdout != self.cal.holdout() {
+            self.running = false;
+            self.cal.set_holdout(holdout).map_err(|e| e.to_string())?;
+        }
+        self.set_options(options);
+        Ok(())
+    }
+
+    pub fn residuals_csv(&self) -> String {
+        crate::io::residuals_csv(&self.cal)
+    }
+
     fn install(&mut self, cal: Calibration, label: String) {
         self.cal = cal;
         self.trial_label = label;
@@ -130,6 +313,8 @@ impl AppState {
         self.pose = 0;
         self.running = false;
         self.trial_revision += 1;
+        // The compared trial is calibrated again for the new one's options.
+        self.refresh_compare();
     }
 
     pub fn load_sample(&mut self, index: usize) {

@@ -4,7 +4,7 @@
 use std::sync::mpsc::Sender;
 
 use super::panel::Panel;
-use super::platform::{self, Picked};
+use super::platform::{self, PickFor, Picked};
 use super::state::AppState;
 use crate::samples::SAMPLES;
 
@@ -33,7 +33,7 @@ impl Panel for TrialLoader {
         ui.horizontal(|ui| {
             let open = ui.button("Open CSV/JSON…");
             if state.layout.named("open_trial", open).clicked() {
-                platform::pick_file(self.tx.clone(), ui.ctx().clone());
+                platform::pick_file(self.tx.clone(), ui.ctx().clone(), PickFor::Trial);
             }
             ui.weak("or drop a file");
         });

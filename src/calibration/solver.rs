@@ -543,8 +543,8 @@ impl Calibration {
         }
     }
 
-    /// The RMS over the held-out poses at a fit; `None` without any.
-    fn test_rms(&self, fit: &Fit) -> Option<f64> {
+    /// The RMS over the held-out poses at a fit (e.g. `initial_fit()`); `None` without any.
+    pub fn test_rms_mm(&self, fit: &Fit) -> Option<f64> {
         let e: Vec<Vector3<f64>> =
             (0..fit.errors.len()).filter(|&p| self.pose_set(p) == PoseSet::Test).map(|p| fit.errors[p]).collect();
         rms_error(&e)
@@ -716,7 +716,7 @@ impl Calibration {
             parameters: next.clone(),
             rms_mm: fit.rms_mm,
             vaf_percent: fit.vaf_percent,
-            test_rms_mm: self.test_rms(&fit),
+            test_rms_mm: self.test_rms_mm(&fit),
             loss_scale_mm: scale,
             step_norm: x.norm(),
             relative_cost_change,

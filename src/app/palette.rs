@@ -1,0 +1,15 @@
+//! Colours that mean the same in every view: which poses are held out,
+//! which are outliers, which are excluded, and the compared trial.
+
+/// Held-out (test) poses.
+pub const TEST: [f32; 4] = [0.20, 0.78, 0.95, 1.0];
+/// Poses whose error exceeds the outlier threshold.
+pub const OUTLIER: [f32; 4] = [0.95, 0.25, 0.85, 1.0];
+/// Poses excluded from the fit by hand.
+pub const EXCLUDED: [f32; 4] = [0.50, 0.50, 0.52, 1.0];
+/// The compared trial's predicted trace.
+pub const COMPARE: [f32; 4] = [0.62, 0.48, 0.98, 1.0];
+
+pub fn color32(c: [f32; 4]) -> egui::Color32 {
+    egui::Color32::from_rgb((c[0] * 255.0) as u8, (c[1] * 255.0) as u8, (c[2] * 255.0) as u8)
+}
