@@ -181,6 +181,114 @@ test('the app draws, calibrates through the JS API and stays on 127.0.0.1', asyn
   await page.close();
 });
 
+// Judging a fit in the browser: the robust fit and hold-out through the JS
+// API, and the "Is the fit good?" panel used with the mouse at three sizes.
+test('robust fit, hold-out, outliers and compare work through the API and the mouse', async () => {
+  const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
+  const errors = [];
+  page.on('console', (m) => {
+    if (m.type() === 'error' && !NOISE.some((re) => re.test(m.text()))) errors.push(m.text());
+  });
+  page.on('pageerror', (e) => errors.push(String(e)));
+  await page.goto(base + '/', { waitUntil: 'load' });
+  await page.waitForFunction(() => window.fingercalReady || window.fingercalError, null, { timeout: 90_000 });
+  const api = (f, ...args) => page.evaluate(({ f, args }) => window.fingercal[f](...args), { f, args });
+  const report = async () => JSON.parse(await api('report_json'));
+  const layout = async () => JSON.parse(await api('layout_json'));
+  const centre = (r) => [r.x + r.w / 2, r.y + r.h / 2];
+  const frames = async (n) => {
+    for (let i = 0; i < n; i++) await page.evaluate(() => new Promise((ok) => requestAnimationFrame(() => ok())));
+  };
+
+  // Linear fit first, then Huber with 30 % held out.
+  await api('run');
+  const linear = await report();
+  await api('set_options_json', '{"loss":"huber","holdout":0.3,"seed":3}');
+  assert.equal((await report()).iterations, 0, 'new options start over');
+  assert.equal(await api('run'), 'converged');
+  const robust = await report();
+  assert.equal(robust.loss, 'huber');
+  assert.ok(robust.loss_scale_mm > 1 && robust.loss_scale_mm < 20, `scale ${robust.loss_scale_mm}`);
+  assert.equal(robust.validation.test_poses.length, 150);
+  assert.equal(robust.validation.train_poses.length, 350);
+  assert.equal(robust.fit_poses, 350);
+  const { train_rms_mm: train, test_rms_mm: testRms } = robust.validation;
+  console.log(`browser: linear RMS ${linear.rms_mm.toFixed(4)} mm; huber train ${train.toFixed(4)} mm, test ${testRms.toFixed(4)} mm, ${robust.outliers.length} outliers above ${robust.outlier_threshold_mm.toFixed(3)} mm`);
+  assert.ok(testRms > 0.8 * train && testRms < 1.25 * train, `${train} ${testRms}`);
+  assert.ok(robust.inlier_rms_mm < robust.rms_mm);
+  const rows = (await api('residuals_csv')).trim().split('\n');
+  assert.equal(rows[0], 'pose,t,ex,ey,ez,norm,weight,outlier,set');
+  assert.equal(rows.length, 501);
+  assert.equal(rows.filter((r) => r.endsWith(',test')).length, 150);
+  // A bad option throws and changes nothing.
+  const bad = await page.evaluate(() => { try { window.fingercal.set_options_json('{"loss":"tukey"}'); return null; } catch (e) { return String(e); } });
+  assert.match(bad, /unknown loss `tukey`/);
+  assert.equal((await report()).iterations, robust.iterations);
+
+  // Exclude the worst pose: it refits at once without it.
+  const worst = robust.outliers[0] ?? 0;
+  await api('exclude_pose', worst, true);
+  const excluded = await report();
+  assert.deepEqual(excluded.excluded_poses, [worst]);
+  assert.equal(excluded.converged, true);
+  assert.equal(excluded.fit_poses, robust.validation.test_poses.includes(worst) ? 350 : 349);
+  await api('exclude_pose', worst, false);
+
+  // Compare with trial 2: 9 parameters with their standard errors.
+  await api('compare_sample', 1);
+  const cmp = JSON.parse(await api('compare_json'));
+  assert.equal(cmp.parameters.length, 9);
+  assert.ok(cmp.parameters.every((p) => p.std_error > 0 && typeof p.significant === 'boolean'));
+  assert.ok(cmp.a.rms_at_other_mm > cmp.a.rms_mm);
+
+  // The mouse: open the panel, click the worst pose in the list and a point of Fig. 10.
+  for (const [w, h] of [[1024, 600], [1280, 800], [1920, 1080]]) {
+    await page.setViewportSize({ width: w, height: h });
+    await frames(4);
+    let l = await layout();
+    if (!l.worst_pose_0) {
+      await page.mouse.click(l.fit_check_header.x + 30, l.fit_check_header.y + l.fit_check_header.h / 2);
+      await frames(4);
+      l = await layout();
+    }
+    assert.ok(l.worst_pose_0, `the panel opened at ${w}x${h}`);
+    const side = l.fit_check_header;
+    // The list may be below the fold at small sizes: scroll the side panel to it.
+    await page.mouse.move(side.x + 100, Math.min(side.y + 40, h - 20));
+    for (let i = 0; i < 10 && (l.worst_pose_0.y + l.worst_pose_0.h > h - 10); i++) {
+      await page.mouse.wheel(0, 200);
+      await frames(3);
+      l = await layout();
+    }
+    await page.mouse.click(...centre(l.worst_pose_0));
+    await frames(3);
+    const picked = await api('selected_pose');
+    const residuals = (await api('residuals_csv')).trim().split('\n').slice(1).map((r) => Number(r.split(',')[5]));
+    const maxNorm = Math.max(...residuals);
+    assert.equal(residuals[picked], maxNorm, `the worst pose is selected at ${w}x${h}`);
+    // Fig. 10: a click mid-plot selects a pose mid-trial.
+    const e = l.errors;
+    await page.mouse.click(e.x + e.w / 2, e.y + e.h / 2);
+    await frames(3);
+    const t = Number((await api('residuals_csv')).trim().split('\n')[1 + (await api('selected_pose'))].split(',')[1]);
+    assert.ok(t > 5 && t < 15, `t = ${t} at ${w}x${h}`);
+    // Drag and scroll the finger view: it keeps its size.
+    const v = l.finger_view;
+    await page.mouse.move(...centre(v));
+    await page.mouse.down();
+    await page.mouse.move(v.x + v.w / 2 + 80, v.y + v.h / 2 + 30, { steps: 5 });
+    await page.mouse.up();
+    await page.mouse.wheel(0, -240);
+    await frames(4);
+    const after = (await layout()).finger_view;
+    assert.ok(Math.abs(after.w - v.w) < 2 && Math.abs(after.h - v.h) < 2, `view resized: ${JSON.stringify([v, after])}`);
+    const st = await renderedStats(page, `browser-fit-check-${w}x${h}.png`);
+    assert.ok(st.variance > 100 && st.distinctColors > 50, `blank page at ${w}x${h}? ${JSON.stringify(st)}`);
+  }
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
 // WebGPU where the browser offers it: SwiftShader's Vulkan gives headless
 // Chromium a WebGPU adapter with these flags (see RENDERING.md).
 test('the app draws through WebGPU when the browser has an adapter', async () => {
