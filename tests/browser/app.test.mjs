@@ -282,6 +282,17 @@ test('robust fit, hold-out, outliers and compare work through the API and the mo
     await frames(4);
     const after = (await layout()).finger_view;
     assert.ok(Math.abs(after.w - v.w) < 2 && Math.abs(after.h - v.h) < 2, `view resized: ${JSON.stringify([v, after])}`);
+    if (w === 1920) {
+      // Export residuals CSV is a download of the same file.
+      const button = (await layout()).export_residuals;
+      const [download] = await Promise.all([
+        page.waitForEvent('download', { timeout: 10_000 }),
+        page.mouse.click(...centre(button)),
+      ]);
+      assert.equal(download.suggestedFilename(), 'fingercal-residuals.csv');
+      const text = fs.readFileSync(await download.path(), 'utf8');
+      assert.equal(text, await api('residuals_csv'));
+    }
     const st = await renderedStats(page, `browser-fit-check-${w}x${h}.png`);
     assert.ok(st.variance > 100 && st.distinctColors > 50, `blank page at ${w}x${h}? ${JSON.stringify(st)}`);
   }
