@@ -1,9 +1,12 @@
 //! Engine speed: a full solve (500 poses, 9 parameters) with the linear and
 //! the Huber loss, one step plus its analysis, analyze, compare on the two
-//! samples, and a 1000-trial Monte Carlo run.
+//! samples, selecting 30 of 500 poses, and a 1000-trial Monte Carlo run.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use fingercal::calibration::{analyze, compare, Calibration, Loss, Options, ReductionRule};
+use fingercal::calibration::{
+    analyze, compare, jacobian_of, scale_columns, scale_factors, select_poses, Calibration, Criterion as SelectBy,
+    Loss, Options, ReductionRule, Scaling,
+};
 use fingercal::kinematics::Model;
 use fingercal::sim::{montecarlo, MonteCarloOptions};
 use fingercal::Trial;
@@ -43,6 +46,13 @@ fn benches(c: &mut Criterion) {
             c.solve();
             black_box(compare(&a, &c).unwrap())
         })
+    });
+    c.bench_function("select_30_of_500_poses_o1", |b| {
+        let ident = model.identified();
+        let d = jacobian_of(&model, &model.nominal(), &trial, &ident);
+        let t = scale_factors(Scaling::Extremal, &d, &ident, &fingercal::calibration::extremal_scaling_of(&model));
+        let d = scale_columns(d, &t);
+        b.iter(|| black_box(select_poses(&d, 30, SelectBy::O1, 1).unwrap()))
     });
     c.bench_function("one_step_plus_analysis", |b| {
         let base = Calibration::new(model.clone(), trial.clone(), Options::default()).unwrap();

@@ -8,10 +8,11 @@ use std::time::Instant;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use fingercal::calibration::{
-    analyze, compare, Calibration, Comparison, Holdout, Loss, Method, Options, ReductionRule, Scaling,
-    AUTO_SCALE_FACTOR, COST_TOLERANCE, MAX_HOLDOUT, MAX_REJECTED_TRIES, OUTLIER_FACTOR, PARAMETER_TOLERANCE,
+    analyze, compare, min_poses, select_for_trial, Calibration, Comparison, Criterion, Holdout, Loss, Method, Options,
+    ReductionRule, Scaling, AUTO_SCALE_FACTOR, COST_TOLERANCE, MAX_HOLDOUT, MAX_REJECTED_TRIES, OUTLIER_FACTOR,
+    PARAMETER_TOLERANCE, RANDOM_SUBSETS,
 };
-use fingercal::io::{residuals_csv, AnalyzeReport, Report, Timing};
+use fingercal::io::{read_selection, residuals_csv, AnalyzeReport, Report, Timing};
 use fingercal::kinematics::Model;
 use fingercal::sim::{self, CurlOptions, MonteCarloOptions, Noise};
 use fingercal::Trial;
@@ -42,6 +43,8 @@ enum Command {
     Montecarlo(MonteCarloArgs),
     /// Repeatability: calibrate two trials with one model and compare the parameters (Table 4).
     Compare(CompareArgs),
+    /// Experiment design: pick K poses that maximise an observability index of the scaled D.
+    Select(SelectArgs),
     /// Write a screenshot of the whole app for a trial, headlessly.
     #[cfg(feature = "app")]
     Render(RenderArgs),
@@ -83,6 +86,50 @@ enum MethodArg {
     Gn,
     Lm,
 }
+
+#[derive(Clone, Copy, ValueEnum)]
+enum CriterionArg {
+    O1,
+    O2,
+    O3,
+    O4,
+    O5,
+}
+
+#[derive(Args)]
+#[command(after_long_help = SELECT_HELP)]
+struct SelectArgs {
+    /// Trial file (CSV or JSON) whose poses are the candidates.
+    trial: PathBuf,
+    /// How many poses to select (K, at least ceil(L/3) for L identified parameters).
+    #[arg(long, value_name = "K")]
+    poses: usize,
+    /// The index to maximise: o1 (D-optimal), o2 (1/kappa), o3 (sigma_L), o4 (sigma_L^2/sigma_1), o5.
+    #[arg(long, value_enum, default_value_t = CriterionArg::O1)]
+    criterion: CriterionArg,
+    /// Scaling of D's columns (O1's selection does not depend on it).
+    #[arg(long, value_enum, default_value_t = ScalingArg::Extremal)]
+    scaling: ScalingArg,
+    /// Model JSON (default: the built-in index finger); D is taken at its nominal values.
+    #[arg(long, value_name = "MODEL.json")]
+    model: Option<PathBuf>,
+    /// Seed of the random K-subsets the selection is compared with.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+    /// Also write the JSON to this file (for `calibrate --poses-from`).
+    #[arg(short, long, value_name = "SELECTION.json")]
+    output: Option<PathBuf>,
+}
+
+const SELECT_HELP: &str = "D is the identification Jacobian of the identified parameters at the model's nominal \
+values (the initial estimate), so selection works before any calibration. O1 is maximised by a DETMAX-style \
+exchange: a greedy start adds the pose that multiplies det(D^T D) most, then a selected pose is swapped for an \
+outside one while a swap raises it (rank-3 updates of the inverse information matrix, no SVD per candidate). \
+O2-O5 start from that selection and swap on their own index. The JSON holds criterion, poses (0-based, \
+ascending), value, value_all_poses and random_median (the median over 100 seeded random K-subsets).";
 
 #[derive(Clone, Copy, ValueEnum)]
 enum LossArg {
@@ -210,6 +257,9 @@ struct CalibrateArgs {
     /// Write the per-pose residuals (pose,t,ex,ey,ez,norm,weight,outlier,set) to this CSV ('-' for stdout).
     #[arg(long, value_name = "OUT.csv")]
     residuals: Option<PathBuf>,
+    /// Fit only the poses of this selection (`fingercal select -o`); the rest are test poses.
+    #[arg(long, value_name = "SELECTION.json", conflicts_with = "holdout")]
+    poses_from: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -335,6 +385,7 @@ fn main() -> ExitCode {
         Some(Command::Analyze(a)) => analyze_cmd(a),
         Some(Command::Montecarlo(a)) => montecarlo(a),
         Some(Command::Compare(a)) => compare_cmd(a),
+        Some(Command::Select(a)) => select_cmd(a),
         #[cfg(feature = "app")]
         Some(Command::Render(a)) => render(a),
         None => open_app(),
@@ -421,6 +472,10 @@ fn calibrate(a: CalibrateArgs) -> Result<()> {
     }
     let holdout = a.holdout.map(|f| Holdout::new(f, a.seed)).transpose()?;
     cal.set_holdout(holdout).map_err(|e| e.in_file(&source))?;
+    let selection = a.poses_from.as_deref().map(|p| read_selection(p, trial.len())).transpose()?;
+    if let Some(poses) = &selection {
+        cal.set_selection(Some(poses)).map_err(|e| e.in_file(&source))?;
+    }
     // Every --validate file parses before the solve: a typo costs nothing.
     let others = a.validate.iter().map(|p| Trial::load(p, &model).map(|t| (p, t))).collect::<Result<Vec<_>>>()?;
     cal.solve();
@@ -438,6 +493,7 @@ fn calibrate(a: CalibrateArgs) -> Result<()> {
             let start = Instant::now();
             let mut c = Calibration::new(model.clone(), trial.clone(), options)?;
             c.set_holdout(holdout)?;
+            c.set_selection(selection.as_deref())?;
             c.solve();
             std::hint::black_box(c.parameters());
             times.push(start.elapsed().as_secs_f64());
@@ -453,6 +509,68 @@ fn calibrate(a: CalibrateArgs) -> Result<()> {
     } else if a.residuals.as_deref() != Some(Path::new("-")) {
         print_report(&report, &trial);
     }
+    Ok(())
+}
+
+fn select_cmd(a: SelectArgs) -> Result<()> {
+    let model = load_model(a.model.as_deref())?;
+    let trial = Trial::load(&a.trial, &model)?;
+    let identified = model.identified();
+    let criterion = match a.criterion {
+        CriterionArg::O1 => Criterion::O1,
+        CriterionArg::O2 => Criterion::O2,
+        CriterionArg::O3 => Criterion::O3,
+        CriterionArg::O4 => Criterion::O4,
+        CriterionArg::O5 => Criterion::O5,
+    };
+    let scaling = match a.scaling {
+        ScalingArg::None => Scaling::None,
+        ScalingArg::Column => Scaling::Column,
+        ScalingArg::Extremal => Scaling::Extremal,
+    };
+    let start = Instant::now();
+    let s = select_for_trial(&model, &model.nominal(), &trial, &identified, scaling, a.poses, criterion, a.seed)?;
+    let elapsed = start.elapsed().as_secs_f64();
+    let names: Vec<&str> = identified.iter().map(|&j| model.parameters()[j].name.as_str()).collect();
+    let json = serde_json::json!({
+        "trial": a.trial.display().to_string(),
+        "criterion": criterion,
+        "k": s.k,
+        "scaling": scaling.name(),
+        "parameters": names,
+        "poses": s.poses,
+        "value": s.value,
+        "value_all_poses": s.value_all_poses,
+        "random_median": s.random_median,
+        "random_subsets": RANDOM_SUBSETS,
+        "seed": a.seed,
+        "swaps": s.swaps,
+    });
+    let text = serde_json::to_string_pretty(&json).unwrap_or_default();
+    if let Some(path) = &a.output {
+        write_output(path, &(text.clone() + "\n"))?;
+    }
+    if a.json {
+        println!("{text}");
+        return Ok(());
+    }
+    let v = |x: Option<f64>| x.map_or("-".into(), |x| format!("{x:.4e}"));
+    println!(
+        "selected {} of {} poses of {} by {} ({} scaling, {} parameters, at least {} poses), in {:.1} ms",
+        s.k,
+        trial.len(),
+        trial.name,
+        criterion.label(),
+        scaling.name(),
+        names.len(),
+        min_poses(names.len()),
+        elapsed * 1e3
+    );
+    println!("  selection       {}", v(s.value));
+    println!("  all poses       {}", v(s.value_all_poses));
+    println!("  random median   {}  ({RANDOM_SUBSETS} seeded random {}-subsets)", v(s.random_median), s.k);
+    println!("  swaps after the greedy start: {}", s.swaps);
+    println!("poses: {}", s.poses.iter().map(|p| p.to_string()).collect::<Vec<_>>().join(" "));
     Ok(())
 }
 

@@ -142,3 +142,32 @@ fn excluding_a_pose_refits_at_once_and_compare_follows_the_options() {
     // The residuals export is the engine's file.
     assert_eq!(s.residuals_csv().lines().count(), 501);
 }
+
+#[test]
+fn select_poses_then_calibrate_on_the_selection() {
+    use fingercal::calibration::PoseSet;
+    let mut s = AppState::new();
+    s.select_k = 30;
+    s.select_poses();
+    let sel = s.pose_selection().expect("a selection").clone();
+    assert_eq!(sel.poses.len(), 30);
+    assert!(sel.value.unwrap() > sel.random_median.unwrap());
+    // Fig. 7's curve of selected sets: from K = 3 up, each at least the first-K-poses value.
+    let by_k = &s.pose_selection_state().unwrap().by_k;
+    assert_eq!(by_k[0].0, 3);
+    assert!(by_k.len() >= 5 && by_k.iter().all(|(_, v)| v.is_some()), "{by_k:?}");
+    s.calibrate_on_selection();
+    assert!(s.cal.converged());
+    assert_eq!(s.cal.poses_in(PoseSet::Train), sel.poses);
+    let json: serde_json::Value = serde_json::from_str(&s.selection_json()).unwrap();
+    assert_eq!(json["poses"].as_array().unwrap().len(), 30);
+    assert_eq!(fingercal::io::parse_selection(&s.selection_json(), "sel.json", 500).unwrap(), sel.poses);
+    // A new problem makes the selection stale: it is no longer shown.
+    let ident = s.cal.identified().to_vec();
+    s.set_problem(s.cal.initial_parameters().to_vec(), ident[..8].to_vec());
+    assert!(s.pose_selection().is_none());
+    // K below 3K >= L is refused with a message.
+    s.select_k = 1;
+    s.select_poses();
+    assert!(s.error.as_deref().unwrap_or("").contains("cannot select 1 poses"), "{:?}", s.error);
+}

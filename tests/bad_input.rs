@@ -350,3 +350,33 @@ fn compare_needs_two_trials_of_one_model() {
     let e = arg_fails(&["compare", a.to_str().unwrap()]);
     assert!(e.contains("required"), "{e}");
 }
+
+#[test]
+fn select_and_poses_from_bad_input() {
+    let d = dir();
+    let e = fails(&["select", "assets/trial1.csv", "--poses", "2"]);
+    assert!(e.contains("cannot select 2 poses") && e.contains("K >= 3"), "{e}");
+    let e = fails(&["select", "assets/trial1.csv", "--poses", "600"]);
+    assert!(e.contains("cannot select 600 poses") && e.contains("has 500"), "{e}");
+    let out = Command::new(env!("CARGO_BIN_EXE_fingercal"))
+        .args(["select", "assets/trial1.csv", "--poses", "10", "--criterion", "o9"])
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && e.contains("o9") && e.contains("o1") && e.contains("o5"), "{e}");
+    for (body, says) in [
+        (r#"{"poses": [1, 2, 900]}"#, "poses[2] = 900 is out of range"),
+        (r#"{"poses": [1, 2, 2]}"#, "poses[2] = 2 is a duplicate"),
+        (r#"{"poses": [1, "x"]}"#, "not a whole number"),
+    ] {
+        let f = write(d.path(), "sel.json", body.as_bytes());
+        let e = fails(&["calibrate", "assets/trial1.csv", "--poses-from", f.to_str().unwrap()]);
+        assert!(e.contains("sel.json") && e.contains(says), "{e}");
+    }
+    // Fewer selected poses than the parameters need.
+    let f = write(d.path(), "few.json", b"[1, 2, 3]");
+    let e = fails(&["calibrate", "assets/trial1.csv", "--poses-from", f.to_str().unwrap()]);
+    assert!(e.contains("too few poses left to fit: 3 of 500"), "{e}");
+    let e = arg_fails(&["calibrate", "assets/trial1.csv", "--poses-from", f.to_str().unwrap(), "--holdout", "0.3"]);
+    assert!(e.contains("cannot be used with"), "{e}");
+}

@@ -234,3 +234,40 @@ fn compare_the_samples_json_and_text() {
     let text = run(&["compare", "assets/trial1.csv", "assets/trial2.csv"]);
     assert!(text.contains("|B - A| > 2 se") && text.contains("at the other's"), "{text}");
 }
+
+#[test]
+fn select_then_calibrate_on_the_selection() {
+    let d = tempfile::tempdir().unwrap();
+    let sel = d.path().join("sel.json");
+    let v: serde_json::Value = serde_json::from_str(&run(&[
+        "select",
+        "assets/trial1.csv",
+        "--poses",
+        "30",
+        "--json",
+        "-o",
+        sel.to_str().unwrap(),
+    ]))
+    .unwrap();
+    assert_eq!(v["criterion"], "o1");
+    let poses: Vec<u64> = v["poses"].as_array().unwrap().iter().map(|p| p.as_u64().unwrap()).collect();
+    assert_eq!(poses.len(), 30);
+    assert!(poses.windows(2).all(|w| w[0] < w[1]));
+    assert!(v["value"].as_f64().unwrap() > v["random_median"].as_f64().unwrap());
+    assert!(v["value_all_poses"].as_f64().unwrap() > 0.0);
+    let r: serde_json::Value = serde_json::from_str(&run(&[
+        "calibrate",
+        "assets/trial1.csv",
+        "--poses-from",
+        sel.to_str().unwrap(),
+        "--json",
+    ]))
+    .unwrap();
+    assert_eq!(r["fit_poses"], 30);
+    let val = &r["validation"];
+    assert_eq!(val["train_poses"].as_array().unwrap().len(), 30);
+    assert_eq!(val["test_poses"].as_array().unwrap().len(), 470);
+    assert!(val["test_rms_mm"].as_f64().unwrap() > 0.0);
+    let text = run(&["select", "assets/trial1.csv", "--poses", "12", "--criterion", "o3"]);
+    assert!(text.contains("selected 12 of 500") && text.contains("random median"), "{text}");
+}

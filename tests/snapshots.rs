@@ -187,3 +187,16 @@ fn snapshot_holdout_colours() {
     assert_eq!(r.test.unwrap().poses, 150);
     h.snapshot("08_holdout");
 }
+
+#[test]
+fn snapshot_pose_selection_highlighted() {
+    let mut h = app();
+    let r = h.state().state.layout.get("select_header").expect("the select header is drawn");
+    click(&mut h, egui::pos2(r.x + 30.0, r.y + r.h / 2.0));
+    let b = h.state().state.layout.get("select_poses").expect("the Select poses button");
+    click(&mut h, egui::pos2(b.x + b.w / 2.0, b.y + b.h / 2.0));
+    let s = &h.state().state;
+    let sel = s.pose_selection().expect("the button selects");
+    assert_eq!(sel.poses.len(), 30);
+    h.snapshot("09_pose_selection");
+}

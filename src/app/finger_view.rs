@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use nalgebra::Vector3;
 
-use super::palette::{self, COMPARE, EXCLUDED, OUTLIER, TEST};
+use super::palette::{self, COMPARE, EXCLUDED, OUTLIER, SELECTED, TEST};
 use super::panel::Panel;
 use super::state::AppState;
 use crate::calibration::{Fit, PoseSet};
@@ -99,6 +99,14 @@ impl FingerView {
             let other: Vec<Vector3<f32>> =
                 Fit::new(model, c.cal.parameters(), trial).predicted.iter().map(Self::v).collect();
             scene.polyline(&other, 0.4 * scale, COMPARE, true);
+        }
+        // A pose selection, as rings of larger spheres on the measured trace.
+        if let Some(sel) = state.pose_selection() {
+            for &q in &sel.poses {
+                if let Some(y) = measured.get(q) {
+                    scene.spheres.push(Sphere { center: *y, radius: 3.0 * scale, color: SELECTED });
+                }
+            }
         }
         // Held-out, excluded and outlying poses on the measured trace.
         let res = state.cal.residuals();
@@ -261,6 +269,9 @@ impl Panel for FingerView {
         }
         if state.compare.is_some() {
             legend.push(("compared trial's fit", COMPARE));
+        }
+        if state.pose_selection().is_some() {
+            legend.push(("selected poses", SELECTED));
         }
         for (label, c) in legend {
             let color = palette::color32(c);

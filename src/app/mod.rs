@@ -15,6 +15,7 @@ mod parameter_table;
 mod platform;
 mod plots;
 mod reduction_log;
+mod select_panel;
 mod simulate_panel;
 mod solver_controls;
 mod state;
@@ -36,6 +37,7 @@ use fit_summary::FitSummary;
 use parameter_table::ParameterTable;
 use plots::PlotGrid;
 use reduction_log::ReductionLog;
+use select_panel::SelectPanel;
 use simulate_panel::SimulatePanel;
 use solver_controls::SolverControls;
 use timeline::Timeline;
@@ -45,6 +47,7 @@ use trial_loader::TrialLoader;
 struct SidePanels {
     loader: TrialLoader,
     simulate: SimulatePanel,
+    select: SelectPanel,
     solver: SolverControls,
     fit: FitSummary,
     check: FitCheck,
@@ -58,6 +61,7 @@ impl SidePanels {
         SidePanels {
             loader: TrialLoader { tx: tx.clone() },
             simulate: SimulatePanel,
+            select: SelectPanel,
             solver: SolverControls,
             fit: FitSummary,
             check: FitCheck::new(tx.clone()),
@@ -73,6 +77,10 @@ impl Panel for SidePanels {
         ui.heading("Data");
         self.loader.ui(ui, state);
         ui.collapsing("Simulate a trial", |ui| self.simulate.ui(ui, state));
+        let r = egui::CollapsingHeader::new("Select poses (experiment design)")
+            .id_salt("select_poses")
+            .show(ui, |ui| self.select.ui(ui, state));
+        state.layout.record("select_header", r.header_response.rect);
         ui.separator();
         ui.heading("Calibration");
         self.solver.ui(ui, state);
@@ -164,6 +172,13 @@ impl FingercalApp {
                 }
                 if ui.button("Export residuals CSV").clicked() {
                     platform::save_text("fingercal-residuals.csv", self.state.residuals_csv());
+                    ui.close();
+                }
+                if ui
+                    .add_enabled(self.state.pose_selection().is_some(), egui::Button::new("Export pose selection JSON"))
+                    .clicked()
+                {
+                    platform::save_text("fingercal-selection.json", self.state.selection_json());
                     ui.close();
                 }
             });

@@ -7,6 +7,8 @@ pub const TEST: [f32; 4] = [0.20, 0.78, 0.95, 1.0];
 pub const OUTLIER: [f32; 4] = [0.95, 0.25, 0.85, 1.0];
 /// Poses excluded from the fit by hand.
 pub const EXCLUDED: [f32; 4] = [0.50, 0.50, 0.52, 1.0];
+/// Poses of a pose selection (experiment design).
+pub const SELECTED: [f32; 4] = [0.98, 0.84, 0.20, 1.0];
 /// The compared trial's predicted trace.
 pub const COMPARE: [f32; 4] = [0.62, 0.48, 0.98, 1.0];
 

@@ -3,7 +3,7 @@
 
 use egui_plot::{GridMark, Legend, Line, LineStyle, MarkerShape, Plot, PlotPoints, Points, VLine};
 
-use super::palette::{color32, EXCLUDED, OUTLIER, TEST};
+use super::palette::{color32, EXCLUDED, OUTLIER, SELECTED, TEST};
 use super::panel::Panel;
 use super::state::AppState;
 use crate::calibration::PoseSet;
@@ -130,6 +130,13 @@ impl Panel for JointAnglePlot {
                     Line::new(name.clone(), against_time(state, |i| state.trial().pose(i)[k].to_degrees()))
                         .color(color),
                 );
+                // The selected poses, on every joint's curve.
+                if let Some(sel) = state.pose_selection() {
+                    let t = &state.trial().time;
+                    let pts: PlotPoints =
+                        sel.poses.iter().map(|&q| [t[q], state.trial().pose(q)[k].to_degrees()]).collect();
+                    p.points(Points::new("selected", pts).color(color32(SELECTED)).radius(3.0));
+                }
             }
         });
     }
@@ -226,7 +233,14 @@ impl Panel for ConditioningPlot {
                 let o1: PlotPoints =
                     pts.iter().filter_map(|q| q.observability_index.map(|o| [q.poses as f64, o])).collect();
                 p.line(Line::new(kappa_label, kappa).color(egui::Color32::from_rgb(235, 160, 60)));
-                p.line(Line::new("O1", o1).color(egui::Color32::from_rgb(90, 170, 240)));
+                p.line(Line::new("O1, first poses", o1).color(egui::Color32::from_rgb(90, 170, 240)));
+                // The criterion of the selected K poses against K (experiment design).
+                if let Some(sel) = state.pose_selection_state() {
+                    let name = format!("{}, selected K poses", sel.selection.criterion.name().to_uppercase());
+                    let pts: Vec<[f64; 2]> = sel.by_k.iter().filter_map(|&(k, v)| v.map(|v| [k as f64, v])).collect();
+                    p.line(Line::new(name.clone(), PlotPoints::from(pts.clone())).color(color32(SELECTED)));
+                    p.points(Points::new(name, PlotPoints::from(pts)).color(color32(SELECTED)).radius(2.5));
+                }
             });
     }
 }

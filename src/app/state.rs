@@ -7,8 +7,8 @@ use std::cell::{Ref, RefCell};
 use super::derived::Derived;
 use super::layout::Layout;
 use crate::calibration::{
-    compare, model_reduction, Calibration, Comparison, Holdout, Loss, Method, Options, Reduction, ReductionRule,
-    Scaling, WELL_CONDITIONED,
+    compare, min_poses, model_reduction, select_for_trial, Calibration, Comparison, Criterion, Holdout, Loss, Method,
+    Options, Reduction, ReductionRule, Scaling, Selection, WELL_CONDITIONED,
 };
 use crate::io::Report;
 use crate::kinematics::Model;
@@ -46,6 +46,18 @@ pub struct CompareTrial {
     pub open: bool,
 }
 
+/// A pose selection and the Fig. 7 curve of its criterion against K, valid for one problem.
+pub struct PoseSelection {
+    pub selection: Selection,
+    /// (K, criterion of the selected K poses) for Fig. 7.
+    pub by_k: Vec<(usize, Option<f64>)>,
+    problem_revision: u64,
+    scaling: Scaling,
+}
+
+/// The most poses the Fig. 7 curve of selected sets goes up to (each K is one selection).
+const SELECTION_CURVE_MAX_K: usize = 120;
+
 pub struct AppState {
     pub cal: Calibration,
     pub trial_label: String,
@@ -65,6 +77,10 @@ pub struct AppState {
     pub layout: Layout,
     /// The trial compared with the loaded one, if any.
     pub compare: Option<CompareTrial>,
+    /// *Select poses*: K and the criterion, and the last selection.
+    pub select_k: usize,
+    pub select_criterion: Criterion,
+    selection: Option<PoseSelection>,
     reduction: Option<ReductionLog>,
     derived: RefCell<Derived>,
 }
@@ -90,6 +106,9 @@ impl AppState {
             trial_revision: 0,
             layout: Layout::default(),
             compare: None,
+            select_k: 30,
+            select_criterion: Criterion::O1,
+            selection: None,
             reduction: None,
         }
     }
@@ -191,6 +210,85 @@ impl AppState {
     /// The comparison of the loaded trial (A, as it stands now) with the compared one (B).
     pub fn comparison(&self) -> Option<Comparison> {
         self.compare.as_ref().and_then(|c| compare(&self.cal, &c.cal).ok())
+    }
+
+    /// Selects `select_k` poses by `select_criterion` on the scaled D at the
+    /// initial estimate, and the Fig. 7 curve of the criterion against K.
+    pub fn select_poses(&mut self) {
+        let cal = &self.cal;
+        let scaling = cal.options().scaling;
+        let select = |k: usize| {
+            select_for_trial(
+                cal.model(),
+                cal.initial_parameters(),
+                cal.trial(),
+                cal.identified(),
+                scaling,
+                k,
+                self.select_criterion,
+                1,
+            )
+        };
+        match select(self.select_k) {
+            Ok(selection) => {
+                let m = cal.trial().len();
+                let k_min = min_poses(cal.identified().len());
+                let ks = crate::calibration::pose_counts(m, cal.identified().len());
+                let by_k = std::iter::once(k_min)
+                    .chain(ks.into_iter().filter(|&k| k > k_min && k <= SELECTION_CURVE_MAX_K.min(m)))
+                    .map(|k| (k, select(k).ok().and_then(|s| s.value)))
+                    .collect();
+                self.selection =
+                    Some(PoseSelection { selection, by_k, problem_revision: cal.problem_revision(), scaling });
+                self.error = None;
+            }
+            Err(e) => self.error = Some(e.to_string()),
+        }
+    }
+
+    /// The last pose selection, while it still describes the current problem and scaling.
+    pub fn pose_selection(&self) -> Option<&Selection> {
+        self.pose_selection_state().map(|s| &s.selection)
+    }
+
+    pub fn pose_selection_state(&self) -> Option<&PoseSelection> {
+        self.selection
+            .as_ref()
+            .filter(|s| s.problem_revision == self.cal.problem_revision() && s.scaling == self.cal.options().scaling)
+    }
+
+    /// Fits the selected poses only (the rest become test poses) and runs to convergence.
+    pub fn calibrate_on_selection(&mut self) {
+        let Some(poses) = self.pose_selection().map(|s| s.poses.clone()) else { return };
+        self.running = false;
+        match self.cal.set_selection(Some(&poses)) {
+            Ok(()) => {
+                self.error = None;
+                self.cal.solve();
+            }
+            Err(e) => self.error = Some(e.to_string()),
+        }
+    }
+
+    /// The selection as `fingercal select --json` writes it (`calibrate --poses-from` reads it).
+    pub fn selection_json(&self) -> String {
+        let Some(s) = self.pose_selection() else { return "null".into() };
+        let names: Vec<&str> =
+            self.cal.identified().iter().map(|&j| self.model().parameters()[j].name.as_str()).collect();
+        serde_json::to_string_pretty(&serde_json::json!({
+            "trial": self.trial().name,
+            "criterion": s.criterion,
+            "k": s.k,
+            "scaling": self.cal.options().scaling.name(),
+            "parameters": names,
+            "poses": s.poses,
+            "value": s.value,
+            "value_all_poses": s.value_all_poses,
+            "random_median": s.random_median,
+            "random_subsets": crate::calibration::RANDOM_SUBSETS,
+            "swaps": s.swaps,
+        }))
+        .unwrap_or_else(|_| "null".into())
     }
 
     /// Holds out a fraction of the poses (`None`: fit them all) and starts over.

@@ -4,6 +4,7 @@ mod analysis;
 mod compare;
 mod linalg;
 mod measures;
+mod pose_selection;
 mod pose_sets;
 mod residuals;
 mod robust;
@@ -17,6 +18,9 @@ pub use analysis::{
 pub use compare::{compare, CompareSide, Comparison, ParameterComparison, SIGNIFICANT_SE};
 pub use linalg::{condition_number, LeastSquares};
 pub use measures::{observability, observability_index, rms_error, vaf, Observability, VAF_UNDEFINED};
+pub use pose_selection::{
+    criterion_of, improving_swap, min_poses, select_for_trial, select_poses, Criterion, Selection, RANDOM_SUBSETS,
+};
 pub use pose_sets::{Holdout, PoseSet, MAX_HOLDOUT};
 pub use residuals::{Residuals, SetFit};
 pub use robust::{loss_scale, median, Loss, AUTO_SCALE_FACTOR, OUTLIER_FACTOR};

@@ -284,6 +284,8 @@ pub struct Calibration {
     test: Vec<bool>,
     excluded: Vec<bool>,
     holdout: Option<Holdout>,
+    /// The pose selection fitted (`set_selection`): the other poses are test poses.
+    selection: Option<Vec<usize>>,
     /// Fitted poses: neither test nor excluded.
     in_fit: Vec<bool>,
     residuals: OnceCell<Residuals>,
@@ -343,6 +345,7 @@ impl Calibration {
             test: vec![false; m],
             excluded: vec![false; m],
             holdout: None,
+            selection: None,
             in_fit: vec![true; m],
             residuals: OnceCell::new(),
         })
@@ -454,7 +457,32 @@ impl Calibration {
         }
         self.set_pose_sets(test, self.excluded.clone())?;
         self.holdout = holdout;
+        self.selection = None;
         Ok(())
+    }
+
+    /// Fits only `poses` (a pose selection); the other poses are held out as
+    /// test poses. `None` fits every pose again. On error nothing changes.
+    pub fn set_selection(&mut self, poses: Option<&[usize]>) -> Result<()> {
+        let m = self.trial.len();
+        let mut test = vec![false; m];
+        if let Some(poses) = poses {
+            test = vec![true; m];
+            for &p in poses {
+                if p >= m {
+                    return Err(Error::new(format!("the selection names pose {p}, but the trial has {m} poses")));
+                }
+                test[p] = false;
+            }
+        }
+        self.set_pose_sets(test, self.excluded.clone())?;
+        self.holdout = None;
+        self.selection = poses.map(<[usize]>::to_vec);
+        Ok(())
+    }
+    /// The selected poses being fitted (`set_selection`), if any.
+    pub fn selection(&self) -> Option<&[usize]> {
+        self.selection.as_deref()
     }
 
     /// Excludes pose p from the fit by hand (or brings it back) and starts

@@ -228,11 +228,13 @@ impl Report {
             outlier_factor: options.outlier_factor,
             inlier_rms_mm: res.inliers.rms_mm.and_then(finite),
             inlier_vaf_percent: res.inliers.vaf_percent.and_then(finite),
-            validation: cal.holdout().map(|h| Validation {
-                holdout_fraction: Some(h.fraction),
-                seed: Some(h.seed),
-                ..Validation::of(cal)
-            }),
+            validation: match (cal.holdout(), cal.selection()) {
+                (Some(h), _) => {
+                    Some(Validation { holdout_fraction: Some(h.fraction), seed: Some(h.seed), ..Validation::of(cal) })
+                }
+                (None, Some(_)) => Some(Validation::of(cal)),
+                (None, None) => None,
+            },
             history: cal
                 .history()
                 .iter()
