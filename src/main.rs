@@ -18,6 +18,21 @@ use fingercal::sim::{self, CurlOptions, MonteCarloOptions, Noise};
 use fingercal::Trial;
 use fingercal::{Error, Result};
 
+/// `println!` that ends the process quietly when stdout is closed (e.g. piped
+/// into `head`) instead of panicking.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write;
+        if let Err(e) = writeln!(std::io::stdout().lock(), $($arg)*) {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                std::process::exit(0);
+            }
+            eprintln!("error: cannot write to standard output: {e}");
+            std::process::exit(1);
+        }
+    }};
+}
+
 #[derive(Parser)]
 #[command(
     name = "fingercal",
@@ -74,8 +89,17 @@ struct SimulateArgs {
     #[arg(long)]
     coupled_dip: bool,
     /// Random unconstrained poses instead of a curl motion.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "abduction")]
     random: bool,
+    /// Add a side-to-side MCP motion of this amplitude (base sensor, rad; e.g. 0.15): m becomes identifiable.
+    #[arg(long, default_value_t = 0.0, value_parser = non_negative, value_name = "RAD")]
+    abduction: f64,
+    /// Sample rate, Hz.
+    #[arg(long, default_value_t = 25.0, value_parser = positive)]
+    rate: f64,
+    /// Displace this fraction of the tracker points by 20-60 mm in random directions (outliers).
+    #[arg(long, default_value_t = 0.0, value_parser = fraction, value_name = "FRAC")]
+    outliers: f64,
     /// Output CSV ('-' for standard output).
     #[arg(short, long, value_name = "TRIAL.csv")]
     output: PathBuf,
@@ -363,6 +387,13 @@ fn non_negative(s: &str) -> std::result::Result<f64, String> {
     }
 }
 
+fn fraction(s: &str) -> std::result::Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if (0.0..=1.0).contains(&v) => Ok(v),
+        _ => Err(format!("`{s}` is not a fraction in [0, 1]")),
+    }
+}
+
 fn holdout_fraction(s: &str) -> std::result::Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v > 0.0 && v <= MAX_HOLDOUT => Ok(v),
@@ -418,8 +449,11 @@ fn load_model(path: Option<&Path>) -> Result<Model> {
 
 fn write_output(path: &Path, text: &str) -> Result<()> {
     if path == Path::new("-") {
-        print!("{text}");
-        return Ok(());
+        use std::io::Write;
+        return match std::io::stdout().lock().write_all(text.as_bytes()) {
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => std::process::exit(0),
+            r => r.map_err(|e| Error::new(format!("cannot write to standard output: {e}"))),
+        };
     }
     std::fs::write(path, text).map_err(|e| Error::new(format!("cannot write: {e}")).in_file(path.display().to_string()))
 }
@@ -433,25 +467,37 @@ fn simulate(a: SimulateArgs) -> Result<()> {
         }
         None => (Model::index_finger(), Model::index_finger_truth()),
     };
-    let curl =
-        CurlOptions { poses: a.poses as usize, cycles: a.cycles, coupled_dip: a.coupled_dip, ..CurlOptions::default() };
+    let curl = CurlOptions {
+        poses: a.poses as usize,
+        cycles: a.cycles,
+        coupled_dip: a.coupled_dip,
+        rate_hz: a.rate,
+        abduction: a.abduction,
+        ..CurlOptions::default()
+    };
     let inputs = if a.random {
         sim::random_poses(&model, curl.poses, a.seed ^ 0x7261_6e64)
     } else {
         sim::curl_inputs(&model, &curl)
     };
     let noise = Noise { angle_rad: a.noise_angle, position_mm: a.noise_pos };
-    let trial = sim::simulate(&model, &truth, &inputs, curl.rate_hz, noise, a.seed);
+    let mut trial = sim::simulate(&model, &truth, &inputs, curl.rate_hz, noise, a.seed);
+    let moved = sim::add_outliers(&mut trial, a.outliers, sim::OUTLIER_RANGE_MM, a.seed);
     let truth_text: Vec<String> =
         model.parameters().iter().zip(&truth).map(|(p, v)| format!("{}={}", p.name, v)).collect();
     let comment = format!(
-        "fingercal simulate: {} {} poses at {} Hz, seed {}\nnoise: glove {} rad, tracker {} mm\ntruth: {}",
+        "fingercal simulate: {} {} poses at {} Hz, seed {}\nnoise: glove {} rad, tracker {} mm, {} outliers of 20-60 mm\ntruth: {}",
         trial.len(),
-        if a.random { "random" } else { "curl/uncurl" },
+        match (a.random, a.abduction > 0.0) {
+            (true, _) => "random".to_string(),
+            (false, true) => format!("curl/uncurl with {} rad abduction", a.abduction),
+            (false, false) => "curl/uncurl".to_string(),
+        },
         curl.rate_hz,
         a.seed,
         a.noise_angle,
         a.noise_pos,
+        moved.len(),
         truth_text.join(" ")
     );
     write_output(&a.output, &trial.to_csv(&comment))?;
@@ -505,7 +551,7 @@ fn calibrate(a: CalibrateArgs) -> Result<()> {
         write_output(path, &(calibrated.to_json() + "\n"))?;
     }
     if a.json {
-        println!("{}", report.to_json());
+        out!("{}", report.to_json());
     } else if a.residuals.as_deref() != Some(Path::new("-")) {
         print_report(&report, &trial);
     }
@@ -551,11 +597,11 @@ fn select_cmd(a: SelectArgs) -> Result<()> {
         write_output(path, &(text.clone() + "\n"))?;
     }
     if a.json {
-        println!("{text}");
+        out!("{text}");
         return Ok(());
     }
     let v = |x: Option<f64>| x.map_or("-".into(), |x| format!("{x:.4e}"));
-    println!(
+    out!(
         "selected {} of {} poses of {} by {} ({} scaling, {} parameters, at least {} poses), in {:.1} ms",
         s.k,
         trial.len(),
@@ -566,11 +612,11 @@ fn select_cmd(a: SelectArgs) -> Result<()> {
         min_poses(names.len()),
         elapsed * 1e3
     );
-    println!("  selection       {}", v(s.value));
-    println!("  all poses       {}", v(s.value_all_poses));
-    println!("  random median   {}  ({RANDOM_SUBSETS} seeded random {}-subsets)", v(s.random_median), s.k);
-    println!("  swaps after the greedy start: {}", s.swaps);
-    println!("poses: {}", s.poses.iter().map(|p| p.to_string()).collect::<Vec<_>>().join(" "));
+    out!("  selection       {}", v(s.value));
+    out!("  all poses       {}", v(s.value_all_poses));
+    out!("  random median   {}  ({RANDOM_SUBSETS} seeded random {}-subsets)", v(s.random_median), s.k);
+    out!("  swaps after the greedy start: {}", s.swaps);
+    out!("poses: {}", s.poses.iter().map(|p| p.to_string()).collect::<Vec<_>>().join(" "));
     Ok(())
 }
 
@@ -587,7 +633,7 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
     let (ca, cb) = (solved(&a.a)?, solved(&a.b)?);
     let c = compare(&ca, &cb)?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&c).unwrap_or_default());
+        out!("{}", serde_json::to_string_pretty(&c).unwrap_or_default());
         return Ok(());
     }
     print_comparison(&c);
@@ -595,13 +641,18 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
 }
 
 fn print_comparison(c: &Comparison) {
-    println!("A: {} ({} poses)\nB: {} ({} poses)\n", c.a.trial, c.a.poses, c.b.trial, c.b.poses);
-    println!(
+    out!("A: {} ({} poses)\nB: {} ({} poses)\n", c.a.trial, c.a.poses, c.b.trial, c.b.poses);
+    out!(
         "{:<10} {:<5} {:>14} {:>14} {:>12} {:>12}  |B - A| > 2 se",
-        "parameter", "unit", "A", "B", "B - A", "std error"
+        "parameter",
+        "unit",
+        "A",
+        "B",
+        "B - A",
+        "std error"
     );
     for p in &c.parameters {
-        println!(
+        out!(
             "{:<10} {:<5} {:>14.6} {:>14.6} {:>12.6} {} {}",
             p.name,
             p.unit,
@@ -616,16 +667,16 @@ fn print_comparison(c: &Comparison) {
             }
         );
     }
-    println!();
+    out!();
     for (label, s) in [("A", &c.a), ("B", &c.b)] {
-        println!(
+        out!(
             "{label}: RMS {} mm at its own parameters, {} mm at the other's  (stopped: {})",
             cell(s.rms_mm, 8, 4),
             cell(s.rms_at_other_mm, 8, 4),
             s.stop_reason.as_deref().unwrap_or("-")
         );
     }
-    println!("{} of {} parameters differ by more than 2 standard errors", c.significant, c.parameters.len());
+    out!("{} of {} parameters differ by more than 2 standard errors", c.significant, c.parameters.len());
 }
 
 fn fmt_opt(v: Option<f64>) -> String {
@@ -638,15 +689,21 @@ fn cell(v: Option<f64>, width: usize, decimals: usize) -> String {
 }
 
 fn print_report(r: &Report, trial: &Trial) {
-    println!("trial {} ({} poses), scaling {}, method {}", trial.name, r.poses, r.scaling.name(), r.method);
-    println!();
-    println!(
+    out!("trial {} ({} poses), scaling {}, method {}", trial.name, r.poses, r.scaling.name(), r.method);
+    out!();
+    out!(
         "{:<10} {:<5} {:>8} {:>14} {:>14} {:>12} {:>12}",
-        "parameter", "unit", "identify", "initial", "value", "change", "std error"
+        "parameter",
+        "unit",
+        "identify",
+        "initial",
+        "value",
+        "change",
+        "std error"
     );
     for (name, p) in &r.parameters {
         let change = p.value.zip(p.initial).map(|(v, i)| v - i);
-        println!(
+        out!(
             "{:<10} {:<5} {:>8} {} {} {} {:>12}",
             name,
             p.unit,
@@ -657,10 +714,10 @@ fn print_report(r: &Report, trial: &Trial) {
             fmt_opt(p.std_error)
         );
     }
-    println!();
-    println!("RMS error   {} mm  (initial {} mm)", cell(r.rms_mm, 10, 4), fmt_opt(r.initial_rms_mm));
-    println!("VAF         {} %   (initial {} %)", cell(r.vaf_percent, 10, 3), fmt_opt(r.initial_vaf_percent));
-    println!(
+    out!();
+    out!("RMS error   {} mm  (initial {} mm)", cell(r.rms_mm, 10, 4), fmt_opt(r.initial_rms_mm));
+    out!("VAF         {} %   (initial {} %)", cell(r.vaf_percent, 10, 3), fmt_opt(r.initial_vaf_percent));
+    out!(
         "inliers     {} mm, VAF {} %  ({} outlier{} above {} mm; loss {}{})",
         cell(r.inlier_rms_mm, 10, 4),
         fmt_opt(r.inlier_vaf_percent),
@@ -672,7 +729,7 @@ fn print_report(r: &Report, trial: &Trial) {
     );
     if let Some(v) = &r.validation {
         if !v.test_poses.is_empty() {
-            println!(
+            out!(
                 "hold-out    train {} mm ({} poses), test {} mm ({} poses), test VAF {} %",
                 cell(v.train_rms_mm, 8, 4),
                 v.train_poses.len(),
@@ -682,7 +739,7 @@ fn print_report(r: &Report, trial: &Trial) {
             );
         }
         for o in &v.other {
-            println!(
+            out!(
                 "validate    {}: {} mm, VAF {} % ({} poses)",
                 o.file,
                 cell(o.rms_mm, 8, 4),
@@ -691,15 +748,15 @@ fn print_report(r: &Report, trial: &Trial) {
             );
         }
     }
-    println!("iterations  {:>10}     stopped: {}", r.iterations, r.stop_message.as_deref().unwrap_or("not stopped"));
-    println!(
+    out!("iterations  {:>10}     stopped: {}", r.iterations, r.stop_message.as_deref().unwrap_or("not stopped"));
+    out!(
         "condition   {:>10}     (scaled D, {} scaling)",
         r.condition_number.map_or("rank deficient".into(), |k| format!("{k:.4}")),
         r.scaling.name()
     );
-    println!("O1          {:>10}", r.observability_index.map_or("-".into(), |o| format!("{o:.4e}")));
+    out!("O1          {:>10}", r.observability_index.map_or("-".into(), |o| format!("{o:.4e}")));
     if let Some(t) = r.timing {
-        println!(
+        out!(
             "solve time  best {:.1} us, median {:.1} us over {} runs",
             t.best_solve_s * 1e6,
             t.median_solve_s * 1e6,
@@ -707,7 +764,7 @@ fn print_report(r: &Report, trial: &Trial) {
         );
     }
     for w in &r.warnings {
-        println!("warning: {w}");
+        out!("warning: {w}");
     }
 }
 
@@ -724,23 +781,23 @@ fn analyze_cmd(a: AnalyzeArgs) -> Result<()> {
     let names: Vec<String> = model.parameters().iter().map(|p| p.name.clone()).collect();
     let r = AnalyzeReport::new(&analysis, &names);
     if a.json {
-        println!("{}", r.to_json());
+        out!("{}", r.to_json());
         return Ok(());
     }
     let sci = |v: Option<f64>| v.map_or("rank deficient".into(), |k| format!("{k:.3e}"));
-    println!("trial {} ({} poses)", trial.name, trial.len());
-    println!(
+    out!("trial {} ({} poses)", trial.name, trial.len());
+    out!(
         "\nSingular values of the unscaled D, {} parameters (Table 2): rank {} of {}",
         r.full.parameters.len(),
         r.full.rank,
         r.full.parameters.len()
     );
     for (k, s) in r.full.singular_values.iter().enumerate() {
-        println!("  {:>2}  {:.4e}", k + 1, s);
+        out!("  {:>2}  {:.4e}", k + 1, s);
     }
-    println!("\nModel reduction (Table 3), rule: {} ({})", rule.name(), rule.describe());
-    println!("  {:>10}  {:<26} {:>16} {:>6}", "parameters", "eliminated", "kappa (unscaled)", "rank");
-    println!(
+    out!("\nModel reduction (Table 3), rule: {} ({})", rule.name(), rule.describe());
+    out!("  {:>10}  {:<26} {:>16} {:>6}", "parameters", "eliminated", "kappa (unscaled)", "rank");
+    out!(
         "  {:>10}  {:<26} {:>16} {:>6}",
         r.full.parameters.len(),
         "",
@@ -748,37 +805,37 @@ fn analyze_cmd(a: AnalyzeArgs) -> Result<()> {
         r.full.rank
     );
     for s in &r.reduction {
-        println!("  {:>10}  {:<26} {:>16} {:>6}", s.parameters_left, s.removed, sci(s.condition_number), s.rank);
+        out!("  {:>10}  {:<26} {:>16} {:>6}", s.parameters_left, s.removed, sci(s.condition_number), s.rank);
     }
-    println!(
+    out!(
         "  {:>10}  {:<26} {:>16}",
         r.reduced.parameters.len(),
         "extremal parameter scaling",
         sci(analysis.reduction.scaled_condition_number)
     );
     for s in &r.reduction {
-        println!("  - {}: {}", s.removed, s.why);
+        out!("  - {}: {}", s.removed, s.why);
     }
     for n in &r.reduction_notes {
-        println!("  note: {n}");
+        out!("  note: {n}");
     }
-    println!("\nOptimized model: {}", r.reduced.parameters.join(", "));
-    println!("  {:>2}  {:>12}  {:>12}", "k", "unscaled", "scaled");
+    out!("\nOptimized model: {}", r.reduced.parameters.join(", "));
+    out!("  {:>2}  {:>12}  {:>12}", "k", "unscaled", "scaled");
     for (k, (u, s)) in r.reduced.singular_values_unscaled.iter().zip(&r.reduced.singular_values_scaled).enumerate() {
-        println!("  {:>2}  {:>12.4e}  {:>12.4}", k + 1, u, s);
+        out!("  {:>2}  {:>12.4e}  {:>12.4}", k + 1, u, s);
     }
     let o = &r.reduced.observability;
-    println!(
+    out!(
         "  kappa unscaled {}, scaled (extremal) {}",
         sci(r.reduced.condition_number_unscaled),
         sci(r.reduced.condition_number_scaled)
     );
     let ob = |v: Option<f64>| v.map_or("-".into(), |x| format!("{x:.4e}"));
-    println!("  O1 {}  O2 {}  O3 {}  O4 {}  O5 {}", ob(o.o1), ob(o.o2), ob(o.o3), ob(o.o4), ob(o.o5));
-    println!("\nConditioning against the number of poses (Fig. 7), extremal scaling");
-    println!("  {:>6}  {:>16}  {:>12}", "poses", "kappa", "O1");
+    out!("  O1 {}  O2 {}  O3 {}  O4 {}  O5 {}", ob(o.o1), ob(o.o2), ob(o.o3), ob(o.o4), ob(o.o5));
+    out!("\nConditioning against the number of poses (Fig. 7), extremal scaling");
+    out!("  {:>6}  {:>16}  {:>12}", "poses", "kappa", "O1");
     for p in &r.by_pose_count {
-        println!("  {:>6}  {:>16}  {:>12}", p.poses, sci(p.condition_number), ob(p.observability_index));
+        out!("  {:>6}  {:>16}  {:>12}", p.poses, sci(p.condition_number), ob(p.observability_index));
     }
     Ok(())
 }
@@ -815,10 +872,10 @@ fn montecarlo(a: MonteCarloArgs) -> Result<()> {
         b.finish_and_clear();
     }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&mc).unwrap_or_default());
+        out!("{}", serde_json::to_string_pretty(&mc).unwrap_or_default());
         return Ok(());
     }
-    println!(
+    out!(
         "{} trials, {} poses, initial error up to {:.0} %, noise {} rad / {} mm",
         mc.trials,
         opts.poses,
@@ -826,19 +883,19 @@ fn montecarlo(a: MonteCarloArgs) -> Result<()> {
         opts.noise.angle_rad,
         opts.noise.position_mm
     );
-    println!("converged   {} of {} ({:.1} %)", mc.converged, mc.trials, 100.0 * mc.convergence_rate);
+    out!("converged   {} of {} ({:.1} %)", mc.converged, mc.trials, 100.0 * mc.convergence_rate);
     for (reason, n) in &mc.not_converged {
-        println!("            {n} stopped: {}", reason.replace('_', " "));
+        out!("            {n} stopped: {}", reason.replace('_', " "));
     }
-    println!("iterations  {} on average", mc.mean_iterations.map_or("-".into(), |m| format!("{m:.2}")));
-    println!("time        {:.3} s", elapsed);
-    println!("\n{:<10} {:>16} {:>16}", "parameter", "mean |error|", "std of error");
+    out!("iterations  {} on average", mc.mean_iterations.map_or("-".into(), |m| format!("{m:.2}")));
+    out!("time        {:.3} s", elapsed);
+    out!("\n{:<10} {:>16} {:>16}", "parameter", "mean |error|", "std of error");
     for name in &mc.order {
         let p = &mc.parameters[name];
-        println!("{:<10} {} {}", name, cell(p.mean_abs_error, 16, 6), cell(p.std_error, 16, 6));
+        out!("{:<10} {} {}", name, cell(p.mean_abs_error, 16, 6), cell(p.std_error, 16, 6));
     }
     for w in &mc.warnings {
-        println!("warning: {w}");
+        out!("warning: {w}");
     }
     Ok(())
 }

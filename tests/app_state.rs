@@ -171,3 +171,33 @@ fn select_poses_then_calibrate_on_the_selection() {
     s.select_poses();
     assert!(s.error.as_deref().unwrap_or("").contains("cannot select 1 poses"), "{:?}", s.error);
 }
+
+#[test]
+fn simulate_has_the_cli_options_and_keeps_the_edited_initial_values() {
+    use fingercal::app::Motion;
+    let mut s = AppState::new();
+    // Edit one initial value, then simulate with abduction, outliers and another truth.
+    let mut initial = s.cal.initial_parameters().to_vec();
+    let d3 = s.model().parameter_index("d3").unwrap();
+    initial[d3] = 41.0;
+    s.set_problem(initial.clone(), s.cal.identified().to_vec());
+    s.simulate.motion = Motion::CurlWithAbduction;
+    s.simulate.poses = 300;
+    s.simulate.rate_hz = 50.0;
+    s.simulate.outliers = 0.1;
+    s.simulate.noise = fingercal::sim::Noise { angle_rad: 0.005, position_mm: 0.3 };
+    s.simulate.truth[d3] = 45.5;
+    s.simulate();
+    assert_eq!(s.error, None);
+    assert_eq!(s.trial().len(), 300);
+    assert!((s.trial().time[1] - 0.02).abs() < 1e-12);
+    assert_eq!(s.cal.initial_parameters()[d3], 41.0, "the edited initial value stays");
+    assert!(s.trial().inputs.chunks(4).any(|q| q[0].abs() > 0.1), "the base sensor swings");
+    assert!(s.trial_label.contains("30 outliers"), "{}", s.trial_label);
+    s.set_options_json(r#"{"loss":"huber"}"#).unwrap();
+    s.run_to_end();
+    assert!(s.cal.converged());
+    // The fit finds the edited truth, and flags the 30 displaced poses.
+    assert!((s.cal.parameters()[d3] - 45.5).abs() < 0.5, "d3 = {}", s.cal.parameters()[d3]);
+    assert!(s.cal.residuals().outliers().len() >= 30);
+}

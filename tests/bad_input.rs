@@ -380,3 +380,27 @@ fn select_and_poses_from_bad_input() {
     let e = arg_fails(&["calibrate", "assets/trial1.csv", "--poses-from", f.to_str().unwrap(), "--holdout", "0.3"]);
     assert!(e.contains("cannot be used with"), "{e}");
 }
+
+#[test]
+fn a_closed_stdout_ends_quietly_without_a_panic() {
+    use std::io::Read;
+    use std::process::Stdio;
+    for args in [&["analyze", "assets/trial1.csv"][..], &["simulate", "--poses", "20000", "-o", "-"][..]] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_fingercal"))
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Read one byte, then close the pipe, as `| head -c1` does.
+        let mut out = child.stdout.take().unwrap();
+        let mut byte = [0u8; 1];
+        out.read_exact(&mut byte).unwrap();
+        drop(out);
+        let status = child.wait().unwrap();
+        let mut err = String::new();
+        child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(status.success(), "{args:?}: {status:?} {err}");
+    }
+}

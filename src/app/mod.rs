@@ -29,7 +29,7 @@ pub use help::{HelpWindow, SHORTCUTS};
 pub use layout::{Layout, NamedRect};
 pub use panel::Panel;
 pub use platform::now_ms;
-pub use state::{AppState, CompareTrial, SimulateSettings};
+pub use state::{AppState, CompareTrial, Motion, SimulateSettings};
 
 use correlation_view::CorrelationView;
 use fit_check::{CompareWindow, FitCheck};

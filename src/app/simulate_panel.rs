@@ -1,7 +1,9 @@
-//! Simulate a trial of the Table 4 finger (section 3.6).
+//! Simulate a trial (section 3.6): every option of `fingercal simulate`, the
+//! true finger editable. The initial values of the parameter table stay.
 
 use super::panel::Panel;
-use super::state::AppState;
+use super::state::{AppState, Motion};
+use crate::kinematics::Model;
 
 #[derive(Default)]
 pub struct SimulatePanel;
@@ -10,8 +12,32 @@ impl Panel for SimulatePanel {
     fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
         let s = &mut state.simulate;
         egui::Grid::new("simulate").num_columns(2).show(ui, |ui| {
+            ui.label("Motion");
+            egui::ComboBox::from_id_salt("motion").selected_text(s.motion.label()).show_ui(ui, |ui| {
+                for m in Motion::ALL {
+                    ui.selectable_value(&mut s.motion, m, m.label());
+                }
+            });
+            ui.end_row();
             ui.label("Poses");
             ui.add(egui::DragValue::new(&mut s.poses).range(10..=crate::limits::MAX_POSES));
+            ui.end_row();
+            if s.motion != Motion::Random {
+                ui.label("Cycles");
+                ui.add(egui::DragValue::new(&mut s.cycles).range(0.5..=200.0).speed(0.1));
+                ui.end_row();
+                ui.label("Coupled DIP");
+                ui.checkbox(&mut s.coupled_dip, "DIP = 2/3 PIP");
+                ui.end_row();
+            }
+            if s.motion == Motion::CurlWithAbduction {
+                ui.label("Abduction (rad)");
+                ui.add(egui::DragValue::new(&mut s.abduction).range(0.0..=0.35).speed(0.005))
+                    .on_hover_text("side-to-side swing of the MCP as the base sensor reads it: m becomes identifiable");
+                ui.end_row();
+            }
+            ui.label("Rate (Hz)");
+            ui.add(egui::DragValue::new(&mut s.rate_hz).range(1.0..=1000.0).speed(0.5));
             ui.end_row();
             ui.label("Glove noise (rad)");
             ui.add(egui::DragValue::new(&mut s.noise.angle_rad).range(0.0..=0.5).speed(0.001));
@@ -19,14 +45,40 @@ impl Panel for SimulatePanel {
             ui.label("Tracker noise (mm)");
             ui.add(egui::DragValue::new(&mut s.noise.position_mm).range(0.0..=20.0).speed(0.01));
             ui.end_row();
+            ui.label("Tracker outliers");
+            ui.add(egui::DragValue::new(&mut s.outliers).range(0.0..=0.5).speed(0.005).fixed_decimals(3))
+                .on_hover_text("fraction of tracker points displaced by 20-60 mm");
+            ui.end_row();
             ui.label("Seed");
             ui.add(egui::DragValue::new(&mut s.seed));
             ui.end_row();
             ui.label("Initial error (fraction)");
-            ui.add(egui::DragValue::new(&mut s.init_error).range(0.0..=0.9).speed(0.01));
+            ui.add(egui::DragValue::new(&mut s.init_error).range(0.0..=0.9).speed(0.01))
+                .on_hover_text("added to the initial values of the parameter table, which are kept");
             ui.end_row();
         });
-        if ui.button("Simulate").clicked() {
+        let names: Vec<(String, String)> =
+            state.model().parameters().iter().map(|p| (p.name.clone(), p.unit.clone())).collect();
+        let s = &mut state.simulate;
+        if s.truth.len() != names.len() {
+            s.truth = state.cal.model().nominal();
+        }
+        ui.collapsing("True finger (Table 4's values)", |ui| {
+            egui::Grid::new("truth").num_columns(4).show(ui, |ui| {
+                for (k, ((name, unit), v)) in names.iter().zip(s.truth.iter_mut()).enumerate() {
+                    ui.label(format!("{name} ({unit})"));
+                    ui.add(egui::DragValue::new(v).speed(0.01).max_decimals(5));
+                    if k % 2 == 1 {
+                        ui.end_row();
+                    }
+                }
+            });
+            if ui.small_button("Back to Table 4").clicked() && names.len() == Model::index_finger().n_parameters() {
+                s.truth = Model::index_finger_truth();
+            }
+        });
+        let r = ui.button("Simulate");
+        if state.layout.named("simulate", r).clicked() {
             state.simulate();
         }
     }

@@ -13,21 +13,67 @@ use crate::calibration::{
 use crate::io::Report;
 use crate::kinematics::Model;
 use crate::samples::SAMPLES;
-use crate::sim::{perturb, simulate, CurlOptions, Noise};
+use crate::sim::{add_outliers, curl_inputs, perturb, random_poses, simulate, CurlOptions, Noise, OUTLIER_RANGE_MM};
 use crate::trial::Trial;
 
-/// Settings of the simulate panel.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The motion of a simulated trial.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Motion {
+    /// The paper's planar curl/uncurl (Fig. 8).
+    Curl,
+    /// Curl/uncurl with a side-to-side MCP motion: m becomes identifiable.
+    CurlWithAbduction,
+    /// Poses drawn uniformly over each input's range.
+    Random,
+}
+
+impl Motion {
+    pub const ALL: [Motion; 3] = [Motion::Curl, Motion::CurlWithAbduction, Motion::Random];
+    pub fn label(self) -> &'static str {
+        match self {
+            Motion::Curl => "curl/uncurl (planar)",
+            Motion::CurlWithAbduction => "curl/uncurl with abduction",
+            Motion::Random => "random poses",
+        }
+    }
+}
+
+/// Settings of the simulate panel: every option of `fingercal simulate`.
+#[derive(Debug, Clone, PartialEq)]
 pub struct SimulateSettings {
+    pub motion: Motion,
     pub poses: usize,
+    pub cycles: f64,
+    pub rate_hz: f64,
+    pub coupled_dip: bool,
+    /// Amplitude of the abduction motion (base sensor), rad.
+    pub abduction: f64,
     pub noise: Noise,
+    /// Fraction of tracker points displaced by 20-60 mm.
+    pub outliers: f64,
     pub seed: u64,
+    /// Relative error put on the initial estimate (0: the initial values as they are).
     pub init_error: f64,
+    /// The simulated finger: one value per model parameter (Table 4's calibrated values by default).
+    pub truth: Vec<f64>,
 }
 
 impl Default for SimulateSettings {
     fn default() -> Self {
-        SimulateSettings { poses: 500, noise: Noise::PAPER, seed: 1, init_error: 0.0 }
+        let curl = CurlOptions::default();
+        SimulateSettings {
+            motion: Motion::Curl,
+            poses: 500,
+            cycles: curl.cycles,
+            rate_hz: curl.rate_hz,
+            coupled_dip: false,
+            abduction: 0.15,
+            noise: Noise::PAPER,
+            outliers: 0.0,
+            seed: 1,
+            init_error: 0.0,
+            truth: Model::index_finger_truth(),
+        }
     }
 }
 
@@ -426,14 +472,37 @@ impl AppState {
     /// A fresh simulated trial of the Table 4 finger; the initial estimate is the
     /// model's nominal values, perturbed by `init_error`.
     pub fn simulate(&mut self) {
-        let s = self.simulate;
-        let model = self.model().clone();
-        let curl = CurlOptions { poses: s.poses.max(1), ..CurlOptions::default() };
-        let inputs = crate::sim::curl_inputs(&model, &curl);
-        let trial = simulate(&model, &Model::index_finger_truth(), &inputs, curl.rate_hz, s.noise, s.seed);
-        let initial = perturb(&model.nominal(), self.cal.identified(), s.init_error, s.seed ^ 0xdead_beef);
+        let s = self.simulate.clone();
+        let mut model = self.model().clone();
+        model.set_identified(self.cal.identified());
+        if s.truth.len() != model.n_parameters() || s.truth.iter().any(|v| !v.is_finite()) {
+            self.error = Some("the true finger needs a finite value for every parameter".into());
+            return;
+        }
+        let curl = CurlOptions {
+            poses: s.poses.max(1),
+            cycles: s.cycles,
+            rate_hz: s.rate_hz,
+            coupled_dip: s.coupled_dip,
+            abduction: if s.motion == Motion::CurlWithAbduction { s.abduction } else { 0.0 },
+            ..CurlOptions::default()
+        };
+        let inputs = match s.motion {
+            Motion::Random => random_poses(&model, curl.poses, s.seed ^ 0x7261_6e64),
+            _ => curl_inputs(&model, &curl),
+        };
+        let mut trial = simulate(&model, &s.truth, &inputs, curl.rate_hz, s.noise, s.seed);
+        let moved = add_outliers(&mut trial, s.outliers, OUTLIER_RANGE_MM, s.seed);
+        // The user's initial values stay; only an asked-for error is added.
+        let initial = perturb(self.cal.initial_parameters(), self.cal.identified(), s.init_error, s.seed ^ 0xdead_beef);
         match Calibration::with_initial(model, trial, *self.cal.options(), initial) {
-            Ok(cal) => self.install(cal, format!("Simulated ({} poses, seed {})", s.poses, s.seed)),
+            Ok(cal) => {
+                let label = format!("Simulated: {} poses, {}, seed {}", s.poses, s.motion.label(), s.seed);
+                self.install(cal, label);
+                if !moved.is_empty() {
+                    self.trial_label.push_str(&format!(", {} outliers", moved.len()));
+                }
+            }
             Err(e) => self.error = Some(e.to_string()),
         }
     }

@@ -5,4 +5,6 @@ mod montecarlo;
 mod motion;
 
 pub use montecarlo::{montecarlo, MonteCarlo, MonteCarloOptions, ParameterError};
-pub use motion::{curl_inputs, curl_motion, perturb, random_poses, simulate, CurlOptions, Noise};
+pub use motion::{
+    add_outliers, curl_inputs, curl_motion, perturb, random_poses, simulate, CurlOptions, Noise, OUTLIER_RANGE_MM,
+};

@@ -16,6 +16,10 @@ pub struct CurlOptions {
     pub coupled_dip: bool,
     /// Full flexion of each joint, rad: MCP 0-90 deg, PIP 0-100 deg, DIP 0-80 deg.
     pub range: [f64; 3],
+    /// Amplitude of a side-to-side (abduction) motion of the MCP, as the base
+    /// sensor reads it, rad; 0 for the planar curl of the paper. Any
+    /// abduction makes m, the base sensor's gain, identifiable.
+    pub abduction: f64,
 }
 
 impl Default for CurlOptions {
@@ -26,6 +30,7 @@ impl Default for CurlOptions {
             rate_hz: 25.0,
             coupled_dip: false,
             range: [90f64.to_radians(), 100f64.to_radians(), 80f64.to_radians()],
+            abduction: 0.0,
         }
     }
 }
@@ -115,22 +120,56 @@ pub fn simulate(model: &Model, truth: &[f64], inputs: &[f64], rate_hz: f64, nois
     }
 }
 
+/// Abduction cycles per curl cycle: not a whole number, so that the finger
+/// sweeps sideways at every depth of curl.
+const ABDUCTION_RATE: f64 = 0.7;
+
 /// Row-major inputs of `model` for a curl motion: flexion angles from
-/// `curl_motion`, every other input at its default (planar: base = 0).
+/// `curl_motion`; the inputs with a default (the base sensor) at their default
+/// (planar), or with `abduction` swinging sinusoidally about it.
 pub fn curl_inputs(model: &Model, opts: &CurlOptions) -> Vec<f64> {
     let motion = curl_motion(opts);
     let flexion: Vec<usize> = (0..model.n_inputs()).filter(|&i| model.inputs()[i].default.is_none()).collect();
+    let n = opts.poses.max(1) as f64;
     let mut out = Vec::with_capacity(motion.len() * model.n_inputs());
-    for row in &motion {
+    for (p, row) in motion.iter().enumerate() {
+        let sway = opts.abduction * (std::f64::consts::TAU * ABDUCTION_RATE * opts.cycles * p as f64 / n).sin();
         for (i, input) in model.inputs().iter().enumerate() {
-            let v = match flexion.iter().position(|&f| f == i) {
-                Some(f) if f < 3 => row[f].clamp(input.range[0], input.range[1]),
-                _ => input.default.unwrap_or(0.5 * (input.range[0] + input.range[1])),
+            let v = match (flexion.iter().position(|&f| f == i), input.default) {
+                (Some(f), _) if f < 3 => row[f].clamp(input.range[0], input.range[1]),
+                (_, Some(d)) => (d + sway).clamp(input.range[0], input.range[1]),
+                (_, None) => 0.5 * (input.range[0] + input.range[1]),
             };
             out.push(v);
         }
     }
     out
+}
+
+/// How far `--outliers` displaces a tracker point, mm (a reflection or a swapped marker).
+pub const OUTLIER_RANGE_MM: (f64, f64) = (20.0, 60.0);
+
+/// Displaces a `fraction` of the tracker points (seeded) by `min_mm` to
+/// `max_mm` in random directions, as marker dropouts and reflections do.
+/// Returns the displaced poses, ascending.
+pub fn add_outliers(trial: &mut Trial, fraction: f64, (min_mm, max_mm): (f64, f64), seed: u64) -> Vec<usize> {
+    let m = trial.len();
+    let n = ((fraction.clamp(0.0, 1.0) * m as f64).round() as usize).min(m);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x0071_1e55);
+    let mut moved = rand::seq::index::sample(&mut rng, m, n).into_vec();
+    moved.sort_unstable();
+    for &p in &moved {
+        let dir = loop {
+            let v = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            let r = v.norm();
+            if r > 0.1 && r <= 1.0 {
+                break v / r;
+            }
+        };
+        let size = if max_mm > min_mm { rng.random_range(min_mm..max_mm) } else { min_mm };
+        trial.measured[p] += dir * size;
+    }
+    moved
 }
 
 /// The identified parameters of `values`, each off by a relative error drawn
