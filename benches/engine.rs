@@ -1,6 +1,7 @@
 //! Engine speed: a full solve (500 poses, 9 parameters) with the linear and
 //! the Huber loss, one step plus its analysis, analyze, compare on the two
-//! samples, selecting 30 of 500 poses, and a 1000-trial Monte Carlo run.
+//! samples, selecting 30 of 500 poses, one 16-trial Monte Carlo chunk and a
+//! 1000-trial Monte Carlo run.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use fingercal::calibration::{
@@ -8,7 +9,7 @@ use fingercal::calibration::{
     Loss, Options, ReductionRule, Scaling,
 };
 use fingercal::kinematics::Model;
-use fingercal::sim::{montecarlo, MonteCarloOptions};
+use fingercal::sim::{montecarlo, MonteCarloOptions, MonteCarloRun};
 use fingercal::Trial;
 
 fn trial(model: &Model) -> Trial {
@@ -66,6 +67,14 @@ fn benches(c: &mut Criterion) {
         b.iter(|| black_box(analyze(&model, &model.nominal(), &trial, ReductionRule::Subset)))
     });
     let mut group = c.benchmark_group("montecarlo");
+    group.sample_size(20);
+    group.bench_function("montecarlo_chunk_16_trials_500_poses", |b| {
+        let opts = MonteCarloOptions { trials: 16, ..MonteCarloOptions::default() };
+        b.iter(|| {
+            let mut run = MonteCarloRun::new(&model, &Model::index_finger_truth(), opts).unwrap();
+            black_box(run.run_chunk(16))
+        })
+    });
     group.sample_size(10);
     group.bench_function("montecarlo_1000_trials", |b| {
         let opts = MonteCarloOptions { trials: 1000, ..MonteCarloOptions::default() };

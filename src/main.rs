@@ -327,6 +327,9 @@ enum RuleArg {
 
 #[derive(Args)]
 struct MonteCarloArgs {
+    /// Model JSON whose nominal values are the true chain (default: the index finger, Table 4's values).
+    #[arg(long, value_name = "MODEL.json")]
+    model: Option<PathBuf>,
     /// Number of simulated trials.
     #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
     trials: u64,
@@ -345,6 +348,9 @@ struct MonteCarloArgs {
     solver: SolverArgs,
     #[arg(long)]
     json: bool,
+    /// With --json: every trial's outcome (errors, reported standard errors, iterations, stop reason).
+    #[arg(long, requires = "json")]
+    raw: bool,
 }
 
 #[cfg(feature = "app")]
@@ -841,8 +847,14 @@ fn analyze_cmd(a: AnalyzeArgs) -> Result<()> {
 }
 
 fn montecarlo(a: MonteCarloArgs) -> Result<()> {
-    let model = Model::index_finger();
-    let truth = Model::index_finger_truth();
+    let (model, truth) = match &a.model {
+        Some(p) => {
+            let m = Model::load(p)?;
+            let t = m.nominal();
+            (m, t)
+        }
+        None => (Model::index_finger(), Model::index_finger_truth()),
+    };
     let opts = MonteCarloOptions {
         trials: a.trials as usize,
         init_error: a.init_error,
@@ -866,7 +878,10 @@ fn montecarlo(a: MonteCarloArgs) -> Result<()> {
             b.inc(1);
         }
     };
-    let mc = sim::montecarlo(&model, &truth, &opts, &tick);
+    let mut mc = sim::montecarlo(&model, &truth, &opts, &tick);
+    if !a.raw {
+        mc.raw = None;
+    }
     let elapsed = start.elapsed().as_secs_f64();
     if let Some(b) = &bar {
         b.finish_and_clear();
@@ -889,10 +904,26 @@ fn montecarlo(a: MonteCarloArgs) -> Result<()> {
     }
     out!("iterations  {} on average", mc.mean_iterations.map_or("-".into(), |m| format!("{m:.2}")));
     out!("time        {:.3} s", elapsed);
-    out!("\n{:<10} {:>16} {:>16}", "parameter", "mean |error|", "std of error");
+    let iters: Vec<String> = mc.iterations_histogram.iter().map(|(k, n)| format!("{k}: {n}")).collect();
+    out!("iteration counts  {}", iters.join(", "));
+    out!(
+        "\n{:<10} {:>14} {:>14} {:>14} {:>16}",
+        "parameter",
+        "mean error",
+        "mean |error|",
+        "std of error",
+        "mean reported se"
+    );
     for name in &mc.order {
         let p = &mc.parameters[name];
-        out!("{:<10} {} {}", name, cell(p.mean_abs_error, 16, 6), cell(p.std_error, 16, 6));
+        out!(
+            "{:<10} {} {} {} {}",
+            name,
+            cell(p.mean_error, 14, 6),
+            cell(p.mean_abs_error, 14, 6),
+            cell(p.std_error, 14, 6),
+            cell(p.mean_reported_std_error, 16, 6)
+        );
     }
     for w in &mc.warnings {
         out!("warning: {w}");

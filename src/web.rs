@@ -57,6 +57,13 @@ pub fn load_trial_csv(text: String) -> Result<(), JsValue> {
     with_app(|a| a.load_trial(text.as_bytes(), "trial.csv"))?.map_err(|e| JsValue::from_str(&e))
 }
 
+/// Loads another chain from model JSON text (a trial of it is simulated if
+/// the loaded one does not fit). On error the app is unchanged and it throws.
+#[wasm_bindgen]
+pub fn load_model_json(text: String) -> Result<(), JsValue> {
+    with_app(|a| a.state.load_model(text.as_bytes(), "model.json"))?.map_err(|e| JsValue::from_str(&e))
+}
+
 /// One calibration step; false once the solver has stopped.
 #[wasm_bindgen]
 pub fn step() -> Result<bool, JsValue> {
@@ -207,6 +214,30 @@ pub fn compare_sample(k: u32) -> Result<(), JsValue> {
 #[wasm_bindgen]
 pub fn compare_json() -> Result<String, JsValue> {
     with_app(|a| serde_json::to_string(&a.state.comparison()).unwrap_or_else(|_| "null".into()))
+}
+
+/// Starts a Monte Carlo run in the app (in chunks across frames):
+/// `start_montecarlo('{"trials":200,"poses":500}')`; keys trials, poses,
+/// init_error, noise_angle, noise_pos, seed.
+#[wasm_bindgen]
+pub fn start_montecarlo(json: String) -> Result<(), JsValue> {
+    with_app(|a| {
+        a.state.montecarlo.open = true;
+        a.state.start_montecarlo_json(&json)
+    })?
+    .map_err(|e| JsValue::from_str(&e))
+}
+
+/// Cancels the Monte Carlo run; the trials done so far are summarised.
+#[wasm_bindgen]
+pub fn cancel_montecarlo() -> Result<(), JsValue> {
+    with_app(|a| a.state.montecarlo.cancel())
+}
+
+/// The Monte Carlo run: {"running", "done", "total", "seconds", "cancelled", "result"}.
+#[wasm_bindgen]
+pub fn montecarlo_json() -> Result<String, JsValue> {
+    with_app(|a| a.state.montecarlo_json())
 }
 
 /// Offers `text` as a file download.

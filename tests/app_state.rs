@@ -4,6 +4,7 @@
 
 use fingercal::app::AppState;
 use fingercal::calibration::{Options, Scaling};
+use fingercal::kinematics::Model;
 
 #[test]
 fn derived_views_follow_steps_scaling_and_problem_changes() {
@@ -200,4 +201,70 @@ fn simulate_has_the_cli_options_and_keeps_the_edited_initial_values() {
     // The fit finds the edited truth, and flags the 30 displaced poses.
     assert!((s.cal.parameters()[d3] - 45.5).abs() < 0.5, "d3 = {}", s.cal.parameters()[d3]);
     assert!(s.cal.residuals().outliers().len() >= 30);
+}
+
+#[test]
+fn monte_carlo_in_the_app_runs_cancels_and_reports_distributions() {
+    let mut s = AppState::new();
+    s.start_montecarlo_json(r#"{"trials": 24, "poses": 200, "seed": 3}"#).unwrap();
+    assert!(s.montecarlo.running());
+    s.montecarlo.run_blocking();
+    let v: serde_json::Value = serde_json::from_str(&s.montecarlo_json()).unwrap();
+    assert_eq!(v["running"], false);
+    assert_eq!(v["cancelled"], false);
+    let r = &v["result"];
+    assert_eq!(r["trials"], 24);
+    assert_eq!(r["converged"], 24);
+    let counts: u64 =
+        r["parameters"]["d3"]["histogram"]["counts"].as_array().unwrap().iter().map(|c| c.as_u64().unwrap()).sum();
+    assert_eq!(counts, 24);
+    // A big run, cancelled at once, keeps what it did.
+    s.start_montecarlo_json(r#"{"trials": 5000, "poses": 500}"#).unwrap();
+    s.montecarlo.cancel();
+    assert!(!s.montecarlo.running());
+    let (mc, _, cancelled) = s.montecarlo.result.as_ref().unwrap();
+    assert!(*cancelled && mc.trials < 5000);
+    // Bad settings: a clear message, nothing started.
+    for (bad, says) in [
+        (r#"{"trials": 0}"#, "at least one trial"),
+        (r#"{"poses": 2}"#, "too few"),
+        (r#"{"trials": 100000, "poses": 100000}"#, "MAX_MONTECARLO_POSES"),
+        (r#"{"colour": 1}"#, "unknown key"),
+    ] {
+        let e = s.start_montecarlo_json(bad).unwrap_err();
+        assert!(e.contains(says), "{bad}: {e}");
+        assert!(!s.montecarlo.running());
+    }
+}
+
+#[test]
+fn another_model_loads_in_the_app_and_a_bad_one_changes_nothing() {
+    let mut s = AppState::new();
+    let arm = fingercal::samples::SAMPLES.iter().position(|x| x.file == "planar_arm_trial.csv").unwrap();
+    s.load_sample(arm);
+    assert_eq!(s.error, None);
+    assert_eq!(s.model().name(), "3-link planar robot arm");
+    assert_eq!(s.trial().input_names, ["q1", "q2", "q3"]);
+    assert_eq!(s.derived().planar_parameters.len(), 12);
+    s.run_to_end();
+    assert!(s.cal.converged());
+    assert_eq!(s.simulate.truth, s.model().nominal(), "the simulate panel follows the model");
+    // A finger trial does not fit the arm: refused by its missing columns, the arm stays.
+    let e = s.load_trial(fingercal::samples::SAMPLES[0].text.as_bytes(), "trial1.csv").unwrap_err();
+    assert!(e.contains("q1"), "{e}");
+    assert_eq!(s.model().name(), "3-link planar robot arm");
+    // A broken model file: the message names it; nothing changes.
+    let e = s.load_model(b"{\"name\": \"x\", \"links\": [}", "broken.json").unwrap_err();
+    assert!(e.contains("broken.json:1:"), "{e}");
+    assert!(s.cal.converged());
+    // Back to the finger sample: the index finger model returns.
+    s.load_sample(1);
+    assert_eq!(s.model().name(), Model::index_finger().name());
+    assert_eq!(s.trial().len(), 500);
+    // A model dropped on the app (load_file sees `links`) with no fitting trial: one is simulated.
+    s.load_file(fingercal::samples::PLANAR_ARM_MODEL.as_bytes(), "planar_arm.json").unwrap();
+    assert_eq!(s.model().name(), "3-link planar robot arm");
+    assert!(s.trial_label.contains("simulated for"), "{}", s.trial_label);
+    s.run_to_end();
+    assert!(s.cal.converged());
 }

@@ -80,6 +80,18 @@ fn montecarlo_json_schema() {
     assert!(v["mean_iterations"].as_f64().unwrap() > 0.0);
     assert!(v["parameters"]["d2"]["mean_abs_error"].is_f64());
     assert!(v["parameters"]["d2"]["std_error"].is_f64());
+    assert!(v["parameters"]["d2"]["mean_reported_std_error"].is_f64());
+    let h = v["parameters"]["d2"]["histogram"]["counts"].as_array().unwrap();
+    assert_eq!(h.iter().map(|c| c.as_u64().unwrap()).sum::<u64>(), 8);
+    let iters: u64 = v["iterations_histogram"].as_object().unwrap().values().map(|c| c.as_u64().unwrap()).sum();
+    assert_eq!(iters, 8);
+    assert!(v.get("raw").is_none(), "raw only with --raw");
+    let raw: serde_json::Value =
+        serde_json::from_str(&run(&["montecarlo", "--trials", "3", "--poses", "200", "--json", "--raw"])).unwrap();
+    let trials = raw["raw"].as_array().unwrap();
+    assert_eq!(trials.len(), 3);
+    assert_eq!(trials[0]["errors"].as_array().unwrap().len(), 9);
+    assert!(trials[0]["reported_std_errors"][0].is_f64());
 }
 
 #[test]

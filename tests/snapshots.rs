@@ -200,3 +200,35 @@ fn snapshot_pose_selection_highlighted() {
     assert_eq!(sel.poses.len(), 30);
     h.snapshot("09_pose_selection");
 }
+
+#[test]
+fn snapshot_monte_carlo_after_a_small_seeded_run() {
+    let mut h = app();
+    let r = h.state().state.layout.get("mc_open").expect("the Monte Carlo button");
+    click(&mut h, egui::pos2(r.x + r.w / 2.0, r.y + r.h / 2.0));
+    assert!(h.state().state.montecarlo.open);
+    {
+        let s = &mut h.state_mut().state;
+        s.start_montecarlo_json(r#"{"trials": 40, "poses": 200, "seed": 5}"#).unwrap();
+        s.montecarlo.run_blocking();
+        // The wall time differs from run to run: fix it for the picture.
+        s.montecarlo.result.as_mut().unwrap().1 = 0.25;
+    }
+    h.run_steps(4);
+    let (mc, _, _) = h.state().state.montecarlo.result.as_ref().unwrap();
+    assert_eq!(mc.trials, 40);
+    assert!(h.state().state.layout.get("montecarlo_window").is_some());
+    h.snapshot("10_monte_carlo");
+}
+
+#[test]
+fn snapshot_second_model_in_the_finger_view() {
+    let mut h = app();
+    let arm = fingercal::samples::SAMPLES.iter().position(|x| x.file == "planar_arm_trial.csv").unwrap();
+    h.state_mut().state.load_sample(arm);
+    converge(&mut h);
+    let s = &h.state().state;
+    assert_eq!(s.model().name(), "3-link planar robot arm");
+    assert!(s.cal.fit().rms_mm < 2.0);
+    h.snapshot("11_planar_arm");
+}

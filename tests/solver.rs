@@ -158,6 +158,44 @@ fn montecarlo_from_80_percent_error_converges_every_time() {
     assert!(mc.parameters["theta0"].mean_abs_error.unwrap() < 0.036);
     assert!(mc.parameters["d3"].mean_abs_error.unwrap() < 1.0);
     assert!(mc.not_converged.is_empty(), "{:?}", mc.not_converged);
+    // The distributions: each histogram holds every converged trial, the
+    // iteration counts every trial.
+    for name in &mc.order {
+        let h = mc.parameters[name].histogram.as_ref().unwrap();
+        assert_eq!(h.counts.len(), fingercal::sim::HISTOGRAM_BINS);
+        assert_eq!(h.counts.iter().sum::<usize>(), mc.converged, "{name}");
+        assert!(h.lo < h.hi);
+    }
+    assert_eq!(mc.iterations_histogram.values().sum::<usize>(), 200);
+    let mean_from_histogram = mc.iterations_histogram.iter().map(|(k, n)| (*k * *n) as f64).sum::<f64>() / 200.0;
+    assert!((mean_from_histogram - it).abs() < 1e-12);
+    assert_eq!(mc.raw.as_ref().unwrap().len(), 200);
+}
+
+#[test]
+fn a_chunked_monte_carlo_run_is_the_one_shot_run() {
+    use fingercal::sim::MonteCarloRun;
+    let opts = MonteCarloOptions { trials: 37, poses: 200, ..MonteCarloOptions::default() };
+    let (model, truth) = (Model::index_finger(), Model::index_finger_truth());
+    let whole = montecarlo(&model, &truth, &opts, &|| {});
+    let mut run = MonteCarloRun::new(&model, &truth, opts).unwrap();
+    let mut chunks = 0;
+    while !run.run_chunk(5) {
+        chunks += 1;
+        assert_eq!(run.done(), 5 * chunks);
+    }
+    assert_eq!(chunks, 7);
+    let mut summary = run.summary();
+    assert_eq!(summary.trials, 37);
+    summary.raw = whole.raw.clone();
+    assert_eq!(summary, whole);
+    // The calibrations' own standard errors, beside the spread they really have:
+    // with the paper's glove noise they do not match (README, issue 9).
+    for name in &whole.order {
+        let p = &whole.parameters[name];
+        assert!(p.mean_reported_std_error.unwrap() > 0.0 && p.std_error.unwrap() > 0.0, "{name}");
+    }
+    assert!(MonteCarloRun::new(&model, &truth, MonteCarloOptions { trials: 0, ..opts }).is_err());
 }
 
 #[test]

@@ -92,7 +92,7 @@ impl Driver {
         while let Ok((purpose, name, bytes)) = self.rx.try_recv() {
             match (bytes, purpose) {
                 (Ok(bytes), PickFor::Trial) => {
-                    let _ = state.load_trial(&bytes, &name);
+                    let _ = state.load_file(&bytes, &name);
                 }
                 (Ok(bytes), PickFor::Compare) => {
                     let _ = state.compare_with(&bytes, &name, &name);

@@ -127,27 +127,45 @@ impl FingerView {
         let p = state.pose.min(trial.len().saturating_sub(1));
         let frames = model.frames(params, trial.pose(p));
         let o: Vec<Vector3<f32>> = frames.iter().map(|f| Self::v(&f.origin)).collect();
-        if o.len() >= 3 {
-            // Frame 0 -> 1 is the offset of the MCP from the base (thin); then the phalanges.
-            scene.segments.push(Segment { a: o[1], b: o[2], radius: 1.2 * scale, color: INITIAL });
-            for k in 2..o.len() - 1 {
-                scene.segments.push(Segment { a: o[k], b: o[k + 1], radius: 3.5 * scale, color: BONE });
-            }
-            scene.spheres.push(Sphere { center: o[1], radius: 2.5 * scale, color: INITIAL });
-            for &center in &o[2..o.len() - 1] {
-                scene.spheres.push(Sphere { center, radius: 4.8 * scale, color: JOINT });
-            }
-            // MCP abduction axis (z of frame 0, nearest the MCP) and flexion axis (z of frame 1).
-            let axis = |f: &Frame, at: Vector3<f32>, len: f32| Segment {
-                a: at - Self::v(&f.z()) * len,
-                b: at + Self::v(&f.z()) * len,
-                radius: 0.8 * scale,
-                color: [0.80, 0.75, 0.30, 1.0],
+        // Each link k runs from frame k to frame k+1. The first link, when
+        // fixed, is the offset from the tracker (metres away): not drawn. A
+        // link turned by an optional sensor (the base's abduction) is thin;
+        // the others are bones with a joint at their start and its axis.
+        let axis = |f: &Frame, at: Vector3<f32>, len: f32| Segment {
+            a: at - Self::v(&f.z()) * len,
+            b: at + Self::v(&f.z()) * len,
+            radius: 0.8 * scale,
+            color: [0.80, 0.75, 0.30, 1.0],
+        };
+        let mut first_axis_drawn = false;
+        for (k, link) in model.links().iter().enumerate().take(o.len().saturating_sub(1)) {
+            let (a, b) = (o[k], o[k + 1]);
+            let joint = match link {
+                crate::kinematics::Link::Dh { joint, .. } | crate::kinematics::Link::Hayati { joint, .. } => joint,
             };
-            let z0 = Self::v(&frames[1].z());
-            let abduction_at = o[1] + z0 * (o[2] - o[1]).dot(&z0);
-            scene.segments.push(axis(&frames[1], abduction_at, 22.0 * scale));
-            scene.segments.push(axis(&frames[2], o[2], 18.0 * scale));
+            let optional_sensor = |input: &str| model.inputs().iter().any(|i| i.name == input && i.default.is_some());
+            match joint {
+                crate::kinematics::Joint::Fixed { .. } if k == 0 => {}
+                crate::kinematics::Joint::Linear { input, .. } if optional_sensor(input) => {
+                    scene.segments.push(Segment { a, b, radius: 1.2 * scale, color: INITIAL });
+                    scene.spheres.push(Sphere { center: a, radius: 2.5 * scale, color: INITIAL });
+                    // The axis where it passes nearest the link's far end.
+                    let z = Self::v(&frames[k].z());
+                    scene.segments.push(axis(&frames[k], a + z * (b - a).dot(&z), 22.0 * scale));
+                }
+                crate::kinematics::Joint::Fixed { .. } => {
+                    scene.segments.push(Segment { a, b, radius: 3.5 * scale, color: BONE });
+                }
+                _ => {
+                    scene.segments.push(Segment { a, b, radius: 3.5 * scale, color: BONE });
+                    scene.spheres.push(Sphere { center: a, radius: 4.8 * scale, color: JOINT });
+                    // The first joint's axis (the MCP's flexion axis).
+                    if !first_axis_drawn {
+                        scene.segments.push(axis(&frames[k], a, 18.0 * scale));
+                        first_axis_drawn = true;
+                    }
+                }
+            }
         }
         if self.show_frames {
             for f in frames.iter().skip(1) {

@@ -9,6 +9,7 @@ mod fit_check;
 mod fit_summary;
 mod help;
 mod layout;
+mod montecarlo_panel;
 mod palette;
 mod panel;
 mod parameter_table;
@@ -27,6 +28,7 @@ pub use driver::{summary, Driver, FrameStats};
 pub use finger_view::FingerView;
 pub use help::{HelpWindow, SHORTCUTS};
 pub use layout::{Layout, NamedRect};
+pub use montecarlo_panel::{MonteCarloSettings, MonteCarloState};
 pub use panel::Panel;
 pub use platform::now_ms;
 pub use state::{AppState, CompareTrial, Motion, SimulateSettings};
@@ -77,6 +79,8 @@ impl Panel for SidePanels {
         ui.heading("Data");
         self.loader.ui(ui, state);
         ui.collapsing("Simulate a trial", |ui| self.simulate.ui(ui, state));
+        let r = ui.toggle_value(&mut state.montecarlo.open, "Monte Carlo…");
+        state.layout.named("mc_open", r).on_hover_text("many simulated trials: how robust is the calibration?");
         let r = egui::CollapsingHeader::new("Select poses (experiment design)")
             .id_salt("select_poses")
             .show(ui, |ui| self.select.ui(ui, state));
@@ -108,6 +112,7 @@ pub struct FingercalApp {
     plots: PlotGrid,
     timeline: Timeline,
     compare_window: CompareWindow,
+    montecarlo: montecarlo_panel::MonteCarloPanel,
     side: SidePanels,
     pub dark: bool,
     pub debug_overlay: bool,
@@ -140,6 +145,7 @@ impl FingercalApp {
             plots: PlotGrid::default(),
             timeline: Timeline,
             compare_window: CompareWindow,
+            montecarlo: montecarlo_panel::MonteCarloPanel,
             side,
             dark: true,
             debug_overlay: false,
@@ -159,6 +165,10 @@ impl FingercalApp {
         egui::MenuBar::new().ui(ui, |ui| {
             ui.menu_button("File", |ui| {
                 if ui.button("Open trial…").clicked() {
+                    platform::pick_file(self.driver.tx.clone(), ui.ctx().clone(), platform::PickFor::Trial);
+                    ui.close();
+                }
+                if ui.button("Open model JSON…").clicked() {
                     platform::pick_file(self.driver.tx.clone(), ui.ctx().clone(), platform::PickFor::Trial);
                     ui.close();
                 }
@@ -237,6 +247,24 @@ impl FingercalApp {
             if let Some(c) = self.state.compare.as_mut() {
                 c.open = open;
             }
+        }
+        if self.state.montecarlo.open {
+            let mut open = true;
+            let shown = egui::Window::new("Monte Carlo (section 3.6)")
+                .id(egui::Id::unique("montecarlo_window"))
+                .open(&mut open)
+                .default_pos([ctx.content_rect().left() + 440.0, 40.0])
+                .default_width(460.0)
+                .default_height(ctx.content_rect().height() - 60.0)
+                .vscroll(true)
+                .show(&ctx, |ui| self.montecarlo.ui(ui, &mut self.state));
+            if let Some(r) = shown {
+                self.state.layout.record("montecarlo_window", r.response.rect);
+            }
+            self.state.montecarlo.open = open;
+        }
+        if self.state.montecarlo.poll() {
+            ctx.request_repaint();
         }
         if self.debug_overlay {
             let s = &self.driver.stats;

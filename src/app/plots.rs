@@ -185,8 +185,9 @@ impl Panel for SingularValuePlot {
         let stats = state.cal.statistics();
         let derived = state.derived();
         let scaled = format!("identified, {} scaling", state.cal.options().scaling.name());
+        let planar = format!("{} planar, unscaled", derived.planar_parameters.len());
         let series = [
-            ("12 planar, unscaled", &derived.planar.singular_values, egui::Color32::GRAY),
+            (planar.as_str(), &derived.planar.singular_values, egui::Color32::GRAY),
             ("identified, unscaled", &derived.current_unscaled.singular_values, egui::Color32::from_rgb(235, 160, 60)),
             (scaled.as_str(), &stats.singular_values, egui::Color32::from_rgb(90, 170, 240)),
         ];

@@ -16,9 +16,9 @@ fn kappa(v: Option<f64>) -> String {
 impl Panel for ReductionLog {
     fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
         ui.horizontal(|ui| {
-            let b = ui
-                .button("Reduce model")
-                .on_hover_text("Table 3: from the 12 planar parameters to a full-rank, well-conditioned set");
+            let b = ui.button("Reduce model").on_hover_text(
+                "Table 3: from the model's planar start set (the finger's 12) to a full-rank, well-conditioned set",
+            );
             if state.layout.named("reduce_model", b).clicked() {
                 state.reduce_model();
             }

@@ -127,6 +127,8 @@ pub struct AppState {
     pub select_k: usize,
     pub select_criterion: Criterion,
     selection: Option<PoseSelection>,
+    /// The Monte Carlo window: its settings, a run in progress, the last result.
+    pub montecarlo: super::montecarlo_panel::MonteCarloState,
     reduction: Option<ReductionLog>,
     derived: RefCell<Derived>,
 }
@@ -155,6 +157,7 @@ impl AppState {
             select_k: 30,
             select_criterion: Criterion::O1,
             selection: None,
+            montecarlo: Default::default(),
             reduction: None,
         }
     }
@@ -446,6 +449,58 @@ impl AppState {
         Ok(())
     }
 
+    /// Starts a Monte Carlo run (the JS API): `{"trials": 200, "poses": 500,
+    /// "init_error": 0.8, "noise_angle": 0.035, "noise_pos": 0.5, "seed": 1}`,
+    /// every key optional. The model, identified set and options are the app's;
+    /// the truth is the simulate panel's.
+    pub fn start_montecarlo_json(&mut self, json: &str) -> Result<(), String> {
+        let value: serde_json::Value = serde_json::from_str(json).map_err(|e| format!("Monte Carlo JSON: {e}"))?;
+        let obj = value.as_object().ok_or("Monte Carlo JSON: expected an object")?;
+        let mut s = self.montecarlo.settings;
+        for (k, v) in obj {
+            let n = v.as_f64().ok_or(format!("Monte Carlo JSON: `{k}` must be a number"))?;
+            let whole = v.as_u64().map(|x| x as usize);
+            match k.as_str() {
+                "trials" => s.trials = whole.ok_or("Monte Carlo JSON: `trials` must be a whole number")?,
+                "poses" => s.poses = whole.ok_or("Monte Carlo JSON: `poses` must be a whole number")?,
+                "seed" => s.seed = v.as_u64().ok_or("Monte Carlo JSON: `seed` must be a whole number")?,
+                "init_error" if (0.0..1.0).contains(&n) => s.init_error = n,
+                "noise_angle" if n >= 0.0 && n.is_finite() => s.noise.angle_rad = n,
+                "noise_pos" if n >= 0.0 && n.is_finite() => s.noise.position_mm = n,
+                "init_error" | "noise_angle" | "noise_pos" => return Err(format!("Monte Carlo JSON: bad `{k}`: {n}")),
+                other => return Err(format!("Monte Carlo JSON: unknown key `{other}`")),
+            }
+        }
+        let before = std::mem::replace(&mut self.montecarlo.settings, s);
+        let mut model = self.model().clone();
+        model.set_identified(self.cal.identified());
+        let truth = self.simulate.truth.clone();
+        self.montecarlo.start(&model, &truth, *self.cal.options());
+        match self.montecarlo.error.clone() {
+            // Refused settings change nothing.
+            Some(e) => {
+                self.montecarlo.settings = before;
+                Err(e)
+            }
+            None => Ok(()),
+        }
+    }
+
+    /// `{"running", "done", "total", "seconds", "cancelled", "result"}` of the Monte Carlo window.
+    pub fn montecarlo_json(&self) -> String {
+        let mc = &self.montecarlo;
+        let (done, total) = mc.progress().unwrap_or((0, 0));
+        serde_json::json!({
+            "running": mc.running(),
+            "done": done,
+            "total": total,
+            "seconds": mc.result.as_ref().map(|r| r.1),
+            "cancelled": mc.result.as_ref().map(|r| r.2),
+            "result": mc.result.as_ref().map(|r| &r.0),
+        })
+        .to_string()
+    }
+
     pub fn residuals_csv(&self) -> String {
         crate::io::residuals_csv(&self.cal)
     }
@@ -462,11 +517,93 @@ impl AppState {
     }
 
     pub fn load_sample(&mut self, index: usize) {
-        if let Some(s) = SAMPLES.get(index) {
-            if self.load_trial(s.text.as_bytes(), s.file).is_ok() {
-                self.trial_label = s.name.to_string();
+        let Some(s) = SAMPLES.get(index) else { return };
+        let model = match s.model {
+            Some(text) => Model::from_json(text),
+            None => Ok(Model::index_finger()),
+        };
+        let Ok(model) = model else { return };
+        // The sample's own model, unless it is loaded already (edits stay).
+        let result = if model.name() != self.model().name() {
+            self.load_trial_with_model(model, s.text.as_bytes(), s.file)
+        } else {
+            self.load_trial(s.text.as_bytes(), s.file)
+        };
+        if result.is_ok() {
+            self.trial_label = s.name.to_string();
+        }
+    }
+
+    /// A trial together with its model; on error nothing changes.
+    fn load_trial_with_model(&mut self, model: Model, bytes: &[u8], name: &str) -> Result<(), String> {
+        let result = Trial::from_bytes(bytes, name, &model)
+            .and_then(|trial| Calibration::new(model, trial, *self.cal.options()));
+        match result {
+            Ok(cal) => {
+                self.install_model(cal, name.to_string());
+                Ok(())
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                self.error = Some(msg.clone());
+                Err(msg)
             }
         }
+    }
+
+    /// Loads another chain (model JSON). The trial stays if its inputs are the
+    /// model's; otherwise a curl trial of the model at its nominal values is
+    /// simulated, so that there is something to see. On error nothing changes.
+    pub fn load_model(&mut self, bytes: &[u8], name: &str) -> Result<(), String> {
+        let result = std::str::from_utf8(bytes)
+            .map_err(|_| crate::Error::new("model file is not UTF-8 text").in_file(name))
+            .and_then(|text| Model::from_json(text.trim_start_matches('\u{feff}')).map_err(|e| e.in_file(name)))
+            .and_then(|model| {
+                let names: Vec<&str> = model.inputs().iter().map(|i| i.name.as_str()).collect();
+                let fits = self.trial().input_names.iter().map(String::as_str).eq(names.iter().copied());
+                let trial = if fits {
+                    self.trial().clone()
+                } else {
+                    let curl = CurlOptions::default();
+                    let inputs = curl_inputs(&model, &curl);
+                    let noise = Noise { angle_rad: 0.002, position_mm: 0.3 };
+                    let mut t = simulate(&model, &model.nominal(), &inputs, curl.rate_hz, noise, 1);
+                    t.name = format!("simulated for {}", model.name());
+                    t
+                };
+                Calibration::new(model, trial, *self.cal.options())
+            });
+        match result {
+            Ok(cal) => {
+                let label = cal.trial().name.clone();
+                self.install_model(cal, label);
+                Ok(())
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                self.error = Some(msg.clone());
+                Err(msg)
+            }
+        }
+    }
+
+    /// A file picked or dropped: a model JSON (it has `links`) or a trial.
+    pub fn load_file(&mut self, bytes: &[u8], name: &str) -> Result<(), String> {
+        if crate::io::looks_like_model(bytes) {
+            self.load_model(bytes, name)
+        } else {
+            self.load_trial(bytes, name)
+        }
+    }
+
+    /// Installs a calibration of another model: what belonged to the old one goes.
+    fn install_model(&mut self, cal: Calibration, label: String) {
+        self.simulate.truth = cal.model().nominal();
+        self.compare = None;
+        self.selection = None;
+        self.reduction = None;
+        self.derived = RefCell::new(Derived::of(&cal));
+        self.install(cal, label);
     }
 
     /// A fresh simulated trial of the Table 4 finger; the initial estimate is the

@@ -35,7 +35,7 @@ impl Panel for TrialLoader {
             if state.layout.named("open_trial", open).clicked() {
                 platform::pick_file(self.tx.clone(), ui.ctx().clone(), PickFor::Trial);
             }
-            ui.weak("or drop a file");
+            ui.weak("or drop a trial or a model JSON");
         });
         if let Some(err) = state.error.clone() {
             egui::Frame::new()

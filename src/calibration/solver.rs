@@ -908,6 +908,7 @@ mod tests {
                     beta: "beta1".into(),
                 },
             ],
+            planar: None,
         };
         Model::new(file).unwrap()
     }

@@ -9,3 +9,10 @@ pub use report::{
     Validation,
 };
 pub use selection_file::{parse_selection, read_selection};
+
+/// Whether a file's bytes are a model JSON (an object with `links`) rather than a trial.
+pub fn looks_like_model(bytes: &[u8]) -> bool {
+    let head = &bytes[..bytes.len().min(1 << 16)];
+    let text = String::from_utf8_lossy(head);
+    text.trim_start_matches('\u{feff}').trim_start().starts_with('{') && text.contains("\"links\"")
+}

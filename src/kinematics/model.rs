@@ -58,6 +58,9 @@ pub struct ModelFile {
     pub inputs: Vec<Input>,
     pub parameters: Vec<Parameter>,
     pub links: Vec<Link>,
+    /// The start set of model reduction (Table 3), by name; absent: every parameter.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planar: Option<Vec<String>>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -168,6 +171,11 @@ impl Model {
                 .position(|p| p.name == name)
                 .ok_or_else(|| Error::new(format!("link {link} names unknown input `{name}`")))
         };
+        for name in file.planar.iter().flatten() {
+            if !file.parameters.iter().any(|p| &p.name == name) {
+                return Err(Error::new(format!("`planar` names unknown parameter `{name}`")));
+            }
+        }
         let mut links = Vec::with_capacity(file.links.len());
         for (k, link) in file.links.iter().enumerate() {
             let (convention, joint, names) = match link {
@@ -312,7 +320,10 @@ impl Model {
                 beta: s("beta4"),
             },
         ];
-        let file = ModelFile { name: "index finger (DESIGN §1)".into(), inputs, parameters, links };
+        // Section 3.4: all but the six orientation-only / exoskeleton-fixed Hayati parameters.
+        let planar = ["theta0", "alpha0", "alpha1", "s0", "s1", "a0", "a1", "d2", "d3", "d4", "m", "b"];
+        let planar = Some(planar.iter().map(|s| s.to_string()).collect());
+        let file = ModelFile { name: "index finger (DESIGN §1)".into(), inputs, parameters, links, planar };
         Model::new(file).expect("the built-in model is valid")
     }
 
@@ -339,10 +350,15 @@ impl Model {
         v
     }
 
-    /// The 12 parameters of the planar analysis (section 3.4): all but the six
-    /// orientation-only / exoskeleton-fixed Hayati parameters.
+    /// The start set of model reduction (Table 3), in parameter order: the
+    /// model's `planar` list (the index finger's 12 planar parameters of
+    /// section 3.4), or every parameter when the model declares none.
     pub fn planar_parameters(&self) -> Vec<usize> {
-        const EXCLUDED: [&str; 6] = ["alpha2", "alpha3", "alpha4", "beta2", "beta3", "beta4"];
-        (0..self.n_parameters()).filter(|&j| !EXCLUDED.contains(&self.file.parameters[j].name.as_str())).collect()
+        match &self.file.planar {
+            Some(names) => {
+                (0..self.n_parameters()).filter(|&j| names.contains(&self.file.parameters[j].name)).collect()
+            }
+            None => (0..self.n_parameters()).collect(),
+        }
     }
 }

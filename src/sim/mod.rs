@@ -4,7 +4,9 @@
 mod montecarlo;
 mod motion;
 
-pub use montecarlo::{montecarlo, MonteCarlo, MonteCarloOptions, ParameterError};
+pub use montecarlo::{
+    montecarlo, Histogram, MonteCarlo, MonteCarloOptions, MonteCarloRun, Outcome, ParameterError, HISTOGRAM_BINS,
+};
 pub use motion::{
     add_outliers, curl_inputs, curl_motion, perturb, random_poses, simulate, CurlOptions, Noise, OUTLIER_RANGE_MM,
 };

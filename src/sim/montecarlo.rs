@@ -55,14 +55,54 @@ impl MonteCarloOptions {
     }
 }
 
+/// Bins of a histogram over [lo, hi]; `counts` sums to the values binned.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Histogram {
+    pub lo: f64,
+    pub hi: f64,
+    pub counts: Vec<usize>,
+}
+
+/// Bins of the parameter-error histograms.
+pub const HISTOGRAM_BINS: usize = 21;
+
+impl Histogram {
+    /// `bins` equal bins over the range of `values` (a value on `hi` goes in
+    /// the last bin); `None` for no finite values.
+    pub fn of(values: &[f64], bins: usize) -> Option<Histogram> {
+        let finite: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
+        let lo = finite.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = finite.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        if finite.is_empty() || bins == 0 {
+            return None;
+        }
+        // One value (or all equal): one bin around it.
+        let (lo, hi) =
+            if hi > lo { (lo, hi) } else { (lo - 0.5 * lo.abs().max(1e-12), hi + 0.5 * hi.abs().max(1e-12)) };
+        let mut counts = vec![0; bins];
+        for v in finite {
+            let k = (((v - lo) / (hi - lo)) * bins as f64).floor() as usize;
+            counts[k.min(bins - 1)] += 1;
+        }
+        Some(Histogram { lo, hi, counts })
+    }
+}
+
 /// The error of one identified parameter against the truth, over the
 /// converged trials; `null` when no trial converged.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ParameterError {
     /// Mean |identified - truth| over the converged trials.
     pub mean_abs_error: Option<f64>,
     /// Standard deviation of (identified - truth) over the converged trials.
     pub std_error: Option<f64>,
+    /// Mean of (identified - truth): the bias.
+    pub mean_error: Option<f64>,
+    /// Mean of the standard errors the calibrations reported: their own
+    /// claim, to set beside `std_error`, the spread they really have.
+    pub mean_reported_std_error: Option<f64>,
+    /// Of (identified - truth) over the converged trials.
+    pub histogram: Option<Histogram>,
 }
 
 /// `montecarlo --json` (DESIGN §4).
@@ -74,22 +114,41 @@ pub struct MonteCarlo {
     pub mean_iterations: Option<f64>,
     /// Trials that stopped for another reason than convergence, by reason.
     pub not_converged: std::collections::BTreeMap<String, usize>,
+    /// How many trials took each number of iterations (every trial); sums to `trials`.
+    pub iterations_histogram: std::collections::BTreeMap<usize, usize>,
     pub parameters: std::collections::BTreeMap<String, ParameterError>,
     /// Why values are null, if any are.
     pub warnings: Vec<String>,
     #[serde(skip)]
     pub order: Vec<String>,
+    /// Each trial's outcome (`montecarlo --raw`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub raw: Option<Vec<Outcome>>,
 }
 
-struct Outcome {
-    converged: bool,
+/// One simulated trial's calibration.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Outcome {
+    pub trial: usize,
+    pub converged: bool,
     /// The stop reason's name, or why the trial did not run.
-    reason: &'static str,
-    iterations: usize,
-    error: Vec<f64>,
+    pub reason: &'static str,
+    pub iterations: usize,
+    /// identified - truth, per identified parameter.
+    pub errors: Vec<f64>,
+    /// The standard errors the calibration reported (`None` where undefined).
+    pub reported_std_errors: Vec<Option<f64>>,
 }
 
 fn one_trial(model: &Model, truth: &[f64], opts: &MonteCarloOptions, i: usize) -> Outcome {
+    let failed = |reason| Outcome {
+        trial: i,
+        converged: false,
+        reason,
+        iterations: 0,
+        errors: vec![],
+        reported_std_errors: vec![],
+    };
     let seed = opts.seed.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(i as u64);
     let curl = CurlOptions { poses: opts.poses, ..CurlOptions::default() };
     let inputs = super::motion::curl_inputs(model, &curl);
@@ -98,7 +157,7 @@ fn one_trial(model: &Model, truth: &[f64], opts: &MonteCarloOptions, i: usize) -
     let initial = perturb(truth, &identified, opts.init_error, seed ^ 0xdead_beef);
     let floor = Fit::new(model, truth, &trial).rms_mm;
     let Ok(mut cal) = Calibration::with_initial(model.clone(), trial, opts.solver, initial) else {
-        return Outcome { converged: false, reason: "not_started", iterations: 0, error: vec![] };
+        return failed("not_started");
     };
     let reason = cal.solve();
     // Converged means: the solver says so (a stall is not convergence), and it
@@ -107,8 +166,68 @@ fn one_trial(model: &Model, truth: &[f64], opts: &MonteCarloOptions, i: usize) -
     let global = cal.fit().rms_mm <= floor * (1.0 + 1e-9) + 1e-9;
     let converged = reason == StopReason::Converged && global;
     let reason = if reason == StopReason::Converged && !global { "local_minimum" } else { reason.name() };
-    let error = identified.iter().map(|&j| cal.parameters()[j] - truth[j]).collect();
-    Outcome { converged, reason, iterations: cal.iterations(), error }
+    let errors = identified.iter().map(|&j| cal.parameters()[j] - truth[j]).collect();
+    let reported_std_errors = identified.iter().map(|&j| cal.statistics().std_errors[j]).collect();
+    Outcome { trial: i, converged, reason, iterations: cal.iterations(), errors, reported_std_errors }
+}
+
+/// A Monte Carlo run that can be advanced a few trials at a time (the app:
+/// chunks across frames on the web, so the page never freezes) and cancelled.
+pub struct MonteCarloRun {
+    model: Model,
+    truth: Vec<f64>,
+    opts: MonteCarloOptions,
+    outcomes: Vec<Outcome>,
+}
+
+impl MonteCarloRun {
+    /// Checks the options (`MonteCarloOptions::check`) and prepares the run.
+    pub fn new(model: &Model, truth: &[f64], opts: MonteCarloOptions) -> Result<MonteCarloRun> {
+        opts.check(model)?;
+        if truth.len() != model.n_parameters() {
+            return Err(Error::new("the true finger needs one value per model parameter"));
+        }
+        Ok(MonteCarloRun {
+            model: model.clone(),
+            truth: truth.to_vec(),
+            opts,
+            outcomes: Vec::with_capacity(opts.trials),
+        })
+    }
+
+    /// Runs up to `n` more trials (in parallel natively); returns whether the run is complete.
+    pub fn run_chunk(&mut self, n: usize) -> bool {
+        let start = self.outcomes.len();
+        let end = (start + n).min(self.opts.trials);
+        let (model, truth, opts) = (&self.model, &self.truth, &self.opts);
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            use rayon::prelude::*;
+            let more: Vec<Outcome> = (start..end).into_par_iter().map(|i| one_trial(model, truth, opts, i)).collect();
+            self.outcomes.extend(more);
+        }
+        #[cfg(target_arch = "wasm32")]
+        self.outcomes.extend((start..end).map(|i| one_trial(model, truth, opts, i)));
+        self.is_done()
+    }
+
+    pub fn done(&self) -> usize {
+        self.outcomes.len()
+    }
+    pub fn total(&self) -> usize {
+        self.opts.trials
+    }
+    pub fn is_done(&self) -> bool {
+        self.outcomes.len() >= self.opts.trials
+    }
+    pub fn options(&self) -> &MonteCarloOptions {
+        &self.opts
+    }
+
+    /// The summary of the trials run so far.
+    pub fn summary(&self) -> MonteCarlo {
+        summarise(&self.model, &self.outcomes)
+    }
 }
 
 /// Calibrates `opts.trials` simulated curl trials of the finger `truth`, each
@@ -128,12 +247,23 @@ pub fn montecarlo(model: &Model, truth: &[f64], opts: &MonteCarloOptions, progre
     #[cfg(target_arch = "wasm32")]
     let outcomes: Vec<Outcome> = (0..opts.trials).map(run).collect();
 
+    // Every outcome is kept: `montecarlo --raw` prints them, the rest drop them.
+    let mut mc = summarise(model, &outcomes);
+    mc.raw = Some(outcomes);
+    mc
+}
+
+fn summarise(model: &Model, outcomes: &[Outcome]) -> MonteCarlo {
     let identified = model.identified();
     let ok: Vec<&Outcome> = outcomes.iter().filter(|o| o.converged).collect();
     let converged = ok.len();
     let mut not_converged = std::collections::BTreeMap::new();
     for o in outcomes.iter().filter(|o| !o.converged) {
         *not_converged.entry(o.reason.to_string()).or_insert(0) += 1;
+    }
+    let mut iterations_histogram = std::collections::BTreeMap::new();
+    for o in outcomes {
+        *iterations_histogram.entry(o.iterations).or_insert(0) += 1;
     }
     let mut warnings = Vec::new();
     if converged == 0 {
@@ -142,21 +272,23 @@ pub fn montecarlo(model: &Model, truth: &[f64], opts: &MonteCarloOptions, progre
     let mut parameters = std::collections::BTreeMap::new();
     let mut order = Vec::new();
     for (c, &j) in identified.iter().enumerate() {
-        let errs: Vec<f64> = ok.iter().map(|o| o.error[c]).collect();
+        let errs: Vec<f64> = ok.iter().map(|o| o.errors[c]).collect();
+        let reported: Vec<f64> = ok.iter().filter_map(|o| o.reported_std_errors[c]).collect();
         let name = model.parameters()[j].name.clone();
         order.push(name.clone());
-        let error = if errs.is_empty() {
-            ParameterError { mean_abs_error: None, std_error: None }
-        } else {
-            let n = errs.len() as f64;
-            let mean = errs.iter().sum::<f64>() / n;
-            let mean_abs = errs.iter().map(|e| e.abs()).sum::<f64>() / n;
-            let var = errs.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / n;
-            ParameterError { mean_abs_error: Some(mean_abs), std_error: Some(var.sqrt()) }
+        let n = errs.len() as f64;
+        let mean = (!errs.is_empty()).then(|| errs.iter().sum::<f64>() / n);
+        let error = ParameterError {
+            mean_abs_error: mean.map(|_| errs.iter().map(|e| e.abs()).sum::<f64>() / n),
+            std_error: mean.map(|m| (errs.iter().map(|e| (e - m).powi(2)).sum::<f64>() / n).sqrt()),
+            mean_error: mean,
+            mean_reported_std_error: (!reported.is_empty())
+                .then(|| reported.iter().sum::<f64>() / reported.len() as f64),
+            histogram: Histogram::of(&errs, HISTOGRAM_BINS),
         };
         parameters.insert(name, error);
     }
-    let trials = opts.trials;
+    let trials = outcomes.len();
     MonteCarlo {
         trials,
         converged,
@@ -164,8 +296,10 @@ pub fn montecarlo(model: &Model, truth: &[f64], opts: &MonteCarloOptions, progre
         mean_iterations: (trials > 0)
             .then(|| outcomes.iter().map(|o| o.iterations as f64).sum::<f64>() / trials as f64),
         not_converged,
+        iterations_histogram,
         parameters,
         warnings,
         order,
+        raw: None,
     }
 }

@@ -300,6 +300,57 @@ test('robust fit, hold-out, outliers and compare work through the API and the mo
   await page.close();
 });
 
+// Monte Carlo in the browser: 200 trials of 500 poses from the window's Run
+// button, in chunks across frames; the page keeps drawing meanwhile.
+test('Monte Carlo runs in chunks without freezing the page', async () => {
+  const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(String(e)));
+  await page.goto(base + '/', { waitUntil: 'load' });
+  await page.waitForFunction(() => window.fingercalReady || window.fingercalError, null, { timeout: 90_000 });
+  const layout = async () => JSON.parse(await page.evaluate(() => window.fingercal.layout_json()));
+  const centre = (r) => [r.x + r.w / 2, r.y + r.h / 2];
+  const frames = async (n) => {
+    for (let i = 0; i < n; i++) await page.evaluate(() => new Promise((ok) => requestAnimationFrame(() => ok())));
+  };
+  await frames(3);
+  await page.mouse.click(...centre((await layout()).mc_open));
+  await frames(4);
+  const run = (await layout()).mc_run;
+  assert.ok(run, 'the Monte Carlo window shows its Run button');
+  await page.evaluate(() => window.fingercal.reset_frame_stats());
+  const framesBefore = JSON.parse(await page.evaluate(() => window.fingercal.frame_stats_json())).frames;
+  await page.mouse.click(...centre(run));
+  await page.waitForFunction(() => {
+    const s = JSON.parse(window.fingercal.montecarlo_json());
+    return !s.running && s.result;
+  }, null, { timeout: 120_000, polling: 100 });
+  const mc = JSON.parse(await page.evaluate(() => window.fingercal.montecarlo_json()));
+  const stats = JSON.parse(await page.evaluate(() => window.fingercal.frame_stats_json()));
+  const drawn = stats.frames - framesBefore;
+  console.log(`Monte Carlo in the browser: ${mc.result.trials} trials of 500 poses in ${mc.seconds.toFixed(2)} s over ${drawn} frames (longest ui ${stats.max_ui_ms.toFixed(1)} ms), converged ${mc.result.converged}`);
+  assert.equal(mc.result.trials, 200);
+  assert.equal(mc.cancelled, false);
+  assert.ok(mc.result.converged >= 195, `${mc.result.converged} converged`);
+  const h = mc.result.parameters.d3.histogram.counts.reduce((a, b) => a + b, 0);
+  assert.equal(h, mc.result.converged);
+  // Never frozen: the page drew many frames during the run, none of them long.
+  assert.ok(drawn >= 10, `only ${drawn} frames during the run`);
+  assert.ok(stats.max_ui_ms < 250, `a frame took ${stats.max_ui_ms} ms`);
+  // Cancel stops a long run and keeps what it did.
+  await page.evaluate(() => window.fingercal.start_montecarlo('{"trials": 20000, "poses": 500}'));
+  await frames(5);
+  await page.evaluate(() => window.fingercal.cancel_montecarlo());
+  const cancelled = JSON.parse(await page.evaluate(() => window.fingercal.montecarlo_json()));
+  assert.equal(cancelled.running, false);
+  assert.equal(cancelled.cancelled, true);
+  assert.ok(cancelled.result.trials > 0 && cancelled.result.trials < 20000);
+  const st = await renderedStats(page, 'browser-montecarlo.png');
+  assert.ok(st.variance > 100, JSON.stringify(st));
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
 // WebGPU where the browser offers it: SwiftShader's Vulkan gives headless
 // Chromium a WebGPU adapter with these flags (see RENDERING.md).
 test('the app draws through WebGPU when the browser has an adapter', async () => {
