@@ -1,9 +1,11 @@
 //! The browser entry point and the JS API for embedding and tests:
 //! `start(canvas_id)`, `load_trial_csv(text)`, `step()`, `run()`, `reset()`,
 //! `report_json()`, `frame_stats_json()`, `layout_json()`, `time_solve_json(n)`,
-//! and for judging a fit `set_options_json(json)`, `residuals_csv()`,
+//! for judging a fit `set_options_json(json)`, `residuals_csv()`,
 //! `select_pose(p)`, `selected_pose()`, `exclude_pose(p, on)`,
-//! `compare_sample(k)` and `compare_json()`.
+//! `compare_sample(k)` and `compare_json()`, and for experiment design
+//! `selection_json()`, `load_model_json(text)`, `start_montecarlo(json)`,
+//! `cancel_montecarlo()`, `montecarlo_json()` and `time_montecarlo_json(n)`.
 
 use std::cell::RefCell;
 
@@ -62,6 +64,13 @@ pub fn load_trial_csv(text: String) -> Result<(), JsValue> {
 #[wasm_bindgen]
 pub fn load_model_json(text: String) -> Result<(), JsValue> {
     with_app(|a| a.state.load_model(text.as_bytes(), "model.json"))?.map_err(|e| JsValue::from_str(&e))
+}
+
+/// The last pose selection (*Select poses*), as `fingercal select --json`
+/// writes it, or null.
+#[wasm_bindgen]
+pub fn selection_json() -> Result<String, JsValue> {
+    with_app(|a| a.state.selection_json())
 }
 
 /// One calibration step; false once the solver has stopped.
@@ -238,6 +247,42 @@ pub fn cancel_montecarlo() -> Result<(), JsValue> {
 #[wasm_bindgen]
 pub fn montecarlo_json() -> Result<String, JsValue> {
     with_app(|a| a.state.montecarlo_json())
+}
+
+/// Times a Monte Carlo run of `trials` trials of the window's settings,
+/// blocking, outside the app's frames (a measurement, like `time_solve_json`):
+/// {"trials", "seconds", "per_trial_ms", "converged"}.
+#[wasm_bindgen]
+pub fn time_montecarlo_json(trials: u32) -> Result<String, JsValue> {
+    with_app(|a| {
+        let s = a.state.montecarlo.settings;
+        let mut model = a.state.model().clone();
+        model.set_identified(a.state.cal.identified());
+        let opts = crate::sim::MonteCarloOptions {
+            trials: trials.max(1) as usize,
+            init_error: s.init_error,
+            noise: s.noise,
+            poses: s.poses,
+            seed: s.seed,
+            solver: *a.state.cal.options(),
+        };
+        let start = crate::app::now_ms();
+        let run = crate::sim::MonteCarloRun::new(&model, &a.state.simulate.truth, opts).map(|mut run| {
+            run.run_chunk(opts.trials);
+            run.summary()
+        });
+        let seconds = (crate::app::now_ms() - start) / 1e3;
+        match run {
+            Ok(mc) => serde_json::json!({
+                "trials": mc.trials,
+                "seconds": seconds,
+                "per_trial_ms": 1e3 * seconds / mc.trials.max(1) as f64,
+                "converged": mc.converged,
+            })
+            .to_string(),
+            Err(e) => serde_json::json!({ "error": e.to_string() }).to_string(),
+        }
+    })
 }
 
 /// Offers `text` as a file download.

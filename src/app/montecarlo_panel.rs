@@ -13,10 +13,12 @@ use crate::kinematics::Model;
 use crate::sim::{MonteCarlo, MonteCarloOptions, MonteCarloRun, Noise};
 
 /// Wall time the web spends on Monte Carlo trials per frame, ms: at least
-/// `WEB_BUDGET_MS`, or half the time between frames when frames are slow to
-/// draw (software WebGL draws a few a second), at most `WEB_BUDGET_MAX_MS`.
+/// `WEB_BUDGET_MS` (a 60 Hz frame keeps its pace), or twice what the rest of
+/// the frame took when frames are slow to draw (software WebGL draws a few a
+/// second, and the trials would otherwise get a sliver of the time), at most
+/// `WEB_BUDGET_MAX_MS`.
 const WEB_BUDGET_MS: f64 = 12.0;
-const WEB_BUDGET_MAX_MS: f64 = 150.0;
+const WEB_BUDGET_MAX_MS: f64 = 250.0;
 /// Trials per chunk of the native worker (progress is reported per chunk).
 #[cfg(not(target_arch = "wasm32"))]
 const NATIVE_CHUNK: usize = 16;
@@ -56,8 +58,9 @@ pub struct MonteCarloState {
     pub open: bool,
     job: Option<Job>,
     started_ms: f64,
-    /// When `poll` last ran (the frame interval sets the web's budget).
+    /// When `poll` last ran and the budget it spent (the rest of the frame sets the next budget).
     last_poll_ms: Option<f64>,
+    last_budget_ms: f64,
     /// The last result, its wall time (s) and whether it was cancelled.
     pub result: Option<(MonteCarlo, f64, bool)>,
     pub error: Option<String>,
@@ -163,9 +166,10 @@ impl MonteCarloState {
             },
             Some(Job::Chunked(mut run)) => {
                 let start = super::now_ms();
-                let interval = self.last_poll_ms.map_or(0.0, |t| start - t);
+                let rest_of_frame = self.last_poll_ms.map_or(0.0, |t| start - t - self.last_budget_ms);
                 self.last_poll_ms = Some(start);
-                let budget = (0.5 * interval).clamp(WEB_BUDGET_MS, WEB_BUDGET_MAX_MS);
+                let budget = (2.0 * rest_of_frame).clamp(WEB_BUDGET_MS, WEB_BUDGET_MAX_MS);
+                self.last_budget_ms = budget;
                 while !run.is_done() && super::now_ms() - start < budget {
                     run.run_chunk(1);
                 }
