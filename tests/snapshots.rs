@@ -232,3 +232,32 @@ fn snapshot_second_model_in_the_finger_view() {
     assert!(s.cal.fit().rms_mm < 2.0);
     h.snapshot("11_planar_arm");
 }
+
+#[test]
+fn snapshot_plot_readout_and_pan_leave_the_layout_alone() {
+    let mut h = app();
+    converge(&mut h);
+    let before = h.state().state.layout.clone();
+    let pose = h.state().state.pose;
+    // Drag inside Fig. 10: the plot pans; no pose is selected, no panel moves.
+    let e = before.get("errors").expect("Fig. 10");
+    let (a, b) = (egui::pos2(e.x + 0.5 * e.w, e.y + 0.5 * e.h), egui::pos2(e.x + 0.3 * e.w, e.y + 0.6 * e.h));
+    h.hover_at(a);
+    h.run_steps(1);
+    h.drag_at(a);
+    for k in 1..=6 {
+        h.hover_at(a + (b - a) * (k as f32 / 6.0));
+        h.run_steps(1);
+    }
+    h.drop_at(b);
+    h.run_steps(3);
+    assert_eq!(h.state().state.pose, pose, "a drag pans, it does not select");
+    for name in ["errors", "finger_view", "endpoint"] {
+        assert_eq!(h.state().state.layout.get(name), before.get(name), "{name} moved");
+    }
+    // The readout under the cursor in Fig. 10 (the panned view).
+    let c = h.state().state.layout.get("errors").unwrap();
+    h.hover_at(egui::pos2(c.x + 0.7 * c.w, c.y + 0.4 * c.h));
+    h.run_steps(3);
+    h.snapshot("12_plot_readout");
+}

@@ -45,15 +45,42 @@ fn log10(x: f64) -> f64 {
     }
 }
 
-fn base_plot(id: &str, height: f32) -> Plot<'static> {
+/// How a plot's y values are shown under the cursor.
+#[derive(Clone, Copy, PartialEq)]
+enum YAxis {
+    Linear,
+    /// The plot holds log10 of the values: the readout gives the value itself.
+    Log10,
+}
+
+/// The readout under the cursor: the nearest curve's name and the point.
+fn hover_label(y: YAxis) -> impl Fn(&egui_plot::HoverPosition<'_>) -> Option<String> {
+    move |h| {
+        let (name, p) = match h {
+            egui_plot::HoverPosition::NearDataPoint { plot_name, position, .. } => (*plot_name, *position),
+            egui_plot::HoverPosition::Elsewhere { position } => ("", *position),
+        };
+        let value = match y {
+            YAxis::Linear => format!("{:.4}", p.y),
+            YAxis::Log10 => format!("{:.4e}", 10f64.powf(p.y)),
+        };
+        let name = if name.is_empty() { String::new() } else { format!("{name}\n") };
+        Some(format!("{name}x = {:.3}\ny = {value}", p.x))
+    }
+}
+
+/// Every plot reads off the value under the cursor, drags to pan,
+/// ctrl-scrolls (or pinches) and right-drags a box to zoom, and resets on a
+/// double-click. A plain wheel scrolls the plot grid, not the plot.
+fn base_plot(id: &str, height: f32, y: YAxis) -> Plot<'static> {
     Plot::new(id.to_string())
         .height(height)
         .allow_scroll(false)
-        .allow_drag(false)
-        .allow_zoom(false)
-        .allow_boxed_zoom(false)
-        .show_x(false)
-        .show_y(false)
+        .allow_drag(true)
+        .allow_zoom(true)
+        .allow_boxed_zoom(true)
+        .allow_double_click_reset(true)
+        .label_formatter(hover_label(y))
 }
 
 fn small_legend() -> Legend {
@@ -73,7 +100,7 @@ fn time_plot(
     let height = ui.available_height();
     let t_now = state.trial().time.get(state.pose).copied().unwrap_or(0.0);
     let marker = ui.visuals().warn_fg_color;
-    let mut plot = base_plot(id, height).x_axis_label("t (s)").y_axis_label(y_label.to_string());
+    let mut plot = base_plot(id, height, YAxis::Linear).x_axis_label("t (s)").y_axis_label(y_label.to_string());
     if legend {
         plot = plot.legend(small_legend());
     }
@@ -191,7 +218,7 @@ impl Panel for SingularValuePlot {
             ("identified, unscaled", &derived.current_unscaled.singular_values, egui::Color32::from_rgb(235, 160, 60)),
             (scaled.as_str(), &stats.singular_values, egui::Color32::from_rgb(90, 170, 240)),
         ];
-        base_plot("singular_values", height)
+        base_plot("singular_values", height, YAxis::Log10)
             .legend(small_legend())
             .x_axis_label("k")
             .y_axis_label("sigma_k")
@@ -224,7 +251,7 @@ impl Panel for ConditioningPlot {
         let derived = state.derived();
         let pts = &derived.by_pose_count;
         let kappa_label = format!("log10 κ ({} scaling)", derived.scaling.name());
-        base_plot("conditioning", height)
+        base_plot("conditioning", height, YAxis::Linear)
             .legend(small_legend())
             .x_axis_label("poses")
             .y_axis_label("log10 κ, O1")
@@ -257,7 +284,7 @@ impl Panel for ConvergencePlot {
         let test_rms: Vec<Option<[f64; 2]>> = std::iter::once(initial_test)
             .chain(state.cal.history().iter().map(|h| h.test_rms_mm.map(|r| [h.iteration as f64, log10(r)])))
             .collect();
-        base_plot("convergence", height)
+        base_plot("convergence", height, YAxis::Log10)
             .x_axis_label("iteration")
             .y_axis_label("RMS (mm)")
             .y_axis_formatter(log_axis)

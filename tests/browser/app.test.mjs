@@ -397,6 +397,17 @@ test('select poses, load another model, and use the views at three sizes', async
     await frames(4);
     const after = (await layout()).finger_view;
     assert.ok(Math.abs(after.w - v.w) < 2 && Math.abs(after.h - v.h) < 2, `view resized at ${w}x${h}`);
+    // Pan Fig. 9 by a drag, then double-click it back: the layout holds.
+    const e = (await layout()).endpoint;
+    await page.mouse.move(...centre(e));
+    await page.mouse.down();
+    await page.mouse.move(e.x + e.w * 0.3, e.y + e.h * 0.6, { steps: 6 });
+    await page.mouse.up();
+    await page.mouse.dblclick(...centre(e));
+    await frames(4);
+    const l2 = await layout();
+    assert.ok(Math.abs(l2.endpoint.w - e.w) < 2 && Math.abs(l2.endpoint.h - e.h) < 2, `Fig. 9 resized at ${w}x${h}`);
+    assert.ok(Math.abs(l2.finger_view.h - v.h) < 2, `the finger view moved at ${w}x${h}`);
     const st = await renderedStats(page, `browser-arm-${w}x${h}.png`);
     assert.ok(st.variance > 100 && st.distinctColors > 50, `blank page at ${w}x${h}? ${JSON.stringify(st)}`);
   }
