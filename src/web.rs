@@ -5,7 +5,9 @@
 //! `select_pose(p)`, `selected_pose()`, `exclude_pose(p, on)`,
 //! `compare_sample(k)` and `compare_json()`, and for experiment design
 //! `selection_json()`, `load_model_json(text)`, `start_montecarlo(json)`,
-//! `cancel_montecarlo()`, `montecarlo_json()` and `time_montecarlo_json(n)`.
+//! `cancel_montecarlo()`, `montecarlo_json()` and `time_montecarlo_json(n)`,
+//! and for teaching `analysis_json()`, `select_singular_value(set, k)` and
+//! `explorer_json()`.
 
 use std::cell::RefCell;
 
@@ -43,7 +45,12 @@ pub async fn start(canvas_id: String) -> Result<(), JsValue> {
         .map_err(|_| JsValue::from_str(&format!("`{canvas_id}` is not a canvas")))?;
     let runner = eframe::WebRunner::new();
     RUNNER.with(|r| *r.borrow_mut() = Some(runner.clone()));
-    runner.start(canvas, eframe::WebOptions::default(), Box::new(|cc| Ok(Box::new(FingercalApp::new(cc))))).await
+    let app = |cc: &eframe::CreationContext<'_>| -> Result<Box<dyn eframe::App>, _> {
+        let mut app = FingercalApp::new(cc);
+        app.remember_settings();
+        Ok(Box::new(app))
+    };
+    runner.start(canvas, eframe::WebOptions::default(), Box::new(app)).await
 }
 
 /// Which graphics backend is in use ("webgpu" or "gl"), once started.
@@ -111,6 +118,30 @@ pub fn report_json() -> Result<String, JsValue> {
 #[wasm_bindgen]
 pub fn analysis_json() -> Result<String, JsValue> {
     with_app(|a| a.state.analysis_json())
+}
+
+/// Opens the singular-vector explorer on sigma_k (1-based) of `set`
+/// ("planar" or "identified"); k = 0 closes it. A bad set or k throws and
+/// leaves the explorer as it was.
+#[wasm_bindgen]
+pub fn select_singular_value(set: String, k: u32) -> Result<(), JsValue> {
+    with_app(|a| {
+        if k == 0 {
+            a.state.explorer.selected = None;
+            return Ok(());
+        }
+        let set = crate::app::SvSet::parse(&set)?;
+        a.state.select_singular_value(set, k as usize)
+    })?
+    .map_err(|e| JsValue::from_str(&e))
+}
+
+/// The explorer: {"selected": null | {"set", "k", "sigma", "numerically_zero",
+/// "parameters", "vector", "dominant", "trace_rms_mm", "trace_max_mm",
+/// "joints_max_mm", "sentence"}, "amplitude", "paused", "phase"}.
+#[wasm_bindgen]
+pub fn explorer_json() -> Result<String, JsValue> {
+    with_app(|a| a.state.explorer_json())
 }
 
 /// The error shown in the app, if any.

@@ -283,3 +283,28 @@ fn select_then_calibrate_on_the_selection() {
     let text = run(&["select", "assets/trial1.csv", "--poses", "12", "--criterion", "o3"]);
     assert!(text.contains("selected 12 of 500") && text.contains("random median"), "{text}");
 }
+
+#[cfg(feature = "app")]
+#[test]
+fn render_a_link_state_headlessly_and_refuse_bad_states() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("state.png");
+    std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+    let run = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_fingercal")).args(args).output().unwrap();
+    let o = run(&["render", "--state", "trial=trial2&method=gn&iter=3&sv=12", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = image::open(&out).unwrap().to_rgba8();
+    assert_eq!(img.dimensions(), (1280, 800));
+    let bad = |args: &[&str], want: &str| {
+        let o = run(args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{args:?}");
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    };
+    bad(&["render", "--state", "trial=trial2&method=newton", "--out", "/tmp/x.png"], "use gn or lm");
+    bad(&["render", "--state", "sv=13", "--out", "/tmp/x.png"], "1 to 12");
+    bad(&["render", "--state", "trial=nope", "--out", "/tmp/x.png"], "no built-in trial");
+    bad(&["render", "assets/trial1.csv", "--state", "trial=trial2", "--out", "/tmp/x.png"], "not both");
+    bad(&["render", "--out", "/tmp/x.png"], "<TRIAL>");
+}

@@ -261,3 +261,83 @@ fn snapshot_plot_readout_and_pan_leave_the_layout_alone() {
     h.run_steps(3);
     h.snapshot("12_plot_readout");
 }
+
+fn click_named(h: &mut egui_kittest::Harness<'static, FingercalApp>, name: &str) {
+    let r = h.state().state.layout.get(name).unwrap_or_else(|| panic!("{name} is not drawn"));
+    click(h, egui::pos2(r.x + r.w / 2.0, r.y + r.h / 2.0));
+}
+
+/// Holds the explorer's swing at its peak, so that the shot is the same on every run.
+fn hold_at_peak(h: &mut egui_kittest::Harness<'static, FingercalApp>) {
+    let e = &mut h.state_mut().state.explorer;
+    e.paused = true;
+    e.phase = std::f64::consts::FRAC_PI_2;
+    h.run_steps(3);
+}
+
+#[test]
+fn snapshot_explorer_on_a_null_vector_opened_from_table_2() {
+    use fingercal::app::SvSet;
+    let mut h = app();
+    // A click on sigma_10 in the Table 2 plot opens the explorer on it.
+    click_named(&mut h, "sv_planar_10");
+    assert_eq!(h.state().state.explorer.selected, Some((SvSet::Planar, 9)));
+    let e: serde_json::Value = serde_json::from_str(&h.state().state.explorer_json()).unwrap();
+    assert_eq!(e["selected"]["numerically_zero"], true);
+    assert!(e["selected"]["joints_max_mm"].as_f64().unwrap() > 5.0);
+    assert!(e["selected"]["trace_rms_mm"].as_f64().unwrap() < 1e-6);
+    // The explorer sits beside the finger view; the view keeps a usable size.
+    let view = h.state().state.layout.get("finger_view").unwrap();
+    let panel = h.state().state.layout.get("explorer").unwrap();
+    assert!(panel.x >= view.x + view.w - 1.0 && view.w > 400.0 && view.h > 300.0, "{view:?} {panel:?}");
+    // Its pause button stops the animation.
+    click_named(&mut h, "sv_pause");
+    assert!(h.state().state.explorer.paused);
+    hold_at_peak(&mut h);
+    h.snapshot("13_explorer_null_vector");
+}
+
+#[test]
+fn snapshot_lesson_step_four_after_try_it() {
+    let mut h = app();
+    click_named(&mut h, "lesson_open");
+    assert_eq!(h.state().state.lesson_step, Some(0));
+    for _ in 0..3 {
+        click_named(&mut h, "lesson_next");
+    }
+    assert_eq!(h.state().state.lesson_step, Some(3), "step 4: SVD and rank");
+    click_named(&mut h, "lesson_try");
+    assert_eq!(h.state().state.explorer.selected, Some((fingercal::app::SvSet::Planar, 9)));
+    // The step's views are outlined where they are drawn; Back goes back.
+    hold_at_peak(&mut h);
+    h.snapshot("14_lesson_step");
+    click_named(&mut h, "lesson_back");
+    assert_eq!(h.state().state.lesson_step, Some(2));
+}
+
+#[test]
+fn snapshot_light_theme_converged() {
+    std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+    let mut h = harness(SIZE, false).unwrap_or_else(|e| panic!("{e}"));
+    h.run_steps(3);
+    converge(&mut h);
+    assert!(!h.state().ctx.global_style().visuals.dark_mode);
+    h.snapshot("15_light_theme");
+}
+
+#[test]
+fn snapshot_small_screen_1024x600() {
+    std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+    let mut h = harness((1024, 600), true).unwrap_or_else(|e| panic!("{e}"));
+    h.run_steps(3);
+    converge(&mut h);
+    // Nothing is cut off: the finger view and all six plots are on screen.
+    let l = &h.state().state.layout;
+    for name in ["finger_view", "joint_angles", "endpoint", "errors", "singular_values", "conditioning", "convergence"]
+    {
+        let r = l.get(name).unwrap_or_else(|| panic!("{name}"));
+        assert!(r.x >= 0.0 && r.y >= 0.0 && r.x + r.w <= 1024.5 && r.y + r.h <= 600.5, "{name}: {r:?}");
+        assert!(r.w > 100.0 && r.h > 60.0, "{name} is too small: {r:?}");
+    }
+    h.snapshot("16_small_screen");
+}

@@ -2,7 +2,9 @@
 //! recomputed by one function when its inputs change (keyed on the
 //! calibration's revisions), so no panel can show a stale spectrum.
 
-use crate::calibration::{conditioning_by_pose_count, jacobian_of, Calibration, PoseCountPoint, Scaling, Spectrum};
+use crate::calibration::{
+    conditioning_by_pose_count, jacobian_of, scale_columns, Calibration, PoseCountPoint, Scaling, Spectrum,
+};
 
 pub struct Derived {
     /// (problem revision, revision, scaling) this was computed for.
@@ -13,6 +15,11 @@ pub struct Derived {
     pub planar: Spectrum,
     /// Unscaled D of the identified set at the current parameters.
     pub current_unscaled: Spectrum,
+    /// D of the identified set at the current parameters, scaled as selected
+    /// (the singular-vector explorer, `analysis_json`).
+    pub identified_scaled: Spectrum,
+    /// The selected scaling's column factors T of that D.
+    pub scale_factors: Vec<f64>,
     /// Fig. 7 at the current parameters, under the selected scaling.
     pub by_pose_count: Vec<PoseCountPoint>,
     /// The scaling `by_pose_count` used.
@@ -23,12 +30,15 @@ impl Derived {
     pub fn of(cal: &Calibration) -> Derived {
         let planar_parameters = cal.model().planar_parameters();
         let planar = Spectrum::of(jacobian_of(cal.model(), cal.initial_parameters(), cal.trial(), &planar_parameters));
-        let (current_unscaled, by_pose_count) = Self::at_parameters(cal);
+        let AtParameters { current_unscaled, identified_scaled, scale_factors, by_pose_count } =
+            Self::at_parameters(cal);
         Derived {
             key: Self::key_of(cal),
             planar_parameters,
             planar,
             current_unscaled,
+            identified_scaled,
+            scale_factors,
             by_pose_count,
             scaling: cal.options().scaling,
         }
@@ -38,11 +48,17 @@ impl Derived {
         (cal.problem_revision(), cal.revision(), cal.options().scaling)
     }
 
-    fn at_parameters(cal: &Calibration) -> (Spectrum, Vec<PoseCountPoint>) {
+    fn at_parameters(cal: &Calibration) -> AtParameters {
         let d = cal.jacobian();
         let extremal: Vec<f64> = cal.identified().iter().map(|&j| cal.extremal_factors()[j]).collect();
         let by_pose_count = conditioning_by_pose_count(d, cal.options().scaling, &extremal);
-        (Spectrum::of(d.clone()), by_pose_count)
+        let scale_factors = cal.scale_factors();
+        AtParameters {
+            current_unscaled: Spectrum::of(d.clone()),
+            identified_scaled: Spectrum::of(scale_columns(d.clone(), &scale_factors)),
+            scale_factors,
+            by_pose_count,
+        }
     }
 
     /// Recomputes what the calibration's changes made stale.
@@ -55,10 +71,20 @@ impl Derived {
             *self = Derived::of(cal);
             return;
         }
-        let (current_unscaled, by_pose_count) = Self::at_parameters(cal);
+        let AtParameters { current_unscaled, identified_scaled, scale_factors, by_pose_count } =
+            Self::at_parameters(cal);
         self.current_unscaled = current_unscaled;
+        self.identified_scaled = identified_scaled;
+        self.scale_factors = scale_factors;
         self.by_pose_count = by_pose_count;
         self.scaling = cal.options().scaling;
         self.key = key;
     }
+}
+
+struct AtParameters {
+    current_unscaled: Spectrum,
+    identified_scaled: Spectrum,
+    scale_factors: Vec<f64>,
+    by_pose_count: Vec<PoseCountPoint>,
 }

@@ -28,6 +28,10 @@ pub struct FrameStats {
     pub step_frames_ms: VecDeque<f64>,
     /// eframe's whole-frame CPU time (ui, tessellation, painting) of those frames.
     pub step_frames_cpu_ms: VecDeque<f64>,
+    /// `ui` time and whole-frame CPU time of every frame (the last 1000):
+    /// what an animation (the singular-vector explorer) costs.
+    pub frames_ms: VecDeque<f64>,
+    pub frames_cpu_ms: VecDeque<f64>,
     /// Whether an animated run is in progress.
     pub running: bool,
 }
@@ -85,8 +89,11 @@ impl Driver {
         self.frame_start_ms = platform::now_ms();
         self.stats.first_frame_at_ms.get_or_insert(self.frame_start_ms);
         // eframe reports a frame's CPU time in the next one.
-        if let (true, Some(ms)) = (self.previous_stepped, cpu_ms) {
-            push_capped(&mut self.stats.step_frames_cpu_ms, ms);
+        if let Some(ms) = cpu_ms.filter(|_| self.stats.frames > 0) {
+            push_capped(&mut self.stats.frames_cpu_ms, ms);
+            if self.previous_stepped {
+                push_capped(&mut self.stats.step_frames_cpu_ms, ms);
+            }
         }
         self.stats.last_frame_ms = cpu_ms.unwrap_or(self.stats.last_ui_ms);
         while let Ok((purpose, name, bytes)) = self.rx.try_recv() {
@@ -152,6 +159,7 @@ impl Driver {
         self.stats.frames += 1;
         self.stats.running = state.running;
         self.previous_stepped = std::mem::take(&mut self.stepped);
+        push_capped(&mut self.stats.frames_ms, ui_ms);
         if self.previous_stepped {
             push_capped(&mut self.stats.step_frames_ms, ui_ms);
         }

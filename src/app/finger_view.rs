@@ -5,7 +5,8 @@ use std::sync::Arc;
 
 use nalgebra::Vector3;
 
-use super::palette::{self, COMPARE, EXCLUDED, OUTLIER, SELECTED, TEST};
+use super::explorer::SvSet;
+use super::palette::{self, COMPARE, EXCLUDED, GHOST, OUTLIER, SELECTED, TEST};
 use super::panel::Panel;
 use super::state::AppState;
 use crate::calibration::{Fit, PoseSet};
@@ -82,14 +83,30 @@ impl FingerView {
             ..Scene::default()
         };
         let trial = state.trial();
-        let params = state.cal.parameters();
         let model = state.model();
         let scale = (self.camera.distance / 400.0).clamp(0.2, 5.0);
+        // The explorer moves the linkage along v_k: drawn at the displaced
+        // parameters, with its whole predicted trace as a ghost beside the
+        // trace at the parameters it moves about.
+        let explored = state.singular_vector().map(|sv| {
+            let displaced = sv.displaced(state.explorer.amplitude, state.explorer.phase);
+            let ghost = Fit::new(model, &displaced, trial).predicted;
+            (sv.set, displaced, ghost)
+        });
+        let params = explored.as_ref().map_or(state.cal.parameters(), |e| &e.1[..]);
         // Traces over the trial.
         let measured: Vec<Vector3<f32>> = trial.measured.iter().map(Self::v).collect();
         scene.polyline(&measured, 0.45 * scale, MEASURED, false);
-        let predicted: Vec<Vector3<f32>> = state.cal.fit().predicted.iter().map(Self::v).collect();
+        let about = match &explored {
+            Some((SvSet::Planar, ..)) => state.cal.initial_fit(),
+            _ => state.cal.fit(),
+        };
+        let predicted: Vec<Vector3<f32>> = about.predicted.iter().map(Self::v).collect();
         scene.polyline(&predicted, 0.45 * scale, PREDICTED, true);
+        let moved: Option<Vec<Vector3<f32>>> = explored.as_ref().map(|e| e.2.iter().map(Self::v).collect());
+        if let Some(ghost) = &moved {
+            scene.polyline(ghost, 0.3 * scale, GHOST, false);
+        }
         if self.show_initial_trace {
             let initial: Vec<Vector3<f32>> = state.cal.initial_fit().predicted.iter().map(Self::v).collect();
             scene.polyline(&initial, 0.3 * scale, INITIAL, true);
@@ -189,7 +206,8 @@ impl FingerView {
             }
         }
         // Measured LED, predicted endpoint and the error between them.
-        if let (Some(y), Some(x)) = (measured.get(p), predicted.get(p)) {
+        let endpoint = moved.as_ref().and_then(|g| g.get(p)).or(predicted.get(p));
+        if let (Some(y), Some(x)) = (measured.get(p), endpoint) {
             scene.spheres.push(Sphere { center: *y, radius: 2.6 * scale, color: MEASURED });
             scene.spheres.push(Sphere { center: *x, radius: 2.6 * scale, color: PREDICTED });
             scene.segments.push(Segment { a: *y, b: *x, radius: 0.7 * scale, color: ERROR });
@@ -255,6 +273,10 @@ impl Panel for FingerView {
                 self.camera.zoom((-scroll * 0.002).exp());
             }
         }
+        if state.explorer.selected.is_some() && !state.explorer.paused {
+            state.explorer.advance(ui.input(|i| i.stable_dt) as f64);
+            ui.ctx().request_repaint();
+        }
         let dark = ui.visuals().dark_mode;
         if self.has_renderer {
             let ppp = ui.ctx().pixels_per_point();
@@ -290,6 +312,9 @@ impl Panel for FingerView {
         }
         if state.pose_selection().is_some() {
             legend.push(("selected poses", SELECTED));
+        }
+        if state.explorer.selected.is_some() {
+            legend.push(("moved along v_k (ghost)", GHOST));
         }
         for (label, c) in legend {
             let color = palette::color32(c);

@@ -16,17 +16,17 @@ pub struct NamedRect {
 
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Layout {
-    rects: BTreeMap<&'static str, NamedRect>,
+    rects: BTreeMap<String, NamedRect>,
 }
 
 impl Layout {
     /// Records where `name` was drawn this frame.
-    pub fn record(&mut self, name: &'static str, rect: egui::Rect) {
-        self.rects.insert(name, NamedRect { x: rect.min.x, y: rect.min.y, w: rect.width(), h: rect.height() });
+    pub fn record(&mut self, name: impl Into<String>, rect: egui::Rect) {
+        self.rects.insert(name.into(), NamedRect { x: rect.min.x, y: rect.min.y, w: rect.width(), h: rect.height() });
     }
 
     /// Records a widget's response rectangle and hands the response back.
-    pub fn named(&mut self, name: &'static str, response: egui::Response) -> egui::Response {
+    pub fn named(&mut self, name: impl Into<String>, response: egui::Response) -> egui::Response {
         self.record(name, response.rect);
         response
     }

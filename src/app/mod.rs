@@ -4,11 +4,13 @@
 mod correlation_view;
 mod derived;
 mod driver;
+mod explorer;
 mod finger_view;
 mod fit_check;
 mod fit_summary;
 mod help;
 mod layout;
+mod lesson;
 mod montecarlo_panel;
 mod palette;
 mod panel;
@@ -17,14 +19,17 @@ mod platform;
 mod plots;
 mod reduction_log;
 mod select_panel;
+mod settings;
 mod simulate_panel;
 mod solver_controls;
 mod state;
 mod timeline;
 mod trial_loader;
+mod url_state;
 
 pub use derived::Derived;
 pub use driver::{summary, Driver, FrameStats};
+pub use explorer::{Explorer, SingularVector, SvSet};
 pub use finger_view::FingerView;
 pub use help::{HelpWindow, SHORTCUTS};
 pub use layout::{Layout, NamedRect};
@@ -33,6 +38,7 @@ pub use panel::Panel;
 pub use platform::now_ms;
 pub use state::{AppState, CompareTrial, Motion, SimulateSettings};
 
+use crate::calibration::{Method, Scaling};
 use correlation_view::CorrelationView;
 use fit_check::{CompareWindow, FitCheck};
 use fit_summary::FitSummary;
@@ -113,12 +119,17 @@ pub struct FingercalApp {
     timeline: Timeline,
     compare_window: CompareWindow,
     montecarlo: montecarlo_panel::MonteCarloPanel,
+    explorer: explorer::ExplorerPanel,
     side: SidePanels,
     pub dark: bool,
     pub debug_overlay: bool,
     pub ctx: egui::Context,
     /// The graphics backend in use ("vulkan", "gl", "webgpu", ...).
     pub backend: String,
+    /// The settings last saved, when this app remembers them (not in tests).
+    settings: Option<settings::Settings>,
+    /// The page hash last seen or written (the browser).
+    hash: Option<String>,
 }
 
 impl FingercalApp {
@@ -146,12 +157,39 @@ impl FingercalApp {
             timeline: Timeline,
             compare_window: CompareWindow,
             montecarlo: montecarlo_panel::MonteCarloPanel,
+            explorer: explorer::ExplorerPanel::default(),
             side,
             dark: true,
             debug_overlay: false,
             ctx: cc.egui_ctx.clone(),
             backend,
+            settings: None,
+            hash: None,
         }
+    }
+
+    /// Restores the theme and zoom of the last session and keeps saving them.
+    pub fn remember_settings(&mut self) {
+        let s = settings::Settings::load().unwrap_or_default();
+        self.dark = s.dark;
+        self.ctx.set_theme(if s.dark { egui::Theme::Dark } else { egui::Theme::Light });
+        self.ctx.set_zoom_factor(s.zoom);
+        self.settings = Some(s);
+    }
+
+    /// Keeps the page's hash and the state in step: a hash opened or edited
+    /// by the user is applied, and every change of the state is written back
+    /// (replaceState: no reload, no history entry).
+    fn sync_hash(&mut self) {
+        let Some(h) = platform::location_hash() else { return };
+        if self.hash.as_deref() != Some(h.as_str()) && !h.is_empty() {
+            self.state.apply_url_state(&h);
+        }
+        let now = self.state.url_state().to_hash();
+        if now != h {
+            platform::replace_hash(&now);
+        }
+        self.hash = Some(now);
     }
 
     /// Loads trial text (the JS API and drops); on error the state is unchanged.
@@ -196,15 +234,36 @@ impl FingercalApp {
                 if ui.checkbox(&mut self.dark, "Dark theme").changed() {
                     ui.ctx().set_theme(if self.dark { egui::Theme::Dark } else { egui::Theme::Light });
                 }
+                ui.horizontal(|ui| {
+                    ui.label(format!("UI zoom {:.0} %", ui.ctx().zoom_factor() * 100.0));
+                    if ui.button("−").on_hover_text("Ctrl −").clicked() {
+                        egui::gui_zoom::zoom_out(ui.ctx());
+                    }
+                    if ui.button("+").on_hover_text("Ctrl +").clicked() {
+                        egui::gui_zoom::zoom_in(ui.ctx());
+                    }
+                    if ui.button("100 %").on_hover_text("Ctrl 0").clicked() {
+                        ui.ctx().set_zoom_factor(1.0);
+                    }
+                });
                 ui.checkbox(&mut self.view.show_frames, "Coordinate frames (Fig. 4)");
                 ui.checkbox(&mut self.view.show_tracker_frame, "Tracker frame");
                 ui.checkbox(&mut self.view.show_initial_trace, "Initial-estimate trace");
+                let mut exploring = self.state.explorer.selected.is_some();
+                if ui.checkbox(&mut exploring, "Singular-vector explorer").changed() {
+                    self.state.explorer.selected = exploring.then(|| self.state.first_null_vector());
+                }
                 ui.checkbox(&mut self.debug_overlay, "Frame time overlay");
                 if ui.button("Fit view (F)").clicked() {
                     self.view.needs_fit = true;
                     ui.close();
                 }
             });
+            let r = ui.selectable_label(self.state.lesson_step.is_some(), "Lesson");
+            if self.state.layout.named("lesson_open", r).clicked() {
+                self.state.lesson_step = if self.state.lesson_step.is_some() { None } else { Some(0) };
+                self.state.lesson_focus = true;
+            }
             if ui.button("Help").clicked() {
                 self.help.open = !self.help.open;
             }
@@ -220,17 +279,44 @@ impl FingercalApp {
         self.driver.begin_frame(&ctx, &mut self.state, cpu_ms);
         let iterations = self.state.cal.iterations();
         egui::Panel::top("menu").show(ui, |ui| self.menu(ui));
+        let focus = self.lesson_views();
         egui::Panel::left("side").resizable(true).default_size(430.0).show(ui, |ui| {
-            egui::ScrollArea::vertical().show(ui, |ui| self.side.ui(ui, &mut self.state));
+            // The lesson sits above the panels it talks about, never over a view.
+            if self.state.lesson_step.is_some() {
+                self.lesson_section(ui);
+            }
+            egui::ScrollArea::vertical().id_salt("side_scroll").show(ui, |ui| {
+                self.side.ui(ui, &mut self.state);
+                // A lesson step brings the side panel's views it names into sight.
+                if std::mem::take(&mut self.state.lesson_focus) {
+                    let clip = ui.clip_rect();
+                    for name in &focus {
+                        if let Some(r) = self.state.layout.get(name) {
+                            let rect = egui::Rect::from_min_size(egui::pos2(r.x, r.y), egui::vec2(r.w, r.h));
+                            if clip.x_range().contains(rect.center().x) && !clip.contains_rect(rect) {
+                                ui.scroll_to_rect(rect, Some(egui::Align::Center));
+                                break;
+                            }
+                        }
+                    }
+                }
+            });
         });
         egui::Panel::bottom("plots").resizable(true).default_size(340.0).show(ui, |ui| {
             self.plots.ui(ui, &mut self.state);
         });
         egui::CentralPanel::default().show(ui, |ui| {
+            if self.state.explorer.selected.is_some() {
+                let r = egui::Panel::right("explorer").resizable(true).default_size(270.0).show(ui, |ui| {
+                    egui::ScrollArea::vertical().show(ui, |ui| self.explorer.ui(ui, &mut self.state));
+                });
+                self.state.layout.record("explorer", r.response.rect);
+            }
             egui::Panel::bottom("timeline").show(ui, |ui| self.timeline.ui(ui, &mut self.state));
             egui::CentralPanel::default().show(ui, |ui| self.view.ui(ui, &mut self.state));
         });
         self.help.show(&ctx);
+        self.lesson_outlines(&ctx);
         let mut open = self.state.compare.as_ref().is_some_and(|c| c.open);
         if open {
             let title = format!("Compare with {}", self.state.compare.as_ref().map_or("", |c| c.label.as_str()));
@@ -281,7 +367,99 @@ impl FingercalApp {
         if self.state.cal.iterations() != iterations {
             self.driver.note_step();
         }
+        if let Some(saved) = self.settings {
+            let now = settings::Settings { dark: self.dark, zoom: ctx.zoom_factor() };
+            if now != saved {
+                now.save();
+                self.settings = Some(now);
+            }
+        }
+        self.sync_hash();
         self.driver.end_frame(&self.state);
+    }
+}
+
+impl FingercalApp {
+    /// The views the open lesson step names.
+    fn lesson_views(&self) -> Vec<String> {
+        self.state
+            .lesson_step
+            .and_then(|k| lesson::Lesson::builtin().steps.get(k))
+            .map_or(Vec::new(), |s| s.views.clone())
+    }
+
+    /// The open lesson step, pinned at the top of the side panel (at most
+    /// 45 % of its height, scrolling inside).
+    fn lesson_section(&mut self, ui: &mut egui::Ui) {
+        let Some(step) = self.state.lesson_step else { return };
+        let lesson = lesson::Lesson::builtin();
+        let max_h = (ui.available_height() * 0.45).max(120.0);
+        let mut input = None;
+        let frame = egui::Frame::group(ui.style())
+            .fill(ui.visuals().faint_bg_color)
+            .stroke(egui::Stroke::new(1.5, ui.visuals().selection.bg_fill));
+        let r = frame.show(ui, |ui| {
+            ui.set_width(ui.available_width());
+            egui::ScrollArea::vertical().id_salt("lesson_scroll").max_height(max_h).show(ui, |ui| {
+                input = lesson::LessonPanel.ui(ui, lesson, step, &mut self.state.layout);
+            });
+        });
+        self.state.layout.record("lesson", r.response.rect);
+        ui.add_space(4.0);
+        match input {
+            Some(lesson::LessonInput::Goto(k)) => {
+                self.state.lesson_step = Some(k);
+                self.state.lesson_focus = true;
+            }
+            Some(lesson::LessonInput::Try(a)) => self.perform(a),
+            Some(lesson::LessonInput::Close) => self.state.lesson_step = None,
+            None => {}
+        }
+    }
+
+    /// An outline round each view the open lesson step names, over the
+    /// panels but under any window.
+    fn lesson_outlines(&mut self, ctx: &egui::Context) {
+        if self.state.lesson_step.is_none() {
+            return;
+        }
+        let accent = ctx.global_style().visuals.selection.bg_fill;
+        let painter = ctx.layer_painter(egui::LayerId::background());
+        for name in self.lesson_views() {
+            if let Some(r) = self.state.layout.get(&name) {
+                let rect = egui::Rect::from_min_size(egui::pos2(r.x, r.y), egui::vec2(r.w, r.h)).shrink(1.5);
+                painter.rect_stroke(rect, 4.0, egui::Stroke::new(3.0, accent), egui::StrokeKind::Inside);
+            }
+        }
+    }
+
+    /// A lesson step's *Try it*.
+    pub fn perform(&mut self, action: lesson::LessonAction) {
+        use lesson::LessonAction as A;
+        let state = &mut self.state;
+        match action {
+            A::ShowFrames => self.view.show_frames = true,
+            A::Play => state.playing = true,
+            A::ExploreIdentified1 => state.explorer.selected = Some((SvSet::Identified, 0)),
+            A::ExploreNull => state.explorer.selected = Some(state.first_null_vector()),
+            A::Reduce => state.reduce_model(),
+            A::ScalingNone | A::ScalingExtremal => {
+                let mut o = *state.cal.options();
+                o.scaling = if action == A::ScalingNone { Scaling::None } else { Scaling::Extremal };
+                state.set_options(o);
+            }
+            A::GnStep => {
+                let mut o = *state.cal.options();
+                o.method = Method::GaussNewton;
+                state.set_options(o);
+                state.reset();
+                state.step();
+            }
+            A::Run => state.running = true,
+            A::SelectPoses => state.select_poses(),
+            A::MonteCarlo => state.montecarlo.open = true,
+        }
+        self.ctx.request_repaint();
     }
 }
 
@@ -307,7 +485,15 @@ pub fn run_native() -> eframe::Result {
             .with_drag_and_drop(true),
         ..Default::default()
     };
-    eframe::run_native("fingercal", options, Box::new(|cc| Ok(Box::new(FingercalApp::new(cc)))))
+    eframe::run_native(
+        "fingercal",
+        options,
+        Box::new(|cc| {
+            let mut app = FingercalApp::new(cc);
+            app.remember_settings();
+            Ok(Box::new(app))
+        }),
+    )
 }
 
 /// How far to calibrate before a screenshot.
@@ -360,18 +546,60 @@ pub fn render_screenshot(
     steps: Steps,
     dark: bool,
 ) -> crate::Result<image::RgbaImage> {
-    let mut h = harness(size, dark)?;
-    {
-        let app = h.state_mut();
+    render_app(size, dark, |app| {
         app.load_trial(trial_bytes, trial_name).map_err(crate::Error::new)?;
-        // Stops when the solver stops, however large n is.
-        match steps {
-            Steps::Iterations(n) => {
-                app.state.cal.run(n);
-            }
-            Steps::Converged => app.state.run_to_end(),
+        take_steps(app, steps);
+        Ok(())
+    })
+}
+
+/// Stops when the solver stops, however large n is.
+#[cfg(not(target_arch = "wasm32"))]
+fn take_steps(app: &mut FingercalApp, steps: Steps) {
+    match steps {
+        Steps::Iterations(n) => {
+            app.state.cal.run(n);
         }
+        Steps::Converged => app.state.run_to_end(),
     }
+}
+
+/// Renders the app in a link's state (`fingercal render --state`), the
+/// explorer held at the peak of its swing. A bad value is an error here: a
+/// script must not get a figure of some other state.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn render_state_screenshot(
+    trial: Option<(&[u8], &str)>,
+    url_state: &str,
+    size: (u32, u32),
+    steps: Option<Steps>,
+    dark: bool,
+) -> crate::Result<image::RgbaImage> {
+    render_app(size, dark, |app| {
+        if let Some((bytes, name)) = trial {
+            app.load_trial(bytes, name).map_err(crate::Error::new)?;
+        }
+        let bad = app.state.apply_url_state(url_state);
+        if !bad.is_empty() {
+            return Err(crate::Error::new(format!("--state: {}", bad.join("; "))));
+        }
+        if let Some(steps) = steps {
+            take_steps(app, steps);
+        }
+        app.state.explorer.paused = true;
+        app.state.explorer.phase = std::f64::consts::FRAC_PI_2;
+        Ok(())
+    })
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+fn render_app(
+    size: (u32, u32),
+    dark: bool,
+    prepare: impl FnOnce(&mut FingercalApp) -> crate::Result<()>,
+) -> crate::Result<image::RgbaImage> {
+    let mut h = harness(size, dark)?;
+    prepare(h.state_mut())?;
     h.run_steps(3);
     h.render().map_err(|e| crate::Error::new(format!("rendering failed: {e}")))
 }

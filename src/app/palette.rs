@@ -12,6 +12,10 @@ pub const SELECTED: [f32; 4] = [0.98, 0.84, 0.20, 1.0];
 /// The compared trial's predicted trace.
 pub const COMPARE: [f32; 4] = [0.62, 0.48, 0.98, 1.0];
 
+/// The singular-vector explorer's displaced linkage and trace, and the
+/// components of a vector that matter.
+pub const GHOST: [f32; 4] = [0.35, 0.90, 0.85, 1.0];
+
 pub fn color32(c: [f32; 4]) -> egui::Color32 {
     egui::Color32::from_rgb((c[0] * 255.0) as u8, (c[1] * 255.0) as u8, (c[2] * 255.0) as u8)
 }

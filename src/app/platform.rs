@@ -97,3 +97,25 @@ pub fn now_ms() -> f64 {
         web_sys::window().and_then(|w| w.performance()).map_or(0.0, |p| p.now())
     }
 }
+
+/// The page's hash without its `#` (the browser); `None` natively.
+pub fn location_hash() -> Option<String> {
+    #[cfg(target_arch = "wasm32")]
+    {
+        let h = web_sys::window()?.location().hash().ok()?;
+        Some(h.trim_start_matches('#').to_string())
+    }
+    #[cfg(not(target_arch = "wasm32"))]
+    None
+}
+
+/// Replaces the page's hash without a reload or a history entry (the browser).
+pub fn replace_hash(hash: &str) {
+    #[cfg(target_arch = "wasm32")]
+    if let Some(h) = web_sys::window().and_then(|w| w.history().ok()) {
+        let url = format!("#{hash}");
+        let _ = h.replace_state_with_url(&wasm_bindgen::JsValue::NULL, "", Some(&url));
+    }
+    #[cfg(not(target_arch = "wasm32"))]
+    let _ = hash;
+}

@@ -3,7 +3,8 @@
 
 use egui_plot::{GridMark, Legend, Line, LineStyle, MarkerShape, Plot, PlotPoints, Points, VLine};
 
-use super::palette::{color32, EXCLUDED, OUTLIER, SELECTED, TEST};
+use super::explorer::SvSet;
+use super::palette::{color32, EXCLUDED, GHOST, OUTLIER, SELECTED, TEST};
 use super::panel::Panel;
 use super::state::AppState;
 use crate::calibration::PoseSet;
@@ -204,21 +205,41 @@ impl Panel for ErrorPlot {
     }
 }
 
-/// Table 2: singular values on a log scale, unscaled and scaled.
+/// Table 2: singular values on a log scale, unscaled and scaled. A click on
+/// a planar or a scaled identified value opens it in the explorer.
 pub struct SingularValuePlot;
+
+/// The plotted points of a spectrum: numerically zero values (round-off,
+/// different on every machine) on the floor of the axis.
+fn spectrum_points(sv: &[f64]) -> Vec<[f64; 2]> {
+    let s1 = sv.first().copied().unwrap_or(0.0);
+    sv.iter()
+        .enumerate()
+        .map(|(k, &s)| [k as f64 + 1.0, if s <= s1 * 1e-12 { NUMERICAL_ZERO } else { log10(s) }])
+        .collect()
+}
+
 impl Panel for SingularValuePlot {
     fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
         let height = ui.available_height();
-        let stats = state.cal.statistics();
-        let derived = state.derived();
+        let (planar_pts, unscaled_pts, scaled_pts, n_planar) = {
+            let d = state.derived();
+            (
+                spectrum_points(&d.planar.singular_values),
+                spectrum_points(&d.current_unscaled.singular_values),
+                spectrum_points(&d.identified_scaled.singular_values),
+                d.planar_parameters.len(),
+            )
+        };
         let scaled = format!("identified, {} scaling", state.cal.options().scaling.name());
-        let planar = format!("{} planar, unscaled", derived.planar_parameters.len());
+        let planar = format!("{n_planar} planar, unscaled");
         let series = [
-            (planar.as_str(), &derived.planar.singular_values, egui::Color32::GRAY),
-            ("identified, unscaled", &derived.current_unscaled.singular_values, egui::Color32::from_rgb(235, 160, 60)),
-            (scaled.as_str(), &stats.singular_values, egui::Color32::from_rgb(90, 170, 240)),
+            (planar.as_str(), &planar_pts, egui::Color32::GRAY, Some(SvSet::Planar)),
+            ("identified, unscaled", &unscaled_pts, egui::Color32::from_rgb(235, 160, 60), None),
+            (scaled.as_str(), &scaled_pts, egui::Color32::from_rgb(90, 170, 240), Some(SvSet::Identified)),
         ];
-        base_plot("singular_values", height, YAxis::Log10)
+        let selected = state.explorer.selected;
+        let shown = base_plot("singular_values", height, YAxis::Log10)
             .legend(small_legend())
             .x_axis_label("k")
             .y_axis_label("sigma_k")
@@ -227,49 +248,152 @@ impl Panel for SingularValuePlot {
             .include_y(NUMERICAL_ZERO)
             .include_y(4.0)
             .show(ui, |p| {
-                for (name, sv, color) in series {
-                    // Numerically zero values are round-off, different on every
-                    // machine: show them on the floor of the axis.
-                    let s1 = sv.first().copied().unwrap_or(0.0);
-                    let pts: Vec<[f64; 2]> = sv
-                        .iter()
-                        .enumerate()
-                        .map(|(k, &s)| [k as f64 + 1.0, if s <= s1 * 1e-12 { NUMERICAL_ZERO } else { log10(s) }])
-                        .collect();
-                    p.line(Line::new("", PlotPoints::from(pts.clone())).color(color.gamma_multiply(0.6)));
-                    p.points(Points::new(name, PlotPoints::from(pts)).color(color).radius(3.0));
+                for (name, pts, color, _) in &series {
+                    p.line(Line::new("", PlotPoints::from((*pts).clone())).color(color.gamma_multiply(0.6)));
+                    p.points(Points::new(*name, PlotPoints::from((*pts).clone())).color(*color).radius(3.0));
+                }
+                // The explorer's sigma_k, ringed.
+                if let Some((set, k)) = selected {
+                    let pts = if set == SvSet::Planar { &planar_pts } else { &scaled_pts };
+                    if let Some(q) = pts.get(k) {
+                        p.points(
+                            Points::new("", PlotPoints::from(vec![*q]))
+                                .shape(MarkerShape::Circle)
+                                .filled(false)
+                                .radius(7.0)
+                                .color(color32(GHOST)),
+                        );
+                    }
                 }
             });
+        state.layout.record("singular_values", shown.response.rect);
+        // Each clickable point, for tests and the lesson: "sv_planar_10", ...
+        for (_, pts, _, set) in &series {
+            let Some(set) = set else { continue };
+            for (k, q) in pts.iter().enumerate() {
+                let at = shown.transform.position_from_point(&egui_plot::PlotPoint::new(q[0], q[1]));
+                let rect = egui::Rect::from_center_size(at, egui::vec2(6.0, 6.0));
+                state.layout.record(format!("sv_{}_{}", set.name(), k + 1), rect);
+            }
+        }
+        if shown.response.clicked() {
+            let Some(at) = shown.response.interact_pointer_pos() else { return };
+            let mut best: Option<(SvSet, usize, f32)> = None;
+            for (_, pts, _, set) in &series {
+                let Some(set) = set else { continue };
+                for (k, q) in pts.iter().enumerate() {
+                    let s = shown.transform.position_from_point(&egui_plot::PlotPoint::new(q[0], q[1]));
+                    let d = s.distance(at);
+                    if d <= 12.0 && best.is_none_or(|b| d < b.2) {
+                        best = Some((*set, k, d));
+                    }
+                }
+            }
+            if let Some((set, k, _)) = best {
+                state.explorer.selected = Some((set, k));
+            }
+        }
     }
 }
 
-/// Fig. 7: condition number and observability index against the number of poses.
+/// Fig. 7: condition number and observability index against the number of
+/// poses, on twin axes: log10 κ on the left, the observability measures on
+/// the right (mapped onto the left axis's range, and read back on hover).
 pub struct ConditioningPlot;
+
+/// An affine map from a right-axis range onto a left-axis range.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct TwinAxis {
+    left: (f64, f64),
+    right: (f64, f64),
+}
+
+impl TwinAxis {
+    fn new(left: impl Iterator<Item = f64>, right: impl Iterator<Item = f64>) -> TwinAxis {
+        let range = |it: &mut dyn Iterator<Item = f64>| {
+            let (lo, hi) = it.filter(|v| v.is_finite()).fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
+            if lo > hi {
+                (0.0, 1.0)
+            } else if hi - lo < 1e-12 * hi.abs().max(1.0) {
+                (lo - 0.5, hi + 0.5)
+            } else {
+                (lo, hi)
+            }
+        };
+        let mut left = left;
+        let mut right = right;
+        TwinAxis { left: range(&mut left), right: range(&mut right) }
+    }
+    /// A right-axis value on the left axis.
+    fn to_left(self, v: f64) -> f64 {
+        self.left.0 + (v - self.right.0) / (self.right.1 - self.right.0) * (self.left.1 - self.left.0)
+    }
+    /// A left-axis position as a right-axis value.
+    fn to_right(self, y: f64) -> f64 {
+        self.right.0 + (y - self.left.0) / (self.left.1 - self.left.0) * (self.right.1 - self.right.0)
+    }
+}
+
 impl Panel for ConditioningPlot {
     fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
         let height = ui.available_height();
-        let derived = state.derived();
-        let pts = &derived.by_pose_count;
-        let kappa_label = format!("log10 κ ({} scaling)", derived.scaling.name());
-        base_plot("conditioning", height, YAxis::Linear)
+        let (pts, scaling) = {
+            let d = state.derived();
+            (d.by_pose_count.clone(), d.scaling)
+        };
+        let selected: Option<(String, Vec<[f64; 2]>)> = state.pose_selection_state().map(|sel| {
+            let name = format!("{}, selected K poses", sel.selection.criterion.name().to_uppercase());
+            (name, sel.by_k.iter().filter_map(|&(k, v)| v.map(|v| [k as f64, v])).collect())
+        });
+        let kappa: Vec<[f64; 2]> =
+            pts.iter().filter_map(|q| q.condition_number.map(|k| [q.poses as f64, k.log10()])).collect();
+        let o1: Vec<[f64; 2]> = pts.iter().filter_map(|q| q.observability_index.map(|o| [q.poses as f64, o])).collect();
+        let twin = TwinAxis::new(
+            kappa.iter().map(|p| p[1]),
+            o1.iter().chain(selected.iter().flat_map(|s| s.1.iter())).map(|p| p[1]),
+        );
+        let kappa_label = format!("log10 κ ({} scaling)", scaling.name());
+        let o_color = egui::Color32::from_rgb(90, 170, 240);
+        let right_axis = egui_plot::AxisHints::new_y()
+            .placement(egui_plot::HPlacement::Right)
+            .tick_label_color(o_color)
+            .formatter(move |m, _| format!("{:.3}", twin.to_right(m.value)));
+        let left_axis = egui_plot::AxisHints::new_y().label("log10 κ (left)");
+        let shown = base_plot("conditioning", height, YAxis::Linear)
             .legend(small_legend())
             .x_axis_label("poses")
-            .y_axis_label("log10 κ, O1")
+            .custom_y_axes(vec![left_axis, right_axis])
+            .label_formatter(move |h| {
+                let (name, p) = match h {
+                    egui_plot::HoverPosition::NearDataPoint { plot_name, position, .. } => (*plot_name, *position),
+                    egui_plot::HoverPosition::Elsewhere { position } => ("", *position),
+                };
+                let value = if name.starts_with('O') {
+                    format!("O = {:.4}", twin.to_right(p.y))
+                } else if name.is_empty() {
+                    format!("log10 κ = {:.3}, O = {:.4}", p.y, twin.to_right(p.y))
+                } else {
+                    format!("κ = {:.4e}", 10f64.powf(p.y))
+                };
+                let name = if name.is_empty() { String::new() } else { format!("{name}\n") };
+                Some(format!("{name}poses = {:.0}\n{value}", p.x))
+            })
             .show(ui, |p| {
-                let kappa: PlotPoints =
-                    pts.iter().filter_map(|q| q.condition_number.map(|k| [q.poses as f64, k.log10()])).collect();
-                let o1: PlotPoints =
-                    pts.iter().filter_map(|q| q.observability_index.map(|o| [q.poses as f64, o])).collect();
-                p.line(Line::new(kappa_label, kappa).color(egui::Color32::from_rgb(235, 160, 60)));
-                p.line(Line::new("O1, first poses", o1).color(egui::Color32::from_rgb(90, 170, 240)));
+                p.line(
+                    Line::new(kappa_label, PlotPoints::from(kappa.clone()))
+                        .color(egui::Color32::from_rgb(235, 160, 60)),
+                );
+                let on_left =
+                    |v: &[[f64; 2]]| -> Vec<[f64; 2]> { v.iter().map(|q| [q[0], twin.to_left(q[1])]).collect() };
+                p.line(Line::new("O1, first poses (right axis)", PlotPoints::from(on_left(&o1))).color(o_color));
                 // The criterion of the selected K poses against K (experiment design).
-                if let Some(sel) = state.pose_selection_state() {
-                    let name = format!("{}, selected K poses", sel.selection.criterion.name().to_uppercase());
-                    let pts: Vec<[f64; 2]> = sel.by_k.iter().filter_map(|&(k, v)| v.map(|v| [k as f64, v])).collect();
-                    p.line(Line::new(name.clone(), PlotPoints::from(pts.clone())).color(color32(SELECTED)));
-                    p.points(Points::new(name, PlotPoints::from(pts)).color(color32(SELECTED)).radius(2.5));
+                if let Some((name, pts)) = &selected {
+                    let name = format!("{name} (right axis)");
+                    p.line(Line::new(name.clone(), PlotPoints::from(on_left(pts))).color(color32(SELECTED)));
+                    p.points(Points::new(name, PlotPoints::from(on_left(pts))).color(color32(SELECTED)).radius(2.5));
                 }
             });
+        state.layout.record("conditioning", shown.response.rect);
     }
 }
 
@@ -284,7 +408,7 @@ impl Panel for ConvergencePlot {
         let test_rms: Vec<Option<[f64; 2]>> = std::iter::once(initial_test)
             .chain(state.cal.history().iter().map(|h| h.test_rms_mm.map(|r| [h.iteration as f64, log10(r)])))
             .collect();
-        base_plot("convergence", height, YAxis::Log10)
+        let shown = base_plot("convergence", height, YAxis::Log10)
             .x_axis_label("iteration")
             .y_axis_label("RMS (mm)")
             .y_axis_formatter(log_axis)
@@ -303,6 +427,7 @@ impl Panel for ConvergencePlot {
                     Points::new("RMS", PlotPoints::from(pts)).radius(3.0).color(egui::Color32::from_rgb(235, 160, 60)),
                 );
             });
+        state.layout.record("convergence", shown.response.rect);
     }
 }
 
@@ -365,6 +490,18 @@ impl Panel for PlotGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_twin_axis_maps_its_range_onto_the_left_and_back() {
+        let t = TwinAxis::new([1.0, 3.0].into_iter(), [0.2, 0.6, 0.4].into_iter());
+        assert!((t.to_left(0.2) - 1.0).abs() < 1e-12 && (t.to_left(0.6) - 3.0).abs() < 1e-12);
+        for v in [0.2, 0.35, 0.6, 0.9] {
+            assert!((t.to_right(t.to_left(v)) - v).abs() < 1e-12);
+        }
+        // Empty or flat ranges never divide by zero.
+        let t = TwinAxis::new(std::iter::empty(), [0.5].into_iter());
+        assert!(t.to_left(0.5).is_finite() && t.to_right(0.3).is_finite());
+    }
 
     #[test]
     fn log_axes_label_each_decade_once() {

@@ -5,7 +5,9 @@
 use std::cell::{Ref, RefCell};
 
 use super::derived::Derived;
+use super::explorer::{Explorer, SingularVector, SvSet};
 use super::layout::Layout;
+use super::url_state::UrlState;
 use crate::calibration::{
     compare, min_poses, model_reduction, select_for_trial, Calibration, Comparison, Criterion, Holdout, Loss, Method,
     Options, Reduction, ReductionRule, Scaling, Selection, WELL_CONDITIONED,
@@ -129,6 +131,15 @@ pub struct AppState {
     selection: Option<PoseSelection>,
     /// The Monte Carlo window: its settings, a run in progress, the last result.
     pub montecarlo: super::montecarlo_panel::MonteCarloState,
+    /// The singular-vector explorer's selection and animation.
+    pub explorer: Explorer,
+    /// The guided lesson's open step (0-based), if the lesson is open.
+    pub lesson_step: Option<usize>,
+    /// Set when a lesson step opens: its side-panel views are scrolled into sight once.
+    pub lesson_focus: bool,
+    /// The built-in sample loaded (file stem), with the trial revision it
+    /// was loaded at: a later load of anything else makes it stale.
+    sample: Option<(u64, &'static str)>,
     reduction: Option<ReductionLog>,
     derived: RefCell<Derived>,
 }
@@ -158,8 +169,78 @@ impl AppState {
             select_criterion: Criterion::O1,
             selection: None,
             montecarlo: Default::default(),
+            explorer: Explorer::default(),
+            lesson_step: None,
+            lesson_focus: false,
+            sample: Some((0, super::url_state::stem(sample.file))),
             reduction: None,
         }
+    }
+
+    /// The explorer's selected singular vector, with what moving along it needs.
+    pub fn singular_vector(&self) -> Option<SingularVector> {
+        let (set, k) = self.explorer.selected?;
+        let d = self.derived();
+        match set {
+            SvSet::Planar => {
+                let ones = vec![1.0; d.planar_parameters.len()];
+                let base = self.cal.initial_parameters();
+                SingularVector::of(set, k, &d.planar, &d.planar_parameters, &ones, base, self.model())
+            }
+            SvSet::Identified => SingularVector::of(
+                set,
+                k,
+                &d.identified_scaled,
+                self.cal.identified(),
+                &d.scale_factors,
+                self.cal.parameters(),
+                self.model(),
+            ),
+        }
+    }
+
+    /// The explorer for the JS API and tests: the selection, the vector, the
+    /// motion it causes at the peak of the swing, and the animation's state.
+    pub fn explorer_json(&self) -> String {
+        let e = &self.explorer;
+        let selected = self.singular_vector().map(|sv| {
+            let motion = sv.motion_at_peak(self.model(), self.trial(), e.amplitude);
+            serde_json::json!({
+                "set": sv.set.name(),
+                "k": sv.k + 1,
+                "sigma": sv.sigma,
+                "numerically_zero": sv.is_numerically_zero(),
+                "parameters": sv.names,
+                "vector": sv.v,
+                "dominant": sv.dominant().iter().map(|&c| sv.names[c].clone()).collect::<Vec<_>>(),
+                "trace_rms_mm": motion.trace_rms_mm,
+                "trace_max_mm": motion.trace_max_mm,
+                "joints_max_mm": motion.joints_max_mm,
+                "sentence": sv.sentence(&motion),
+            })
+        });
+        serde_json::json!({ "selected": selected, "amplitude": e.amplitude, "paused": e.paused, "phase": e.phase })
+            .to_string()
+    }
+
+    /// Where the explorer opens: the planar set's first numerically zero
+    /// singular value (sigma_10 for the index finger), else its smallest.
+    pub fn first_null_vector(&self) -> (SvSet, usize) {
+        let d = self.derived();
+        (SvSet::Planar, d.planar.rank.min(d.planar.singular_values.len().saturating_sub(1)))
+    }
+
+    /// Selects sigma_k (1-based, as the paper counts) of a set; an out-of-range k is an error.
+    pub fn select_singular_value(&mut self, set: SvSet, k: usize) -> Result<(), String> {
+        let n = match set {
+            SvSet::Planar => self.derived().planar.singular_values.len(),
+            SvSet::Identified => self.cal.identified().len(),
+        };
+        if k == 0 || k > n {
+            return Err(format!("singular value {k} does not exist: the {} has {n} (1 to {n})", set.label()));
+        }
+        self.explorer.selected = Some((set, k - 1));
+        Ok(())
     }
 
     pub fn model(&self) -> &Model {
@@ -531,7 +612,69 @@ impl AppState {
         };
         if result.is_ok() {
             self.trial_label = s.name.to_string();
+            self.sample = Some((self.trial_revision, super::url_state::stem(s.file)));
         }
+    }
+
+    /// The loaded built-in sample's file stem, while it is still the trial shown.
+    pub fn sample_stem(&self) -> Option<&'static str> {
+        self.sample.filter(|(rev, _)| *rev == self.trial_revision).map(|(_, s)| s)
+    }
+
+    /// The state a link reproduces (the page's hash).
+    pub fn url_state(&self) -> UrlState {
+        let options = self.cal.options();
+        UrlState {
+            trial: self.sample_stem().map(str::to_string),
+            method: Some(options.method),
+            scaling: Some(options.scaling),
+            iter: Some(self.cal.iterations()),
+            lesson: self.lesson_step.map(|s| s + 1),
+            sv: self.explorer.selected.map(|(set, k)| (set, k + 1)),
+        }
+    }
+
+    /// Applies a link's state (`trial=trial2&method=gn&iter=3&sv=12`, see
+    /// `UrlState`): the sample, then the method and scaling, then that many
+    /// iterations from the start, the lesson step and the singular value.
+    /// Bad values are shown as the app's error and returned; the rest applies.
+    pub fn apply_url_state(&mut self, text: &str) -> Vec<String> {
+        let (url, mut bad) = UrlState::parse(text);
+        if let Some(stem) = &url.trial {
+            if let Some(k) = SAMPLES.iter().position(|s| super::url_state::stem(s.file) == stem) {
+                if self.sample_stem() != Some(super::url_state::stem(SAMPLES[k].file)) {
+                    self.load_sample(k);
+                }
+            }
+        }
+        let mut options = *self.cal.options();
+        options.method = url.method.unwrap_or(options.method);
+        options.scaling = url.scaling.unwrap_or(options.scaling);
+        self.set_options(options);
+        if let Some(n) = url.iter {
+            self.reset();
+            self.cal.run(n);
+        }
+        if let Some(step) = url.lesson {
+            match super::lesson::Lesson::builtin().steps.len() {
+                n if step <= n => {
+                    self.lesson_step = Some(step - 1);
+                    self.lesson_focus = true;
+                }
+                n => {
+                    bad.push(format!("`lesson={step}` in the link: the lesson has steps 1 to {n}; the default is kept"))
+                }
+            }
+        }
+        if let Some((set, k)) = url.sv {
+            if let Err(e) = self.select_singular_value(set, k) {
+                bad.push(format!("`sv` in the link: {e}; the default is kept"));
+            }
+        }
+        if !bad.is_empty() {
+            self.error = Some(bad.join("\n"));
+        }
+        bad
     }
 
     /// A trial together with its model; on error nothing changes.
@@ -709,11 +852,8 @@ impl AppState {
                 "condition_number": s.condition_number,
             })
         };
-        let t = self.cal.scale_factors();
-        let scaled =
-            crate::calibration::Spectrum::of(crate::calibration::scale_columns(self.cal.jacobian().clone(), &t));
         let derived = self.derived();
-        let mut identified = section(self.cal.identified(), &scaled);
+        let mut identified = section(self.cal.identified(), &derived.identified_scaled);
         identified["scaling"] = serde_json::json!(self.cal.options().scaling.name());
         serde_json::json!({ "planar": section(&derived.planar_parameters, &derived.planar), "identified": identified })
             .to_string()

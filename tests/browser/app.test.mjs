@@ -56,14 +56,14 @@ const NOISE = [/GPU stall due to ReadPixels/, /Software rasterizer/i, /No availa
 
 // A fresh page of the app at 1280x800, ready, with its errors collected and
 // the helpers the tests below share.
-async function openApp() {
+async function openApp(hash = '') {
   const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
   const errors = [];
   page.on('console', (m) => {
     if (m.type() === 'error' && !NOISE.some((re) => re.test(m.text()))) errors.push(m.text());
   });
   page.on('pageerror', (e) => errors.push(String(e)));
-  await page.goto(base + '/', { waitUntil: 'load' });
+  await page.goto(base + '/' + hash, { waitUntil: 'load' });
   await page.waitForFunction(() => window.fingercalReady || window.fingercalError, null, { timeout: 90_000 });
   assert.equal(await page.evaluate(() => window.fingercalError ?? null), null);
   const api = (f, ...args) => page.evaluate(({ f, args }) => window.fingercal[f](...args), { f, args });
@@ -413,6 +413,110 @@ test('select poses, load another model, and use the views at three sizes', async
   }
   assert.deepEqual(errors, []);
   await page.close();
+});
+
+// Teaching mode: a link's state, the singular-vector explorer (clicked in
+// Table 2, animated, timed), the lesson, and the views at three sizes.
+test('a link state, the singular-vector explorer and the lesson', async () => {
+  const { page, errors, api, frames, report, layout, centre } = await openApp('#trial=trial2&method=gn&scaling=column&iter=3&sv=12&colour=red');
+  await frames(4);
+  const r = await report();
+  assert.equal(r.method, 'gn');
+  assert.equal(r.scaling, 'column');
+  assert.equal(r.iterations, 3);
+  assert.equal(r.poses, 500);
+  assert.match(await page.evaluate(() => location.hash), /trial=trial2/);
+  const ex = JSON.parse(await api('explorer_json'));
+  assert.equal(ex.selected.set, 'planar');
+  assert.equal(ex.selected.k, 12);
+  // The hash follows the state (replaceState), without a reload.
+  await api('step');
+  await frames(3);
+  assert.match(await page.evaluate(() => location.hash), /iter=4/);
+  assert.match(await page.evaluate(() => location.hash), /method=gn/);
+  // analysis_json: 12 planar singular values, 3 of them numerically zero, unit vectors.
+  const a = JSON.parse(await api('analysis_json'));
+  assert.equal(a.planar.singular_values.length, 12);
+  const s1 = a.planar.singular_values[0];
+  assert.equal(a.planar.singular_values.filter((s) => s <= 1e-12 * s1).length, 3);
+  for (const v of [...a.planar.right_singular_vectors, ...a.identified.right_singular_vectors]) {
+    assert.ok(Math.abs(Math.hypot(...v) - 1) < 1e-9);
+  }
+  // A click on sigma_10 in the Table 2 plot opens the explorer on that null vector.
+  await page.mouse.click(...centre((await layout()).sv_planar_10));
+  await frames(3);
+  const null10 = JSON.parse(await api('explorer_json'));
+  assert.equal(null10.selected.k, 10);
+  assert.equal(null10.selected.numerically_zero, true);
+  assert.ok(null10.selected.joints_max_mm > 5 && null10.selected.trace_rms_mm < 1e-6, JSON.stringify(null10.selected));
+  assert.match(await page.evaluate(() => location.hash), /sv=10/);
+  // The frame time while the linkage animates along v10 on the 500-pose trial.
+  await api('reset_frame_stats');
+  await page.waitForTimeout(3000);
+  const fs1 = JSON.parse(await api('frame_stats_json'));
+  const q = (xs, p) => { const v = [...xs].sort((x, y) => x - y); return v.length ? v[Math.round((v.length - 1) * p)] : null; };
+  console.log(`explorer animating: ${fs1.frames_ms.length} frames in 3 s; ui median ${q(fs1.frames_ms, 0.5)?.toFixed(2)} ms, p90 ${q(fs1.frames_ms, 0.9)?.toFixed(2)} ms; whole-frame CPU median ${q(fs1.frames_cpu_ms, 0.5)?.toFixed(2)} ms, p90 ${q(fs1.frames_cpu_ms, 0.9)?.toFixed(2)} ms`);
+  assert.ok(fs1.frames_ms.length >= 3, 'the animation keeps drawing');
+  const phase1 = JSON.parse(await api('explorer_json')).phase;
+  await page.waitForTimeout(300);
+  assert.notEqual(JSON.parse(await api('explorer_json')).phase, phase1, 'the linkage moves');
+  // Pause holds it.
+  await page.mouse.click(...centre((await layout()).sv_pause));
+  await frames(3);
+  const held = JSON.parse(await api('explorer_json'));
+  assert.equal(held.paused, true);
+  // A bad k from the API is refused and leaves the selection.
+  const bad = await page.evaluate(() => { try { window.fingercal.select_singular_value('identified', 40); return null; } catch (e) { return String(e); } });
+  assert.match(bad, /1 to 9/);
+  // The lesson from the menu: Next, Try it.
+  await page.mouse.click(...centre((await layout()).lesson_open));
+  await frames(3);
+  for (let k = 0; k < 4; k++) {
+    await page.mouse.click(...centre((await layout()).lesson_next));
+    await frames(3);
+  }
+  assert.match(await page.evaluate(() => location.hash), /lesson=5/);
+  await page.mouse.click(...centre((await layout()).lesson_try));
+  await frames(4);
+  const reduced = await report();
+  assert.equal(reduced.iterations, 0, 'step 5 reduces the model, which starts the solve over');
+  assert.equal(Object.values(reduced.parameters).filter((p) => p.identified).length, 9);
+  // Drag, scroll and type in the views at three sizes: the finger view and
+  // the explorer keep their size, and nothing is cut off.
+  for (const [w, h] of [[1024, 600], [1280, 800], [1920, 1080]]) {
+    await page.setViewportSize({ width: w, height: h });
+    await frames(4);
+    const l = await layout();
+    const v = l.finger_view;
+    await page.mouse.move(...centre(v));
+    await page.mouse.down();
+    await page.mouse.move(v.x + v.w / 2 - 60, v.y + v.h / 2 + 40, { steps: 5 });
+    await page.mouse.up();
+    await page.mouse.move(...centre(v));
+    await page.mouse.wheel(0, 240);
+    await page.mouse.click(...centre(l.sv_k));
+    await page.keyboard.press('Control+A');
+    await page.keyboard.type('11');
+    await page.keyboard.press('Enter');
+    await frames(4);
+    const after = await layout();
+    assert.ok(Math.abs(after.finger_view.h - v.h) < 2 && Math.abs(after.finger_view.w - v.w) < 2, `view resized at ${w}x${h}`);
+    assert.ok(after.explorer.x + after.explorer.w <= w + 1 && after.finger_view.h > 100, `cut off at ${w}x${h}`);
+    assert.equal(JSON.parse(await api('explorer_json')).selected.k, 11, `typed k at ${w}x${h}`);
+    const st = await renderedStats(page, `browser-teaching-${w}x${h}.png`);
+    assert.ok(st.variance > 100 && st.distinctColors > 50, `blank page at ${w}x${h}? ${JSON.stringify(st)}`);
+  }
+  assert.deepEqual(errors, []);
+  await page.close();
+  // A bad value in a link: a message, the default kept, never a blank page.
+  const second = await openApp('#method=newton&iter=2');
+  await second.frames(4);
+  assert.match(await second.api('error_message'), /method=newton/);
+  const r2 = await second.report();
+  assert.equal(r2.method, 'lm');
+  assert.equal(r2.iterations, 2);
+  assert.deepEqual(second.errors, []);
+  await second.page.close();
 });
 
 // WebGPU where the browser offers it: SwiftShader's Vulkan gives headless

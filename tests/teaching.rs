@@ -1,0 +1,125 @@
+//! Teaching mode: the singular-vector explorer, the shareable URL state and
+//! the lesson, through the app state the UI and the JS API share.
+#![cfg(feature = "app")]
+
+use fingercal::app::{AppState, SvSet};
+
+fn explorer(s: &AppState) -> serde_json::Value {
+    serde_json::from_str(&s.explorer_json()).unwrap()
+}
+
+#[test]
+fn a_null_vector_moves_the_links_but_not_the_trace() {
+    let mut s = AppState::new();
+    let n = s.derived().planar.singular_values.len();
+    assert_eq!(n, 12);
+    let mut trace_rms = Vec::new();
+    let mut null_joints = Vec::new();
+    for k in 1..=n {
+        s.select_singular_value(SvSet::Planar, k).unwrap();
+        let e = explorer(&s);
+        let sel = &e["selected"];
+        assert_eq!(sel["k"], k);
+        let v: Vec<f64> = sel["vector"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        assert!((v.iter().map(|x| x * x).sum::<f64>().sqrt() - 1.0).abs() < 1e-12);
+        trace_rms.push(sel["trace_rms_mm"].as_f64().unwrap());
+        let joints = sel["joints_max_mm"].as_f64().unwrap();
+        if k >= 10 {
+            // The three null vectors (Table 2): the linkage visibly moves and the
+            // tracker sees nothing.
+            println!("v{k}: {}", sel["sentence"]);
+            assert_eq!(sel["numerically_zero"], true, "sigma_{k}");
+            // To first order nothing reaches the tracker; the 10 mm swing leaves
+            // a second-order trace motion of a few percent of the links'.
+            assert!(
+                trace_rms[k - 1] <= 0.05 * joints + 1e-9,
+                "v{k}: trace {} mm, joints {joints} mm",
+                trace_rms[k - 1]
+            );
+            assert!(sel["sentence"].as_str().unwrap().starts_with(&format!("σ{k} = 0: v{k} is")));
+            null_joints.push(joints);
+        } else {
+            assert_eq!(sel["numerically_zero"], false);
+            assert!(trace_rms[k - 1] > 0.05, "v{k}: the trace moves ({} mm)", trace_rms[k - 1]);
+        }
+    }
+    // m multiplies the base reading, zero in a planar trial: along e_m nothing
+    // moves at all. The other null directions move the links by millimetres.
+    assert!(null_joints.iter().filter(|&&j| j > 1.0).count() >= 1, "{null_joints:?}");
+    assert!(null_joints.iter().any(|&j| j < 1e-9), "m: {null_joints:?}");
+    assert_eq!(s.derived().planar.singular_values.len(), 12);
+    // To first order the trace moves by |D delta| = A sigma_k (|v_k| = 1,
+    // unscaled): its RMS over m poses is A sigma_k / sqrt(m).
+    let m = s.trial().len() as f64;
+    for k in 1..=9 {
+        s.select_singular_value(SvSet::Planar, k).unwrap();
+        let sv = s.singular_vector().unwrap();
+        let a: f64 = sv.displacement(1.0, std::f64::consts::FRAC_PI_2).iter().map(|x| x * x).sum::<f64>().sqrt();
+        let linear = a * sv.sigma / m.sqrt();
+        let ratio = trace_rms[k - 1] / linear;
+        assert!((0.8..1.25).contains(&ratio), "v{k}: trace {} mm, first order {linear} mm", trace_rms[k - 1]);
+    }
+    // The identified set's vectors, scaled as selected.
+    s.select_singular_value(SvSet::Identified, 1).unwrap();
+    let e = explorer(&s);
+    assert_eq!(e["selected"]["set"], "identified");
+    assert_eq!(e["selected"]["parameters"].as_array().unwrap().len(), 9);
+    assert!(s.select_singular_value(SvSet::Identified, 10).unwrap_err().contains("1 to 9"));
+    assert!(s.select_singular_value(SvSet::Planar, 0).is_err());
+    assert_eq!(explorer(&s)["selected"]["k"], 1, "a bad k leaves the selection");
+}
+
+#[test]
+fn the_animation_follows_its_phase_and_pause() {
+    let mut s = AppState::new();
+    s.select_singular_value(SvSet::Planar, 1).unwrap();
+    let sv = s.singular_vector().unwrap();
+    // p(t) = p + A sin(phase) T v_k: no change at phase 0, opposite at ±pi/2.
+    assert_eq!(sv.displaced(1.0, 0.0), sv.base);
+    let up = sv.displacement(1.0, std::f64::consts::FRAC_PI_2);
+    let down = sv.displacement(1.0, -std::f64::consts::FRAC_PI_2);
+    assert!(up.iter().zip(&down).all(|(a, b)| (a + b).abs() < 1e-12));
+    let biggest = sv.dominant()[0];
+    let swing = up[biggest].abs();
+    let expected = if sv.units[biggest] == "rad" { 0.35 } else { 10.0 };
+    assert!((swing - expected).abs() < 1e-9, "{swing}");
+    let before = s.explorer.phase;
+    s.explorer.advance(0.25);
+    s.explorer.advance(0.25);
+    assert!((s.explorer.phase - before - std::f64::consts::PI / 2.0).abs() < 1e-12);
+    s.explorer.paused = true;
+    s.explorer.advance(0.25);
+    assert!((s.explorer.phase - before - std::f64::consts::PI / 2.0).abs() < 1e-12, "paused");
+}
+
+#[test]
+fn a_link_state_sets_trial_method_scaling_iterations_lesson_and_sigma() {
+    let mut s = AppState::new();
+    let bad = s.apply_url_state("#trial=trial2&method=gn&scaling=column&iter=3&lesson=4&sv=12&unknown=1");
+    assert!(bad.is_empty(), "{bad:?}");
+    assert!(s.error.is_none());
+    let report: serde_json::Value = serde_json::from_str(&s.report_json()).unwrap();
+    assert_eq!(report["method"], "gn");
+    assert_eq!(report["scaling"], "column");
+    assert_eq!(report["iterations"], 3);
+    assert_eq!(s.sample_stem(), Some("trial2"));
+    assert_eq!(s.lesson_step, Some(3));
+    assert_eq!(s.explorer.selected, Some((SvSet::Planar, 11)));
+    assert_eq!(s.url_state().to_hash(), "trial=trial2&method=gn&scaling=column&iter=3&lesson=4&sv=12");
+    // A step is in the state the link gives back.
+    s.step();
+    assert!(s.url_state().to_hash().contains("iter=4"));
+    // Bad values: a message each, the defaults kept, the rest applied.
+    let mut s = AppState::new();
+    let bad = s.apply_url_state("method=newton&scaling=none&iter=many&lesson=99&sv=identified:40");
+    assert_eq!(bad.len(), 4, "{bad:?}");
+    assert!(s.error.as_deref().unwrap().contains("method=newton"));
+    assert_eq!(s.cal.options().scaling.name(), "none");
+    assert_eq!(s.cal.options().method.name(), "lm");
+    assert_eq!((s.lesson_step, s.explorer.selected, s.cal.iterations()), (None, None, 0));
+    // A file loaded by the user is no sample: the link leaves the trial out.
+    let text = fingercal::samples::SAMPLES[1].text;
+    s.load_trial(text.as_bytes(), "mine.csv").unwrap();
+    assert_eq!(s.sample_stem(), None);
+    assert!(!s.url_state().to_hash().contains("trial="));
+}
