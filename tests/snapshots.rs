@@ -68,6 +68,9 @@ fn snapshot_reduced_model_with_singular_values() {
     let mut h = app();
     h.get_by_label("Reduce model").click();
     h.run_steps(3);
+    assert_eq!(h.state().state.cal.identified().len(), 11, "one row per click");
+    h.get_by_label("All").click();
+    h.run_steps(3);
     let s = &h.state().state;
     let r = s.reduction().expect("reduction log");
     let removed: Vec<&str> = r.steps.iter().map(|s| s.removed.as_str()).collect();
@@ -340,4 +343,18 @@ fn snapshot_small_screen_1024x600() {
         assert!(r.w > 100.0 && r.h > 60.0, "{name} is too small: {r:?}");
     }
     h.snapshot("16_small_screen");
+}
+
+#[test]
+fn snapshot_reduction_walkthrough_first_row() {
+    let mut h = app();
+    click_named(&mut h, "reduce_model");
+    let (r, shown) = h.state().state.reduction_walk().map(|(r, s)| (r.clone(), s)).unwrap();
+    assert_eq!((shown, r.steps[0].removed.as_str()), (1, "m"));
+    assert_eq!(h.state().state.cal.identified().len(), 11);
+    assert!(h.state().state.layout.get("reduction_step").is_some(), "the row is explained");
+    h.snapshot("17_reduction_step");
+    click_named(&mut h, "reduce_back");
+    assert_eq!(h.state().state.reduction_walk().unwrap().1, 0);
+    assert_eq!(h.state().state.cal.identified().len(), 12);
 }

@@ -123,3 +123,49 @@ fn a_link_state_sets_trial_method_scaling_iterations_lesson_and_sigma() {
     assert_eq!(s.sample_stem(), None);
     assert!(!s.url_state().to_hash().contains("trial="));
 }
+
+#[test]
+fn reduction_walkthrough_one_row_per_click_then_scaling_and_back() {
+    use fingercal::calibration::Scaling;
+    let mut s = AppState::new();
+    s.set_options(fingercal::calibration::Options { scaling: Scaling::None, ..*s.cal.options() });
+    let names = |s: &AppState| -> Vec<String> {
+        s.cal.identified().iter().map(|&j| s.model().parameters()[j].name.clone()).collect()
+    };
+    s.reduction_forward();
+    let (r, shown) = s.reduction_walk().unwrap();
+    assert_eq!((r.start.len(), r.steps.len(), shown), (12, 3, 1));
+    // The paper's order: m, then a0 and alpha0 (Table 3); each with its reason.
+    let removed: Vec<String> = r.steps.iter().map(|x| x.removed.clone()).collect();
+    assert_eq!(removed, ["m", "a0", "alpha0"]);
+    assert!(r.steps[0].why.contains("m (1.00)"), "{}", r.steps[0].why);
+    assert_eq!(s.cal.identified().len(), 11);
+    assert!(!names(&s).contains(&"m".to_string()));
+    s.reduction_forward();
+    s.reduction_forward();
+    assert_eq!(s.cal.identified().len(), 9);
+    assert_eq!(s.cal.options().scaling, Scaling::None, "the scaling row is not applied yet");
+    s.reduction_forward();
+    let (r, shown) = s.reduction_walk().unwrap();
+    assert_eq!(shown, 4);
+    assert_eq!(s.cal.options().scaling, Scaling::Extremal, "the last row applies the scaling");
+    let scaled = r.scaled_condition_number.unwrap();
+    assert!(scaled < 100.0 && scaled < r.steps[2].condition_number.unwrap(), "{scaled}");
+    // A click past the end changes nothing; Back undoes one row at a time.
+    s.reduction_forward();
+    assert_eq!(s.reduction_walk().unwrap().1, 4);
+    s.reduction_back();
+    s.reduction_back();
+    assert_eq!(s.reduction_walk().unwrap().1, 2);
+    assert_eq!(s.cal.identified().len(), 10);
+    assert!(names(&s).contains(&"alpha0".to_string()) && !names(&s).contains(&"a0".to_string()));
+    // The log never goes stale: changing the flags or the trial drops it.
+    let mut flags = s.cal.identified().to_vec();
+    flags.pop();
+    s.set_problem(s.cal.initial_parameters().to_vec(), flags);
+    assert!(s.reduction_walk().is_none());
+    s.reduce_model();
+    assert_eq!(s.reduction_walk().unwrap().1, 4);
+    s.load_sample(1);
+    assert!(s.reduction_walk().is_none());
+}

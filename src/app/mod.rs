@@ -442,7 +442,7 @@ impl FingercalApp {
             A::Play => state.playing = true,
             A::ExploreIdentified1 => state.explorer.selected = Some((SvSet::Identified, 0)),
             A::ExploreNull => state.explorer.selected = Some(state.first_null_vector()),
-            A::Reduce => state.reduce_model(),
+            A::Reduce => state.reduction_forward(),
             A::ScalingNone | A::ScalingExtremal => {
                 let mut o = *state.cal.options();
                 o.scaling = if action == A::ScalingNone { Scaling::None } else { Scaling::Extremal };

@@ -320,9 +320,11 @@ impl TwinAxis {
                 (lo, hi)
             }
         };
-        let mut left = left;
-        let mut right = right;
-        TwinAxis { left: range(&mut left), right: range(&mut right) }
+        let (left, right): (Vec<f64>, Vec<f64>) = (left.collect(), right.collect());
+        let right = range(&mut right.into_iter());
+        // Without left values (no kappa: rank deficient) the right axis is the plot's own.
+        let left = if left.iter().any(|v| v.is_finite()) { range(&mut left.into_iter()) } else { right };
+        TwinAxis { left, right }
     }
     /// A right-axis value on the left axis.
     fn to_left(self, v: f64) -> f64 {
@@ -359,6 +361,7 @@ impl Panel for ConditioningPlot {
             .tick_label_color(o_color)
             .formatter(move |m, _| format!("{:.3}", twin.to_right(m.value)));
         let left_axis = egui_plot::AxisHints::new_y().label("log10 κ (left)");
+        let ui_warn = ui.visuals().warn_fg_color;
         let shown = base_plot("conditioning", height, YAxis::Linear)
             .legend(small_legend())
             .x_axis_label("poses")
@@ -379,6 +382,13 @@ impl Panel for ConditioningPlot {
                 Some(format!("{name}poses = {:.0}\n{value}", p.x))
             })
             .show(ui, |p| {
+                if kappa.is_empty() {
+                    let at = egui_plot::PlotPoint::new(
+                        pts.last().map_or(1.0, |q| q.poses as f64) / 2.0,
+                        (twin.left.0 + twin.left.1) / 2.0,
+                    );
+                    p.text(egui_plot::Text::new("", at, "κ does not exist: D is rank deficient").color(ui_warn));
+                }
                 p.line(
                     Line::new(kappa_label, PlotPoints::from(kappa.clone()))
                         .color(egui::Color32::from_rgb(235, 160, 60)),
@@ -498,9 +508,10 @@ mod tests {
         for v in [0.2, 0.35, 0.6, 0.9] {
             assert!((t.to_right(t.to_left(v)) - v).abs() < 1e-12);
         }
-        // Empty or flat ranges never divide by zero.
+        // Empty or flat ranges never divide by zero; no left values: identity.
         let t = TwinAxis::new(std::iter::empty(), [0.5].into_iter());
         assert!(t.to_left(0.5).is_finite() && t.to_right(0.3).is_finite());
+        assert_eq!(t.to_left(0.7), 0.7);
     }
 
     #[test]

@@ -84,6 +84,9 @@ struct ReductionLog {
     reduction: Reduction,
     /// The problem (trial, initial values, identified set) it was made for.
     problem_revision: u64,
+    /// Walkthrough: how many of Table 3's rows are applied (the eliminations,
+    /// then the scaling row).
+    shown: usize,
 }
 
 /// A second trial, calibrated with the first one's model and options (*Compare with…*).
@@ -819,15 +822,72 @@ impl AppState {
         }
     }
 
-    /// Table 3: reduce from the 12 planar parameters and identify what is left.
+    /// Table 3 in one go: reduce from the planar start set, identify what is
+    /// left and select extremal scaling (the walkthrough's last row).
     pub fn reduce_model(&mut self) {
-        let model = self.model().clone();
+        let r = self.compute_reduction();
+        let all = r.steps.len() + 1;
+        self.apply_reduction(r, all);
+    }
+
+    /// The walkthrough's next row: one more parameter removed (and identified
+    /// no more), or at the end the extremal scaling. A first click, or one
+    /// after the problem changed, starts from the planar start set.
+    pub fn reduction_forward(&mut self) {
+        let (r, shown) = match self.take_reduction() {
+            Some(log) => (log.reduction, log.shown + 1),
+            None => (self.compute_reduction(), 1),
+        };
+        let shown = shown.min(r.steps.len() + 1);
+        self.apply_reduction(r, shown);
+    }
+
+    /// Undoes the walkthrough's last row.
+    pub fn reduction_back(&mut self) {
+        if let Some(log) = self.take_reduction() {
+            let shown = log.shown.saturating_sub(1);
+            self.apply_reduction(log.reduction, shown);
+        }
+    }
+
+    /// The walkthrough: the reduction and how many rows are applied, while it
+    /// still describes the current problem.
+    pub fn reduction_walk(&self) -> Option<(&Reduction, usize)> {
+        self.reduction
+            .as_ref()
+            .filter(|r| r.problem_revision == self.cal.problem_revision())
+            .map(|r| (&r.reduction, r.shown))
+    }
+
+    fn take_reduction(&mut self) -> Option<ReductionLog> {
+        self.reduction.take().filter(|r| r.problem_revision == self.cal.problem_revision())
+    }
+
+    fn compute_reduction(&self) -> Reduction {
+        let model = self.model();
         let start = model.planar_parameters();
+        model_reduction(
+            model,
+            self.cal.initial_parameters(),
+            self.trial(),
+            &start,
+            WELL_CONDITIONED,
+            self.reduction_rule,
+        )
+    }
+
+    /// Identifies the start set less the first `shown` eliminations; past the
+    /// last one, extremal scaling is selected too (Table 3's last row).
+    fn apply_reduction(&mut self, r: Reduction, shown: usize) {
+        let removed: Vec<usize> = r.steps.iter().take(shown).map(|s| s.removed_index).collect();
+        let identified: Vec<usize> = r.start.iter().copied().filter(|j| !removed.contains(j)).collect();
         let initial = self.cal.initial_parameters().to_vec();
-        let r = model_reduction(&model, &initial, self.trial(), &start, WELL_CONDITIONED, self.reduction_rule);
-        let remaining = r.remaining.clone();
-        self.set_problem(initial, remaining);
-        self.reduction = Some(ReductionLog { reduction: r, problem_revision: self.cal.problem_revision() });
+        self.set_problem(initial, identified);
+        if shown > r.steps.len() {
+            let options = Options { scaling: Scaling::Extremal, ..*self.cal.options() };
+            self.set_options(options);
+        }
+        self.reduction = Some(ReductionLog { reduction: r, problem_revision: self.cal.problem_revision(), shown });
     }
 
     pub fn report_json(&self) -> String {

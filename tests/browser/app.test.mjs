@@ -479,8 +479,9 @@ test('a link state, the singular-vector explorer and the lesson', async () => {
   await page.mouse.click(...centre((await layout()).lesson_try));
   await frames(4);
   const reduced = await report();
-  assert.equal(reduced.iterations, 0, 'step 5 reduces the model, which starts the solve over');
-  assert.equal(Object.values(reduced.parameters).filter((p) => p.identified).length, 9);
+  assert.equal(reduced.iterations, 0, 'step 5 removes a parameter, which starts the solve over');
+  assert.equal(Object.values(reduced.parameters).filter((p) => p.identified).length, 11, 'm goes first: 12 -> 11');
+  assert.ok((await layout()).reduction_step, 'the row is explained');
   // Drag, scroll and type in the views at three sizes: the finger view and
   // the explorer keep their size, and nothing is cut off.
   for (const [w, h] of [[1024, 600], [1280, 800], [1920, 1080]]) {
