@@ -358,3 +358,35 @@ fn snapshot_reduction_walkthrough_first_row() {
     assert_eq!(h.state().state.reduction_walk().unwrap().1, 0);
     assert_eq!(h.state().state.cal.identified().len(), 12);
 }
+
+#[test]
+fn snapshot_ghost_comparison_of_two_methods() {
+    use fingercal::calibration::{Method, Options, Scaling};
+    let mut h = app();
+    converge(&mut h);
+    click_named(&mut h, "keep_ghost");
+    assert!(h.state().state.ghost().is_some());
+    {
+        let s = &mut h.state_mut().state;
+        s.set_options(Options { method: Method::GaussNewton, scaling: Scaling::Column, ..*s.cal.options() });
+    }
+    converge(&mut h);
+    let s = &h.state().state;
+    assert_eq!(s.ghost().unwrap().label, "Levenberg-Marquardt, extremal scaling");
+    h.snapshot("18_ghost_comparison");
+}
+
+#[test]
+fn snapshot_jacobian_arrows_scalings_and_trajectories() {
+    let mut h = app();
+    converge(&mut h);
+    let d3 = h.state().state.model().parameters().iter().position(|p| p.name == "d3").unwrap();
+    h.state_mut().state.jacobian_parameter = Some(d3);
+    h.state_mut().state.pose = 200;
+    h.get_by_label("under each scaling").click();
+    h.get_by_label("parameters").click();
+    h.run_steps(3);
+    assert!(h.state().state.layout.get("jacobian_legend").is_some(), "the arrow's legend is drawn");
+    assert!(h.state().state.layout.get("singular_values_by_scaling").is_some());
+    h.snapshot("19_jacobian_scalings_trajectories");
+}

@@ -169,3 +169,94 @@ fn reduction_walkthrough_one_row_per_click_then_scaling_and_back() {
     s.load_sample(1);
     assert!(s.reduction_walk().is_none());
 }
+
+#[test]
+fn ghost_run_scrubber_truth_and_scalings() {
+    use fingercal::calibration::{Method, Options, Scaling};
+    let mut s = AppState::new();
+    // The sample's `# truth:` comment: Table 4's calibrated values.
+    let truth = s.truth().expect("the sample records its truth").to_vec();
+    let d2 = s.model().parameters().iter().position(|p| p.name == "d2").unwrap();
+    assert_eq!(truth[d2], 39.079);
+    s.run_to_end();
+    let lm = s.cal.iterations();
+    let lm_params = s.cal.parameters().to_vec();
+    s.keep_as_ghost();
+    s.set_options(Options { method: Method::GaussNewton, scaling: Scaling::None, ..*s.cal.options() });
+    s.run_to_end();
+    let g = s.ghost().expect("the ghost stays across a change of method and scaling");
+    assert_eq!(g.parameters, lm_params);
+    assert_eq!(g.rms.len(), lm + 1);
+    assert!(g.label.contains("Levenberg") && g.label.contains("extremal"), "{}", g.label);
+    // The scrubber: back to iteration 2 is the run as it was then, and forward again.
+    let n = s.cal.iterations();
+    let history = s.cal.history().to_vec();
+    assert!(n >= 3, "{n}");
+    s.scrub_to(2);
+    assert_eq!(s.cal.iterations(), 2);
+    assert_eq!(s.cal.parameters(), &history[1].parameters[..]);
+    assert_eq!(s.scrub_max(), n);
+    s.scrub_to(n);
+    assert_eq!(s.cal.parameters(), &history[n - 1].parameters[..]);
+    // The identified set's spectrum under each scaling.
+    let by = s.derived().by_scaling.clone();
+    assert_eq!(by.iter().map(|(sc, _)| *sc).collect::<Vec<_>>(), Scaling::ALL);
+    let kappa = |sc: Scaling| by.iter().find(|(x, _)| *x == sc).unwrap().1.condition_number.unwrap();
+    println!(
+        "kappa none {:.3e}, column {:.3e}, extremal {:.3e}",
+        kappa(Scaling::None),
+        kappa(Scaling::Column),
+        kappa(Scaling::Extremal)
+    );
+    assert!(kappa(Scaling::Extremal) < 100.0 && kappa(Scaling::None) > 10.0 * kappa(Scaling::Extremal));
+    // Another problem drops the ghost; a trial without truth has none.
+    s.reduce_model();
+    assert!(s.ghost().is_none());
+    let text: String =
+        fingercal::samples::SAMPLES[1].text.lines().filter(|l| !l.starts_with('#')).collect::<Vec<_>>().join("\n");
+    s.load_trial(text.as_bytes(), "mine.csv").unwrap();
+    assert!(s.truth().is_none());
+    s.simulate();
+    assert_eq!(s.truth(), Some(&s.simulate.truth[..]));
+}
+
+#[test]
+fn jacobian_arrows_are_the_columns_of_c_by_finite_differences() {
+    use fingercal::app::FingerView;
+    let mut s = AppState::new();
+    s.step();
+    s.pose = 123;
+    let mut view = FingerView::new(false);
+    assert!(view.jacobian_arrows(&s).0.is_empty(), "nothing asked for");
+    view.show_jacobian = true;
+    let (arrows, gain) = view.jacobian_arrows(&s);
+    assert_eq!(arrows.len(), 9);
+    let longest = arrows.iter().map(|a| a.motion_mm.norm()).fold(0.0, f64::max);
+    assert!((longest * gain - 30.0).abs() < 1e-9);
+    let fd = |j: usize, unit: f64| {
+        let h = 1e-6;
+        let mut p = s.cal.parameters().to_vec();
+        p[j] += h;
+        let up = fingercal::calibration::Fit::new(s.model(), &p, s.trial()).predicted[123];
+        p[j] -= 2.0 * h;
+        let down = fingercal::calibration::Fit::new(s.model(), &p, s.trial()).predicted[123];
+        (up - down) / (2.0 * h) * unit
+    };
+    for a in &arrows {
+        let unit = if a.per == "0.01 rad" { 0.01 } else { 1.0 };
+        let want = fd(a.parameter, unit);
+        assert!(
+            (a.motion_mm - want).norm() <= 1e-5 * want.norm().max(1.0),
+            "{}: {:?} vs {want:?}",
+            a.name,
+            a.motion_mm
+        );
+        assert_eq!(a.from, s.cal.fit().predicted[123]);
+    }
+    // One parameter picked in the table: just its column.
+    let d3 = s.model().parameters().iter().position(|p| p.name == "d3").unwrap();
+    s.jacobian_parameter = Some(d3);
+    let (one, _) = view.jacobian_arrows(&s);
+    assert_eq!(one.len(), 1);
+    assert_eq!(one[0].name, "d3");
+}

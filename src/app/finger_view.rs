@@ -30,6 +30,8 @@ pub struct FingerView {
     pub show_frames: bool,
     pub show_tracker_frame: bool,
     pub show_initial_trace: bool,
+    /// Draw every identified parameter's column of C at the selected pose.
+    pub show_jacobian: bool,
     /// Whether a wgpu render state was available to install the renderer.
     pub has_renderer: bool,
 }
@@ -43,6 +45,7 @@ impl FingerView {
             show_frames: false,
             show_tracker_frame: false,
             show_initial_trace: false,
+            show_jacobian: false,
             has_renderer,
         }
     }
@@ -212,7 +215,93 @@ impl FingerView {
             scene.spheres.push(Sphere { center: *x, radius: 2.6 * scale, color: PREDICTED });
             scene.segments.push(Segment { a: *y, b: *x, radius: 0.7 * scale, color: ERROR });
         }
+        let (arrows, gain) = self.jacobian_arrows(state);
+        for a in &arrows {
+            let from = Self::v(&a.from);
+            let to = from + Self::v(&(a.motion_mm * gain));
+            scene.segments.push(Segment { a: from, b: to, radius: 0.8 * scale, color: a.color });
+            scene.spheres.push(Sphere { center: to, radius: 1.8 * scale, color: a.color });
+        }
         scene
+    }
+
+    /// The columns of C_p (section 3.1) drawn at the selected pose's predicted
+    /// fingertip: the parameter picked in the table, or every identified one
+    /// with `show_jacobian`. Each arrow is the fingertip's motion for +1 mm
+    /// (lengths) or +0.01 rad (angles) of its parameter, times `gain`, so
+    /// that the longest is about 30 mm. Empty when none is asked for.
+    pub fn jacobian_arrows(&self, state: &AppState) -> (Vec<JacobianArrow>, f64) {
+        let cal = &state.cal;
+        let wanted: Vec<usize> = match state.jacobian_parameter {
+            Some(j) if cal.identified().contains(&j) => vec![j],
+            _ if self.show_jacobian => cal.identified().to_vec(),
+            _ => return (Vec::new(), 1.0),
+        };
+        let p = state.pose.min(cal.trial().len().saturating_sub(1));
+        let d = cal.jacobian();
+        let Some(at) = cal.fit().predicted.get(p).copied() else { return (Vec::new(), 1.0) };
+        let mut arrows: Vec<JacobianArrow> = wanted
+            .iter()
+            .filter_map(|&j| {
+                let c = cal.identified().iter().position(|&i| i == j)?;
+                let par = &cal.model().parameters()[j];
+                let unit_step = if par.unit == "rad" { 0.01 } else { 1.0 };
+                let v = Vector3::new(d[(3 * p, c)], d[(3 * p + 1, c)], d[(3 * p + 2, c)]) * unit_step;
+                v.iter().all(|x| x.is_finite()).then(|| JacobianArrow {
+                    parameter: j,
+                    name: par.name.clone(),
+                    per: if par.unit == "rad" { "0.01 rad".into() } else { format!("1 {}", par.unit) },
+                    from: at,
+                    motion_mm: v,
+                    color: palette::series(cal.identified().iter().position(|&i| i == j).unwrap_or(0)),
+                })
+            })
+            .collect();
+        let longest = arrows.iter().map(|a| a.motion_mm.norm()).fold(0.0, f64::max);
+        let gain = if longest > 1e-9 { 30.0 / longest } else { 1.0 };
+        arrows.retain(|a| a.motion_mm.norm() > 1e-9 * longest.max(1.0));
+        (arrows, gain)
+    }
+
+    /// Where a scene point is drawn in a view of `rect`; `None` behind the camera.
+    pub fn project(&self, rect: egui::Rect, y: Vector3<f32>) -> Option<egui::Pos2> {
+        let vp = self.camera.view_proj(rect.width() / rect.height().max(1.0));
+        let c = vp * nalgebra::Vector4::new(y.x, y.y, y.z, 1.0);
+        (c.w > 0.0).then(|| {
+            egui::pos2(
+                rect.left() + (c.x / c.w + 1.0) * 0.5 * rect.width(),
+                rect.top() + (1.0 - c.y / c.w) * 0.5 * rect.height(),
+            )
+        })
+    }
+
+    /// The drawn joint axes (screw axes) with their names, for labels.
+    fn axis_labels(&self, state: &AppState) -> Vec<(Vector3<f32>, String)> {
+        let model = state.model();
+        let p = state.pose.min(state.trial().len().saturating_sub(1));
+        let params = state.cal.parameters();
+        let frames = model.frames(params, state.trial().pose(p));
+        let scale = (self.camera.distance / 400.0).clamp(0.2, 5.0);
+        let mut out = Vec::new();
+        let mut first = true;
+        for (k, link) in model.links().iter().enumerate().take(frames.len().saturating_sub(1)) {
+            let joint = match link {
+                crate::kinematics::Link::Dh { joint, .. } | crate::kinematics::Link::Hayati { joint, .. } => joint,
+            };
+            let f = &frames[k];
+            let tip = Self::v(&f.origin) + Self::v(&f.z()) * 20.0 * scale;
+            match joint {
+                crate::kinematics::Joint::Linear { input, .. } => {
+                    out.push((tip, format!("z{} ({input} axis)", k as i64 - 1)))
+                }
+                crate::kinematics::Joint::Measured { input } if first => {
+                    out.push((tip, format!("z{} ({input} axis)", k as i64 - 1)));
+                    first = false;
+                }
+                _ => {}
+            }
+        }
+        out
     }
 
     /// The pose whose measured point is drawn nearest to `at` (within 12
@@ -293,8 +382,53 @@ impl Panel for FingerView {
                 ui.visuals().text_color(),
             );
         }
-        // Legend.
+        // Labels: the screw axes drawn, and each Jacobian arrow's parameter.
         let painter = ui.painter_at(rect);
+        let font = egui::FontId::proportional(12.0);
+        for (at, text) in self.axis_labels(state) {
+            if let Some(q) = self.project(rect, at) {
+                painter.text(q, egui::Align2::LEFT_BOTTOM, text, font.clone(), egui::Color32::from_rgb(205, 190, 80));
+            }
+        }
+        let (arrows, gain) = self.jacobian_arrows(state);
+        for a in &arrows {
+            let tip = Self::v(&(a.from + a.motion_mm * gain));
+            if let Some(q) = self.project(rect, tip) {
+                painter.text(
+                    q,
+                    egui::Align2::LEFT_CENTER,
+                    format!(" {}", a.name),
+                    font.clone(),
+                    palette::color32(a.color),
+                );
+            }
+        }
+        if let Some(a) = arrows.first() {
+            let legend = if arrows.len() == 1 {
+                format!(
+                    "arrow: column of C for {} at pose {}: the fingertip moves {:.3} mm per +{}, drawn ×{:.0}",
+                    a.name,
+                    state.pose,
+                    a.motion_mm.norm(),
+                    a.per,
+                    gain
+                )
+            } else {
+                format!(
+                    "arrows: columns of C at pose {}: fingertip motion per +1 mm or +0.01 rad, drawn ×{gain:.0}",
+                    state.pose
+                )
+            };
+            let r = painter.text(
+                egui::pos2(rect.left() + 10.0, rect.bottom() - 8.0),
+                egui::Align2::LEFT_BOTTOM,
+                legend,
+                font.clone(),
+                ui.visuals().text_color(),
+            );
+            state.layout.record("jacobian_legend", r);
+        }
+        // Legend.
         let mut y = rect.top() + 8.0;
         let mut legend = vec![("measured", MEASURED), ("predicted", PREDICTED), ("error", ERROR)];
         let res = state.cal.residuals();
@@ -329,4 +463,16 @@ impl Panel for FingerView {
             y += 18.0;
         }
     }
+}
+
+/// One column of C_p as drawn: the fingertip's motion for a unit change.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JacobianArrow {
+    pub parameter: usize,
+    pub name: String,
+    /// The unit change, in words ("1 mm", "0.01 rad").
+    pub per: String,
+    pub from: nalgebra::Vector3<f64>,
+    pub motion_mm: nalgebra::Vector3<f64>,
+    pub color: [f32; 4],
 }

@@ -30,13 +30,13 @@ mod url_state;
 pub use derived::Derived;
 pub use driver::{summary, Driver, FrameStats};
 pub use explorer::{Explorer, SingularVector, SvSet};
-pub use finger_view::FingerView;
+pub use finger_view::{FingerView, JacobianArrow};
 pub use help::{HelpWindow, SHORTCUTS};
 pub use layout::{Layout, NamedRect};
 pub use montecarlo_panel::{MonteCarloSettings, MonteCarloState};
 pub use panel::Panel;
 pub use platform::now_ms;
-pub use state::{AppState, CompareTrial, Motion, SimulateSettings};
+pub use state::{AppState, CompareTrial, Ghost, Motion, SimulateSettings};
 
 use crate::calibration::{Method, Scaling};
 use correlation_view::CorrelationView;
@@ -74,7 +74,7 @@ impl SidePanels {
             fit: FitSummary,
             check: FitCheck::new(tx.clone()),
             reduction: ReductionLog,
-            parameters: ParameterTable,
+            parameters: ParameterTable::default(),
             correlation: CorrelationView,
         }
     }
@@ -248,6 +248,7 @@ impl FingercalApp {
                 });
                 ui.checkbox(&mut self.view.show_frames, "Coordinate frames (Fig. 4)");
                 ui.checkbox(&mut self.view.show_tracker_frame, "Tracker frame");
+                ui.checkbox(&mut self.view.show_jacobian, "Jacobian columns at the pose (section 3.1)");
                 ui.checkbox(&mut self.view.show_initial_trace, "Initial-estimate trace");
                 let mut exploring = self.state.explorer.selected.is_some();
                 if ui.checkbox(&mut exploring, "Singular-vector explorer").changed() {
@@ -285,7 +286,8 @@ impl FingercalApp {
             if self.state.lesson_step.is_some() {
                 self.lesson_section(ui);
             }
-            egui::ScrollArea::vertical().id_salt("side_scroll").show(ui, |ui| {
+            // Both ways, so that wide content scrolls instead of widening the panel.
+            egui::ScrollArea::both().id_salt("side_scroll").auto_shrink([false, true]).show(ui, |ui| {
                 self.side.ui(ui, &mut self.state);
                 // A lesson step brings the side panel's views it names into sight.
                 if std::mem::take(&mut self.state.lesson_focus) {

@@ -19,3 +19,9 @@ pub const GHOST: [f32; 4] = [0.35, 0.90, 0.85, 1.0];
 pub fn color32(c: [f32; 4]) -> egui::Color32 {
     egui::Color32::from_rgb((c[0] * 255.0) as u8, (c[1] * 255.0) as u8, (c[2] * 255.0) as u8)
 }
+
+/// The k-th of a set of series (parameters): evenly spaced hues.
+pub fn series(k: usize) -> [f32; 4] {
+    let c = egui::Color32::from(egui::epaint::Hsva::new((k as f32 * 0.13) % 1.0, 0.65, 0.95, 1.0));
+    [c.r() as f32 / 255.0, c.g() as f32 / 255.0, c.b() as f32 / 255.0, 1.0]
+}

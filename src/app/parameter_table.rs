@@ -5,8 +5,11 @@
 use super::panel::Panel;
 use super::state::AppState;
 
+/// Initial values being dragged: the solver restarts once, on release.
 #[derive(Default)]
-pub struct ParameterTable;
+pub struct ParameterTable {
+    pending: Option<Vec<f64>>,
+}
 
 fn fmt_value(v: f64, unit: &str) -> String {
     if unit == "mm" {
@@ -21,25 +24,54 @@ impl Panel for ParameterTable {
         ui.label(egui::RichText::new("Parameters (Tables 1 and 4)").strong());
         let model = state.model().clone();
         let stats = state.cal.statistics().clone();
-        let mut initial = state.cal.initial_parameters().to_vec();
+        let mut initial = self.pending.clone().unwrap_or_else(|| state.cal.initial_parameters().to_vec());
+        let truth = state.truth().map(<[f64]>::to_vec);
+        let ghost = state.ghost().map(|g| (g.label.clone(), g.parameters.clone()));
         let mut identified: Vec<bool> =
             (0..model.n_parameters()).map(|j| state.cal.identified().contains(&j)).collect();
         let mut changed = false;
-        let table = egui::Grid::new("parameters").num_columns(7).striped(true).show(ui, |ui| {
+        let mut dragging = false;
+        let columns = 7 + usize::from(truth.is_some()) + usize::from(ghost.is_some());
+        let table = egui::Grid::new("parameters").num_columns(columns).striped(true).show(ui, |ui| {
             for h in ["name", "unit", "id", "initial", "current", "change", "std err"] {
                 ui.strong(h);
             }
+            if truth.is_some() {
+                ui.strong("vs truth")
+                    .on_hover_text("current − the value the trial was simulated with (hover a value for it)");
+            }
+            if let Some((label, _)) = &ghost {
+                ui.strong("ghost").on_hover_text(format!("the kept run: {label}"));
+            }
             ui.end_row();
             for (j, p) in model.parameters().iter().enumerate() {
-                ui.label(&p.name);
+                // A click on the name draws its Jacobian column in the finger view.
+                let picked = state.jacobian_parameter == Some(j);
+                let r = ui.selectable_label(picked, &p.name).on_hover_text("show its column of C at the selected pose");
+                if r.clicked() {
+                    state.jacobian_parameter = if picked { None } else { Some(j) };
+                }
                 ui.weak(&p.unit);
                 changed |= ui.checkbox(&mut identified[j], "").on_hover_text("identify").changed();
                 let speed = if p.unit == "mm" { 0.1 } else { 0.001 };
-                changed |= ui.add(egui::DragValue::new(&mut initial[j]).speed(speed).max_decimals(5)).changed();
+                let r = ui.add(egui::DragValue::new(&mut initial[j]).speed(speed).max_decimals(5));
+                // While dragging, only the shown value changes; release applies it.
+                if r.dragged() {
+                    dragging = true;
+                } else {
+                    changed |= r.changed() || r.drag_stopped();
+                }
                 let v = state.cal.parameters()[j];
                 ui.monospace(fmt_value(v, &p.unit));
                 ui.monospace(fmt_value(v - state.cal.initial_parameters()[j], &p.unit));
                 ui.monospace(stats.std_errors[j].map_or("-".to_string(), |e| format!("{e:.2e}")));
+                if let Some(t) = &truth {
+                    ui.monospace(fmt_value(v - t[j], &p.unit))
+                        .on_hover_text(format!("truth {}", fmt_value(t[j], &p.unit)));
+                }
+                if let Some((_, g)) = &ghost {
+                    ui.monospace(fmt_value(g[j], &p.unit));
+                }
                 ui.end_row();
             }
         });
@@ -47,6 +79,11 @@ impl Panel for ParameterTable {
         if let Some(note) = stats.std_error_note {
             ui.weak(note);
         }
+        if dragging {
+            self.pending = Some(initial);
+            return;
+        }
+        self.pending = None;
         if changed {
             let ids = identified.iter().enumerate().filter(|(_, &b)| b).map(|(j, _)| j).collect();
             state.set_problem(initial, ids);

@@ -25,7 +25,27 @@ impl Panel for SolverControls {
             if state.layout.named("reset", reset).clicked() {
                 state.reset();
             }
+            let keep = ui.button("Keep as ghost").on_hover_text(
+                "keep this run's convergence and result; then change the method or scaling and run again to compare",
+            );
+            if state.layout.named("keep_ghost", keep).clicked() {
+                state.keep_as_ghost();
+            }
+            if state.ghost().is_some() && ui.button("Clear ghost").clicked() {
+                state.clear_ghost();
+            }
         });
+        // Back to any iteration of this run, and forward again.
+        let max = state.scrub_max();
+        if max > 0 {
+            ui.horizontal(|ui| {
+                let mut k = state.cal.iterations();
+                let r = ui.add(egui::Slider::new(&mut k, 0..=max).text("iteration shown"));
+                if state.layout.named("scrubber", r).changed() {
+                    state.scrub_to(k);
+                }
+            });
+        }
         let mut options = *state.cal.options();
         egui::Grid::new("solver_options").num_columns(2).show(ui, |ui| {
             ui.label("Method");

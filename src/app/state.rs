@@ -106,6 +106,21 @@ pub struct PoseSelection {
     scaling: Scaling,
 }
 
+/// A kept run (*Keep as ghost*): its convergence and result, to overlay on
+/// a run with another method or scaling.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ghost {
+    /// e.g. "Gauss-Newton, extremal scaling".
+    pub label: String,
+    /// (iteration, RMS mm), from iteration 0.
+    pub rms: Vec<[f64; 2]>,
+    pub parameters: Vec<f64>,
+    pub iterations: usize,
+    pub stop: Option<String>,
+    /// The problem it was run on: a ghost of another trial or set is dropped.
+    problem_revision: u64,
+}
+
 /// The most poses the Fig. 7 curve of selected sets goes up to (each K is one selection).
 const SELECTION_CURVE_MAX_K: usize = 120;
 
@@ -136,6 +151,17 @@ pub struct AppState {
     pub montecarlo: super::montecarlo_panel::MonteCarloState,
     /// The singular-vector explorer's selection and animation.
     pub explorer: Explorer,
+    /// The kept run, if any.
+    ghost: Option<Ghost>,
+    /// The parameter whose Jacobian column the finger view draws (model index).
+    pub jacobian_parameter: Option<usize>,
+    /// The furthest iteration of this run: the iteration scrubber's range.
+    /// Keyed to the problem and options, as the solver is deterministic
+    /// given them.
+    scrub: (u64, crate::calibration::Options, usize),
+    /// The true parameter values of a simulated trial (from the app's
+    /// simulation or a `# truth:` comment), with the trial revision they belong to.
+    truth: Option<(u64, Vec<f64>)>,
     /// The guided lesson's open step (0-based), if the lesson is open.
     pub lesson_step: Option<usize>,
     /// Set when a lesson step opens: its side-panel views are scrolled into sight once.
@@ -173,6 +199,10 @@ impl AppState {
             selection: None,
             montecarlo: Default::default(),
             explorer: Explorer::default(),
+            truth: Trial::truth_of(sample.text, &Model::index_finger()).map(|t| (0, t)),
+            ghost: None,
+            jacobian_parameter: None,
+            scrub: (0, Options::default(), 0),
             lesson_step: None,
             lesson_focus: false,
             sample: Some((0, super::url_state::stem(sample.file))),
@@ -278,7 +308,8 @@ impl AppState {
         });
         match result {
             Ok(cal) => {
-                self.install(cal, name.to_string());
+                let truth = std::str::from_utf8(bytes).ok().and_then(|t| Trial::truth_of(t, cal.model()));
+                self.install(cal, name.to_string(), truth);
                 Ok(())
             }
             Err(e) => {
@@ -589,7 +620,8 @@ impl AppState {
         crate::io::residuals_csv(&self.cal)
     }
 
-    fn install(&mut self, cal: Calibration, label: String) {
+    fn install(&mut self, cal: Calibration, label: String, truth: Option<Vec<f64>>) {
+        self.truth = truth.filter(|t| t.len() == cal.model().n_parameters()).map(|t| (self.trial_revision + 1, t));
         self.cal = cal;
         self.trial_label = label;
         self.error = None;
@@ -617,6 +649,61 @@ impl AppState {
             self.trial_label = s.name.to_string();
             self.sample = Some((self.trial_revision, super::url_state::stem(s.file)));
         }
+    }
+
+    /// Keeps the current run as the ghost.
+    pub fn keep_as_ghost(&mut self) {
+        let o = self.cal.options();
+        let mut rms = vec![[0.0, self.cal.initial_fit().rms_mm]];
+        rms.extend(self.cal.history().iter().map(|h| [h.iteration as f64, h.rms_mm]));
+        self.ghost = Some(Ghost {
+            label: format!("{}, {} scaling", o.method.label(), o.scaling.name()),
+            rms,
+            parameters: self.cal.parameters().to_vec(),
+            iterations: self.cal.iterations(),
+            stop: self.cal.stop_reason().map(|s| s.name().to_string()),
+            problem_revision: self.cal.problem_revision(),
+        });
+    }
+
+    pub fn clear_ghost(&mut self) {
+        self.ghost = None;
+    }
+
+    /// The kept run, while it belongs to the current problem.
+    pub fn ghost(&self) -> Option<&Ghost> {
+        self.ghost.as_ref().filter(|g| g.problem_revision == self.cal.problem_revision())
+    }
+
+    /// The iteration scrubber's range: the furthest iteration this run (same
+    /// problem and options) has reached.
+    pub fn scrub_max(&self) -> usize {
+        let (rev, options, max) = self.scrub;
+        if rev == self.cal.problem_revision() && options == *self.cal.options() {
+            max.max(self.cal.iterations())
+        } else {
+            self.cal.iterations()
+        }
+    }
+
+    /// Shows the run as it was after iteration k (0 = the initial estimate):
+    /// the solver is deterministic, so it starts over and takes k steps. The
+    /// later iterations stay within the scrubber's reach.
+    pub fn scrub_to(&mut self, k: usize) {
+        let max = self.scrub_max();
+        let k = k.min(max);
+        if k == self.cal.iterations() {
+            return;
+        }
+        self.running = false;
+        self.cal.reset();
+        self.cal.run(k);
+        self.scrub = (self.cal.problem_revision(), *self.cal.options(), max);
+    }
+
+    /// The true values of the shown trial's parameters, when it was simulated.
+    pub fn truth(&self) -> Option<&[f64]> {
+        self.truth.as_ref().filter(|(rev, _)| *rev == self.trial_revision).map(|(_, t)| &t[..])
     }
 
     /// The loaded built-in sample's file stem, while it is still the trial shown.
@@ -686,7 +773,8 @@ impl AppState {
             .and_then(|trial| Calibration::new(model, trial, *self.cal.options()));
         match result {
             Ok(cal) => {
-                self.install_model(cal, name.to_string());
+                let truth = std::str::from_utf8(bytes).ok().and_then(|t| Trial::truth_of(t, cal.model()));
+                self.install_model(cal, name.to_string(), truth);
                 Ok(())
             }
             Err(e) => {
@@ -722,7 +810,9 @@ impl AppState {
         match result {
             Ok(cal) => {
                 let label = cal.trial().name.clone();
-                self.install_model(cal, label);
+                // A trial simulated here has the model's nominal values as its truth.
+                let truth = cal.trial().name.starts_with("simulated for ").then(|| cal.model().nominal());
+                self.install_model(cal, label, truth);
                 Ok(())
             }
             Err(e) => {
@@ -743,13 +833,13 @@ impl AppState {
     }
 
     /// Installs a calibration of another model: what belonged to the old one goes.
-    fn install_model(&mut self, cal: Calibration, label: String) {
+    fn install_model(&mut self, cal: Calibration, label: String, truth: Option<Vec<f64>>) {
         self.simulate.truth = cal.model().nominal();
         self.compare = None;
         self.selection = None;
         self.reduction = None;
         self.derived = RefCell::new(Derived::of(&cal));
-        self.install(cal, label);
+        self.install(cal, label, truth);
     }
 
     /// A fresh simulated trial of the Table 4 finger; the initial estimate is the
@@ -781,7 +871,8 @@ impl AppState {
         match Calibration::with_initial(model, trial, *self.cal.options(), initial) {
             Ok(cal) => {
                 let label = format!("Simulated: {} poses, {}, seed {}", s.poses, s.motion.label(), s.seed);
-                self.install(cal, label);
+                let truth = Some(s.truth.clone());
+                self.install(cal, label, truth);
                 if !moved.is_empty() {
                     self.trial_label.push_str(&format!(", {} outliers", moved.len()));
                 }

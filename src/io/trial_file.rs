@@ -39,6 +39,25 @@ impl Trial {
             .map_err(|e| e.in_file(name))
     }
 
+    /// The true parameter values a simulated trial's `# truth: name=value ...`
+    /// comment records (`fingercal simulate` writes it), in the model's
+    /// order; `None` unless every parameter of the model is given, once.
+    pub fn truth_of(text: &str, model: &Model) -> Option<Vec<f64>> {
+        let line = text.lines().take_while(|l| l.trim_start().starts_with('#')).find_map(|l| {
+            l.trim_start().trim_start_matches('#').trim_start().strip_prefix("truth:").map(str::to_string)
+        })?;
+        let mut values = vec![None; model.n_parameters()];
+        for pair in line.split_whitespace() {
+            let (name, v) = pair.split_once('=')?;
+            let j = model.parameters().iter().position(|p| p.name == name)?;
+            let v: f64 = v.parse().ok().filter(|v: &f64| v.is_finite())?;
+            if values[j].replace(v).is_some() {
+                return None;
+            }
+        }
+        values.into_iter().collect()
+    }
+
     /// Writes the trial as CSV with a `t` column; `comment` lines go first.
     pub fn to_csv(&self, comment: &str) -> String {
         let mut out = String::new();
