@@ -144,6 +144,12 @@ pub fn explorer_json() -> Result<String, JsValue> {
     with_app(|a| a.state.explorer_json())
 }
 
+/// The theme and UI zoom in force, remembered in localStorage: {"dark", "zoom"}.
+#[wasm_bindgen]
+pub fn settings_json() -> Result<String, JsValue> {
+    with_app(|a| a.settings_json())
+}
+
 /// The error shown in the app, if any.
 #[wasm_bindgen]
 pub fn error_message() -> Result<Option<String>, JsValue> {

@@ -197,8 +197,9 @@ impl SingularVector {
         }
     }
 
-    /// One sentence, from the numbers, on what this vector means.
-    pub fn sentence(&self, motion: &Motion) -> String {
+    /// One sentence, from the numbers, on what this vector means. `poses` is
+    /// m, for the first-order trace motion per unit step, sigma_k / sqrt(m).
+    pub fn sentence(&self, motion: &Motion, poses: usize) -> String {
         let dom = self.dominant();
         let parts: Vec<String> =
             dom.iter().take(3).map(|&c| format!("{:+.2} on {}", self.v[c], self.names[c])).collect();
@@ -217,10 +218,11 @@ impl SingularVector {
             )
         } else {
             format!(
-                "σ{k} = {:.3e} ({:.1e} of σ1): v{k} is {}. Along it the joints move up to {:.1} mm and the predicted trace {:.2} mm RMS.",
+                "σ{k} = {:.3e} ({:.1e} of σ1): v{k} is {}. A unit step along it moves the predicted trace σ{k}/√m = {:.3} mm RMS to first order; this swing moves the joints up to {:.1} mm and the trace {:.2} mm RMS.",
                 self.sigma,
                 self.sigma / self.sigma_1.max(f64::MIN_POSITIVE),
                 parts.join(", "),
+                self.sigma / (poses.max(1) as f64).sqrt(),
                 motion.joints_max_mm,
                 motion.trace_rms_mm
             )
@@ -342,7 +344,7 @@ impl Panel for ExplorerPanel {
                 m
             }
         };
-        ui.label(egui::RichText::new(sv.sentence(&motion)).strong());
+        ui.label(egui::RichText::new(sv.sentence(&motion, state.trial().len())).strong());
         let d = sv.displacement(state.explorer.amplitude, std::f64::consts::FRAC_PI_2);
         let peaks: Vec<String> = sv
             .dominant()

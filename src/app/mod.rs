@@ -168,6 +168,11 @@ impl FingercalApp {
         }
     }
 
+    /// The theme and UI zoom in force: {"dark", "zoom"} (the JS API).
+    pub fn settings_json(&self) -> String {
+        settings::Settings { dark: self.dark, zoom: self.ctx.zoom_factor() }.to_json()
+    }
+
     /// Restores the theme and zoom of the last session and keeps saving them.
     pub fn remember_settings(&mut self) {
         let s = settings::Settings::load().unwrap_or_default();
@@ -230,8 +235,9 @@ impl FingercalApp {
                     ui.close();
                 }
             });
-            ui.menu_button("View", |ui| {
-                if ui.checkbox(&mut self.dark, "Dark theme").changed() {
+            let view_menu = ui.menu_button("View", |ui| {
+                let r = ui.checkbox(&mut self.dark, "Dark theme");
+                if self.state.layout.named("dark_theme", r).changed() {
                     ui.ctx().set_theme(if self.dark { egui::Theme::Dark } else { egui::Theme::Light });
                 }
                 ui.horizontal(|ui| {
@@ -239,7 +245,8 @@ impl FingercalApp {
                     if ui.button("−").on_hover_text("Ctrl −").clicked() {
                         egui::gui_zoom::zoom_out(ui.ctx());
                     }
-                    if ui.button("+").on_hover_text("Ctrl +").clicked() {
+                    let r = ui.button("+").on_hover_text("Ctrl +");
+                    if self.state.layout.named("zoom_in", r).clicked() {
                         egui::gui_zoom::zoom_in(ui.ctx());
                     }
                     if ui.button("100 %").on_hover_text("Ctrl 0").clicked() {
@@ -260,6 +267,7 @@ impl FingercalApp {
                     ui.close();
                 }
             });
+            self.state.layout.record("view_menu", view_menu.response.rect);
             let r = ui.selectable_label(self.state.lesson_step.is_some(), "Lesson");
             if self.state.layout.named("lesson_open", r).clicked() {
                 self.state.lesson_step = if self.state.lesson_step.is_some() { None } else { Some(0) };

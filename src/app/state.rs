@@ -249,7 +249,7 @@ impl AppState {
                 "trace_rms_mm": motion.trace_rms_mm,
                 "trace_max_mm": motion.trace_max_mm,
                 "joints_max_mm": motion.joints_max_mm,
-                "sentence": sv.sentence(&motion),
+                "sentence": sv.sentence(&motion, self.trial().len()),
             })
         });
         serde_json::json!({ "selected": selected, "amplitude": e.amplitude, "paused": e.paused, "phase": e.phase })

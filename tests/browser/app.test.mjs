@@ -507,6 +507,26 @@ test('a link state, the singular-vector explorer and the lesson', async () => {
     const st = await renderedStats(page, `browser-teaching-${w}x${h}.png`);
     assert.ok(st.variance > 100 && st.distinctColors > 50, `blank page at ${w}x${h}? ${JSON.stringify(st)}`);
   }
+  // The light theme and a UI zoom from the View menu are remembered across a reload.
+  await page.setViewportSize({ width: 1280, height: 800 });
+  await frames(3);
+  await page.mouse.click(...centre((await layout()).view_menu));
+  await frames(3);
+  await page.mouse.click(...centre((await layout()).dark_theme));
+  await frames(3);
+  // The menu closes on a click: open it again for the zoom.
+  await page.mouse.click(...centre((await layout()).view_menu));
+  await frames(3);
+  await page.mouse.click(...centre((await layout()).zoom_in));
+  await frames(4);
+  const chosen = JSON.parse(await api('settings_json'));
+  assert.equal(chosen.dark, false);
+  assert.ok(chosen.zoom > 1.05, JSON.stringify(chosen));
+  await page.reload({ waitUntil: 'load' });
+  await page.waitForFunction(() => window.fingercalReady || window.fingercalError, null, { timeout: 90_000 });
+  await frames(4);
+  assert.deepEqual(JSON.parse(await api('settings_json')), chosen);
+  await renderedStats(page, 'browser-light-zoomed.png');
   assert.deepEqual(errors, []);
   await page.close();
   // A bad value in a link: a message, the default kept, never a blank page.
