@@ -199,7 +199,7 @@ fn ghost_run_scrubber_truth_and_scalings() {
     s.scrub_to(n);
     assert_eq!(s.cal.parameters(), &history[n - 1].parameters[..]);
     // The identified set's spectrum under each scaling.
-    let by = s.derived().by_scaling.clone();
+    let by = s.spectra_by_scaling();
     assert_eq!(by.iter().map(|(sc, _)| *sc).collect::<Vec<_>>(), Scaling::ALL);
     let kappa = |sc: Scaling| by.iter().find(|(x, _)| *x == sc).unwrap().1.condition_number.unwrap();
     println!(

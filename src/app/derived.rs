@@ -21,8 +21,9 @@ pub struct Derived {
     /// The selected scaling's column factors T of that D.
     pub scale_factors: Vec<f64>,
     /// The identified set's D under each scaling (none, column, extremal),
-    /// for the side-by-side comparison.
-    pub by_scaling: Vec<(Scaling, Spectrum)>,
+    /// for the side-by-side comparison: three SVDs, so only once asked for
+    /// (`AppState::spectra_by_scaling`).
+    pub by_scaling: Option<Vec<(Scaling, Spectrum)>>,
     /// Fig. 7 at the current parameters, under the selected scaling.
     pub by_pose_count: Vec<PoseCountPoint>,
     /// The scaling `by_pose_count` used.
@@ -33,7 +34,7 @@ impl Derived {
     pub fn of(cal: &Calibration) -> Derived {
         let planar_parameters = cal.model().planar_parameters();
         let planar = Spectrum::of(jacobian_of(cal.model(), cal.initial_parameters(), cal.trial(), &planar_parameters));
-        let AtParameters { current_unscaled, identified_scaled, scale_factors, by_scaling, by_pose_count } =
+        let AtParameters { current_unscaled, identified_scaled, scale_factors, by_pose_count } =
             Self::at_parameters(cal);
         Derived {
             key: Self::key_of(cal),
@@ -42,7 +43,7 @@ impl Derived {
             current_unscaled,
             identified_scaled,
             scale_factors,
-            by_scaling,
+            by_scaling: None,
             by_pose_count,
             scaling: cal.options().scaling,
         }
@@ -57,20 +58,24 @@ impl Derived {
         let extremal: Vec<f64> = cal.identified().iter().map(|&j| cal.extremal_factors()[j]).collect();
         let by_pose_count = conditioning_by_pose_count(d, cal.options().scaling, &extremal);
         let scale_factors = cal.scale_factors();
-        let by_scaling = Scaling::ALL
+        AtParameters {
+            current_unscaled: Spectrum::of(d.clone()),
+            identified_scaled: Spectrum::of(scale_columns(d.clone(), &scale_factors)),
+            scale_factors,
+            by_pose_count,
+        }
+    }
+
+    /// The identified set's spectrum under each scaling at the current parameters.
+    pub fn spectra_by_scaling(cal: &Calibration) -> Vec<(Scaling, Spectrum)> {
+        let d = cal.jacobian();
+        Scaling::ALL
             .iter()
             .map(|&sc| {
                 let t = crate::calibration::scale_factors(sc, d, cal.identified(), cal.extremal_factors());
                 (sc, Spectrum::of(scale_columns(d.clone(), &t)))
             })
-            .collect();
-        AtParameters {
-            current_unscaled: Spectrum::of(d.clone()),
-            identified_scaled: Spectrum::of(scale_columns(d.clone(), &scale_factors)),
-            scale_factors,
-            by_scaling,
-            by_pose_count,
-        }
+            .collect()
     }
 
     /// Recomputes what the calibration's changes made stale.
@@ -83,12 +88,12 @@ impl Derived {
             *self = Derived::of(cal);
             return;
         }
-        let AtParameters { current_unscaled, identified_scaled, scale_factors, by_scaling, by_pose_count } =
+        let AtParameters { current_unscaled, identified_scaled, scale_factors, by_pose_count } =
             Self::at_parameters(cal);
         self.current_unscaled = current_unscaled;
         self.identified_scaled = identified_scaled;
         self.scale_factors = scale_factors;
-        self.by_scaling = by_scaling;
+        self.by_scaling = None;
         self.by_pose_count = by_pose_count;
         self.scaling = cal.options().scaling;
         self.key = key;
@@ -99,6 +104,5 @@ struct AtParameters {
     current_unscaled: Spectrum,
     identified_scaled: Spectrum,
     scale_factors: Vec<f64>,
-    by_scaling: Vec<(Scaling, Spectrum)>,
     by_pose_count: Vec<PoseCountPoint>,
 }

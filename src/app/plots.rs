@@ -227,8 +227,7 @@ fn view_switch<T: PartialEq + Copy>(ui: &mut egui::Ui, value: &mut T, options: &
 /// scaling, each with its kappa (section 3.3).
 fn scalings_plot(ui: &mut egui::Ui, state: &mut AppState, height: f32) {
     let series: Vec<(String, Vec<[f64; 2]>)> = state
-        .derived()
-        .by_scaling
+        .spectra_by_scaling()
         .iter()
         .map(|(sc, sp)| {
             let k = sp.condition_number.map_or("rank deficient".to_string(), |k| format!("{k:.3e}"));

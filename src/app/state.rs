@@ -651,6 +651,14 @@ impl AppState {
         }
     }
 
+    /// The identified set's spectrum under none, column and extremal scaling
+    /// (computed when first asked for, then kept until the parameters change).
+    pub fn spectra_by_scaling(&self) -> Vec<(Scaling, crate::calibration::Spectrum)> {
+        drop(self.derived());
+        let mut d = self.derived.borrow_mut();
+        d.by_scaling.get_or_insert_with(|| Derived::spectra_by_scaling(&self.cal)).clone()
+    }
+
     /// Keeps the current run as the ghost.
     pub fn keep_as_ghost(&mut self) {
         let o = self.cal.options();
