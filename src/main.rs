@@ -373,8 +373,8 @@ struct RenderArgs {
     /// Image size in pixels.
     #[arg(long, default_value = "1280x800", value_parser = parse_size)]
     size: (u32, u32),
-    /// Take N calibration steps before the shot.
-    #[arg(long, conflicts_with = "converged")]
+    /// Take N calibration steps before the shot (with --state, use iter=N).
+    #[arg(long, conflicts_with_all = ["converged", "state"])]
     iterations: Option<usize>,
     /// Run to convergence before the shot.
     #[arg(long)]

@@ -390,3 +390,30 @@ fn snapshot_jacobian_arrows_scalings_and_trajectories() {
     assert!(h.state().state.layout.get("singular_values_by_scaling").is_some());
     h.snapshot("19_jacobian_scalings_trajectories");
 }
+
+#[test]
+fn dragging_an_initial_value_restarts_the_solver_once_on_release() {
+    let mut h = app();
+    converge(&mut h);
+    let revision = h.state().state.cal.problem_revision();
+    let before = h.state().state.cal.initial_parameters().to_vec();
+    let d2 = h.state().state.model().parameters().iter().position(|p| p.name == "d2").unwrap();
+    let r = h.state().state.layout.get("initial_d2").expect("the d2 field is drawn");
+    let a = egui::pos2(r.x + r.w / 2.0, r.y + r.h / 2.0);
+    h.hover_at(a);
+    h.run_steps(1);
+    h.drag_at(a);
+    for k in 1..=8 {
+        h.hover_at(a + egui::vec2(6.0 * k as f32, 0.0));
+        h.run_steps(1);
+        // While dragging nothing restarts: the converged run stays.
+        assert_eq!(h.state().state.cal.problem_revision(), revision, "restarted while dragging");
+        assert!(h.state().state.cal.converged());
+    }
+    h.drop_at(a + egui::vec2(48.0, 0.0));
+    h.run_steps(3);
+    let s = &h.state().state;
+    assert_ne!(s.cal.problem_revision(), revision, "the release applies the new value");
+    assert!(s.cal.initial_parameters()[d2] > before[d2], "{} -> {}", before[d2], s.cal.initial_parameters()[d2]);
+    assert_eq!(s.cal.iterations(), 0, "one restart, from the new initial value");
+}

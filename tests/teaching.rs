@@ -121,7 +121,17 @@ fn a_link_state_sets_trial_method_scaling_iterations_lesson_and_sigma() {
     let text = fingercal::samples::SAMPLES[1].text;
     s.load_trial(text.as_bytes(), "mine.csv").unwrap();
     assert_eq!(s.sample_stem(), None);
-    assert!(!s.url_state().to_hash().contains("trial="));
+    // The link cannot load this trial: no trial, iterations or singular value in it.
+    s.step();
+    s.select_singular_value(SvSet::Planar, 10).unwrap();
+    let hash = s.url_state().to_hash();
+    assert!(!hash.contains("trial=") && !hash.contains("iter=") && !hash.contains("sv="), "{hash}");
+    // A whole link (the page's hash, edited) closes what it leaves out.
+    s.load_sample(0);
+    s.apply_url_state("lesson=2&sv=3");
+    assert!(s.lesson_step.is_some() && s.explorer.selected.is_some());
+    s.apply_url_state_complete("trial=trial1&iter=1");
+    assert_eq!((s.lesson_step, s.explorer.selected), (None, None));
 }
 
 #[test]
@@ -155,6 +165,7 @@ fn reduction_walkthrough_one_row_per_click_then_scaling_and_back() {
     s.reduction_forward();
     assert_eq!(s.reduction_walk().unwrap().1, 4);
     s.reduction_back();
+    assert_eq!(s.cal.options().scaling, Scaling::None, "Back from the scaling row restores the scaling");
     s.reduction_back();
     assert_eq!(s.reduction_walk().unwrap().1, 2);
     assert_eq!(s.cal.identified().len(), 10);
@@ -209,9 +220,19 @@ fn ghost_run_scrubber_truth_and_scalings() {
         kappa(Scaling::Extremal)
     );
     assert!(kappa(Scaling::Extremal) < 100.0 && kappa(Scaling::None) > 10.0 * kappa(Scaling::Extremal));
-    // Another problem drops the ghost; a trial without truth has none.
+    // Other fitted poses or another problem drop the ghost and the scrubber's reach.
+    s.set_excluded(5, true);
+    assert!(s.ghost().is_none());
+    assert_eq!(s.scrub_max(), s.cal.iterations());
+    s.set_excluded(5, false);
+    s.keep_as_ghost();
     s.reduce_model();
     assert!(s.ghost().is_none());
+    // A model loaded over the trial: the old truth does not carry over.
+    let json = s.calibrated_model_json();
+    s.load_model(json.as_bytes(), "edited.json").unwrap();
+    assert!(s.truth().is_none());
+    // A trial without truth has none.
     let text: String =
         fingercal::samples::SAMPLES[1].text.lines().filter(|l| !l.starts_with('#')).collect::<Vec<_>>().join("\n");
     s.load_trial(text.as_bytes(), "mine.csv").unwrap();

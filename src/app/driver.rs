@@ -87,6 +87,7 @@ impl Driver {
     /// `cpu_ms` is eframe's CPU time of the previous frame.
     pub fn begin_frame(&mut self, ctx: &egui::Context, state: &mut AppState, cpu_ms: Option<f64>) {
         self.frame_start_ms = platform::now_ms();
+        state.layout.clear();
         self.stats.first_frame_at_ms.get_or_insert(self.frame_start_ms);
         // eframe reports a frame's CPU time in the next one.
         if let Some(ms) = cpu_ms.filter(|_| self.stats.frames > 0) {

@@ -211,14 +211,14 @@ impl SingularVector {
             )
         } else if self.is_numerically_zero() {
             format!(
-                "σ{k} = 0: v{k} is {}. Moving the parameters along it shifts the joints by up to {:.1} mm, but the predicted trace by only {:.3} mm RMS: the tracker cannot see this combination.",
+                "σ{k} = 0: v{k} is {}. A swing of amplitude 1 along it shifts the joints by up to {:.1} mm, but the predicted trace by only {:.3} mm RMS (zero to first order): the tracker cannot see this combination.",
                 parts.join(", "),
                 motion.joints_max_mm,
                 motion.trace_rms_mm
             )
         } else {
             format!(
-                "σ{k} = {:.3e} ({:.1e} of σ1): v{k} is {}. A unit step along it moves the predicted trace σ{k}/√m = {:.3} mm RMS to first order; this swing moves the joints up to {:.1} mm and the trace {:.2} mm RMS.",
+                "σ{k} = {:.3e} ({:.1e} of σ1): v{k} is {}. A unit step along it moves the predicted trace σ{k}/√m = {:.3} mm RMS to first order; a swing of amplitude 1 moves the joints up to {:.1} mm and the trace {:.2} mm RMS.",
                 self.sigma,
                 self.sigma / self.sigma_1.max(f64::MIN_POSITIVE),
                 parts.join(", "),
@@ -330,16 +330,12 @@ impl Panel for ExplorerPanel {
             ui.label("No singular value selected.");
             return;
         };
-        let key = (
-            state.cal.problem_revision(),
-            state.cal.revision(),
-            state.explorer.selected,
-            state.explorer.amplitude.to_bits(),
-        );
+        // The sentence describes a swing of amplitude 1, whatever the slider says.
+        let key = (state.cal.problem_revision(), state.cal.revision(), state.explorer.selected, 1f64.to_bits());
         let motion = match self.cached {
             Some((k, m)) if k == key => m,
             _ => {
-                let m = sv.motion_at_peak(state.model(), state.trial(), state.explorer.amplitude);
+                let m = sv.motion_at_peak(state.model(), state.trial(), 1.0);
                 self.cached = Some((key, m));
                 m
             }

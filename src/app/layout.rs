@@ -20,6 +20,12 @@ pub struct Layout {
 }
 
 impl Layout {
+    /// Forgets the last frame's rectangles (at the start of a frame), so
+    /// that a closed view is never outlined or clicked where it was.
+    pub fn clear(&mut self) {
+        self.rects.clear();
+    }
+
     /// Records where `name` was drawn this frame.
     pub fn record(&mut self, name: impl Into<String>, rect: egui::Rect) {
         self.rects.insert(name.into(), NamedRect { x: rect.min.x, y: rect.min.y, w: rect.width(), h: rect.height() });

@@ -188,13 +188,16 @@ impl FingercalApp {
     fn sync_hash(&mut self) {
         let Some(h) = platform::location_hash() else { return };
         if self.hash.as_deref() != Some(h.as_str()) && !h.is_empty() {
-            self.state.apply_url_state(&h);
+            // Opened or edited by the user: what the link leaves out is closed.
+            self.state.apply_url_state_complete(&h);
         }
         let now = self.state.url_state().to_hash();
         if now != h {
             platform::replace_hash(&now);
         }
-        self.hash = Some(now);
+        // What the page holds now, not what was asked for: a refused
+        // replaceState (browsers rate-limit it) must not read as an edit.
+        self.hash = platform::location_hash();
     }
 
     /// Loads trial text (the JS API and drops); on error the state is unchanged.
@@ -255,7 +258,8 @@ impl FingercalApp {
                 });
                 ui.checkbox(&mut self.view.show_frames, "Coordinate frames (Fig. 4)");
                 ui.checkbox(&mut self.view.show_tracker_frame, "Tracker frame");
-                ui.checkbox(&mut self.view.show_jacobian, "Jacobian columns at the pose (section 3.1)");
+                let r = ui.checkbox(&mut self.view.show_jacobian, "Jacobian columns at the pose (section 3.1)");
+                self.state.layout.record("jacobian_toggle", r.rect);
                 ui.checkbox(&mut self.view.show_initial_trace, "Initial-estimate trace");
                 let mut exploring = self.state.explorer.selected.is_some();
                 if ui.checkbox(&mut exploring, "Singular-vector explorer").changed() {

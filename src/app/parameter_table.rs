@@ -24,6 +24,8 @@ impl Panel for ParameterTable {
         ui.label(egui::RichText::new("Parameters (Tables 1 and 4)").strong());
         let model = state.model().clone();
         let stats = state.cal.statistics().clone();
+        // A drag's values, unless the model changed under it.
+        self.pending = self.pending.take().filter(|p| p.len() == model.n_parameters());
         let mut initial = self.pending.clone().unwrap_or_else(|| state.cal.initial_parameters().to_vec());
         let truth = state.truth().map(<[f64]>::to_vec);
         let ghost = state.ghost().map(|g| (g.label.clone(), g.parameters.clone()));
@@ -55,6 +57,7 @@ impl Panel for ParameterTable {
                 changed |= ui.checkbox(&mut identified[j], "").on_hover_text("identify").changed();
                 let speed = if p.unit == "mm" { 0.1 } else { 0.001 };
                 let r = ui.add(egui::DragValue::new(&mut initial[j]).speed(speed).max_decimals(5));
+                state.layout.record(format!("initial_{}", p.name), r.rect);
                 // While dragging, only the shown value changes; release applies it.
                 if r.dragged() {
                     dragging = true;

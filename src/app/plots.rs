@@ -214,11 +214,20 @@ pub struct SingularValuePlot {
 }
 
 /// A row of small toggles above a plot.
-fn view_switch<T: PartialEq + Copy>(ui: &mut egui::Ui, value: &mut T, options: &[(T, &str)]) {
+/// A row of small toggles above a plot; each is recorded in the layout as
+/// `{id}_{k}` (k from 0) for tests and the lesson.
+fn view_switch<T: PartialEq + Copy>(
+    ui: &mut egui::Ui,
+    layout: &mut super::Layout,
+    id: &str,
+    value: &mut T,
+    options: &[(T, &str)],
+) {
     ui.horizontal(|ui| {
         ui.spacing_mut().item_spacing.x = 4.0;
-        for (v, label) in options {
-            ui.selectable_value(value, *v, egui::RichText::new(*label).small());
+        for (k, (v, label)) in options.iter().enumerate() {
+            let r = ui.selectable_value(value, *v, egui::RichText::new(*label).small());
+            layout.record(format!("{id}_{k}"), r.rect);
         }
     });
 }
@@ -262,7 +271,13 @@ fn spectrum_points(sv: &[f64]) -> Vec<[f64; 2]> {
 
 impl Panel for SingularValuePlot {
     fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
-        view_switch(ui, &mut self.by_scaling, &[(false, "Table 2"), (true, "under each scaling")]);
+        view_switch(
+            ui,
+            &mut state.layout,
+            "sv_view",
+            &mut self.by_scaling,
+            &[(false, "Table 2"), (true, "under each scaling")],
+        );
         let height = ui.available_height();
         if self.by_scaling {
             scalings_plot(ui, state, height);
@@ -277,7 +292,15 @@ impl Panel for SingularValuePlot {
                 d.planar_parameters.len(),
             )
         };
-        let scaled = format!("identified, {} scaling", state.cal.options().scaling.name());
+        // The explorer's D: every pose, unweighted; the fit summary's κ uses
+        // the fitted poses with their weights, so say so when they differ.
+        let subset =
+            state.cal.fit_poses() < state.trial().len() || state.cal.options().loss != crate::calibration::Loss::Linear;
+        let scaled = format!(
+            "identified, {} scaling{}",
+            state.cal.options().scaling.name(),
+            if subset { ", all poses unweighted" } else { "" }
+        );
         let planar = format!("{n_planar} planar, unscaled");
         let series = [
             (planar.as_str(), &planar_pts, egui::Color32::GRAY, Some(SvSet::Planar)),
@@ -478,6 +501,8 @@ impl Panel for ConvergencePlot {
     fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
         view_switch(
             ui,
+            &mut state.layout,
+            "convergence_view",
             &mut self.view,
             &[
                 (ConvergenceView::Rms, "RMS"),

@@ -85,8 +85,11 @@ fn explain(ui: &mut egui::Ui, state: &AppState, r: &Reduction, shown: usize) {
     if shown > r.steps.len() {
         let before = r.steps.last().map_or(r.start_spectrum.condition_number, |s| s.condition_number);
         ui.label(egui::RichText::new(format!("Row {shown}: extremal parameter scaling")).strong());
+        let rank = r.steps.last().map_or(r.start_spectrum.rank, |s| s.rank);
+        let full = rank == r.remaining.len();
         ui.label(format!(
-            "D is full rank; scaling its columns by the extremal factors t_j (section 3.3) takes κ from {} to {}.",
+            "{}scaling the columns by the extremal factors t_j (section 3.3) takes κ from {} to {}.",
+            if full { "D is full rank; " } else { "D is still rank deficient; " },
             kappa(before),
             kappa(r.scaled_condition_number)
         ));

@@ -19,8 +19,8 @@ impl Default for Settings {
     }
 }
 
-/// The zoom range the app accepts (egui's own keyboard zoom stays inside it).
-const ZOOM: std::ops::RangeInclusive<f32> = 0.5..=3.0;
+/// The zoom range a stored setting may restore (egui's keyboard zoom goes from 0.2 to 5).
+const ZOOM: std::ops::RangeInclusive<f32> = 0.2..=5.0;
 
 impl Settings {
     /// Parses stored settings; anything unreadable gives the defaults, so a
@@ -92,7 +92,7 @@ mod tests {
         let s = Settings { dark: false, zoom: 1.5 };
         assert_eq!(Settings::from_json(&s.to_json()), s);
         assert_eq!(Settings::from_json("not json"), Settings::default());
-        assert_eq!(Settings::from_json("{\"zoom\": 40}").zoom, 3.0);
+        assert_eq!(Settings::from_json("{\"zoom\": 40}").zoom, 5.0);
         assert_eq!(Settings::from_json("{\"dark\": false}"), Settings { dark: false, zoom: 1.0 });
     }
 }

@@ -87,6 +87,8 @@ struct ReductionLog {
     /// Walkthrough: how many of Table 3's rows are applied (the eliminations,
     /// then the scaling row).
     shown: usize,
+    /// The scaling in force before the walk: Back from the scaling row restores it.
+    scaling_before: Scaling,
 }
 
 /// A second trial, calibrated with the first one's model and options (*Compare with…*).
@@ -117,8 +119,10 @@ pub struct Ghost {
     pub parameters: Vec<f64>,
     pub iterations: usize,
     pub stop: Option<String>,
-    /// The problem it was run on: a ghost of another trial or set is dropped.
+    /// The problem and the fitted poses it was run on: a ghost of another
+    /// trial, set or pose selection is dropped.
     problem_revision: u64,
+    in_fit: Vec<bool>,
 }
 
 /// The most poses the Fig. 7 curve of selected sets goes up to (each K is one selection).
@@ -158,7 +162,7 @@ pub struct AppState {
     /// The furthest iteration of this run: the iteration scrubber's range.
     /// Keyed to the problem and options, as the solver is deterministic
     /// given them.
-    scrub: (u64, crate::calibration::Options, usize),
+    scrub: (u64, crate::calibration::Options, Vec<bool>, usize),
     /// The true parameter values of a simulated trial (from the app's
     /// simulation or a `# truth:` comment), with the trial revision they belong to.
     truth: Option<(u64, Vec<f64>)>,
@@ -202,7 +206,7 @@ impl AppState {
             truth: Trial::truth_of(sample.text, &Model::index_finger()).map(|t| (0, t)),
             ghost: None,
             jacobian_parameter: None,
-            scrub: (0, Options::default(), 0),
+            scrub: (0, Options::default(), Vec::new(), 0),
             lesson_step: None,
             lesson_focus: false,
             sample: Some((0, super::url_state::stem(sample.file))),
@@ -237,7 +241,8 @@ impl AppState {
     pub fn explorer_json(&self) -> String {
         let e = &self.explorer;
         let selected = self.singular_vector().map(|sv| {
-            let motion = sv.motion_at_peak(self.model(), self.trial(), e.amplitude);
+            // At amplitude 1, as the explorer's sentence.
+            let motion = sv.motion_at_peak(self.model(), self.trial(), 1.0);
             serde_json::json!({
                 "set": sv.set.name(),
                 "k": sv.k + 1,
@@ -671,6 +676,7 @@ impl AppState {
             iterations: self.cal.iterations(),
             stop: self.cal.stop_reason().map(|s| s.name().to_string()),
             problem_revision: self.cal.problem_revision(),
+            in_fit: self.cal.in_fit().to_vec(),
         });
     }
 
@@ -680,15 +686,17 @@ impl AppState {
 
     /// The kept run, while it belongs to the current problem.
     pub fn ghost(&self) -> Option<&Ghost> {
-        self.ghost.as_ref().filter(|g| g.problem_revision == self.cal.problem_revision())
+        self.ghost
+            .as_ref()
+            .filter(|g| g.problem_revision == self.cal.problem_revision() && g.in_fit == self.cal.in_fit())
     }
 
     /// The iteration scrubber's range: the furthest iteration this run (same
     /// problem and options) has reached.
     pub fn scrub_max(&self) -> usize {
-        let (rev, options, max) = self.scrub;
-        if rev == self.cal.problem_revision() && options == *self.cal.options() {
-            max.max(self.cal.iterations())
+        let (rev, options, in_fit, max) = &self.scrub;
+        if *rev == self.cal.problem_revision() && options == self.cal.options() && in_fit == self.cal.in_fit() {
+            (*max).max(self.cal.iterations())
         } else {
             self.cal.iterations()
         }
@@ -706,7 +714,7 @@ impl AppState {
         self.running = false;
         self.cal.reset();
         self.cal.run(k);
-        self.scrub = (self.cal.problem_revision(), *self.cal.options(), max);
+        self.scrub = (self.cal.problem_revision(), *self.cal.options(), self.cal.in_fit().to_vec(), max);
     }
 
     /// The true values of the shown trial's parameters, when it was simulated.
@@ -722,13 +730,16 @@ impl AppState {
     /// The state a link reproduces (the page's hash).
     pub fn url_state(&self) -> UrlState {
         let options = self.cal.options();
+        // Iterations and a singular value mean something only on a trial the
+        // link can load: a built-in sample.
+        let sample = self.sample_stem();
         UrlState {
-            trial: self.sample_stem().map(str::to_string),
+            trial: sample.map(str::to_string),
             method: Some(options.method),
             scaling: Some(options.scaling),
-            iter: Some(self.cal.iterations()),
+            iter: sample.map(|_| self.cal.iterations()),
             lesson: self.lesson_step.map(|s| s + 1),
-            sv: self.explorer.selected.map(|(set, k)| (set, k + 1)),
+            sv: self.explorer.selected.filter(|_| sample.is_some()).map(|(set, k)| (set, k + 1)),
         }
     }
 
@@ -737,7 +748,25 @@ impl AppState {
     /// iterations from the start, the lesson step and the singular value.
     /// Bad values are shown as the app's error and returned; the rest applies.
     pub fn apply_url_state(&mut self, text: &str) -> Vec<String> {
+        self.apply_url(text, false)
+    }
+
+    /// As `apply_url_state`, for a whole link (the page's hash): a lesson or
+    /// singular value it leaves out is closed.
+    pub fn apply_url_state_complete(&mut self, text: &str) -> Vec<String> {
+        self.apply_url(text, true)
+    }
+
+    fn apply_url(&mut self, text: &str, complete: bool) -> Vec<String> {
         let (url, mut bad) = UrlState::parse(text);
+        if complete {
+            if url.lesson.is_none() {
+                self.lesson_step = None;
+            }
+            if url.sv.is_none() {
+                self.explorer.selected = None;
+            }
+        }
         if let Some(stem) = &url.trial {
             if let Some(k) = SAMPLES.iter().position(|s| super::url_state::stem(s.file) == stem) {
                 if self.sample_stem() != Some(super::url_state::stem(SAMPLES[k].file)) {
@@ -797,6 +826,7 @@ impl AppState {
     /// model's; otherwise a curl trial of the model at its nominal values is
     /// simulated, so that there is something to see. On error nothing changes.
     pub fn load_model(&mut self, bytes: &[u8], name: &str) -> Result<(), String> {
+        let mut simulated_here = false;
         let result = std::str::from_utf8(bytes)
             .map_err(|_| crate::Error::new("model file is not UTF-8 text").in_file(name))
             .and_then(|text| Model::from_json(text.trim_start_matches('\u{feff}')).map_err(|e| e.in_file(name)))
@@ -806,6 +836,7 @@ impl AppState {
                 let trial = if fits {
                     self.trial().clone()
                 } else {
+                    simulated_here = true;
                     let curl = CurlOptions::default();
                     let inputs = curl_inputs(&model, &curl);
                     let noise = Noise { angle_rad: 0.002, position_mm: 0.3 };
@@ -818,8 +849,9 @@ impl AppState {
         match result {
             Ok(cal) => {
                 let label = cal.trial().name.clone();
-                // A trial simulated here has the model's nominal values as its truth.
-                let truth = cal.trial().name.starts_with("simulated for ").then(|| cal.model().nominal());
+                // A trial simulated here has the model's nominal values as its
+                // truth; a kept trial's truth belonged to the old model.
+                let truth = simulated_here.then(|| cal.model().nominal());
                 self.install_model(cal, label, truth);
                 Ok(())
             }
@@ -847,6 +879,8 @@ impl AppState {
         self.selection = None;
         self.reduction = None;
         self.derived = RefCell::new(Derived::of(&cal));
+        self.jacobian_parameter = None;
+        self.explorer.selected = None;
         self.install(cal, label, truth);
     }
 
@@ -924,28 +958,29 @@ impl AppState {
     /// Table 3 in one go: reduce from the planar start set, identify what is
     /// left and select extremal scaling (the walkthrough's last row).
     pub fn reduce_model(&mut self) {
+        let scaling = self.take_reduction().map_or(self.cal.options().scaling, |l| l.scaling_before);
         let r = self.compute_reduction();
         let all = r.steps.len() + 1;
-        self.apply_reduction(r, all);
+        self.apply_reduction(r, all, scaling);
     }
 
     /// The walkthrough's next row: one more parameter removed (and identified
     /// no more), or at the end the extremal scaling. A first click, or one
     /// after the problem changed, starts from the planar start set.
     pub fn reduction_forward(&mut self) {
-        let (r, shown) = match self.take_reduction() {
-            Some(log) => (log.reduction, log.shown + 1),
-            None => (self.compute_reduction(), 1),
+        let (r, shown, scaling) = match self.take_reduction() {
+            Some(log) => (log.reduction, log.shown + 1, log.scaling_before),
+            None => (self.compute_reduction(), 1, self.cal.options().scaling),
         };
         let shown = shown.min(r.steps.len() + 1);
-        self.apply_reduction(r, shown);
+        self.apply_reduction(r, shown, scaling);
     }
 
-    /// Undoes the walkthrough's last row.
+    /// Undoes the walkthrough's last row (the scaling row too).
     pub fn reduction_back(&mut self) {
         if let Some(log) = self.take_reduction() {
             let shown = log.shown.saturating_sub(1);
-            self.apply_reduction(log.reduction, shown);
+            self.apply_reduction(log.reduction, shown, log.scaling_before);
         }
     }
 
@@ -976,17 +1011,22 @@ impl AppState {
     }
 
     /// Identifies the start set less the first `shown` eliminations; past the
-    /// last one, extremal scaling is selected too (Table 3's last row).
-    fn apply_reduction(&mut self, r: Reduction, shown: usize) {
+    /// last one, extremal scaling is selected too (Table 3's last row), and
+    /// before it the scaling of before the walk. A row that cannot be
+    /// applied (its set is refused) is not logged.
+    fn apply_reduction(&mut self, r: Reduction, shown: usize, scaling_before: Scaling) {
         let removed: Vec<usize> = r.steps.iter().take(shown).map(|s| s.removed_index).collect();
         let identified: Vec<usize> = r.start.iter().copied().filter(|j| !removed.contains(j)).collect();
         let initial = self.cal.initial_parameters().to_vec();
-        self.set_problem(initial, identified);
-        if shown > r.steps.len() {
-            let options = Options { scaling: Scaling::Extremal, ..*self.cal.options() };
-            self.set_options(options);
+        let before = self.cal.problem_revision();
+        self.set_problem(initial, identified.clone());
+        if self.cal.problem_revision() == before && self.cal.identified() != identified {
+            return;
         }
-        self.reduction = Some(ReductionLog { reduction: r, problem_revision: self.cal.problem_revision(), shown });
+        let scaling = if shown > r.steps.len() { Scaling::Extremal } else { scaling_before };
+        self.set_options(Options { scaling, ..*self.cal.options() });
+        self.reduction =
+            Some(ReductionLog { reduction: r, problem_revision: self.cal.problem_revision(), shown, scaling_before });
     }
 
     pub fn report_json(&self) -> String {

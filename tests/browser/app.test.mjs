@@ -507,6 +507,34 @@ test('a link state, the singular-vector explorer and the lesson', async () => {
     const st = await renderedStats(page, `browser-teaching-${w}x${h}.png`);
     assert.ok(st.variance > 100 && st.distinctColors > 50, `blank page at ${w}x${h}? ${JSON.stringify(st)}`);
   }
+  // Keep as ghost, then another method and scaling: the two runs overlay.
+  await api('reset');
+  await api('run');
+  await page.mouse.click(...centre((await layout()).keep_ghost));
+  await frames(3);
+  await api('set_options_json', '{"method":"lm","scaling":"extremal"}');
+  await api('run');
+  await frames(3);
+  await renderedStats(page, 'browser-ghost-comparison.png');
+  // The iteration scrubber goes back to iteration 1 and forward again.
+  const last = (await report()).iterations;
+  const sb = (await layout()).scrubber;
+  await page.mouse.click(sb.x + 4, sb.y + sb.h / 2);
+  await frames(3);
+  assert.equal((await report()).iterations, 0, 'the scrubber went back to the start');
+  await page.mouse.click(sb.x + 96, sb.y + sb.h / 2);
+  await frames(3);
+  assert.ok((await report()).iterations > 0 && (await report()).iterations <= last);
+  // Jacobian columns, the spectrum under each scaling, the parameter trajectories.
+  await page.mouse.click(...centre((await layout()).view_menu));
+  await frames(3);
+  await page.mouse.click(...centre((await layout()).jacobian_toggle));
+  await frames(3);
+  await page.mouse.click(...centre((await layout()).sv_view_1));
+  await page.mouse.click(...centre((await layout()).convergence_view_1));
+  await frames(4);
+  assert.ok((await layout()).jacobian_legend && (await layout()).singular_values_by_scaling);
+  await renderedStats(page, 'browser-jacobian-scalings.png');
   // The light theme and a UI zoom from the View menu are remembered across a reload.
   await page.setViewportSize({ width: 1280, height: 800 });
   await frames(3);
