@@ -281,3 +281,21 @@ fn jacobian_arrows_are_the_columns_of_c_by_finite_differences() {
     assert_eq!(one.len(), 1);
     assert_eq!(one[0].name, "d3");
 }
+
+#[test]
+fn the_explorers_spectrum_is_the_scaled_d_of_every_pose() {
+    use fingercal::calibration::{scale_columns, Spectrum};
+    let mut s = AppState::new();
+    for holdout in [None, Some(r#"{"holdout": 0.3}"#), Some(r#"{"holdout": 0, "loss": "huber"}"#)] {
+        if let Some(json) = holdout {
+            s.set_options_json(json).unwrap();
+        }
+        s.step();
+        let want = Spectrum::of(scale_columns(s.cal.jacobian().clone(), &s.cal.scale_factors()));
+        let got = s.derived().identified_scaled.clone();
+        for (a, b) in got.singular_values.iter().zip(&want.singular_values) {
+            assert!((a - b).abs() <= 1e-10 * want.singular_values[0], "{holdout:?}: {a} vs {b}");
+        }
+        assert_eq!(got.rank, want.rank);
+    }
+}

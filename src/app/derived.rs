@@ -3,7 +3,7 @@
 //! calibration's revisions), so no panel can show a stale spectrum.
 
 use crate::calibration::{
-    conditioning_by_pose_count, jacobian_of, scale_columns, Calibration, PoseCountPoint, Scaling, Spectrum,
+    conditioning_by_pose_count, jacobian_of, scale_columns, Calibration, Loss, PoseCountPoint, Scaling, Spectrum,
 };
 
 pub struct Derived {
@@ -58,9 +58,22 @@ impl Derived {
         let extremal: Vec<f64> = cal.identified().iter().map(|&j| cal.extremal_factors()[j]).collect();
         let by_pose_count = conditioning_by_pose_count(d, cal.options().scaling, &extremal);
         let scale_factors = cal.scale_factors();
+        // With every pose fitted at weight 1 the statistics' D is this one:
+        // reuse its SVD rather than take another each step.
+        let identified_scaled = if cal.fit_poses() == cal.trial().len() && cal.options().loss == Loss::Linear {
+            let st = cal.statistics();
+            Spectrum {
+                singular_values: st.singular_values.clone(),
+                v: st.v.clone(),
+                rank: st.rank,
+                condition_number: st.condition_number,
+            }
+        } else {
+            Spectrum::of(scale_columns(d.clone(), &scale_factors))
+        };
         AtParameters {
             current_unscaled: Spectrum::of(d.clone()),
-            identified_scaled: Spectrum::of(scale_columns(d.clone(), &scale_factors)),
+            identified_scaled,
             scale_factors,
             by_pose_count,
         }

@@ -224,6 +224,8 @@ pub(crate) fn subset_pair(
 pub struct Statistics {
     /// Singular values of the scaled D.
     pub singular_values: Vec<f64>,
+    /// Its right singular vectors (columns), in the order of `singular_values`.
+    pub v: DMatrix<f64>,
     pub rank: usize,
     pub condition_number: Option<f64>,
     pub observability_index: Option<f64>,
@@ -835,6 +837,7 @@ impl Calibration {
             condition_number: ls.condition_number(),
             rank: ls.rank,
             singular_values: ls.singular_values,
+            v: ls.v,
             std_errors,
             correlation,
             std_error_note,
