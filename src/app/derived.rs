@@ -71,12 +71,7 @@ impl Derived {
         } else {
             Spectrum::of(scale_columns(d.clone(), &scale_factors))
         };
-        AtParameters {
-            current_unscaled: Spectrum::of(d.clone()),
-            identified_scaled,
-            scale_factors,
-            by_pose_count,
-        }
+        AtParameters { current_unscaled: Spectrum::of(d.clone()), identified_scaled, scale_factors, by_pose_count }
     }
 
     /// The identified set's spectrum under each scaling at the current parameters.

@@ -289,10 +289,14 @@ impl FingerView {
                 crate::kinematics::Link::Dh { joint, .. } | crate::kinematics::Link::Hayati { joint, .. } => joint,
             };
             let f = &frames[k];
-            let tip = Self::v(&f.origin) + Self::v(&f.z()) * 20.0 * scale;
+            let z = Self::v(&f.z());
+            let tip = Self::v(&f.origin) + z * 20.0 * scale;
             match joint {
                 crate::kinematics::Joint::Linear { input, .. } => {
-                    out.push((tip, format!("z{} ({input} axis)", k as i64 - 1)))
+                    // Where the view draws this axis: nearest the link's far end.
+                    let (a, b) = (Self::v(&f.origin), Self::v(&frames[k + 1].origin));
+                    let at = a + z * (b - a).dot(&z) + z * 22.0 * scale;
+                    out.push((at, format!("z{} ({input} axis)", k as i64 - 1)));
                 }
                 crate::kinematics::Joint::Measured { input } if first => {
                     out.push((tip, format!("z{} ({input} axis)", k as i64 - 1)));

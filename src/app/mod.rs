@@ -308,7 +308,9 @@ impl FingercalApp {
                         if let Some(r) = self.state.layout.get(name) {
                             let rect = egui::Rect::from_min_size(egui::pos2(r.x, r.y), egui::vec2(r.w, r.h));
                             if clip.x_range().contains(rect.center().x) && !clip.contains_rect(rect) {
-                                ui.scroll_to_rect(rect, Some(egui::Align::Center));
+                                // Vertically only: the panel's horizontal scroll stays.
+                                let target = egui::Rect::from_x_y_ranges(clip.x_range(), rect.y_range());
+                                ui.scroll_to_rect(target, Some(egui::Align::Center));
                                 break;
                             }
                         }

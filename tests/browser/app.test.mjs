@@ -507,14 +507,22 @@ test('a link state, the singular-vector explorer and the lesson', async () => {
     const st = await renderedStats(page, `browser-teaching-${w}x${h}.png`);
     assert.ok(st.variance > 100 && st.distinctColors > 50, `blank page at ${w}x${h}? ${JSON.stringify(st)}`);
   }
+  // Finish the reduction the lesson started (rank deficient until then).
+  const sideScroll = async (dy) => { await page.mouse.move(150, 500); await page.mouse.wheel(0, dy); await frames(4); };
+  await page.mouse.click(...centre((await layout()).reduce_all));
+  await frames(3);
+  assert.equal(Object.values((await report()).parameters).filter((p) => p.identified).length, 9);
   // Keep as ghost, then another method and scaling: the two runs overlay.
   await api('reset');
-  await api('run');
+  assert.equal(await api('run'), 'converged');
+  // Up to the solver controls, as a user scrolls the side panel.
+  await sideScroll(-3000);
   await page.mouse.click(...centre((await layout()).keep_ghost));
   await frames(3);
   await api('set_options_json', '{"method":"lm","scaling":"extremal"}');
   await api('run');
   await frames(3);
+  assert.ok(JSON.parse(await api('report_json')).iterations > 0);
   await renderedStats(page, 'browser-ghost-comparison.png');
   // The iteration scrubber goes back to iteration 1 and forward again.
   const last = (await report()).iterations;
@@ -530,10 +538,16 @@ test('a link state, the singular-vector explorer and the lesson', async () => {
   await frames(3);
   await page.mouse.click(...centre((await layout()).jacobian_toggle));
   await frames(3);
+  // A checkbox leaves the menu open: Escape closes it.
+  await page.keyboard.press('Escape');
+  await frames(3);
   await page.mouse.click(...centre((await layout()).sv_view_1));
+  await frames(3);
   await page.mouse.click(...centre((await layout()).convergence_view_1));
   await frames(4);
-  assert.ok((await layout()).jacobian_legend && (await layout()).singular_values_by_scaling);
+  const lj = await layout();
+  assert.ok(lj.jacobian_legend, 'the Jacobian arrows and their legend are drawn');
+  assert.ok(lj.singular_values_by_scaling, 'the spectrum under each scaling is shown');
   await renderedStats(page, 'browser-jacobian-scalings.png');
   // The light theme and a UI zoom from the View menu are remembered across a reload.
   await page.setViewportSize({ width: 1280, height: 800 });
