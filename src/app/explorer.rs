@@ -79,6 +79,17 @@ impl Explorer {
     }
 }
 
+/// Column k of V, signed so that its largest component is positive (a
+/// singular vector's sign is arbitrary; this makes the bar charts stable).
+pub fn signed_column(spectrum: &Spectrum, k: usize) -> Vec<f64> {
+    let mut v: Vec<f64> = spectrum.v.column(k).iter().copied().collect();
+    let largest = v.iter().copied().fold(0.0f64, |a, x| if x.abs() > a.abs() { x } else { a });
+    if largest < 0.0 {
+        v.iter_mut().for_each(|x| *x = -*x);
+    }
+    v
+}
+
 /// A singular vector with what is needed to move the model along it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SingularVector {
@@ -114,11 +125,7 @@ impl SingularVector {
         if k >= spectrum.v.ncols() || columns.len() != spectrum.v.nrows() || factors.len() != columns.len() {
             return None;
         }
-        let mut v: Vec<f64> = spectrum.v.column(k).iter().copied().collect();
-        let largest = v.iter().copied().fold(0.0f64, |a, x| if x.abs() > a.abs() { x } else { a });
-        if largest < 0.0 {
-            v.iter_mut().for_each(|x| *x = -*x);
-        }
+        let v = signed_column(spectrum, k);
         let params = model.parameters();
         let units: Vec<String> = columns.iter().map(|&j| params[j].unit.clone()).collect();
         // The swing of each component per unit A, against its reference swing.
@@ -174,8 +181,9 @@ impl SingularVector {
     /// How far the whole predicted trace and the linkage's joints move at the
     /// peak of the swing: what the tracker would see against what happens.
     pub fn motion_at_peak(&self, model: &crate::kinematics::Model, trial: &crate::Trial, amplitude: f64) -> Motion {
+        let peak = self.displaced(amplitude, std::f64::consts::FRAC_PI_2);
         let base = Fit::new(model, &self.base, trial);
-        let moved = Fit::new(model, &self.displaced(amplitude, std::f64::consts::FRAC_PI_2), trial);
+        let moved = Fit::new(model, &peak, trial);
         let gaps: Vec<f64> = base.predicted.iter().zip(&moved.predicted).map(|(a, b)| (a - b).norm()).collect();
         let n = gaps.len().max(1) as f64;
         let trace_rms_mm = (gaps.iter().map(|g| g * g).sum::<f64>() / n).sqrt();
@@ -186,7 +194,7 @@ impl SingularVector {
             0.0
         } else {
             let a = model.frames(&self.base, trial.pose(p));
-            let b = model.frames(&self.displaced(amplitude, std::f64::consts::FRAC_PI_2), trial.pose(p));
+            let b = model.frames(&peak, trial.pose(p));
             a.iter().zip(&b).skip(1).map(|(f, g)| (f.origin - g.origin).norm()).fold(0.0, f64::max)
         };
         let finite = |x: f64| if x.is_finite() { x } else { f64::MAX };

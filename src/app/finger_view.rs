@@ -253,7 +253,7 @@ impl FingerView {
                     per: if par.unit == "rad" { "0.01 rad".into() } else { format!("1 {}", par.unit) },
                     from: at,
                     motion_mm: v,
-                    color: palette::series(cal.identified().iter().position(|&i| i == j).unwrap_or(0)),
+                    color: palette::series(c),
                 })
             })
             .collect();
@@ -323,15 +323,7 @@ impl FingerView {
 
     /// Where pose p's measured point is drawn in a view of `rect`; `None` behind the camera.
     pub fn screen_position(&self, state: &AppState, rect: egui::Rect, p: usize) -> Option<egui::Pos2> {
-        let y = state.trial().measured.get(p)?;
-        let vp = self.camera.view_proj(rect.width() / rect.height().max(1.0));
-        let c = vp * nalgebra::Vector4::new(y.x as f32, y.y as f32, y.z as f32, 1.0);
-        (c.w > 0.0).then(|| {
-            egui::pos2(
-                rect.left() + (c.x / c.w + 1.0) * 0.5 * rect.width(),
-                rect.top() + (1.0 - c.y / c.w) * 0.5 * rect.height(),
-            )
-        })
+        self.project(rect, Self::v(state.trial().measured.get(p)?))
     }
 }
 

@@ -261,7 +261,7 @@ fn scalings_plot(ui: &mut egui::Ui, state: &mut AppState, height: f32) {
 
 /// The plotted points of a spectrum: numerically zero values (round-off,
 /// different on every machine) on the floor of the axis.
-fn spectrum_points(sv: &[f64]) -> Vec<[f64; 2]> {
+pub(super) fn spectrum_points(sv: &[f64]) -> Vec<[f64; 2]> {
     let s1 = sv.first().copied().unwrap_or(0.0);
     sv.iter()
         .enumerate()
@@ -382,18 +382,17 @@ impl TwinAxis {
         let range = |it: &mut dyn Iterator<Item = f64>| {
             let (lo, hi) = it.filter(|v| v.is_finite()).fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
             if lo > hi {
-                (0.0, 1.0)
+                None
             } else if hi - lo < 1e-12 * hi.abs().max(1.0) {
-                (lo - 0.5, hi + 0.5)
+                Some((lo - 0.5, hi + 0.5))
             } else {
-                (lo, hi)
+                Some((lo, hi))
             }
         };
-        let (left, right): (Vec<f64>, Vec<f64>) = (left.collect(), right.collect());
-        let right = range(&mut right.into_iter());
+        let (mut left, mut right) = (left, right);
+        let right = range(&mut right).unwrap_or((0.0, 1.0));
         // Without left values (no kappa: rank deficient) the right axis is the plot's own.
-        let left = if left.iter().any(|v| v.is_finite()) { range(&mut left.into_iter()) } else { right };
-        TwinAxis { left, right }
+        TwinAxis { left: range(&mut left).unwrap_or(right), right }
     }
     /// A right-axis value on the left axis.
     fn to_left(self, v: f64) -> f64 {

@@ -7,10 +7,11 @@
 
 use egui_plot::{Line, Plot, PlotPoints, Points};
 
-use super::explorer::component_bars;
+use super::explorer::{component_bars, signed_column};
 use super::panel::Panel;
+use super::plots::spectrum_points;
 use super::state::AppState;
-use crate::calibration::{Reduction, ReductionRule, Spectrum};
+use crate::calibration::{null_participation, Reduction, ReductionRule, Spectrum};
 
 #[derive(Default)]
 pub struct ReductionLog;
@@ -25,30 +26,18 @@ fn evidence(s: &Spectrum) -> (Vec<f64>, String) {
     let n = s.v.ncols();
     if s.rank + 1 == n || (s.rank == n && n > 0) {
         // One vector: v_n itself, signed as in the explorer.
-        let mut v: Vec<f64> = s.v.column(n - 1).iter().copied().collect();
-        let big = v.iter().copied().fold(0.0f64, |a, x| if x.abs() > a.abs() { x } else { a });
-        if big < 0.0 {
-            v.iter_mut().for_each(|x| *x = -*x);
-        }
+        let v = signed_column(s, n - 1);
         let what = if s.rank < n { "the null vector" } else { "the last singular vector" };
         (v, format!("v{n}, {what}"))
     } else {
         // Several null vectors: any basis will do, so show each parameter's
         // weight in the null space (the row norms of V's null columns).
-        let w = (0..s.v.nrows()).map(|r| (s.rank..n).map(|k| s.v[(r, k)].powi(2)).sum::<f64>().sqrt()).collect();
-        (w, format!("weight in the null space of v{}–v{n}", s.rank + 1))
+        (null_participation(s), format!("weight in the null space of v{}–v{n}", s.rank + 1))
     }
 }
 
 /// Singular values before (grey) and after (orange) a removal, log scale.
 fn before_after(ui: &mut egui::Ui, before: &[f64], after: &[f64]) {
-    let pts = |sv: &[f64]| -> Vec<[f64; 2]> {
-        let s1 = sv.first().copied().unwrap_or(0.0);
-        sv.iter()
-            .enumerate()
-            .map(|(k, &s)| [k as f64 + 1.0, if s > s1 * 1e-12 { s.log10().max(-16.0) } else { -16.0 }])
-            .collect()
-    };
     Plot::new("reduction_sv")
         .height(110.0)
         .allow_drag(false)
@@ -63,7 +52,7 @@ fn before_after(ui: &mut egui::Ui, before: &[f64], after: &[f64]) {
             for (name, sv, c) in
                 [("before", before, egui::Color32::GRAY), ("after", after, egui::Color32::from_rgb(235, 160, 60))]
             {
-                let q = pts(sv);
+                let q = spectrum_points(sv);
                 p.line(Line::new("", PlotPoints::from(q.clone())).color(c.gamma_multiply(0.6)));
                 p.points(Points::new(name, PlotPoints::from(q)).color(c).radius(3.0));
             }

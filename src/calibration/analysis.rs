@@ -119,7 +119,7 @@ pub const MAX_SUBSETS: usize = 20_000;
 
 /// Row norms of the null-space basis: how much the singular vectors of the
 /// (numerically) zero singular values point at each parameter.
-fn null_participation(s: &Spectrum) -> Vec<f64> {
+pub fn null_participation(s: &Spectrum) -> Vec<f64> {
     let n = s.v.nrows();
     (0..n).map(|r| (s.rank..s.v.ncols()).map(|k| s.v[(r, k)].powi(2)).sum::<f64>().sqrt()).collect()
 }

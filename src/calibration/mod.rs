@@ -12,8 +12,8 @@ mod scaling;
 mod solver;
 
 pub use analysis::{
-    analyze, conditioning_by_pose_count, even_subsample, jacobian_of, model_reduction, pose_counts, Analysis,
-    PoseCountPoint, Reduction, ReductionRule, ReductionStep, Spectrum, MAX_SUBSETS, WELL_CONDITIONED,
+    analyze, conditioning_by_pose_count, even_subsample, jacobian_of, model_reduction, null_participation, pose_counts,
+    Analysis, PoseCountPoint, Reduction, ReductionRule, ReductionStep, Spectrum, MAX_SUBSETS, WELL_CONDITIONED,
 };
 pub use compare::{compare, CompareSide, Comparison, ParameterComparison, SIGNIFICANT_SE};
 pub use linalg::{condition_number, LeastSquares};
