@@ -452,11 +452,13 @@ test('a link state, the singular-vector explorer and the lesson', async () => {
   assert.match(await page.evaluate(() => location.hash), /sv=10/);
   // The frame time while the linkage animates along v10 on the 500-pose trial.
   await api('reset_frame_stats');
-  await page.waitForTimeout(3000);
+  // As many frames as it takes this machine to draw 8, not a fixed time.
+  const t0 = Date.now();
+  await page.waitForFunction(() => JSON.parse(window.fingercal.frame_stats_json()).frames_ms.length >= 8, null, { timeout: 120_000, polling: 250 });
   const fs1 = JSON.parse(await api('frame_stats_json'));
   const q = (xs, p) => { const v = [...xs].sort((x, y) => x - y); return v.length ? v[Math.round((v.length - 1) * p)] : null; };
-  console.log(`explorer animating: ${fs1.frames_ms.length} frames in 3 s; ui median ${q(fs1.frames_ms, 0.5)?.toFixed(2)} ms, p90 ${q(fs1.frames_ms, 0.9)?.toFixed(2)} ms; whole-frame CPU median ${q(fs1.frames_cpu_ms, 0.5)?.toFixed(2)} ms, p90 ${q(fs1.frames_cpu_ms, 0.9)?.toFixed(2)} ms`);
-  assert.ok(fs1.frames_ms.length >= 3, 'the animation keeps drawing');
+  console.log(`explorer animating: ${fs1.frames_ms.length} frames in ${((Date.now() - t0) / 1000).toFixed(1)} s; ui median ${q(fs1.frames_ms, 0.5)?.toFixed(2)} ms, p90 ${q(fs1.frames_ms, 0.9)?.toFixed(2)} ms; whole-frame CPU median ${q(fs1.frames_cpu_ms, 0.5)?.toFixed(2)} ms, p90 ${q(fs1.frames_cpu_ms, 0.9)?.toFixed(2)} ms`);
+  assert.ok(fs1.frames_ms.length >= 8, 'the animation keeps drawing');
   const phase1 = JSON.parse(await api('explorer_json')).phase;
   await page.waitForTimeout(300);
   assert.notEqual(JSON.parse(await api('explorer_json')).phase, phase1, 'the linkage moves');
