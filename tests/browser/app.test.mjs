@@ -339,9 +339,11 @@ test('Monte Carlo runs in chunks without freezing the page', async () => {
   assert.ok(mc.result.converged >= 195, `${mc.result.converged} converged`);
   const h = mc.result.parameters.d3.histogram.counts.reduce((a, b) => a + b, 0);
   assert.equal(h, mc.result.converged);
-  // Never frozen: the page drew frames all through the run (at least one a
-  // second on average, software WebGL included), none of them long.
-  assert.ok(drawn >= 2 && drawn >= mc.seconds, `only ${drawn} frames in ${mc.seconds} s`);
+  // Never frozen: the run spans several frames and none of our frames is long.
+  // The frame rate itself is SwiftShader's and the machine's (a loaded CI
+  // machine drew 11 frames in 11.4 s with the longest ui at 286 ms), so it is
+  // reported above, not asserted.
+  assert.ok(drawn >= 3, `only ${drawn} frames in ${mc.seconds} s`);
   assert.ok(stats.max_ui_ms < 400, `a frame took ${stats.max_ui_ms} ms`);
   // Cancel stops a long run and keeps what it did.
   await page.evaluate(() => window.fingercal.start_montecarlo('{"trials": 20000, "poses": 500}'));
