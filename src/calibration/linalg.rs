@@ -150,18 +150,19 @@ fn householder_r(a: DMatrix<f64>, b: Option<&[f64]>) -> (DMatrix<f64>, Option<DV
     (r, rhs.map(|b| DVector::from_column_slice(&b[..n])))
 }
 
-/// Dot product with four accumulators, so that it vectorises.
-#[inline]
+/// Dot product with four accumulators in one SIMD vector (the compiler does
+/// not vectorise four scalar ones by itself).
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0f64; 4];
+    use wide::f64x4;
+    let mut acc = f64x4::ZERO;
     let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
     let (ra, rb) = (ca.remainder(), cb.remainder());
     for (x, y) in ca.zip(cb) {
-        for i in 0..4 {
-            acc[i] += x[i] * y[i];
-        }
+        acc += f64x4::new([x[0], x[1], x[2], x[3]]) * f64x4::new([y[0], y[1], y[2], y[3]]);
     }
     let tail: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
+    let acc = acc.to_array();
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 

@@ -1,46 +1,60 @@
 //! The stacked identification Jacobian D over all poses. Same screw vectors as
-//! `pose_jacobian`, computed for four poses at a time in fixed-size lanes so
-//! that each operation runs on all four at once (the compiler vectorises the
-//! lane loops). This is the solver's inner loop.
-#![allow(clippy::needless_range_loop)] // lane indices read clearer than zips here
+//! `pose_jacobian`, computed for four poses at a time in SIMD lanes, so that
+//! each operation runs on all four at once. This is the solver's inner loop.
 
 use nalgebra::{DMatrix, Vector3};
+use wide::f64x4;
 
 use super::forward::Prepared;
 use super::model::{Convention, JointIndex};
 
 const W: usize = 4;
-/// One f64 for each of the W poses of a batch.
-type Lane = [f64; W];
+/// One f64 for each of the W poses of a batch: a SIMD vector (two SSE2
+/// registers on x86-64; a plain array on wasm, which is built without SIMD).
+/// The compiler did not vectorise the same operations on `[f64; 4]` arrays.
+type Lane = f64x4;
 /// A 3-vector for each of the W poses of a batch.
 type V = [Lane; 3];
 
 #[inline(always)]
 fn lane(f: impl Fn(usize) -> f64) -> Lane {
-    std::array::from_fn(f)
+    Lane::new([f(0), f(1), f(2), f(3)])
+}
+
+#[inline(always)]
+fn pairs(f: impl Fn(usize) -> (f64, f64)) -> [(f64, f64); W] {
+    [f(0), f(1), f(2), f(3)]
 }
 
 /// a * s + b * t, with per-pose factors.
 #[inline(always)]
-fn lin(a: &V, s: &Lane, b: &V, t: &Lane) -> V {
-    std::array::from_fn(|r| lane(|i| a[r][i] * s[i] + b[r][i] * t[i]))
+fn lin(a: &V, s: Lane, b: &V, t: Lane) -> V {
+    [a[0] * s + b[0] * t, a[1] * s + b[1] * t, a[2] * s + b[2] * t]
 }
 
 /// a * s + b * t, with constant factors.
 #[inline(always)]
 fn lin_c(a: &V, s: f64, b: &V, t: f64) -> V {
-    std::array::from_fn(|r| lane(|i| a[r][i] * s + b[r][i] * t))
+    [a[0] * s + b[0] * t, a[1] * s + b[1] * t, a[2] * s + b[2] * t]
+}
+
+/// a + b.
+#[inline(always)]
+fn add(a: &V, b: &V) -> V {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 
 /// a x (p - o).
 #[inline(always)]
 fn cross_to(a: &V, p: &V, o: &V) -> V {
-    let b: V = std::array::from_fn(|r| lane(|i| p[r][i] - o[r][i]));
-    [
-        lane(|i| a[1][i] * b[2][i] - a[2][i] * b[1][i]),
-        lane(|i| a[2][i] * b[0][i] - a[0][i] * b[2][i]),
-        lane(|i| a[0][i] * b[1][i] - a[1][i] * b[0][i]),
-    ]
+    let b: V = [p[0] - o[0], p[1] - o[1], p[2] - o[2]];
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+/// Lane i of a 3-vector.
+#[inline(always)]
+fn at(v: &V, i: usize) -> Vector3<f64> {
+    Vector3::new(v[0].as_array_ref()[i], v[1].as_array_ref()[i], v[2].as_array_ref()[i])
 }
 
 #[derive(Clone, Copy)]
@@ -77,40 +91,38 @@ impl Batch<'_> {
 /// origins appended to `states` when given (what the screw Jacobian needs).
 #[inline(always)]
 fn forward_batch(prepared: &Prepared, b: &Batch<'_>, mut states: Option<&mut Vec<LinkLanes>>) -> V {
-    let mut c0: V = [[1.0; W], [0.0; W], [0.0; W]];
-    let mut c1: V = [[0.0; W], [1.0; W], [0.0; W]];
-    let mut c2: V = [[0.0; W], [0.0; W], [1.0; W]];
-    let mut o: V = [[0.0; W]; 3];
+    let (one, zero) = (Lane::ONE, Lane::ZERO);
+    let mut c0: V = [one, zero, zero];
+    let mut c1: V = [zero, one, zero];
+    let mut c2: V = [zero, zero, one];
+    let mut o: V = [zero; 3];
     for link in &prepared.links {
         let (st, ct): (Lane, Lane) = match link.joint {
-            JointIndex::Fixed(_) => ([link.fixed.0; W], [link.fixed.1; W]),
+            JointIndex::Fixed(_) => (Lane::splat(link.fixed.0), Lane::splat(link.fixed.1)),
             JointIndex::Measured(which) => {
-                let sc: [(f64, f64); W] = std::array::from_fn(|i| match b.trig {
+                let sc: [(f64, f64); W] = pairs(|i| match b.trig {
                     Some(t) => t[b.pose(i) * b.k + which],
                     None => b.input(i, which).sin_cos(),
                 });
                 (lane(|i| sc[i].0), lane(|i| sc[i].1))
             }
             JointIndex::Linear { input: which, .. } => {
-                let theta: Lane = lane(|i| link.slope * b.input(i, which) + link.offset);
+                let theta = pairs(|i| (link.slope * b.input(i, which) + link.offset, 0.0));
                 // A planar trial's base reading is constant: one sin_cos serves the batch.
-                let sc: [(f64, f64); W] = if theta.iter().all(|&t| t == theta[0]) {
-                    [theta[0].sin_cos(); W]
+                let sc: [(f64, f64); W] = if theta.iter().all(|t| t.0 == theta[0].0) {
+                    [theta[0].0.sin_cos(); W]
                 } else {
-                    std::array::from_fn(|i| theta[i].sin_cos())
+                    pairs(|i| theta[i].0.sin_cos())
                 };
                 (lane(|i| sc[i].0), lane(|i| sc[i].1))
             }
         };
-        let neg_st = lane(|i| -st[i]);
-        let x1 = lin(&c0, &ct, &c1, &st);
-        let y1 = lin(&c1, &ct, &c0, &neg_st);
+        let x1 = lin(&c0, ct, &c1, st);
+        // -st by the sign bit (wide's `-` is 0 - st, which loses the sign of a zero).
+        let y1 = lin(&c1, ct, &c0, st ^ Lane::splat(-0.0));
         let o_after = match link.convention {
-            Convention::Dh => {
-                let t = lin_c(&c2, link.lengths[0], &x1, link.lengths[1]);
-                lin_c(&o, 1.0, &t, 1.0)
-            }
-            Convention::Hayati => lin_c(&o, 1.0, &x1, link.lengths[0]),
+            Convention::Dh => add(&o, &lin_c(&c2, link.lengths[0], &x1, link.lengths[1])),
+            Convention::Hayati => add(&o, &[x1[0] * link.lengths[0], x1[1] * link.lengths[0], x1[2] * link.lengths[0]]),
         };
         let (sa, ca) = link.alpha;
         let y2 = lin_c(&y1, ca, &c2, sa);
@@ -155,7 +167,7 @@ impl Forward {
         let mut out = Vec::with_capacity(self.poses);
         for (b, p) in self.ends.iter().enumerate() {
             for i in 0..W.min(self.poses - b * W) {
-                out.push(Vector3::new(p[0][i], p[1][i], p[2][i]));
+                out.push(at(p, i));
             }
         }
         out
@@ -183,6 +195,20 @@ pub(crate) fn stacked_forward(
         let b = Batch { k, inputs, trig, start, n: W.min(m - start) };
         // Appended in place: no per-batch copy.
         f.ends.push(forward_batch(prepared, &b, Some(&mut f.states)));
+    }
+}
+
+/// Adds the batch's rows of one parameter's column (`c`, when identified) to D.
+#[inline(always)]
+fn add_column(data: &mut [f64], rows: usize, c: Option<usize>, start: usize, n: usize, v: &V) {
+    if let Some(c) = c {
+        let col = &mut data[c * rows + 3 * start..(c + 1) * rows];
+        for i in 0..n {
+            let e = at(v, i);
+            col[3 * i] += e.x;
+            col[3 * i + 1] += e.y;
+            col[3 * i + 2] += e.z;
+        }
     }
 }
 
@@ -221,17 +247,7 @@ pub(crate) fn stacked_jacobian(
             }
         };
         let input = |i: usize, which: usize| batch.input(i, which);
-        let mut put = |j: usize, v: &V| {
-            if let Some(c) = col_of[j] {
-                let col = &mut data[c * rows..(c + 1) * rows];
-                for i in 0..n {
-                    let row = 3 * (start + i);
-                    col[row] += v[0][i];
-                    col[row + 1] += v[1][i];
-                    col[row + 2] += v[2][i];
-                }
-            }
-        };
+        let mut put = |j: usize, v: &V| add_column(data, rows, col_of[j], start, n, v);
         for (link, s) in prepared.links.iter().zip(states) {
             let wanted = |j: usize| col_of[j].is_some();
             match link.joint {
@@ -246,7 +262,7 @@ pub(crate) fn stacked_jacobian(
                         let theta = cross_to(&s.z_prev, &p, &s.o_prev);
                         put(offset, &theta);
                         let base = lane(|i| input(i, which));
-                        put(slope, &std::array::from_fn(|r| lane(|i| theta[r][i] * base[i])));
+                        put(slope, &[theta[0] * base, theta[1] * base, theta[2] * base]);
                     }
                 }
             }
@@ -271,7 +287,7 @@ pub(crate) fn stacked_jacobian(
             }
         }
         for i in 0..n {
-            predicted.push(Vector3::new(p[0][i], p[1][i], p[2][i]));
+            predicted.push(at(&p, i));
         }
     }
     (d, predicted)
