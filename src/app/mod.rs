@@ -8,6 +8,7 @@ mod explorer;
 mod finger_view;
 mod fit_check;
 mod fit_summary;
+mod fonts;
 mod help;
 mod layout;
 mod lesson;
@@ -145,6 +146,7 @@ impl FingercalApp {
             }
             None => false,
         };
+        cc.egui_ctx.set_fonts(fonts::definitions());
         cc.egui_ctx.set_theme(egui::Theme::Dark);
         let driver = Driver::default();
         let side = SidePanels::new(driver.tx.clone());
