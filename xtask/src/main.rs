@@ -168,8 +168,9 @@ fn wasm_opt(bundle: &Path) -> Result<(), String> {
         run(Command::new("npm").args(["ci", "--no-audit", "--no-fund"]).current_dir(root()))?;
     }
     let tmp = bundle.with_extension("opt.wasm");
-    // The features rustc enables for wasm32 by default; `--all-features` would
-    // let binaryen emit proposals that browsers reject.
+    // The features rustc enables for wasm32 by default, and simd128 (see
+    // .cargo/config.toml); `--all-features` would let binaryen emit proposals
+    // that browsers reject.
     let features = [
         "--enable-bulk-memory",
         "--enable-nontrapping-float-to-int",
@@ -177,6 +178,7 @@ fn wasm_opt(bundle: &Path) -> Result<(), String> {
         "--enable-mutable-globals",
         "--enable-reference-types",
         "--enable-multivalue",
+        "--enable-simd",
     ];
     run(Command::new(&wasm_opt).arg("-Oz").args(features).arg(bundle).arg("-o").arg(&tmp))?;
     std::fs::rename(&tmp, bundle).map_err(|e| e.to_string())
