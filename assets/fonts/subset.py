@@ -31,7 +31,7 @@ FONTS = [
 
 def rename(font: TTFont, suffix: str) -> None:
     for record in font["name"].names:
-        if record.nameID in (1, 3, 4, 6, 16, 17):
+        if record.nameID in (1, 3, 4, 6, 16):
             text = record.toUnicode()
             sep = "-" if record.nameID == 6 else " "
             record.string = text + sep + suffix.replace(" ", "-" if record.nameID == 6 else " ")

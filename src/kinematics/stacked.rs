@@ -10,7 +10,7 @@ use super::model::{Convention, JointIndex};
 
 const W: usize = 4;
 /// One f64 for each of the W poses of a batch: a SIMD vector (two SSE2
-/// registers on x86-64; a plain array on wasm, which is built without SIMD).
+/// registers on x86-64, two simd128 ones on wasm).
 /// The compiler did not vectorise the same operations on `[f64; 4]` arrays.
 type Lane = f64x4;
 /// A 3-vector for each of the W poses of a batch.

@@ -588,6 +588,27 @@ test('a link state, the singular-vector explorer and the lesson', async () => {
 
 // WebGPU where the browser offers it: SwiftShader's Vulkan gives headless
 // Chromium a WebGPU adapter with these flags (see RENDERING.md).
+// A browser without WebAssembly SIMD gets a plain sentence, not a CompileError;
+// the licences of the bundled fonts are served next to it.
+test('a browser without wasm SIMD is told so, and the font licences are served', async () => {
+  const page = await browser.newPage({ viewport: { width: 1024, height: 600 } });
+  await page.addInitScript(() => {
+    const validate = WebAssembly.validate;
+    // Refuse exactly the page's probe: a module with a v128 result type.
+    WebAssembly.validate = (bytes) => (bytes.length < 64 && bytes.includes(0x7b) ? false : validate(bytes));
+  });
+  await page.goto(base + '/', { waitUntil: 'load' });
+  await page.waitForFunction(() => window.fingercalError, null, { timeout: 30_000 });
+  const status = await page.evaluate(() => document.getElementById('status').textContent);
+  assert.match(status, /lacks WebAssembly SIMD \(Chrome 91, Firefox 89 or Safari 16\.4/);
+  for (const f of ['UFL.txt', 'Hack-LICENSE.txt']) {
+    const r = await page.request.get(`${base}/${f}`);
+    assert.equal(r.status(), 200, f);
+    assert.match(await r.text(), f === 'UFL.txt' ? /UBUNTU FONT LICENCE/ : /MIT License/);
+  }
+  await page.close();
+});
+
 test('the app draws through WebGPU when the browser has an adapter', async () => {
   const gpu = await chromium.launch({
     executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',

@@ -144,6 +144,12 @@ fn build_web(optimise: bool) -> Result<(), String> {
         Ok(())
     };
     copy_dir(&root().join("web"), &dist)?;
+    // The bundle carries modified fonts, and their licences ask that each copy
+    // come with them.
+    for f in ["UFL.txt", "Hack-LICENSE.txt"] {
+        let from = root().join("assets/fonts").join(f);
+        std::fs::copy(&from, dist.join(f)).map_err(|e| format!("{}: {e}", from.display()))?;
+    }
     let bytes = std::fs::read(&bundle).map_err(|e| e.to_string())?;
     let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
     gz.write_all(&bytes).map_err(|e| e.to_string())?;
@@ -195,6 +201,7 @@ fn mime(p: &Path) -> &'static str {
         Some("ico") => "image/x-icon",
         Some("json") => "application/json",
         Some("csv") => "text/csv",
+        Some("txt") => "text/plain; charset=utf-8",
         _ => "application/octet-stream",
     }
 }
