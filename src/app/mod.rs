@@ -148,6 +148,7 @@ impl FingercalApp {
         };
         cc.egui_ctx.set_fonts(fonts::definitions());
         cc.egui_ctx.set_theme(egui::Theme::Dark);
+        tolerate_slow_frames(&cc.egui_ctx);
         let driver = Driver::default();
         let side = SidePanels::new(driver.tx.clone());
         FingercalApp {
@@ -493,6 +494,17 @@ impl eframe::App for FingercalApp {
     }
 }
 
+/// egui times a press from the logic run on pointerdown to the one on
+/// pointerup. In a software-rendered browser on a busy machine a paint between
+/// the two can take over a second, and egui's default limit of 0.8 s turned
+/// real clicks into long presses (a CI run lost a click this way). We have no
+/// long-press gestures, so the limit is raised.
+pub const MAX_CLICK_SECONDS: f64 = 3.0;
+
+fn tolerate_slow_frames(ctx: &egui::Context) {
+    ctx.options_mut(|o| o.input_options.max_click_duration = MAX_CLICK_SECONDS);
+}
+
 /// Opens the native window with the first sample trial loaded.
 #[cfg(not(target_arch = "wasm32"))]
 pub fn run_native() -> eframe::Result {
@@ -620,4 +632,49 @@ fn render_app(
     prepare(h.state_mut())?;
     h.run_steps(3);
     h.render().map_err(|e| crate::Error::new(format!("rendering failed: {e}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One button, pressed in one frame and released in a frame `held` seconds
+    /// later, in a fresh context with our input options or egui's default.
+    fn clicked_after(ours: bool, held: f64) -> bool {
+        let ctx = egui::Context::default();
+        if ours {
+            tolerate_slow_frames(&ctx);
+        }
+        let at = egui::pos2(40.0, 20.0);
+        let mut clicked = false;
+        let mut frame = |t: f64, events: Vec<egui::Event>| {
+            let input = egui::RawInput {
+                time: Some(t),
+                screen_rect: Some(egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(200.0, 100.0))),
+                events,
+                ..Default::default()
+            };
+            ctx.run_ui(input, |ui| clicked |= ui.button("Select poses").clicked()).textures_delta.clear();
+        };
+        let button = |pressed| egui::Event::PointerButton {
+            pos: at,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: Default::default(),
+        };
+        frame(0.0, vec![egui::Event::PointerMoved(at)]);
+        frame(0.1, vec![button(true)]);
+        frame(0.1 + held, vec![button(false)]);
+        clicked
+    }
+
+    #[test]
+    fn a_click_survives_a_slow_frame() {
+        assert!(clicked_after(true, 0.05));
+        assert!(clicked_after(true, 1.5), "a click across a 1.5 s frame was lost");
+        assert!(!clicked_after(true, MAX_CLICK_SECONDS + 0.5), "a long press still is not a click");
+        // egui's default, which lost the click in CI.
+        assert!(clicked_after(false, 0.05));
+        assert!(!clicked_after(false, 1.5));
+    }
 }

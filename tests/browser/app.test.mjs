@@ -70,8 +70,13 @@ async function openApp(hash = '') {
   const frames = async (n) => {
     for (let i = 0; i < n; i++) await page.evaluate(() => new Promise((ok) => requestAnimationFrame(() => ok())));
   };
+  // Waits, frame by frame, until a click has taken effect in the app; a busy
+  // machine may need many frames, so the wait is by condition, not by count.
+  const until = (what, cond, arg) => page
+    .waitForFunction(cond, arg, { polling: 'raf', timeout: 60_000 })
+    .catch((e) => { throw new Error(`waited 60 s for ${what}: ${e.message}`); });
   return {
-    page, errors, api, frames,
+    page, errors, api, frames, until,
     report: async () => JSON.parse(await api('report_json')),
     layout: async () => JSON.parse(await api('layout_json')),
     centre: (r) => [r.x + r.w / 2, r.y + r.h / 2],
@@ -362,17 +367,18 @@ test('Monte Carlo runs in chunks without freezing the page', async () => {
 // Experiment design and another chain: Select poses with the mouse, then the
 // planar arm's model through the API, the views dragged and scrolled at three sizes.
 test('select poses, load another model, and use the views at three sizes', async () => {
-  const { page, errors, api, frames, layout, centre } = await openApp();
+  const { page, errors, api, frames, until, layout, centre } = await openApp();
   await frames(3);
   await page.mouse.click(...centre((await layout()).select_header));
-  await frames(4);
+  await until('the Select poses button', () => 'select_poses' in JSON.parse(window.fingercal.layout_json()));
+  await frames(2);
   await page.mouse.click(...centre((await layout()).select_poses));
-  await frames(4);
+  await until('a selection', () => window.fingercal.selection_json() !== 'null');
   const sel = JSON.parse(await api('selection_json'));
   assert.equal(sel.poses.length, 30);
   assert.ok(sel.value > sel.random_median, JSON.stringify(sel));
   await page.mouse.click(...centre((await layout()).calibrate_on_selection));
-  await frames(3);
+  await until('the fit on the selection', () => JSON.parse(window.fingercal.report_json()).fit_poses === 30);
   const fitted = JSON.parse(await api('report_json'));
   assert.equal(fitted.fit_poses, 30);
   assert.equal(fitted.validation.test_poses.length, 470);
