@@ -6,6 +6,7 @@ import assert from 'node:assert/strict';
 import http from 'node:http';
 import fs from 'node:fs';
 import path from 'node:path';
+import zlib from 'node:zlib';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
 import { decodePng, pixelStats } from './png.mjs';
@@ -613,6 +614,15 @@ test('a browser without wasm SIMD is told so, and the font licences are served',
     assert.match(await r.text(), f === 'UFL.txt' ? /UBUNTU FONT LICENCE/ : /MIT License/);
   }
   await page.close();
+});
+
+// The download a user waits for: the bundle as served, gzipped at the
+// highest level, within the budget of issue 7 (2.4 MB).
+test('the wasm bundle stays within its size budget', () => {
+  const wasm = fs.readFileSync(path.join(dist, 'fingercal_bg.wasm'));
+  const gz = zlib.gzipSync(wasm, { level: 9 }).length;
+  console.log(`bundle: ${(wasm.length / 1e6).toFixed(2)} MB raw, ${(gz / 1e6).toFixed(2)} MB gzipped`);
+  assert.ok(gz <= 2.4e6, `${(gz / 1e6).toFixed(2)} MB gzipped is over 2.4 MB (built without wasm-opt? \`cargo xtask test\` runs it)`);
 });
 
 test('the app draws through WebGPU when the browser has an adapter', async () => {

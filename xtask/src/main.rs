@@ -109,9 +109,9 @@ fn check_bindgen_version() -> Result<(), String> {
 fn build_web(optimise: bool) -> Result<(), String> {
     ensure_wasm_target()?;
     check_bindgen_version()?;
-    run(cargo().args(["build", "--release", "--lib", "--target", "wasm32-unknown-unknown"]))?;
+    run(cargo().args(["build", "--profile", "web", "--lib", "--target", "wasm32-unknown-unknown"]))?;
     let target = std::env::var("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|_| root().join("target"));
-    let wasm = target.join("wasm32-unknown-unknown/release/fingercal.wasm");
+    let wasm = target.join("wasm32-unknown-unknown/web/fingercal.wasm");
     let dist = root().join("dist");
     std::fs::create_dir_all(&dist).map_err(|e| format!("{}: {e}", dist.display()))?;
     eprintln!("xtask: wasm-bindgen {WASM_BINDGEN_VERSION} {}", wasm.display());
