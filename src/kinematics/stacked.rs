@@ -21,8 +21,10 @@ fn lane(f: impl Fn(usize) -> f64) -> Lane {
     Lane::new([f(0), f(1), f(2), f(3)])
 }
 
+/// One value for each of the W poses of a batch, when it is not a lane (a
+/// pair from `sin_cos`, say).
 #[inline(always)]
-fn pairs(f: impl Fn(usize) -> (f64, f64)) -> [(f64, f64); W] {
+fn per_pose<T>(f: impl Fn(usize) -> T) -> [T; W] {
     [f(0), f(1), f(2), f(3)]
 }
 
@@ -36,6 +38,12 @@ fn lin(a: &V, s: Lane, b: &V, t: Lane) -> V {
 #[inline(always)]
 fn lin_c(a: &V, s: f64, b: &V, t: f64) -> V {
     [a[0] * s + b[0] * t, a[1] * s + b[1] * t, a[2] * s + b[2] * t]
+}
+
+/// a * s, with a constant factor.
+#[inline(always)]
+fn scale(a: &V, s: f64) -> V {
+    [a[0] * s, a[1] * s, a[2] * s]
 }
 
 /// a + b.
@@ -100,19 +108,19 @@ fn forward_batch(prepared: &Prepared, b: &Batch<'_>, mut states: Option<&mut Vec
         let (st, ct): (Lane, Lane) = match link.joint {
             JointIndex::Fixed(_) => (Lane::splat(link.fixed.0), Lane::splat(link.fixed.1)),
             JointIndex::Measured(which) => {
-                let sc: [(f64, f64); W] = pairs(|i| match b.trig {
+                let sc: [(f64, f64); W] = per_pose(|i| match b.trig {
                     Some(t) => t[b.pose(i) * b.k + which],
                     None => b.input(i, which).sin_cos(),
                 });
                 (lane(|i| sc[i].0), lane(|i| sc[i].1))
             }
             JointIndex::Linear { input: which, .. } => {
-                let theta = pairs(|i| (link.slope * b.input(i, which) + link.offset, 0.0));
+                let theta = per_pose(|i| link.slope * b.input(i, which) + link.offset);
                 // A planar trial's base reading is constant: one sin_cos serves the batch.
-                let sc: [(f64, f64); W] = if theta.iter().all(|t| t.0 == theta[0].0) {
-                    [theta[0].0.sin_cos(); W]
+                let sc: [(f64, f64); W] = if theta.iter().all(|&t| t == theta[0]) {
+                    [theta[0].sin_cos(); W]
                 } else {
-                    pairs(|i| theta[i].0.sin_cos())
+                    per_pose(|i| theta[i].sin_cos())
                 };
                 (lane(|i| sc[i].0), lane(|i| sc[i].1))
             }
@@ -122,7 +130,7 @@ fn forward_batch(prepared: &Prepared, b: &Batch<'_>, mut states: Option<&mut Vec
         let y1 = lin(&c1, ct, &c0, st ^ Lane::splat(-0.0));
         let o_after = match link.convention {
             Convention::Dh => add(&o, &lin_c(&c2, link.lengths[0], &x1, link.lengths[1])),
-            Convention::Hayati => add(&o, &[x1[0] * link.lengths[0], x1[1] * link.lengths[0], x1[2] * link.lengths[0]]),
+            Convention::Hayati => add(&o, &scale(&x1, link.lengths[0])),
         };
         let (sa, ca) = link.alpha;
         let y2 = lin_c(&y1, ca, &c2, sa);
