@@ -107,6 +107,16 @@ fn check_bindgen_version() -> Result<(), String> {
 }
 
 fn build_web(optimise: bool) -> Result<(), String> {
+    // Cargo lets RUSTFLAGS replace, not extend, the target's rustflags in
+    // .cargo/config.toml, which the bundle needs.
+    for v in ["RUSTFLAGS", "CARGO_ENCODED_RUSTFLAGS"] {
+        if std::env::var_os(v).is_some_and(|f| !f.is_empty()) {
+            return Err(format!(
+                "{v} is set, and cargo would build the wasm with it instead of the flags in .cargo/config.toml \
+                 (simd128, getrandom's browser backend): unset it, or use CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUSTFLAGS with those flags added"
+            ));
+        }
+    }
     ensure_wasm_target()?;
     check_bindgen_version()?;
     run(cargo().args(["build", "--profile", "web", "--lib", "--target", "wasm32-unknown-unknown"]))?;
