@@ -142,9 +142,7 @@ fn build_web(optimise: bool) -> Result<(), String> {
     if optimise {
         wasm_opt(&bundle)?;
     }
-    for f in ["index.html"] {
-        std::fs::copy(root().join(f), dist.join(f)).map_err(|e| format!("{f}: {e}"))?;
-    }
+    std::fs::copy(root().join("index.html"), dist.join("index.html")).map_err(|e| format!("index.html: {e}"))?;
     let copy_dir = |from: &Path, to: &Path| -> Result<(), String> {
         std::fs::create_dir_all(to).map_err(|e| e.to_string())?;
         for e in std::fs::read_dir(from).map_err(|e| format!("{}: {e}", from.display()))? {
@@ -247,7 +245,7 @@ fn serve(dir: &Path, port: u16) -> Result<(), String> {
 fn ensure_system_packages() -> Result<(), String> {
     let lavapipe = Path::new("/usr/share/vulkan/icd.d")
         .read_dir()
-        .map_or(false, |d| d.flatten().any(|e| e.file_name().to_string_lossy().starts_with("lvp_icd")));
+        .is_ok_and(|d| d.flatten().any(|e| e.file_name().to_string_lossy().starts_with("lvp_icd")));
     let mut missing = Vec::new();
     if !lavapipe {
         missing.push("mesa-vulkan-drivers");
