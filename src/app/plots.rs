@@ -88,6 +88,26 @@ fn small_legend() -> Legend {
     Legend::default().position(egui_plot::Corner::RightTop).text_style(egui::TextStyle::Small).background_alpha(0.6)
 }
 
+/// In a narrower cell a legend covers most of its plot (a grid cell is about
+/// 190 px wide at 1024x600, of which the plot itself gets 110-150 px, and
+/// 280 px at 1280x800); there the hover label, which names the series under
+/// the pointer, stands in for it.
+const LEGEND_MIN_WIDTH: f32 = 240.0;
+
+trait LegendIfRoom {
+    fn legend_if_room(self, ui: &egui::Ui) -> Self;
+}
+
+impl LegendIfRoom for Plot<'_> {
+    fn legend_if_room(self, ui: &egui::Ui) -> Self {
+        if ui.available_width() >= LEGEND_MIN_WIDTH {
+            self.legend(small_legend())
+        } else {
+            self
+        }
+    }
+}
+
 /// A plot against the trial's time with the current pose marked; a click
 /// selects the pose nearest in time.
 fn time_plot(
@@ -103,7 +123,7 @@ fn time_plot(
     let marker = ui.visuals().warn_fg_color;
     let mut plot = base_plot(id, height, YAxis::Linear).x_axis_label("t (s)").y_axis_label(y_label.to_string());
     if legend {
-        plot = plot.legend(small_legend());
+        plot = plot.legend_if_room(ui);
     }
     let shown = plot.show(ui, |p| {
         body(p, state);
@@ -245,7 +265,7 @@ fn scalings_plot(ui: &mut egui::Ui, state: &mut AppState, height: f32) {
         .collect();
     let colors = [egui::Color32::GRAY, egui::Color32::from_rgb(120, 200, 120), egui::Color32::from_rgb(90, 170, 240)];
     let shown = base_plot("singular_values_by_scaling", height, YAxis::Log10)
-        .legend(small_legend())
+        .legend_if_room(ui)
         .x_axis_label("k")
         .y_axis_label("sigma_k")
         .y_axis_formatter(log_axis)
@@ -309,7 +329,7 @@ impl Panel for SingularValuePlot {
         ];
         let selected = state.explorer.selected;
         let shown = base_plot("singular_values", height, YAxis::Log10)
-            .legend(small_legend())
+            .legend_if_room(ui)
             .x_axis_label("k")
             .y_axis_label("sigma_k")
             .y_axis_formatter(log_axis)
@@ -431,7 +451,7 @@ impl Panel for ConditioningPlot {
         let left_axis = egui_plot::AxisHints::new_y().label("log10 κ (left)");
         let ui_warn = ui.visuals().warn_fg_color;
         let shown = base_plot("conditioning", height, YAxis::Linear)
-            .legend(small_legend())
+            .legend_if_room(ui)
             .x_axis_label("poses")
             .custom_y_axes(vec![left_axis, right_axis])
             .label_formatter(move |h| {
@@ -540,7 +560,7 @@ fn rms_plot(ui: &mut egui::Ui, state: &AppState, height: f32) -> egui::Rect {
         .y_axis_formatter(log_axis)
         .y_grid_spacer(decade_grid);
     if ghost.is_some() {
-        plot = plot.legend(small_legend());
+        plot = plot.legend_if_room(ui);
     }
     plot.show(ui, |p| {
         if let Some((name, g)) = ghost {
@@ -578,7 +598,7 @@ fn trajectory_plot(ui: &mut egui::Ui, state: &AppState, height: f32) -> egui::Re
         .collect();
     iteration_plot("convergence_parameters", height, YAxis::Linear)
         .y_axis_label("Δφ_j / t_j")
-        .legend(small_legend())
+        .legend_if_room(ui)
         .show(ui, |p| {
             for (k, (name, c)) in names.into_iter().zip(curves).enumerate() {
                 let color = egui::epaint::Hsva::new(k as f32 / 9.0, 0.7, 0.9, 1.0);
@@ -603,7 +623,7 @@ fn step_plot(ui: &mut egui::Ui, state: &AppState, height: f32) -> egui::Rect {
         .y_axis_label("|step|, λ")
         .y_axis_formatter(log_axis)
         .y_grid_spacer(decade_grid)
-        .legend(small_legend())
+        .legend_if_room(ui)
         .show(ui, |p| {
             p.line(Line::new("scaled step norm", PlotPoints::from(step.clone())).color(ORANGE));
             p.points(Points::new("scaled step norm", PlotPoints::from(step)).radius(3.0).color(ORANGE));
