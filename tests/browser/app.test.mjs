@@ -593,8 +593,6 @@ test('a link state, the singular-vector explorer and the lesson', async () => {
   await second.page.close();
 });
 
-// WebGPU where the browser offers it: SwiftShader's Vulkan gives headless
-// Chromium a WebGPU adapter with these flags (see RENDERING.md).
 // A browser without WebAssembly SIMD gets a plain sentence, not a CompileError;
 // the licences of the bundled fonts are served next to it.
 test('a browser without wasm SIMD is told so, and the font licences are served', async () => {
@@ -625,6 +623,8 @@ test('the wasm bundle stays within its size budget', () => {
   assert.ok(gz <= 2.4e6, `${(gz / 1e6).toFixed(2)} MB gzipped is over 2.4 MB (built without wasm-opt? \`cargo xtask test\` runs it)`);
 });
 
+// WebGPU where the browser offers it: SwiftShader's Vulkan gives headless
+// Chromium a WebGPU adapter with these flags (see RENDERING.md).
 test('the app draws through WebGPU when the browser has an adapter', async () => {
   const gpu = await chromium.launch({
     executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',

@@ -106,9 +106,9 @@ fn check_bindgen_version() -> Result<(), String> {
     Err("wasm-bindgen is not in Cargo.lock".into())
 }
 
-fn build_web(optimise: bool) -> Result<(), String> {
-    // Cargo lets RUSTFLAGS replace, not extend, the target's rustflags in
-    // .cargo/config.toml, which the bundle needs.
+/// Cargo lets RUSTFLAGS replace, not extend, the target's rustflags in
+/// .cargo/config.toml, which the bundle needs.
+fn check_rustflags() -> Result<(), String> {
     for v in ["RUSTFLAGS", "CARGO_ENCODED_RUSTFLAGS"] {
         if std::env::var_os(v).is_some_and(|f| !f.is_empty()) {
             return Err(format!(
@@ -117,6 +117,11 @@ fn build_web(optimise: bool) -> Result<(), String> {
             ));
         }
     }
+    Ok(())
+}
+
+fn build_web(optimise: bool) -> Result<(), String> {
+    check_rustflags()?;
     ensure_wasm_target()?;
     check_bindgen_version()?;
     run(cargo().args(["build", "--profile", "web", "--lib", "--target", "wasm32-unknown-unknown"]))?;
@@ -270,6 +275,8 @@ fn ensure_system_packages() -> Result<(), String> {
 }
 
 fn test_all() -> Result<(), String> {
+    // Before the native tests, not after them: the bundle comes last.
+    check_rustflags()?;
     ensure_system_packages()?;
     ensure_wasm_target()?;
     // Engine alone first: it must build and pass without the GUI.
