@@ -13,6 +13,7 @@ pub mod kinematics;
 pub mod limits;
 pub mod samples;
 pub mod sim;
+mod simd;
 pub mod trial;
 
 #[cfg(feature = "app")]

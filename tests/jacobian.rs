@@ -56,7 +56,7 @@ fn stacked_jacobian_equals_the_per_pose_screw_jacobian() {
     let all: Vec<usize> = (0..model.n_parameters()).collect();
     let subset = [0, 3, 6, 9, 16, 17];
     for cols in [&all[..], &subset[..]] {
-        let trig = fingercal::kinematics::input_trig(&inputs);
+        let trig = model.input_trig(&inputs);
         for t in [None, Some(&trig[..])] {
             let (d, predicted) = model.identification_jacobian_trig(&params, &inputs, t, cols);
             assert_eq!(d.shape(), (69, cols.len()));

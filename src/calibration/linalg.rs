@@ -107,11 +107,16 @@ pub fn condition_number(singular_values: &[f64], rank: usize) -> Option<f64> {
     k.is_finite().then_some(k)
 }
 
-/// R of a Householder QR of the tall matrix `a` (rows > cols), and the first
-/// `cols` entries of Q^T b. Q itself is never formed. Written out because it is
-/// the inner loop of every iteration: contiguous columns, so the dot products
-/// and updates vectorise.
-fn householder_r(a: DMatrix<f64>, b: Option<&[f64]>) -> (DMatrix<f64>, Option<DVector<f64>>) {
+crate::simd::avx2_dispatch! {
+    /// R of a Householder QR of the tall matrix `a` (rows > cols), and the first
+    /// `cols` entries of Q^T b. Q itself is never formed. Written out because it is
+    /// the inner loop of every iteration: contiguous columns, so the dot products
+    /// and updates vectorise.
+    fn householder_r(a: DMatrix<f64>, b: Option<&[f64]>) -> (DMatrix<f64>, Option<DVector<f64>>) = householder_r_in;
+}
+
+#[inline(always)]
+fn householder_r_in(a: DMatrix<f64>, b: Option<&[f64]>) -> (DMatrix<f64>, Option<DVector<f64>>) {
     let (m, n) = a.shape();
     let mut a: Vec<f64> = a.data.into();
     let mut rhs = b.map(|b| b.to_vec());
@@ -207,6 +212,21 @@ mod tests {
             // The residual is orthogonal to the columns (normal equations hold).
             let r = &b - &a * &x;
             assert!((a.transpose() * r).norm() <= 1e-9 * b.norm());
+        }
+    }
+
+    /// The AVX2 copy of the QR (on a CPU with AVX2) and the SSE2 one do the
+    /// same operations in the same order: the same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx2_and_sse2_copies_of_the_qr_agree_to_the_bit() {
+        for (rows, cols, seed) in [(1500, 9, 41), (37, 5, 42), (200, 18, 43)] {
+            let a = random(rows, cols, seed);
+            let b: Vec<f64> = random(rows, 1, seed + 1).iter().copied().collect();
+            let fast = householder_r(a.clone(), Some(&b));
+            let portable = crate::simd::portable(|| householder_r(a.clone(), Some(&b)));
+            assert_eq!(fast.0, portable.0, "{rows}x{cols}: R");
+            assert_eq!(fast.1, portable.1, "{rows}x{cols}: Q^T b");
         }
     }
 

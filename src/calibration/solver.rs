@@ -276,7 +276,8 @@ pub struct Calibration {
     /// Unscaled D of the identified parameters at the current parameters,
     /// computed when first needed.
     jacobian: OnceCell<DMatrix<f64>>,
-    /// The forward pass of the accepted try, from which that D is assembled.
+    /// The forward pass at the current parameters (the accepted try's, or the
+    /// initial estimate's), from which that D is assembled.
     forward: Option<crate::kinematics::Forward>,
     /// Changes with every change of state (see `revision`).
     revision: u64,
@@ -316,9 +317,11 @@ impl Calibration {
         }
         let extremal = extremal_scaling_of(&model);
         let m = trial.len();
-        let trig = crate::kinematics::input_trig(&trial.inputs);
-        let (d, predicted) = model.identification_jacobian_trig(&initial, &trial.inputs, Some(&trig), &identified);
-        let fit = Fit::from_predicted(&trial, predicted);
+        let trig = model.input_trig(&trial.inputs);
+        // The pass is kept: the first try reuses its buffers.
+        let forward = model.forward_trig(&initial, &trial.inputs, Some(&trig));
+        let d = model.jacobian_from_forward(&initial, &trial.inputs, &forward, &identified);
+        let fit = Fit::from_predicted(&trial, forward.endpoints());
         if !fit.is_finite() {
             return Err(Error::new(
                 "the errors at the initial estimate are not finite: are the trial's coordinates in mm and its angles in rad?",
@@ -328,7 +331,7 @@ impl Calibration {
         Ok(Calibration {
             trig,
             jacobian: OnceCell::from(d),
-            forward: None,
+            forward: Some(forward),
             model,
             trial,
             identified,
@@ -541,14 +544,20 @@ impl Calibration {
     /// The IRLS weight of each pose at a fit: 0 for poses not fitted.
     pub fn weights_at(&self, fit: &Fit, scale: Option<f64>) -> Vec<f64> {
         let loss = self.options.loss;
-        fit.errors.iter().zip(&self.in_fit).map(|(e, &f)| if f { loss.weight(e.norm(), scale) } else { 0.0 }).collect()
+        let weight = |e: &Vector3<f64>| if loss == Loss::Linear { 1.0 } else { loss.weight(e.norm(), scale) };
+        fit.errors.iter().zip(&self.in_fit).map(|(e, &f)| if f { weight(e) } else { 0.0 }).collect()
     }
 
     /// The cost sum_p rho(||e_p||) over the fitted poses at scale k (F = 1/2
     /// sum ||e_p||^2 for the linear loss).
     fn cost_at(&self, fit: &Fit, scale: Option<f64>) -> f64 {
         let loss = self.options.loss;
-        fit.errors.iter().zip(&self.in_fit).filter(|(_, &f)| f).map(|(e, _)| loss.rho(e.norm(), scale)).sum()
+        let fitted = fit.errors.iter().zip(&self.in_fit).filter(|(_, &f)| f).map(|(e, _)| e);
+        if loss == Loss::Linear {
+            // 1/2 ||e||^2 without the square root.
+            return fitted.map(|e| 0.5 * e.norm_squared()).sum();
+        }
+        fitted.map(|e| loss.rho(e.norm(), scale)).sum()
     }
 
     /// Rows 3p..3p+3 of `d` and `e` times sqrt(w_p); nothing when every weight is 1.
@@ -968,6 +977,23 @@ mod tests {
         let trial = crate::sim::simulate(&model, &truth, &inputs, 25.0, crate::sim::Noise::PAPER, seed);
         let initial = crate::sim::perturb(&truth, &model.identified(), init_error, seed);
         Calibration::with_initial(model, trial, options, initial).unwrap()
+    }
+
+    /// A CPU with AVX2 runs the QR's AVX2 copy; the fit is the same to the bit
+    /// as on one without (see `crate::simd`).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn a_solve_gives_the_same_bits_with_and_without_avx2() {
+        let mut fast = index_finger_from(0.1, 7, Options::default());
+        let mut portable = fast.clone();
+        fast.solve();
+        crate::simd::portable(|| portable.solve());
+        assert_eq!(fast.iterations(), portable.iterations());
+        assert_eq!(fast.parameters(), portable.parameters());
+        assert_eq!(
+            fast.history().last().map(|r| &r.singular_values),
+            portable.history().last().map(|r| &r.singular_values)
+        );
     }
 
     #[test]

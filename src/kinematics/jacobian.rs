@@ -69,6 +69,20 @@ impl Model {
         self.identification_jacobian_trig(params, inputs, None, columns)
     }
 
+    /// (sin, cos) of each input that a measured joint reads, pose by pose: the
+    /// measured angles do not change between iterations, so a solver computes
+    /// their trigonometry once. Inputs that no measured joint reads (a linear
+    /// joint's base reading, which is scaled first) hold (0, 1), never read.
+    pub fn input_trig(&self, inputs: &[f64]) -> Vec<(f64, f64)> {
+        let mut reads = vec![false; self.n_inputs()];
+        for link in &self.links {
+            if let JointIndex::Measured(i) = link.joint {
+                reads[i] = true;
+            }
+        }
+        super::forward::input_trig(inputs, &reads)
+    }
+
     /// `identification_jacobian` with the inputs' (sin, cos) precomputed
     /// (`input_trig`), as the solver does.
     pub fn identification_jacobian_trig(

@@ -5,6 +5,6 @@ mod jacobian;
 mod model;
 mod stacked;
 
-pub use forward::{input_trig, Frame};
+pub use forward::Frame;
 pub use model::{Convention, Input, Joint, Link, Model, ModelFile, Parameter};
 pub use stacked::Forward;

@@ -24,7 +24,7 @@ fn lane(f: impl Fn(usize) -> f64) -> Lane {
 /// One value for each of the W poses of a batch, when it is not a lane (a
 /// pair from `sin_cos`, say).
 #[inline(always)]
-fn per_pose<T>(f: impl Fn(usize) -> T) -> [T; W] {
+fn per_pose<T>(mut f: impl FnMut(usize) -> T) -> [T; W] {
     [f(0), f(1), f(2), f(3)]
 }
 
@@ -95,16 +95,40 @@ impl Batch<'_> {
     }
 }
 
+/// The last angle of each linear joint in a pass, with its (sin, cos): a
+/// planar trial's base reading is constant, so one `sin_cos` serves the pass.
+struct LinearMemo(Vec<(f64, (f64, f64))>);
+
+impl LinearMemo {
+    fn new(links: usize) -> LinearMemo {
+        LinearMemo(vec![(f64::NAN, (0.0, 1.0)); links])
+    }
+    #[inline(always)]
+    fn sin_cos(&mut self, link: usize, theta: f64) -> (f64, f64) {
+        let (last, sc) = &mut self.0[link];
+        if *last != theta {
+            *last = theta;
+            *sc = theta.sin_cos();
+        }
+        *sc
+    }
+}
+
 /// The forward kinematics of a batch: the endpoints, and each link's axes and
 /// origins appended to `states` when given (what the screw Jacobian needs).
 #[inline(always)]
-fn forward_batch(prepared: &Prepared, b: &Batch<'_>, mut states: Option<&mut Vec<LinkLanes>>) -> V {
+fn forward_batch(
+    prepared: &Prepared,
+    b: &Batch<'_>,
+    memo: &mut LinearMemo,
+    mut states: Option<&mut Vec<LinkLanes>>,
+) -> V {
     let (one, zero) = (Lane::ONE, Lane::ZERO);
     let mut c0: V = [one, zero, zero];
     let mut c1: V = [zero, one, zero];
     let mut c2: V = [zero, zero, one];
     let mut o: V = [zero; 3];
-    for link in &prepared.links {
+    for (l, link) in prepared.links.iter().enumerate() {
         let (st, ct): (Lane, Lane) = match link.joint {
             JointIndex::Fixed(_) => (Lane::splat(link.fixed.0), Lane::splat(link.fixed.1)),
             JointIndex::Measured(which) => {
@@ -116,12 +140,7 @@ fn forward_batch(prepared: &Prepared, b: &Batch<'_>, mut states: Option<&mut Vec
             }
             JointIndex::Linear { input: which, .. } => {
                 let theta = per_pose(|i| link.slope * b.input(i, which) + link.offset);
-                // A planar trial's base reading is constant: one sin_cos serves the batch.
-                let sc: [(f64, f64); W] = if theta.iter().all(|&t| t == theta[0]) {
-                    [theta[0].sin_cos(); W]
-                } else {
-                    per_pose(|i| theta[i].sin_cos())
-                };
+                let sc: [(f64, f64); W] = per_pose(|i| memo.sin_cos(l, theta[i]));
                 (lane(|i| sc[i].0), lane(|i| sc[i].1))
             }
         };
@@ -199,10 +218,11 @@ pub(crate) fn stacked_forward(
     f.states.clear();
     f.ends.clear();
     f.states.reserve(m.div_ceil(W) * links);
+    let mut memo = LinearMemo::new(links);
     for start in (0..m).step_by(W) {
         let b = Batch { k, inputs, trig, start, n: W.min(m - start) };
         // Appended in place: no per-batch copy.
-        f.ends.push(forward_batch(prepared, &b, Some(&mut f.states)));
+        f.ends.push(forward_batch(prepared, &b, &mut memo, Some(&mut f.states)));
     }
 }
 
@@ -243,6 +263,7 @@ pub(crate) fn stacked_jacobian(
     }
     let links = prepared.links.len();
     let mut own: Vec<LinkLanes> = Vec::with_capacity(links);
+    let mut memo = LinearMemo::new(links);
     for (b, start) in (0..m).step_by(W).enumerate() {
         let batch = Batch { k, inputs, trig, start, n: W.min(m - start) };
         let n = batch.n;
@@ -250,7 +271,7 @@ pub(crate) fn stacked_jacobian(
             Some(f) => (f.ends[b], &f.states[b * links..(b + 1) * links]),
             None => {
                 own.clear();
-                let p = forward_batch(prepared, &batch, Some(&mut own));
+                let p = forward_batch(prepared, &batch, &mut memo, Some(&mut own));
                 (p, &own[..])
             }
         };
