@@ -7,18 +7,26 @@ use wide::f64x4;
 
 use super::forward::Prepared;
 use super::model::{Convention, JointIndex};
+use crate::simd::Lanes;
 
 const W: usize = 4;
 /// One f64 for each of the W poses of a batch: a SIMD vector (two SSE2
 /// registers on x86-64, two simd128 ones on wasm).
 /// The compiler did not vectorise the same operations on `[f64; 4]` arrays.
 type Lane = f64x4;
-/// A 3-vector for each of the W poses of a batch.
-type V = [Lane; 3];
+/// A 3-vector for each of the W poses of a batch (in lanes `L`: `Lane`, or
+/// `simd::Avx` in the forward pass's AVX2 copy).
+type V<L = Lane> = [L; 3];
 
 #[inline(always)]
-fn lane(f: impl Fn(usize) -> f64) -> Lane {
-    Lane::new([f(0), f(1), f(2), f(3)])
+fn lane<L: Lanes>(f: impl Fn(usize) -> f64) -> L {
+    L::from_array([f(0), f(1), f(2), f(3)])
+}
+
+/// A 3-vector of lanes as stored in `Forward`.
+#[inline(always)]
+fn stored<L: Lanes>(v: &V<L>) -> V {
+    [v[0].to_wide(), v[1].to_wide(), v[2].to_wide()]
 }
 
 /// One value for each of the W poses of a batch, when it is not a lane (a
@@ -30,32 +38,33 @@ fn per_pose<T>(mut f: impl FnMut(usize) -> T) -> [T; W] {
 
 /// a * s + b * t, with per-pose factors.
 #[inline(always)]
-fn lin(a: &V, s: Lane, b: &V, t: Lane) -> V {
+fn lin<L: Lanes>(a: &V<L>, s: L, b: &V<L>, t: L) -> V<L> {
     [a[0] * s + b[0] * t, a[1] * s + b[1] * t, a[2] * s + b[2] * t]
 }
 
 /// a * s + b * t, with constant factors.
 #[inline(always)]
-fn lin_c(a: &V, s: f64, b: &V, t: f64) -> V {
-    [a[0] * s + b[0] * t, a[1] * s + b[1] * t, a[2] * s + b[2] * t]
+fn lin_c<L: Lanes>(a: &V<L>, s: f64, b: &V<L>, t: f64) -> V<L> {
+    lin(a, L::splat(s), b, L::splat(t))
 }
 
 /// a * s, with a constant factor.
 #[inline(always)]
-fn scale(a: &V, s: f64) -> V {
+fn scale<L: Lanes>(a: &V<L>, s: f64) -> V<L> {
+    let s = L::splat(s);
     [a[0] * s, a[1] * s, a[2] * s]
 }
 
 /// a + b.
 #[inline(always)]
-fn add(a: &V, b: &V) -> V {
+fn add<L: Lanes>(a: &V<L>, b: &V<L>) -> V<L> {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 
 /// a x (p - o).
 #[inline(always)]
-fn cross_to(a: &V, p: &V, o: &V) -> V {
-    let b: V = [p[0] - o[0], p[1] - o[1], p[2] - o[2]];
+fn cross_to<L: Lanes>(a: &V<L>, p: &V<L>, o: &V<L>) -> V<L> {
+    let b: V<L> = [p[0] - o[0], p[1] - o[1], p[2] - o[2]];
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
@@ -117,20 +126,20 @@ impl LinearMemo {
 /// The forward kinematics of a batch: the endpoints, and each link's axes and
 /// origins appended to `states` when given (what the screw Jacobian needs).
 #[inline(always)]
-fn forward_batch(
+fn forward_batch<L: Lanes>(
     prepared: &Prepared,
     b: &Batch<'_>,
     memo: &mut LinearMemo,
     mut states: Option<&mut Vec<LinkLanes>>,
-) -> V {
-    let (one, zero) = (Lane::ONE, Lane::ZERO);
-    let mut c0: V = [one, zero, zero];
-    let mut c1: V = [zero, one, zero];
-    let mut c2: V = [zero, zero, one];
-    let mut o: V = [zero; 3];
+) -> V<L> {
+    let (one, zero) = (L::splat(1.0), L::splat(0.0));
+    let mut c0: V<L> = [one, zero, zero];
+    let mut c1: V<L> = [zero, one, zero];
+    let mut c2: V<L> = [zero, zero, one];
+    let mut o: V<L> = [zero; 3];
     for (l, link) in prepared.links.iter().enumerate() {
-        let (st, ct): (Lane, Lane) = match link.joint {
-            JointIndex::Fixed(_) => (Lane::splat(link.fixed.0), Lane::splat(link.fixed.1)),
+        let (st, ct): (L, L) = match link.joint {
+            JointIndex::Fixed(_) => (L::splat(link.fixed.0), L::splat(link.fixed.1)),
             JointIndex::Measured(which) => {
                 let sc: [(f64, f64); W] = per_pose(|i| match b.trig {
                     Some(t) => t[b.pose(i) * b.k + which],
@@ -145,8 +154,7 @@ fn forward_batch(
             }
         };
         let x1 = lin(&c0, ct, &c1, st);
-        // -st by the sign bit (wide's `-` is 0 - st, which loses the sign of a zero).
-        let y1 = lin(&c1, ct, &c0, st ^ Lane::splat(-0.0));
+        let y1 = lin(&c1, ct, &c0, st.neg());
         let o_after = match link.convention {
             Convention::Dh => add(&o, &lin_c(&c2, link.lengths[0], &x1, link.lengths[1])),
             Convention::Hayati => add(&o, &scale(&x1, link.lengths[0])),
@@ -158,7 +166,13 @@ fn forward_batch(
         let x3 = lin_c(&x1, cb, &z2, -sb);
         let z3 = lin_c(&x1, sb, &z2, cb);
         if let Some(s) = states.as_deref_mut() {
-            s.push(LinkLanes { z_prev: c2, o_prev: o, x_turned: x1, y_beta: y2, o_after });
+            s.push(LinkLanes {
+                z_prev: stored(&c2),
+                o_prev: stored(&o),
+                x_turned: stored(&x1),
+                y_beta: stored(&y2),
+                o_after: stored(&o_after),
+            });
         }
         c0 = x3;
         c1 = y2;
@@ -203,8 +217,37 @@ impl Forward {
 
 /// The forward pass of every pose by the Jacobian's lanes, into `f` (its
 /// buffers are reused: a solver runs one per try, and a fresh 300 kB
-/// allocation each time costs more than the pass).
+/// allocation each time costs more than the pass). On a CPU with AVX2 the
+/// lanes are one AVX register: the same operations, so the same bits.
 pub(crate) fn stacked_forward(
+    prepared: &Prepared,
+    k: usize,
+    inputs: &[f64],
+    trig: Option<&[(f64, f64)]>,
+    f: &mut Forward,
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2")]
+        unsafe fn with_avx2(
+            prepared: &Prepared,
+            k: usize,
+            inputs: &[f64],
+            trig: Option<&[(f64, f64)]>,
+            f: &mut Forward,
+        ) {
+            stacked_forward_in::<crate::simd::Avx>(prepared, k, inputs, trig, f)
+        }
+        if crate::simd::avx2() {
+            // SAFETY: the CPU has AVX2 (checked at run time just above).
+            return unsafe { with_avx2(prepared, k, inputs, trig, f) };
+        }
+    }
+    stacked_forward_in::<Lane>(prepared, k, inputs, trig, f)
+}
+
+#[inline(always)]
+fn stacked_forward_in<L: Lanes>(
     prepared: &Prepared,
     k: usize,
     inputs: &[f64],
@@ -222,7 +265,8 @@ pub(crate) fn stacked_forward(
     for start in (0..m).step_by(W) {
         let b = Batch { k, inputs, trig, start, n: W.min(m - start) };
         // Appended in place: no per-batch copy.
-        f.ends.push(forward_batch(prepared, &b, &mut memo, Some(&mut f.states)));
+        let p = forward_batch::<L>(prepared, &b, &mut memo, Some(&mut f.states));
+        f.ends.push(stored(&p));
     }
 }
 
@@ -271,7 +315,7 @@ pub(crate) fn stacked_jacobian(
             Some(f) => (f.ends[b], &f.states[b * links..(b + 1) * links]),
             None => {
                 own.clear();
-                let p = forward_batch(prepared, &batch, &mut memo, Some(&mut own));
+                let p = forward_batch::<Lane>(prepared, &batch, &mut memo, Some(&mut own));
                 (p, &own[..])
             }
         };
@@ -290,7 +334,7 @@ pub(crate) fn stacked_jacobian(
                     if wanted(offset) || wanted(slope) {
                         let theta = cross_to(&s.z_prev, &p, &s.o_prev);
                         put(offset, &theta);
-                        let base = lane(|i| input(i, which));
+                        let base: Lane = lane(|i| input(i, which));
                         put(slope, &[theta[0] * base, theta[1] * base, theta[2] * base]);
                     }
                 }
