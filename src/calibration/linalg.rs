@@ -4,6 +4,8 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use crate::simd::Lanes;
+
 /// SVD of a tall matrix A (rows >= cols) with the right-hand side projected.
 #[derive(Debug, Clone)]
 pub struct LeastSquares {
@@ -107,16 +109,29 @@ pub fn condition_number(singular_values: &[f64], rank: usize) -> Option<f64> {
     k.is_finite().then_some(k)
 }
 
-crate::simd::avx2_dispatch! {
-    /// R of a Householder QR of the tall matrix `a` (rows > cols), and the first
-    /// `cols` entries of Q^T b. Q itself is never formed. Written out because it is
-    /// the inner loop of every iteration: contiguous columns, so the dot products
-    /// and updates vectorise.
-    fn householder_r(a: DMatrix<f64>, b: Option<&[f64]>) -> (DMatrix<f64>, Option<DVector<f64>>) = householder_r_in;
+/// R of a Householder QR of the tall matrix `a` (rows > cols), and the first
+/// `cols` entries of Q^T b. Q itself is never formed. Written out because it is
+/// the inner loop of every iteration: contiguous columns, so the dot products
+/// and updates vectorise.
+/// On a CPU with AVX2 its lanes are one AVX register: the same operations in
+/// the same order, so the same bits.
+fn householder_r(a: DMatrix<f64>, b: Option<&[f64]>) -> (DMatrix<f64>, Option<DVector<f64>>) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2")]
+        unsafe fn with_avx2(a: DMatrix<f64>, b: Option<&[f64]>) -> (DMatrix<f64>, Option<DVector<f64>>) {
+            householder_r_in::<crate::simd::Avx>(a, b)
+        }
+        if crate::simd::avx2() {
+            // SAFETY: the CPU has AVX2 (checked at run time just above).
+            return unsafe { with_avx2(a, b) };
+        }
+    }
+    householder_r_in::<wide::f64x4>(a, b)
 }
 
 #[inline(always)]
-fn householder_r_in(a: DMatrix<f64>, b: Option<&[f64]>) -> (DMatrix<f64>, Option<DVector<f64>>) {
+fn householder_r_in<L: Lanes>(a: DMatrix<f64>, b: Option<&[f64]>) -> (DMatrix<f64>, Option<DVector<f64>>) {
     let (m, n) = a.shape();
     let mut a: Vec<f64> = a.data.into();
     let mut rhs = b.map(|b| b.to_vec());
@@ -128,7 +143,7 @@ fn householder_r_in(a: DMatrix<f64>, b: Option<&[f64]>) -> (DMatrix<f64>, Option
             r[(j, k)] = done[k * m + j];
         }
         let col = &mut done[k * m + k..k * m + m];
-        let norm = dot(col, col).sqrt();
+        let norm = dot::<L>(col, col).sqrt();
         if norm == 0.0 {
             continue;
         }
@@ -143,31 +158,33 @@ fn householder_r_in(a: DMatrix<f64>, b: Option<&[f64]>) -> (DMatrix<f64>, Option
         let v = &v[..len];
         for j in 0..n - k - 1 {
             let cj = &mut rest[j * m + k..j * m + m];
-            let f = beta * dot(cj, v);
+            let f = beta * dot::<L>(cj, v);
             cj.iter_mut().zip(v).for_each(|(c, v)| *c -= f * v);
         }
         if let Some(b) = rhs.as_mut() {
             let bj = &mut b[k..];
-            let f = beta * dot(bj, v);
+            let f = beta * dot::<L>(bj, v);
             bj.iter_mut().zip(v).for_each(|(c, v)| *c -= f * v);
         }
     }
     (r, rhs.map(|b| DVector::from_column_slice(&b[..n])))
 }
 
-/// Dot product with four accumulators in one SIMD vector (the compiler does
-/// not vectorise four scalar ones by itself).
+/// Dot product with eight accumulators in two SIMD vectors: two chains of
+/// additions, so that neither waits on the other (with one, the loop ran at
+/// the latency of an add).
 #[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    use wide::f64x4;
-    let mut acc = f64x4::ZERO;
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+fn dot<L: Lanes>(a: &[f64], b: &[f64]) -> f64 {
+    let load = |x: &[f64]| L::from_array([x[0], x[1], x[2], x[3]]);
+    let (mut acc0, mut acc1) = (L::splat(0.0), L::splat(0.0));
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
     let (ra, rb) = (ca.remainder(), cb.remainder());
     for (x, y) in ca.zip(cb) {
-        acc += f64x4::new([x[0], x[1], x[2], x[3]]) * f64x4::new([y[0], y[1], y[2], y[3]]);
+        acc0 = acc0 + load(&x[..4]) * load(&y[..4]);
+        acc1 = acc1 + load(&x[4..]) * load(&y[4..]);
     }
     let tail: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
-    let acc = acc.to_array();
+    let acc = (acc0 + acc1).to_wide().to_array();
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 

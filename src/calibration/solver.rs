@@ -984,6 +984,9 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn a_solve_gives_the_same_bits_with_and_without_avx2() {
+        // On a CPU with AVX2 (CI's has it) the two solves take different copies.
+        assert_eq!(crate::simd::avx2(), std::arch::is_x86_feature_detected!("avx2"));
+        assert!(!crate::simd::portable(crate::simd::avx2));
         let mut fast = index_finger_from(0.1, 7, Options::default());
         let mut portable = fast.clone();
         fast.solve();

@@ -74,10 +74,12 @@ fn at(v: &V, i: usize) -> Vector3<f64> {
     Vector3::new(v[0].as_array_ref()[i], v[1].as_array_ref()[i], v[2].as_array_ref()[i])
 }
 
+/// One link of a batch, as the screw Jacobian needs it. The origin before
+/// the link is the previous link's `o_after` (zero for the first), so it is
+/// not stored: a pass writes 300 kB of these.
 #[derive(Clone, Copy)]
 struct LinkLanes {
     z_prev: V,
-    o_prev: V,
     x_turned: V,
     y_beta: V,
     o_after: V,
@@ -168,7 +170,6 @@ fn forward_batch<L: Lanes>(
         if let Some(s) = states.as_deref_mut() {
             s.push(LinkLanes {
                 z_prev: stored(&c2),
-                o_prev: stored(&o),
                 x_turned: stored(&x1),
                 y_beta: stored(&y2),
                 o_after: stored(&o_after),
@@ -321,18 +322,19 @@ pub(crate) fn stacked_jacobian(
         };
         let input = |i: usize, which: usize| batch.input(i, which);
         let mut put = |j: usize, v: &V| add_column(data, rows, col_of[j], start, n, v);
+        let mut o_prev: V = [Lane::ZERO; 3];
         for (link, s) in prepared.links.iter().zip(states) {
             let wanted = |j: usize| col_of[j].is_some();
             match link.joint {
                 JointIndex::Fixed(j) => {
                     if wanted(j) {
-                        put(j, &cross_to(&s.z_prev, &p, &s.o_prev));
+                        put(j, &cross_to(&s.z_prev, &p, &o_prev));
                     }
                 }
                 JointIndex::Measured(_) => {}
                 JointIndex::Linear { input: which, slope, offset } => {
                     if wanted(offset) || wanted(slope) {
-                        let theta = cross_to(&s.z_prev, &p, &s.o_prev);
+                        let theta = cross_to(&s.z_prev, &p, &o_prev);
                         put(offset, &theta);
                         let base: Lane = lane(|i| input(i, which));
                         put(slope, &[theta[0] * base, theta[1] * base, theta[2] * base]);
@@ -358,6 +360,7 @@ pub(crate) fn stacked_jacobian(
                     }
                 }
             }
+            o_prev = s.o_after;
         }
         for i in 0..n {
             predicted.push(at(&p, i));
