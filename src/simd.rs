@@ -29,8 +29,30 @@ pub(crate) fn portable<R>(f: impl FnOnce() -> R) -> R {
     r
 }
 
-/// What the stacked forward pass needs of a SIMD vector of four f64 (one
-/// lane per pose of a batch): `wide::f64x4` everywhere, and `Avx` in the AVX2
+/// The body of a function that runs `imp::<Avx>` in a copy compiled for
+/// AVX2 when the CPU has it, else `imp::<wide::f64x4>`:
+/// `with_lanes!(imp(a: A, b: B) -> R)`, with the function's own arguments.
+/// `imp` is `#[inline(always)]`, so that its body is compiled into each copy.
+macro_rules! with_lanes {
+    ($imp:ident($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty) => {{
+        #[cfg(target_arch = "x86_64")]
+        {
+            #[target_feature(enable = "avx2")]
+            unsafe fn with_avx2($($arg: $ty),*) -> $ret {
+                $imp::<$crate::simd::Avx>($($arg),*)
+            }
+            if $crate::simd::avx2() {
+                // SAFETY: the CPU has AVX2 (checked at run time just above).
+                return unsafe { with_avx2($($arg),*) };
+            }
+        }
+        $imp::<wide::f64x4>($($arg),*)
+    }};
+}
+pub(crate) use with_lanes;
+
+/// What the forward pass and the QR need of a SIMD vector of four f64 (one
+/// lane per pose of a batch, or four rows of a column): `wide::f64x4` everywhere, and `Avx` in the AVX2
 /// copy (wide picks its representation when compiled, so inside a function
 /// compiled for AVX2 it still runs two SSE2 halves).
 pub(crate) trait Lanes:

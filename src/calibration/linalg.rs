@@ -116,18 +116,7 @@ pub fn condition_number(singular_values: &[f64], rank: usize) -> Option<f64> {
 /// On a CPU with AVX2 its lanes are one AVX register: the same operations in
 /// the same order, so the same bits.
 fn householder_r(a: DMatrix<f64>, b: Option<&[f64]>) -> (DMatrix<f64>, Option<DVector<f64>>) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        #[target_feature(enable = "avx2")]
-        unsafe fn with_avx2(a: DMatrix<f64>, b: Option<&[f64]>) -> (DMatrix<f64>, Option<DVector<f64>>) {
-            householder_r_in::<crate::simd::Avx>(a, b)
-        }
-        if crate::simd::avx2() {
-            // SAFETY: the CPU has AVX2 (checked at run time just above).
-            return unsafe { with_avx2(a, b) };
-        }
-    }
-    householder_r_in::<wide::f64x4>(a, b)
+    crate::simd::with_lanes!(householder_r_in(a: DMatrix<f64>, b: Option<&[f64]>) -> (DMatrix<f64>, Option<DVector<f64>>))
 }
 
 #[inline(always)]

@@ -68,6 +68,23 @@ impl Loss {
             _ => 1.0,
         }
     }
+
+    /// `rho` of r from r^2 (a residual's squared norm): the linear loss, the
+    /// solver's default, needs no square root.
+    pub fn rho_of_squared(self, r2: f64, k: Option<f64>) -> f64 {
+        match self {
+            Loss::Linear => 0.5 * r2,
+            _ => self.rho(r2.sqrt(), k),
+        }
+    }
+
+    /// `weight` of r from r^2, as `rho_of_squared`.
+    pub fn weight_of_squared(self, r2: f64, k: Option<f64>) -> f64 {
+        match self {
+            Loss::Linear => 1.0,
+            _ => self.weight(r2.sqrt(), k),
+        }
+    }
 }
 
 /// The median of finite values; `None` for none.
@@ -120,6 +137,19 @@ mod tests {
         assert_eq!(Loss::Huber.weight(8.0, Some(2.0)), 0.25);
         assert!((Loss::Cauchy.weight(8.0, Some(2.0)) - 1.0 / 17.0).abs() < 1e-15);
         assert_eq!(Loss::Huber.rho(3.0, None), 4.5);
+    }
+
+    #[test]
+    fn the_squared_forms_agree_with_rho_and_weight() {
+        for loss in Loss::ALL {
+            for k in [None, Some(2.0)] {
+                for r in [0.0, 0.1, 1.5, 7.0, 40.0] {
+                    let (rho, w) = (loss.rho_of_squared(r * r, k), loss.weight_of_squared(r * r, k));
+                    assert!((rho - loss.rho(r, k)).abs() <= 1e-12 * rho.max(1.0), "{loss:?} rho at {r}, {k:?}");
+                    assert!((w - loss.weight(r, k)).abs() <= 1e-12, "{loss:?} weight at {r}, {k:?}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -544,7 +544,7 @@ impl Calibration {
     /// The IRLS weight of each pose at a fit: 0 for poses not fitted.
     pub fn weights_at(&self, fit: &Fit, scale: Option<f64>) -> Vec<f64> {
         let loss = self.options.loss;
-        let weight = |e: &Vector3<f64>| if loss == Loss::Linear { 1.0 } else { loss.weight(e.norm(), scale) };
+        let weight = |e: &Vector3<f64>| loss.weight_of_squared(e.norm_squared(), scale);
         fit.errors.iter().zip(&self.in_fit).map(|(e, &f)| if f { weight(e) } else { 0.0 }).collect()
     }
 
@@ -552,12 +552,8 @@ impl Calibration {
     /// sum ||e_p||^2 for the linear loss).
     fn cost_at(&self, fit: &Fit, scale: Option<f64>) -> f64 {
         let loss = self.options.loss;
-        let fitted = fit.errors.iter().zip(&self.in_fit).filter(|(_, &f)| f).map(|(e, _)| e);
-        if loss == Loss::Linear {
-            // 1/2 ||e||^2 without the square root.
-            return fitted.map(|e| 0.5 * e.norm_squared()).sum();
-        }
-        fitted.map(|e| loss.rho(e.norm(), scale)).sum()
+        let fitted = fit.errors.iter().zip(&self.in_fit).filter(|(_, &f)| f);
+        fitted.map(|(e, _)| loss.rho_of_squared(e.norm_squared(), scale)).sum()
     }
 
     /// Rows 3p..3p+3 of `d` and `e` times sqrt(w_p); nothing when every weight is 1.

@@ -155,11 +155,3 @@ fn endpoint_prepared(prepared: &Prepared, inputs: &[f64]) -> Vector3<f64> {
     }
     f.origin
 }
-
-/// (sin, cos) of the inputs, pose by pose (`reads.len()` inputs a pose), of
-/// those that `reads` marks; the others hold (0, 1).
-pub(crate) fn input_trig(inputs: &[f64], reads: &[bool]) -> Vec<(f64, f64)> {
-    let k = reads.len().max(1);
-    let read = |i: usize| reads.get(i % k).copied().unwrap_or(false);
-    inputs.iter().enumerate().map(|(i, x)| if read(i) { x.sin_cos() } else { (0.0, 1.0) }).collect()
-}

@@ -80,7 +80,9 @@ impl Model {
                 reads[i] = true;
             }
         }
-        super::forward::input_trig(inputs, &reads)
+        let k = reads.len().max(1);
+        let read = |i: usize| reads.get(i % k).copied().unwrap_or(false);
+        inputs.iter().enumerate().map(|(i, x)| if read(i) { x.sin_cos() } else { (0.0, 1.0) }).collect()
     }
 
     /// `identification_jacobian` with the inputs' (sin, cos) precomputed

@@ -227,24 +227,13 @@ pub(crate) fn stacked_forward(
     trig: Option<&[(f64, f64)]>,
     f: &mut Forward,
 ) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        #[target_feature(enable = "avx2")]
-        unsafe fn with_avx2(
-            prepared: &Prepared,
-            k: usize,
-            inputs: &[f64],
-            trig: Option<&[(f64, f64)]>,
-            f: &mut Forward,
-        ) {
-            stacked_forward_in::<crate::simd::Avx>(prepared, k, inputs, trig, f)
-        }
-        if crate::simd::avx2() {
-            // SAFETY: the CPU has AVX2 (checked at run time just above).
-            return unsafe { with_avx2(prepared, k, inputs, trig, f) };
-        }
-    }
-    stacked_forward_in::<Lane>(prepared, k, inputs, trig, f)
+    crate::simd::with_lanes!(stacked_forward_in(
+        prepared: &Prepared,
+        k: usize,
+        inputs: &[f64],
+        trig: Option<&[(f64, f64)]>,
+        f: &mut Forward,
+    ) -> ())
 }
 
 #[inline(always)]
