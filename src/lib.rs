@@ -11,6 +11,7 @@ pub mod error;
 pub mod io;
 pub mod kinematics;
 pub mod limits;
+pub mod names;
 pub mod samples;
 pub mod sim;
 mod simd;

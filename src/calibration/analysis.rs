@@ -73,6 +73,8 @@ impl ReductionRule {
     }
 }
 
+crate::names::named!(ReductionRule, "reduction rule");
+
 /// One row of Table 3.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ReductionStep {

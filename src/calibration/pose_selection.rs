@@ -75,6 +75,8 @@ impl Criterion {
     }
 }
 
+crate::names::named!(Criterion, "criterion");
+
 /// What `select` finds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Selection {

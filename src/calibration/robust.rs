@@ -22,6 +22,8 @@ pub enum Loss {
     Cauchy,
 }
 
+crate::names::named!(Loss, "loss");
+
 /// Without `--loss-scale`, the scale k is this many times the median pose error
 /// norm over the fitted poses, re-estimated at every iteration. For Gaussian
 /// tracker noise of sigma per axis the median norm is about 1.54 sigma, so

@@ -34,10 +34,9 @@ impl Scaling {
             Scaling::Extremal => "extremal",
         }
     }
-    pub fn parse(s: &str) -> Option<Scaling> {
-        Scaling::ALL.into_iter().find(|k| k.name() == s)
-    }
 }
+
+crate::names::named!(Scaling, "scaling");
 
 /// The extremal scaling values `t_j = min_p 1 mm / ||column_j(C_p)||` over
 /// `EXTREMAL_POSES` random poses drawn uniformly over the inputs' ranges, at

@@ -28,6 +28,7 @@ pub enum Method {
 }
 
 impl Method {
+    pub const ALL: [Method; 2] = [Method::GaussNewton, Method::LevenbergMarquardt];
     pub fn name(self) -> &'static str {
         match self {
             Method::GaussNewton => "gn",
@@ -41,6 +42,8 @@ impl Method {
         }
     }
 }
+
+crate::names::named!(Method, "method");
 
 /// Default `max_rejected_tries`: Levenberg-Marquardt tries (lambda x10 each)
 /// before a step stalls.
