@@ -11,14 +11,18 @@ pub trait Named: Copy + PartialEq + 'static {
     fn name(self) -> &'static str;
 }
 
-/// `"unknown scaling 'x': expected none, column or extremal"`.
-pub fn unknown<T: Named>(s: &str) -> String {
+/// The names a choice accepts: `"none, column or extremal"`.
+pub fn expected<T: Named>() -> String {
     let names: Vec<&str> = T::all().iter().map(|v| v.name()).collect();
-    let expected = match names.split_last() {
+    match names.split_last() {
         Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
         _ => names.join(""),
-    };
-    format!("unknown {} '{s}': expected {expected}", T::WHAT)
+    }
+}
+
+/// ``"unknown scaling `x`: expected none, column or extremal"``.
+pub fn unknown<T: Named>(s: &str) -> String {
+    format!("unknown {} `{s}`: expected {}", T::WHAT, expected::<T>())
 }
 
 /// Reads a name; `-` and `_` are the same letter, so `null-vector` (the CLI's
@@ -68,7 +72,7 @@ mod tests {
             assert_eq!(v.to_string().parse::<T>(), Ok(v));
         }
         let e = "nonsense".parse::<T>().unwrap_err();
-        assert!(e.starts_with(&format!("unknown {} 'nonsense': expected ", T::WHAT)), "{e}");
+        assert!(e.starts_with(&format!("unknown {} `nonsense`: expected ", T::WHAT)), "{e}");
     }
 
     #[test]
@@ -80,6 +84,9 @@ mod tests {
         round_trip::<ReductionRule>();
         assert_eq!("null-vector".parse::<ReductionRule>(), Ok(ReductionRule::NullVector));
         assert_eq!(" lm ".parse::<Method>(), Ok(Method::LevenbergMarquardt));
-        assert_eq!("Extremal".parse::<Scaling>().unwrap_err(), "unknown scaling 'Extremal': expected none, column or extremal");
+        assert_eq!(
+            "Extremal".parse::<Scaling>().unwrap_err(),
+            "unknown scaling `Extremal`: expected none, column or extremal"
+        );
     }
 }

@@ -321,23 +321,3 @@ pub fn time_montecarlo_json(trials: u32) -> Result<String, JsValue> {
         }
     })
 }
-
-/// Offers `text` as a file download.
-pub fn download(file_name: &str, text: &str) {
-    let result = (|| -> Result<(), JsValue> {
-        let parts = js_sys::Array::of1(&JsValue::from_str(text));
-        let opts = web_sys::BlobPropertyBag::new();
-        opts.set_type(if file_name.ends_with(".csv") { "text/csv" } else { "application/json" });
-        let blob = web_sys::Blob::new_with_str_sequence_and_options(&parts, &opts)?;
-        let url = web_sys::Url::create_object_url_with_blob(&blob)?;
-        let document = web_sys::window().and_then(|w| w.document()).ok_or("no document")?;
-        let a: web_sys::HtmlAnchorElement = document.create_element("a")?.dyn_into()?;
-        a.set_href(&url);
-        a.set_download(file_name);
-        a.click();
-        web_sys::Url::revoke_object_url(&url)
-    })();
-    if let Err(e) = result {
-        log::error!("download failed: {e:?}");
-    }
-}

@@ -2,7 +2,7 @@
 //! red positive); hover a cell for its value.
 
 use super::panel::Panel;
-use super::state::AppState;
+use super::session::AppState;
 
 #[derive(Default)]
 pub struct CorrelationView;

@@ -8,7 +8,7 @@ use std::sync::mpsc::{channel, Receiver, Sender};
 use serde::Serialize;
 
 use super::platform::{self, PickFor, Picked};
-use super::state::AppState;
+use super::session::AppState;
 
 /// Frames kept for the step-frame statistics.
 const FRAME_RING: usize = 1000;
@@ -97,16 +97,8 @@ impl Driver {
             }
         }
         self.stats.last_frame_ms = cpu_ms.unwrap_or(self.stats.last_ui_ms);
-        while let Ok((purpose, name, bytes)) = self.rx.try_recv() {
-            match (bytes, purpose) {
-                (Ok(bytes), PickFor::Trial) => {
-                    let _ = state.load_file(&bytes, &name);
-                }
-                (Ok(bytes), PickFor::Compare) => {
-                    let _ = state.compare_with(&bytes, &name, &name);
-                }
-                (Err(e), _) => state.error = Some(e),
-            }
+        while let Ok(picked) = self.rx.try_recv() {
+            deliver(state, picked);
         }
         state.refresh_compare();
         platform::take_dropped(ctx, &self.tx);
@@ -170,5 +162,44 @@ impl Driver {
     pub fn reset_stats(&mut self) {
         let first = self.stats.first_frame_at_ms;
         self.stats = FrameStats { first_frame_at_ms: first, ..FrameStats::default() };
+    }
+}
+
+/// A picked or dropped file goes where it was picked for: *Open trial…* and
+/// drops take a trial or a model, *Open model JSON…* only a model.
+fn deliver(state: &mut AppState, (purpose, name, bytes): Picked) {
+    match (bytes, purpose) {
+        (Ok(bytes), PickFor::Trial) => {
+            let _ = state.load_file(&bytes, &name);
+        }
+        (Ok(bytes), PickFor::Model) => {
+            let _ = state.load_model(&bytes, &name);
+        }
+        (Ok(bytes), PickFor::Compare) => {
+            let _ = state.compare_with(&bytes, &name, &name);
+        }
+        (Err(e), _) => state.error = Some(e),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::samples::SAMPLES;
+
+    #[test]
+    fn a_file_picked_as_a_model_is_read_as_a_model() {
+        let mut state = AppState::new();
+        let trial = SAMPLES[1].text.as_bytes().to_vec();
+        deliver(&mut state, (PickFor::Model, "trial2.csv".into(), Ok(trial.clone())));
+        let e = state.error.clone().expect("a trial is no model");
+        assert!(e.contains("trial2.csv"), "{e}");
+        assert_eq!(state.trial().len(), AppState::new().trial().len(), "the loaded trial stays");
+        deliver(&mut state, (PickFor::Trial, "trial2.csv".into(), Ok(trial)));
+        assert_eq!((state.error.as_deref(), state.trial_label.as_str()), (None, "trial2.csv"));
+        let arm = SAMPLES.iter().find_map(|s| s.model).expect("a sample with its own model");
+        deliver(&mut state, (PickFor::Model, "arm.json".into(), Ok(arm.as_bytes().to_vec())));
+        assert_eq!(state.error, None);
+        assert_eq!(state.model().name(), crate::kinematics::Model::from_json(arm).unwrap().name());
     }
 }

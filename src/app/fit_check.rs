@@ -7,7 +7,7 @@ use std::sync::mpsc::Sender;
 use super::palette::{color32, EXCLUDED, OUTLIER, TEST};
 use super::panel::Panel;
 use super::platform::{self, PickFor, Picked};
-use super::state::AppState;
+use super::session::AppState;
 use crate::calibration::{Holdout, Loss, PoseSet, AUTO_SCALE_FACTOR, OUTLIER_FACTOR};
 use crate::samples::SAMPLES;
 

@@ -2,7 +2,7 @@
 //! solver stopped. Every label says what its number is.
 
 use super::panel::Panel;
-use super::state::AppState;
+use super::session::AppState;
 
 #[derive(Default)]
 pub struct FitSummary;

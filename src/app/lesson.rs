@@ -1,141 +1,10 @@
-//! The guided lesson: about ten steps through the paper, read from
-//! `assets/lesson.md` so that a teacher can edit or translate them without
-//! touching code. Each step names the views it is about and one action.
+//! The lesson window: the open step's text, *Try it*, Back and Next. The
+//! lesson itself (`assets/lesson.md`, parsed) is `session::lesson`.
 
-use std::sync::OnceLock;
-
-/// The lesson shipped with the app.
-pub const LESSON_MD: &str = include_str!("../../assets/lesson.md");
-
-/// What a step's *Try it* button does.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum LessonAction {
-    ShowFrames,
-    Play,
-    ExploreIdentified1,
-    ExploreNull,
-    Reduce,
-    ScalingNone,
-    ScalingExtremal,
-    GnStep,
-    Run,
-    SelectPoses,
-    MonteCarlo,
-}
-
-impl LessonAction {
-    const ALL: [(&'static str, LessonAction); 11] = [
-        ("show_frames", LessonAction::ShowFrames),
-        ("play", LessonAction::Play),
-        ("explore_identified_1", LessonAction::ExploreIdentified1),
-        ("explore_null", LessonAction::ExploreNull),
-        ("reduce", LessonAction::Reduce),
-        ("scaling_none", LessonAction::ScalingNone),
-        ("scaling_extremal", LessonAction::ScalingExtremal),
-        ("gn_step", LessonAction::GnStep),
-        ("run", LessonAction::Run),
-        ("select_poses", LessonAction::SelectPoses),
-        ("montecarlo", LessonAction::MonteCarlo),
-    ];
-
-    pub fn parse(s: &str) -> Option<LessonAction> {
-        Self::ALL.iter().find(|(n, _)| *n == s).map(|(_, a)| *a)
-    }
-
-    pub fn names() -> Vec<&'static str> {
-        Self::ALL.iter().map(|(n, _)| *n).collect()
-    }
-}
-
-#[derive(Debug, Clone, PartialEq)]
-pub struct LessonStep {
-    pub title: String,
-    /// Layout names of the views to bring into sight and outline.
-    pub views: Vec<String>,
-    pub action: Option<(LessonAction, String)>,
-    /// Paragraphs; `**bold**` marks strong text.
-    pub paragraphs: Vec<String>,
-}
-
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Lesson {
-    pub steps: Vec<LessonStep>,
-}
-
-impl Lesson {
-    /// Parses the lesson format (see the comment at the top of `assets/lesson.md`).
-    /// Errors name the line.
-    pub fn parse(text: &str) -> Result<Lesson, String> {
-        let mut steps: Vec<LessonStep> = Vec::new();
-        let mut in_comment = false;
-        let mut paragraph = String::new();
-        let mut settings = true;
-        let flush = |steps: &mut Vec<LessonStep>, paragraph: &mut String| {
-            if let (Some(step), false) = (steps.last_mut(), paragraph.trim().is_empty()) {
-                step.paragraphs.push(paragraph.trim().to_string());
-            }
-            paragraph.clear();
-        };
-        for (n, line) in text.lines().enumerate() {
-            let at = |msg: String| format!("lesson.md, line {}: {msg}", n + 1);
-            let t = line.trim();
-            if in_comment {
-                in_comment = !t.contains("-->");
-                continue;
-            }
-            if t.starts_with("<!--") {
-                in_comment = !t.contains("-->");
-                continue;
-            }
-            if let Some(title) = t.strip_prefix("## ") {
-                flush(&mut steps, &mut paragraph);
-                steps.push(LessonStep {
-                    title: title.trim().to_string(),
-                    views: Vec::new(),
-                    action: None,
-                    paragraphs: Vec::new(),
-                });
-                settings = true;
-                continue;
-            }
-            let Some(step) = steps.last_mut() else { continue }; // the title and intro
-            if settings {
-                if let Some(v) = t.strip_prefix("views:") {
-                    step.views = v.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
-                    continue;
-                }
-                if let Some(v) = t.strip_prefix("try:") {
-                    let (name, label) = v.split_once('|').unwrap_or((v, v));
-                    let action = LessonAction::parse(name.trim()).ok_or_else(|| {
-                        at(format!("unknown action `{}`: use one of {}", name.trim(), LessonAction::names().join(", ")))
-                    })?;
-                    step.action = Some((action, label.trim().to_string()));
-                    continue;
-                }
-            }
-            if t.is_empty() {
-                flush(&mut steps, &mut paragraph);
-                continue;
-            }
-            settings = false;
-            if !paragraph.is_empty() {
-                paragraph.push(' ');
-            }
-            paragraph.push_str(t);
-        }
-        flush(&mut steps, &mut paragraph);
-        if steps.is_empty() {
-            return Err("lesson.md: no steps (each step starts with a `## ` heading)".into());
-        }
-        Ok(Lesson { steps })
-    }
-
-    /// The shipped lesson (parsed once; its tests keep it valid).
-    pub fn builtin() -> &'static Lesson {
-        static LESSON: OnceLock<Lesson> = OnceLock::new();
-        LESSON.get_or_init(|| Lesson::parse(LESSON_MD).unwrap_or_default())
-    }
-}
+use super::layout::Layout;
+use super::session::{self, Lesson, LessonAction, SvSet};
+use super::FingercalApp;
+use crate::calibration::{Method, Scaling};
 
 /// Draws a paragraph, with `**bold**` spans strong, wrapping at the width.
 pub fn paragraph(ui: &mut egui::Ui, text: &str) {
@@ -152,37 +21,6 @@ pub fn paragraph(ui: &mut egui::Ui, text: &str) {
     }
     job.wrap.max_width = ui.available_width();
     ui.label(job);
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_shipped_lesson_has_ten_steps_each_with_text_views_and_an_action() {
-        let lesson = Lesson::parse(LESSON_MD).unwrap();
-        assert_eq!(lesson.steps.len(), 10);
-        for s in &lesson.steps {
-            assert!(!s.views.is_empty() && s.action.is_some(), "{}", s.title);
-            let sentences: usize = s.paragraphs.iter().map(|p| p.matches(". ").count() + 1).sum();
-            assert!((2..=9).contains(&sentences), "{}: {sentences} sentences", s.title);
-            // Each step cites the paper: a section, figure or table.
-            let text = s.paragraphs.join(" ");
-            assert!(text.contains("section") || text.contains("Fig.") || text.contains("Table"), "{}", s.title);
-        }
-        assert_eq!(lesson.steps[3].action.as_ref().map(|a| a.0), Some(LessonAction::ExploreNull));
-    }
-
-    #[test]
-    fn bad_lessons_name_the_line() {
-        let e = Lesson::parse("# t\n\n## One\ntry: dance | Dance\ntext\n").unwrap_err();
-        assert!(e.starts_with("lesson.md, line 4: unknown action `dance`"), "{e}");
-        assert!(Lesson::parse("no steps at all").is_err());
-        let l = Lesson::parse("## A\nviews: a, b\nOne.\n\n**Two** three.\n## B\nx").unwrap();
-        assert_eq!(l.steps[0].views, ["a", "b"]);
-        assert_eq!(l.steps[0].paragraphs, ["One.", "**Two** three."]);
-        assert_eq!(l.steps[1].paragraphs, ["x"]);
-    }
 }
 
 /// The lesson window: the open step's text, *Try it*, Back and Next.
@@ -202,7 +40,7 @@ impl LessonPanel {
         ui: &mut egui::Ui,
         lesson: &Lesson,
         step: usize,
-        layout: &mut super::Layout,
+        layout: &mut Layout,
     ) -> Option<LessonInput> {
         let Some(s) = lesson.steps.get(step) else { return Some(LessonInput::Close) };
         let n = lesson.steps.len();
@@ -234,5 +72,89 @@ impl LessonPanel {
             }
         });
         input
+    }
+}
+
+impl FingercalApp {
+    /// The views the open lesson step names.
+    pub(super) fn lesson_views(&self) -> Vec<String> {
+        self.state
+            .lesson_step
+            .and_then(|k| session::Lesson::builtin().steps.get(k))
+            .map_or(Vec::new(), |s| s.views.clone())
+    }
+
+    /// The open lesson step, pinned at the top of the side panel (at most
+    /// 45 % of its height, scrolling inside).
+    pub(super) fn lesson_section(&mut self, ui: &mut egui::Ui) {
+        let Some(step) = self.state.lesson_step else { return };
+        let lesson = session::Lesson::builtin();
+        let max_h = (ui.available_height() * 0.45).max(120.0);
+        let mut input = None;
+        let frame = egui::Frame::group(ui.style())
+            .fill(ui.visuals().faint_bg_color)
+            .stroke(egui::Stroke::new(1.5, ui.visuals().selection.bg_fill));
+        let r = frame.show(ui, |ui| {
+            ui.set_width(ui.available_width());
+            egui::ScrollArea::vertical().id_salt("lesson_scroll").max_height(max_h).show(ui, |ui| {
+                input = LessonPanel.ui(ui, lesson, step, &mut self.state.layout);
+            });
+        });
+        self.state.layout.record("lesson", r.response.rect);
+        ui.add_space(4.0);
+        match input {
+            Some(LessonInput::Goto(k)) => {
+                self.state.lesson_step = Some(k);
+                self.state.lesson_focus = true;
+            }
+            Some(LessonInput::Try(a)) => self.perform(a),
+            Some(LessonInput::Close) => self.state.lesson_step = None,
+            None => {}
+        }
+    }
+
+    /// An outline round each view the open lesson step names, over the
+    /// panels but under any window.
+    pub(super) fn lesson_outlines(&mut self, ctx: &egui::Context) {
+        if self.state.lesson_step.is_none() {
+            return;
+        }
+        let accent = ctx.global_style().visuals.selection.bg_fill;
+        let painter = ctx.layer_painter(egui::LayerId::background());
+        for name in self.lesson_views() {
+            if let Some(r) = self.state.layout.get(&name) {
+                let rect = egui::Rect::from_min_size(egui::pos2(r.x, r.y), egui::vec2(r.w, r.h)).shrink(1.5);
+                painter.rect_stroke(rect, 4.0, egui::Stroke::new(3.0, accent), egui::StrokeKind::Inside);
+            }
+        }
+    }
+
+    /// A lesson step's *Try it*.
+    pub fn perform(&mut self, action: session::LessonAction) {
+        use session::LessonAction as A;
+        let state = &mut self.state;
+        match action {
+            A::ShowFrames => self.view.show_frames = true,
+            A::Play => state.playing = true,
+            A::ExploreIdentified1 => state.explorer.selected = Some((SvSet::Identified, 0)),
+            A::ExploreNull => state.explorer.selected = Some(state.first_null_vector()),
+            A::Reduce => state.reduction_forward(),
+            A::ScalingNone | A::ScalingExtremal => {
+                let mut o = *state.cal.options();
+                o.scaling = if action == A::ScalingNone { Scaling::None } else { Scaling::Extremal };
+                state.set_options(o);
+            }
+            A::GnStep => {
+                let mut o = *state.cal.options();
+                o.method = Method::GaussNewton;
+                state.set_options(o);
+                state.reset();
+                state.step();
+            }
+            A::Run => state.running = true,
+            A::SelectPoses => state.select_poses(),
+            A::MonteCarlo => state.montecarlo.open = true,
+        }
+        self.ctx.request_repaint();
     }
 }

@@ -1,5 +1,13 @@
-//! Colours that mean the same in every view: which poses are held out,
-//! which are outliers, which are excluded, and the compared trial.
+//! Colours that mean the same in every view: the measured and predicted
+//! fingertip and the error between them, which poses are held out, which are
+//! outliers, which are excluded, and the compared trial.
+
+/// The tracker's fingertip points.
+pub const MEASURED: [f32; 4] = [0.30, 0.80, 0.35, 1.0];
+/// The model's fingertip.
+pub const PREDICTED: [f32; 4] = [0.98, 0.60, 0.15, 1.0];
+/// The error between them.
+pub const ERROR: [f32; 4] = [0.90, 0.15, 0.15, 1.0];
 
 /// Held-out (test) poses.
 pub const TEST: [f32; 4] = [0.20, 0.78, 0.95, 1.0];

@@ -3,7 +3,7 @@
 //! the table takes the height it needs inside the side panel's scroll area.
 
 use super::panel::Panel;
-use super::state::AppState;
+use super::session::AppState;
 
 /// Initial values being dragged: the solver restarts once, on release.
 #[derive(Default)]

@@ -10,6 +10,18 @@ pub enum PickFor {
     Trial,
     /// A second trial to compare with (*Compare with…*).
     Compare,
+    /// Another chain (*Open model JSON…*).
+    Model,
+}
+
+impl PickFor {
+    /// The picker's filter: its name and the file endings it offers.
+    fn filter(self) -> (&'static str, &'static [&'static str]) {
+        match self {
+            PickFor::Trial | PickFor::Compare => ("trial", &["csv", "json"]),
+            PickFor::Model => ("model", &["json"]),
+        }
+    }
 }
 
 /// A file picked or dropped by the user: what it is for, its name, and its
@@ -17,25 +29,31 @@ pub enum PickFor {
 /// read as "empty file").
 pub type Picked = (PickFor, String, Result<Vec<u8>, String>);
 
-/// Reads a picked or dropped file natively, within the trial byte limit.
+/// Reads a picked or dropped file natively, within its kind's byte limit.
 #[cfg(not(target_arch = "wasm32"))]
 fn read_picked(path: &std::path::Path, purpose: PickFor) -> Picked {
-    let bytes = crate::error::read_file(path, crate::limits::MAX_TRIAL_BYTES, "MAX_TRIAL_BYTES");
+    let bytes = match purpose {
+        PickFor::Model => crate::error::read_file(path, crate::limits::MAX_MODEL_BYTES, "MAX_MODEL_BYTES"),
+        PickFor::Trial | PickFor::Compare => {
+            crate::error::read_file(path, crate::limits::MAX_TRIAL_BYTES, "MAX_TRIAL_BYTES")
+        }
+    };
     (purpose, path.display().to_string(), bytes.map_err(|e| e.to_string()))
 }
 
 /// Opens a file picker; the chosen file arrives on `tx`.
 pub fn pick_file(tx: Sender<Picked>, ctx: egui::Context, purpose: PickFor) {
+    let (name, endings) = purpose.filter();
     #[cfg(not(target_arch = "wasm32"))]
     std::thread::spawn(move || {
-        if let Some(path) = rfd::FileDialog::new().add_filter("trial", &["csv", "json"]).pick_file() {
+        if let Some(path) = rfd::FileDialog::new().add_filter(name, endings).pick_file() {
             let _ = tx.send(read_picked(&path, purpose));
             ctx.request_repaint();
         }
     });
     #[cfg(target_arch = "wasm32")]
     wasm_bindgen_futures::spawn_local(async move {
-        if let Some(file) = rfd::AsyncFileDialog::new().add_filter("trial", &["csv", "json"]).pick_file().await {
+        if let Some(file) = rfd::AsyncFileDialog::new().add_filter(name, endings).pick_file().await {
             let bytes = file.read().await;
             let _ = tx.send((purpose, file.file_name(), Ok(bytes)));
             ctx.request_repaint();
@@ -81,7 +99,29 @@ pub fn save_text(file_name: &str, text: String) {
         });
     }
     #[cfg(target_arch = "wasm32")]
-    crate::web::download(file_name, &text);
+    download(file_name, &text);
+}
+
+/// Offers `text` as a file download.
+#[cfg(target_arch = "wasm32")]
+fn download(file_name: &str, text: &str) {
+    let result = (|| -> Result<(), wasm_bindgen::JsValue> {
+        let parts = js_sys::Array::of1(&wasm_bindgen::JsValue::from_str(text));
+        let opts = web_sys::BlobPropertyBag::new();
+        opts.set_type(if file_name.ends_with(".csv") { "text/csv" } else { "application/json" });
+        let blob = web_sys::Blob::new_with_str_sequence_and_options(&parts, &opts)?;
+        let url = web_sys::Url::create_object_url_with_blob(&blob)?;
+        let document = web_sys::window().and_then(|w| w.document()).ok_or("no document")?;
+        use wasm_bindgen::JsCast;
+        let a: web_sys::HtmlAnchorElement = document.create_element("a")?.dyn_into()?;
+        a.set_href(&url);
+        a.set_download(file_name);
+        a.click();
+        web_sys::Url::revoke_object_url(&url)
+    })();
+    if let Err(e) = result {
+        log::error!("download failed: {e:?}");
+    }
 }
 
 /// Milliseconds on a monotonic clock.

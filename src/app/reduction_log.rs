@@ -7,10 +7,11 @@
 
 use egui_plot::{Line, Plot, PlotPoints, Points};
 
-use super::explorer::{component_bars, signed_column};
+use super::explorer::component_bars;
+use super::session::signed_column;
 use super::panel::Panel;
 use super::plots::spectrum_points;
-use super::state::AppState;
+use super::session::AppState;
 use crate::calibration::{null_participation, Reduction, ReductionRule, Spectrum};
 
 #[derive(Default)]

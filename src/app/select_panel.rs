@@ -3,7 +3,7 @@
 //! the trace and in Fig. 8, and calibrate on them alone.
 
 use super::panel::Panel;
-use super::state::AppState;
+use super::session::AppState;
 use crate::calibration::{min_poses, Criterion};
 
 #[derive(Default)]

@@ -2,7 +2,7 @@
 //! true finger editable. The initial values of the parameter table stay.
 
 use super::panel::Panel;
-use super::state::{AppState, Motion};
+use super::session::{AppState, SimulatedMotion};
 use crate::kinematics::Model;
 
 #[derive(Default)]
@@ -14,7 +14,7 @@ impl Panel for SimulatePanel {
         egui::Grid::new("simulate").num_columns(2).show(ui, |ui| {
             ui.label("Motion");
             egui::ComboBox::from_id_salt("motion").selected_text(s.motion.label()).show_ui(ui, |ui| {
-                for m in Motion::ALL {
+                for m in SimulatedMotion::ALL {
                     ui.selectable_value(&mut s.motion, m, m.label());
                 }
             });
@@ -22,7 +22,7 @@ impl Panel for SimulatePanel {
             ui.label("Poses");
             ui.add(egui::DragValue::new(&mut s.poses).range(10..=crate::limits::MAX_POSES));
             ui.end_row();
-            if s.motion != Motion::Random {
+            if s.motion != SimulatedMotion::Random {
                 ui.label("Cycles");
                 ui.add(egui::DragValue::new(&mut s.cycles).range(0.5..=200.0).speed(0.1));
                 ui.end_row();
@@ -30,7 +30,7 @@ impl Panel for SimulatePanel {
                 ui.checkbox(&mut s.coupled_dip, "DIP = 2/3 PIP");
                 ui.end_row();
             }
-            if s.motion == Motion::CurlWithAbduction {
+            if s.motion == SimulatedMotion::CurlWithAbduction {
                 ui.label("Abduction (rad)");
                 ui.add(egui::DragValue::new(&mut s.abduction).range(0.0..=0.35).speed(0.005))
                     .on_hover_text("side-to-side swing of the MCP as the base sensor reads it: m becomes identifiable");

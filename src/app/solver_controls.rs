@@ -1,7 +1,7 @@
 //! Step, Run and Reset, and the solver's options (method, damping, scaling).
 
 use super::panel::Panel;
-use super::state::AppState;
+use super::session::AppState;
 use crate::calibration::{Method, Scaling};
 
 #[derive(Default)]

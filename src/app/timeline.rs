@@ -1,7 +1,7 @@
 //! The pose scrubber with play/pause.
 
 use super::panel::Panel;
-use super::state::AppState;
+use super::session::AppState;
 
 #[derive(Default)]
 pub struct Timeline;

@@ -5,7 +5,7 @@ use std::sync::mpsc::Sender;
 
 use super::panel::Panel;
 use super::platform::{self, PickFor, Picked};
-use super::state::AppState;
+use super::session::AppState;
 use crate::samples::SAMPLES;
 
 pub struct TrialLoader {

@@ -83,8 +83,6 @@ impl LinkageRenderer {
     /// Builds the pipelines and uploads the meshes once; `target_format` is the
     /// format of egui's pass.
     pub fn new(device: &wgpu::Device, target_format: wgpu::TextureFormat) -> LinkageRenderer {
-        let mesh_shader = device.create_shader_module(wgpu::include_wgsl!("shaders/mesh.wgsl"));
-        let blit_shader = device.create_shader_module(wgpu::include_wgsl!("shaders/blit.wgsl"));
         let globals = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("finger globals"),
             size: std::mem::size_of::<Globals>() as u64,
@@ -109,63 +107,7 @@ impl LinkageRenderer {
             layout: &globals_layout,
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: globals.as_entire_binding() }],
         });
-        let mesh_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("finger mesh"),
-            bind_group_layouts: &[Some(&globals_layout)],
-            immediate_size: 0,
-        });
-        let vertex_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
-        let instance_attrs =
-            wgpu::vertex_attr_array![2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4];
-        let buffers = [
-            Some(wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<mesh::Vertex>() as u64,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &vertex_attrs,
-            }),
-            Some(wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<Instance>() as u64,
-                step_mode: wgpu::VertexStepMode::Instance,
-                attributes: &instance_attrs,
-            }),
-        ];
-        let depth = wgpu::DepthStencilState {
-            format: DEPTH_FORMAT,
-            depth_write_enabled: Some(true),
-            depth_compare: Some(wgpu::CompareFunction::Less),
-            stencil: Default::default(),
-            bias: Default::default(),
-        };
-        let mesh_pipeline =
-            pipeline(device, "finger mesh", &mesh_layout, &mesh_shader, &buffers, Some(depth), COLOR_FORMAT);
-        let blit_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("finger blit"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-            ],
-        });
-        let blit_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("finger blit"),
-            bind_group_layouts: &[Some(&blit_layout)],
-            immediate_size: 0,
-        });
-        let blit_pipeline =
-            pipeline(device, "finger blit", &blit_pipeline_layout, &blit_shader, &[], None, target_format);
+        let (blit_pipeline, blit_layout) = blit_pipeline(device, target_format);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("finger blit"),
             mag_filter: wgpu::FilterMode::Linear,
@@ -173,9 +115,8 @@ impl LinkageRenderer {
             ..Default::default()
         });
         let instance_capacity = 1024;
-        let instances = instance_buffer(device, instance_capacity);
         LinkageRenderer {
-            mesh_pipeline,
+            mesh_pipeline: mesh_pipeline(device, &globals_layout),
             blit_pipeline,
             blit_layout,
             sampler,
@@ -183,7 +124,7 @@ impl LinkageRenderer {
             globals_bind_group,
             sphere: Mesh::new(device, mesh::uv_sphere(16, 24), "sphere"),
             cylinder: Mesh::new(device, mesh::cylinder(14), "cylinder"),
-            instances,
+            instances: instance_buffer(device, instance_capacity),
             instance_capacity,
             targets: None,
             counts: (0, 0),
@@ -246,6 +187,13 @@ impl LinkageRenderer {
             light_dir: [scene.light_dir.x, scene.light_dir.y, scene.light_dir.z, 0.0],
         };
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
+        self.counts = self.upload_instances(device, queue, scene);
+        self.draw(encoder, scene.background);
+    }
+
+    /// The scene's spheres, then its cylinders, as instances in one buffer;
+    /// returns how many of each are drawn.
+    fn upload_instances(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene) -> (u32, u32) {
         let mut instances: Vec<Instance> = Vec::with_capacity(scene.spheres.len() + scene.segments.len());
         instances.extend(scene.spheres.iter().map(|s| Instance {
             model: (Matrix4::new_translation(&s.center) * Matrix4::new_scaling(s.radius)).into(),
@@ -276,9 +224,13 @@ impl LinkageRenderer {
         if !instances.is_empty() {
             queue.write_buffer(&self.instances, 0, bytemuck::cast_slice(&instances));
         }
-        self.counts = (n_spheres, n_cylinders);
+        (n_spheres, n_cylinders)
+    }
+
+    /// The offscreen pass: cleared to `bg`, then the spheres and cylinders uploaded.
+    fn draw(&self, encoder: &mut wgpu::CommandEncoder, bg: [f32; 4]) {
         let Some(t) = &self.targets else { return };
-        let bg = scene.background;
+        let (n_spheres, n_cylinders) = self.counts;
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("finger view"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -336,6 +288,76 @@ impl LinkageRenderer {
     pub fn dropped_instances(&self) -> usize {
         self.dropped
     }
+}
+
+/// The lit, depth-tested pipeline of the instanced spheres and cylinders.
+fn mesh_pipeline(device: &wgpu::Device, globals_layout: &wgpu::BindGroupLayout) -> wgpu::RenderPipeline {
+    let mesh_shader = device.create_shader_module(wgpu::include_wgsl!("shaders/mesh.wgsl"));
+    let mesh_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("finger mesh"),
+        bind_group_layouts: &[Some(globals_layout)],
+        immediate_size: 0,
+    });
+    let vertex_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+    let instance_attrs =
+        wgpu::vertex_attr_array![2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4];
+    let buffers = [
+        Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<mesh::Vertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &vertex_attrs,
+        }),
+        Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<Instance>() as u64,
+            step_mode: wgpu::VertexStepMode::Instance,
+            attributes: &instance_attrs,
+        }),
+    ];
+    let depth = wgpu::DepthStencilState {
+        format: DEPTH_FORMAT,
+        depth_write_enabled: Some(true),
+        depth_compare: Some(wgpu::CompareFunction::Less),
+        stencil: Default::default(),
+        bias: Default::default(),
+    };
+    pipeline(device, "finger mesh", &mesh_layout, &mesh_shader, &buffers, Some(depth), COLOR_FORMAT)
+}
+
+/// The pipeline that copies the offscreen view into egui's pass, and the
+/// layout of its texture and sampler.
+fn blit_pipeline(
+    device: &wgpu::Device,
+    target_format: wgpu::TextureFormat,
+) -> (wgpu::RenderPipeline, wgpu::BindGroupLayout) {
+    let blit_shader = device.create_shader_module(wgpu::include_wgsl!("shaders/blit.wgsl"));
+    let blit_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("finger blit"),
+        entries: &[
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 1,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            },
+        ],
+    });
+    let blit_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("finger blit"),
+        bind_group_layouts: &[Some(&blit_layout)],
+        immediate_size: 0,
+    });
+    let blit = pipeline(device, "finger blit", &blit_pipeline_layout, &blit_shader, &[], None, target_format);
+    (blit, blit_layout)
 }
 
 /// A pipeline with entry points `vs_main` and `fs_main` drawing into `target`.

@@ -624,7 +624,7 @@ test('the wasm bundle stays within its size budget', () => {
 });
 
 // WebGPU where the browser offers it: SwiftShader's Vulkan gives headless
-// Chromium a WebGPU adapter with these flags (see RENDERING.md).
+// Chromium a WebGPU adapter with these flags (see docs/DESIGN.md §7).
 test('the app draws through WebGPU when the browser has an adapter', async () => {
   const gpu = await chromium.launch({
     executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',

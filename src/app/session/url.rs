@@ -3,8 +3,10 @@
 //! `trial=trial2&method=gn&scaling=column&iter=3&lesson=4&sv=12`.
 //! Unknown keys are ignored; a bad value is reported and its default kept.
 
-use super::explorer::SvSet;
+use super::{AppState, SvSet};
 use crate::calibration::{Method, Scaling};
+use crate::names::expected;
+use crate::samples::SAMPLES;
 
 /// The most iterations a URL may ask for (the solver stops earlier anyway).
 pub const MAX_URL_ITERATIONS: usize = 1000;
@@ -34,23 +36,20 @@ impl UrlState {
             let mut fail = |hint: &str| bad.push(format!("`{key}={value}` in the link: {hint}; the default is kept"));
             match key {
                 "trial" => {
-                    if crate::samples::SAMPLES.iter().any(|x| stem(x.file) == value) {
+                    if SAMPLES.iter().any(|x| stem(x.file) == value) {
                         s.trial = Some(value.to_string());
                     } else {
-                        let names: Vec<&str> = crate::samples::SAMPLES.iter().map(|x| stem(x.file)).collect();
+                        let names: Vec<&str> = SAMPLES.iter().map(|x| stem(x.file)).collect();
                         fail(&format!("no built-in trial of that name (use {})", names.join(", ")));
                     }
                 }
-                "method" => match value {
-                    "gn" => s.method = Some(Method::GaussNewton),
-                    "lm" => s.method = Some(Method::LevenbergMarquardt),
-                    _ => fail("use gn or lm"),
+                "method" => match value.parse() {
+                    Ok(m) => s.method = Some(m),
+                    Err(_) => fail(&format!("use {}", expected::<Method>())),
                 },
-                "scaling" => match value {
-                    "none" => s.scaling = Some(Scaling::None),
-                    "column" => s.scaling = Some(Scaling::Column),
-                    "extremal" => s.scaling = Some(Scaling::Extremal),
-                    _ => fail("use none, column or extremal"),
+                "scaling" => match value.parse() {
+                    Ok(k) => s.scaling = Some(k),
+                    Err(_) => fail(&format!("use {}", expected::<Scaling>())),
                 },
                 "iter" => match value.parse::<usize>() {
                     Ok(n) if n <= MAX_URL_ITERATIONS => s.iter = Some(n),
@@ -106,6 +105,85 @@ impl UrlState {
 /// A sample's file name without its extension.
 pub fn stem(file: &str) -> &str {
     file.rsplit_once('.').map_or(file, |(s, _)| s)
+}
+
+impl AppState {
+    /// The state a link reproduces (the page's hash).
+    pub fn url_state(&self) -> UrlState {
+        let options = self.cal.options();
+        // Iterations and a singular value mean something only on a trial the
+        // link can load: a built-in sample.
+        let sample = self.sample_stem();
+        UrlState {
+            trial: sample.map(str::to_string),
+            method: Some(options.method),
+            scaling: Some(options.scaling),
+            iter: sample.map(|_| self.cal.iterations()),
+            lesson: self.lesson_step.map(|s| s + 1),
+            sv: self.explorer.selected.filter(|_| sample.is_some()).map(|(set, k)| (set, k + 1)),
+        }
+    }
+
+    /// Applies a link's state (`trial=trial2&method=gn&iter=3&sv=12`, see
+    /// `UrlState`): the sample, then the method and scaling, then that many
+    /// iterations from the start, the lesson step and the singular value.
+    /// Bad values are shown as the app's error and returned; the rest applies.
+    pub fn apply_url_state(&mut self, text: &str) -> Vec<String> {
+        self.apply_url(text, false)
+    }
+
+    /// As `apply_url_state`, for a whole link (the page's hash): a lesson or
+    /// singular value it leaves out is closed.
+    pub fn apply_url_state_complete(&mut self, text: &str) -> Vec<String> {
+        self.apply_url(text, true)
+    }
+
+    fn apply_url(&mut self, text: &str, complete: bool) -> Vec<String> {
+        let (url, mut bad) = UrlState::parse(text);
+        if complete {
+            if url.lesson.is_none() {
+                self.lesson_step = None;
+            }
+            if url.sv.is_none() {
+                self.explorer.selected = None;
+            }
+        }
+        if let Some(wanted) = &url.trial {
+            if let Some(k) = SAMPLES.iter().position(|s| stem(s.file) == wanted) {
+                if self.sample_stem() != Some(stem(SAMPLES[k].file)) {
+                    self.load_sample(k);
+                }
+            }
+        }
+        let mut options = *self.cal.options();
+        options.method = url.method.unwrap_or(options.method);
+        options.scaling = url.scaling.unwrap_or(options.scaling);
+        self.set_options(options);
+        if let Some(n) = url.iter {
+            self.reset();
+            self.cal.run(n);
+        }
+        if let Some(step) = url.lesson {
+            match super::Lesson::builtin().steps.len() {
+                n if step <= n => {
+                    self.lesson_step = Some(step - 1);
+                    self.lesson_focus = true;
+                }
+                n => {
+                    bad.push(format!("`lesson={step}` in the link: the lesson has steps 1 to {n}; the default is kept"))
+                }
+            }
+        }
+        if let Some((set, k)) = url.sv {
+            if let Err(e) = self.select_singular_value(set, k) {
+                bad.push(format!("`sv` in the link: {e}; the default is kept"));
+            }
+        }
+        if !bad.is_empty() {
+            self.error = Some(bad.join("\n"));
+        }
+        bad
+    }
 }
 
 #[cfg(test)]

@@ -1,0 +1,211 @@
+//! The JS and test adapters: the session as JSON (and CSV) text, and the
+//! options and Monte Carlo settings read from JSON. Each call reads or
+//! commands the session; nothing here is drawn.
+
+use super::AppState;
+use crate::calibration::Holdout;
+use crate::io::Report;
+
+impl AppState {
+    pub fn report_json(&self) -> String {
+        Report::new(&self.cal).to_json()
+    }
+
+    /// The SVD behind Table 2, for the singular-vector explorer and the JS API:
+    /// `{"planar": {...}, "identified": {...}}`, each with `parameters`,
+    /// `singular_values` (largest first) and `right_singular_vectors` (entry k
+    /// is v_k in the order of `parameters`, unit norm, any sign). `planar` is
+    /// the unscaled D of the planar parameters at the initial estimate;
+    /// `identified` the D of the identified set at the current parameters,
+    /// scaled as selected (`scaling`).
+    pub fn analysis_json(&self) -> String {
+        let names = |idx: &[usize]| idx.iter().map(|&j| self.model().parameters()[j].name.clone()).collect::<Vec<_>>();
+        let section = |idx: &[usize], s: &crate::calibration::Spectrum| {
+            serde_json::json!({
+                "parameters": names(idx),
+                "singular_values": s.singular_values,
+                "right_singular_vectors": (0..s.v.ncols()).map(|k| s.v.column(k).iter().copied().collect::<Vec<f64>>()).collect::<Vec<_>>(),
+                "rank": s.rank,
+                "condition_number": s.condition_number,
+            })
+        };
+        let derived = self.derived();
+        let mut identified = section(self.cal.identified(), &derived.identified_scaled);
+        identified["scaling"] = serde_json::json!(self.cal.options().scaling.name());
+        serde_json::json!({ "planar": section(&derived.planar_parameters, &derived.planar), "identified": identified })
+            .to_string()
+    }
+
+    pub fn calibrated_model_json(&self) -> String {
+        self.model().with_nominal(self.cal.parameters()).to_json()
+    }
+
+    pub fn residuals_csv(&self) -> String {
+        crate::io::residuals_csv(&self.cal)
+    }
+
+    /// The explorer for the JS API and tests: the selection, the vector, the
+    /// motion it causes at the peak of the swing, and the animation's state.
+    pub fn explorer_json(&self) -> String {
+        let e = &self.explorer;
+        let selected = self.singular_vector().map(|sv| {
+            // At amplitude 1, as the explorer's sentence.
+            let motion = sv.motion_at_peak(self.model(), self.trial(), 1.0);
+            serde_json::json!({
+                "set": sv.set.name(),
+                "k": sv.k + 1,
+                "sigma": sv.sigma,
+                "numerically_zero": sv.is_numerically_zero(),
+                "parameters": sv.names,
+                "vector": sv.v,
+                "dominant": sv.dominant().iter().map(|&c| sv.names[c].clone()).collect::<Vec<_>>(),
+                "trace_rms_mm": motion.trace_rms_mm,
+                "trace_max_mm": motion.trace_max_mm,
+                "joints_max_mm": motion.joints_max_mm,
+                "sentence": sv.sentence(&motion, self.trial().len()),
+            })
+        });
+        serde_json::json!({ "selected": selected, "amplitude": e.amplitude, "paused": e.paused, "phase": e.phase })
+            .to_string()
+    }
+
+    /// The selection as `fingercal select --json` writes it (`calibrate --poses-from` reads it).
+    pub fn selection_json(&self) -> String {
+        let Some(s) = self.pose_selection() else { return "null".into() };
+        let names: Vec<&str> =
+            self.cal.identified().iter().map(|&j| self.model().parameters()[j].name.as_str()).collect();
+        serde_json::to_string_pretty(&serde_json::json!({
+            "trial": self.trial().name,
+            "criterion": s.criterion,
+            "k": s.k,
+            "scaling": self.cal.options().scaling.name(),
+            "parameters": names,
+            "poses": s.poses,
+            "value": s.value,
+            "value_all_poses": s.value_all_poses,
+            "random_median": s.random_median,
+            "random_subsets": crate::calibration::RANDOM_SUBSETS,
+            "swaps": s.swaps,
+        }))
+        .unwrap_or_else(|_| "null".into())
+    }
+
+    /// Options by name, for the JS API: `{"loss": "huber", "holdout": 0.3}`.
+    /// Keys: method (gn|lm), scaling (none|column|extremal), loss
+    /// (linear|huber|cauchy), loss_scale (mm, or null for automatic),
+    /// outlier_factor, max_iterations, holdout (a fraction in (0, 0.9], or
+    /// 0 / null for none) and seed. Any bad key or value is an error and
+    /// changes nothing.
+    pub fn set_options_json(&mut self, json: &str) -> Result<(), String> {
+        let value: serde_json::Value = serde_json::from_str(json).map_err(|e| format!("options JSON: {e}"))?;
+        let obj = value.as_object().ok_or("options JSON: expected an object such as {\"loss\": \"huber\"}")?;
+        let mut options = *self.cal.options();
+        let mut holdout = self.cal.holdout();
+        let mut seed = holdout.map_or(1, |h| h.seed);
+        let mut fraction = holdout.map(|h| h.fraction);
+        let num = |k: &str, v: &serde_json::Value| v.as_f64().ok_or(format!("options JSON: `{k}` must be a number"));
+        let name = |k: &str, v: &serde_json::Value| -> Result<String, String> {
+            v.as_str().map(str::to_string).ok_or(format!("options JSON: `{k}` must be a string"))
+        };
+        for (k, v) in obj {
+            match k.as_str() {
+                "method" => options.method = name(k, v)?.parse().map_err(|e| format!("options JSON: {e}"))?,
+                "scaling" => options.scaling = name(k, v)?.parse().map_err(|e| format!("options JSON: {e}"))?,
+                "loss" => options.loss = name(k, v)?.parse().map_err(|e| format!("options JSON: {e}"))?,
+                "loss_scale" if v.is_null() => options.loss_scale = None,
+                "loss_scale" => {
+                    let x = num(k, v)?;
+                    if !(x > 0.0 && x.is_finite()) {
+                        return Err(format!("options JSON: `loss_scale` must be a number > 0 (mm), got {x}"));
+                    }
+                    options.loss_scale = Some(x);
+                }
+                "outlier_factor" => {
+                    let x = num(k, v)?;
+                    if !(x > 0.0 && x.is_finite()) {
+                        return Err(format!("options JSON: `outlier_factor` must be a number > 0, got {x}"));
+                    }
+                    options.outlier_factor = x;
+                }
+                "max_iterations" => {
+                    let x = v.as_u64().filter(|&n| (1..=100_000).contains(&n));
+                    options.max_iterations =
+                        x.ok_or("options JSON: `max_iterations` must be a whole number in 1-100000")? as usize;
+                }
+                "holdout" if v.is_null() => fraction = None,
+                "holdout" => {
+                    let x = num(k, v)?;
+                    fraction = (x != 0.0).then_some(x);
+                }
+                "seed" => seed = v.as_u64().ok_or("options JSON: `seed` must be a whole number >= 0")?,
+                other => {
+                    return Err(format!(
+                        "options JSON: unknown key `{other}` (method, scaling, loss, loss_scale, outlier_factor, \
+                     max_iterations, holdout, seed)"
+                    ))
+                }
+            }
+        }
+        if let Some(f) = fraction {
+            holdout = Some(Holdout::new(f, seed).map_err(|e| format!("options JSON: {e}"))?);
+        } else {
+            holdout = None;
+        }
+        // Everything else is checked: a hold-out that fails changes nothing either.
+        if holdout != self.cal.holdout() {
+            self.running = false;
+            self.cal.set_holdout(holdout).map_err(|e| e.to_string())?;
+        }
+        self.set_options(options);
+        Ok(())
+    }
+
+    /// Starts a Monte Carlo run (the JS API): `{"trials": 200, "poses": 500,
+    /// "init_error": 0.8, "noise_angle": 0.035, "noise_pos": 0.5, "seed": 1}`,
+    /// every key optional. The model, identified set and options are the app's;
+    /// the truth is the simulate panel's.
+    pub fn start_montecarlo_json(&mut self, json: &str) -> Result<(), String> {
+        let value: serde_json::Value = serde_json::from_str(json).map_err(|e| format!("Monte Carlo JSON: {e}"))?;
+        let obj = value.as_object().ok_or("Monte Carlo JSON: expected an object")?;
+        let mut s = self.montecarlo.settings;
+        for (k, v) in obj {
+            let n = v.as_f64().ok_or(format!("Monte Carlo JSON: `{k}` must be a number"))?;
+            let whole = v.as_u64().map(|x| x as usize);
+            match k.as_str() {
+                "trials" => s.trials = whole.ok_or("Monte Carlo JSON: `trials` must be a whole number")?,
+                "poses" => s.poses = whole.ok_or("Monte Carlo JSON: `poses` must be a whole number")?,
+                "seed" => s.seed = v.as_u64().ok_or("Monte Carlo JSON: `seed` must be a whole number")?,
+                "init_error" if (0.0..1.0).contains(&n) => s.init_error = n,
+                "noise_angle" if n >= 0.0 && n.is_finite() => s.noise.angle_rad = n,
+                "noise_pos" if n >= 0.0 && n.is_finite() => s.noise.position_mm = n,
+                "init_error" | "noise_angle" | "noise_pos" => return Err(format!("Monte Carlo JSON: bad `{k}`: {n}")),
+                other => return Err(format!("Monte Carlo JSON: unknown key `{other}`")),
+            }
+        }
+        let before = std::mem::replace(&mut self.montecarlo.settings, s);
+        self.start_montecarlo();
+        match self.montecarlo.error.clone() {
+            // Refused settings change nothing.
+            Some(e) => {
+                self.montecarlo.settings = before;
+                Err(e)
+            }
+            None => Ok(()),
+        }
+    }
+
+    /// `{"running", "done", "total", "seconds", "cancelled", "result"}` of the Monte Carlo window.
+    pub fn montecarlo_json(&self) -> String {
+        let mc = &self.montecarlo;
+        let (done, total) = mc.progress().unwrap_or((0, 0));
+        serde_json::json!({
+            "running": mc.running(),
+            "done": done,
+            "total": total,
+            "seconds": mc.result.as_ref().map(|r| r.1),
+            "cancelled": mc.result.as_ref().map(|r| r.2),
+            "result": mc.result.as_ref().map(|r| &r.0),
+        })
+        .to_string()
+    }
+}

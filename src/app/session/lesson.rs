@@ -1,0 +1,169 @@
+//! The guided lesson: about ten steps through the paper, read from
+//! `assets/lesson.md` so that a teacher can edit or translate them without
+//! touching code. Each step names the views it is about and one action.
+
+use std::sync::OnceLock;
+
+/// The lesson shipped with the app.
+pub const LESSON_MD: &str = include_str!("../../../assets/lesson.md");
+
+/// What a step's *Try it* button does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LessonAction {
+    ShowFrames,
+    Play,
+    ExploreIdentified1,
+    ExploreNull,
+    Reduce,
+    ScalingNone,
+    ScalingExtremal,
+    GnStep,
+    Run,
+    SelectPoses,
+    MonteCarlo,
+}
+
+impl LessonAction {
+    const ALL: [(&'static str, LessonAction); 11] = [
+        ("show_frames", LessonAction::ShowFrames),
+        ("play", LessonAction::Play),
+        ("explore_identified_1", LessonAction::ExploreIdentified1),
+        ("explore_null", LessonAction::ExploreNull),
+        ("reduce", LessonAction::Reduce),
+        ("scaling_none", LessonAction::ScalingNone),
+        ("scaling_extremal", LessonAction::ScalingExtremal),
+        ("gn_step", LessonAction::GnStep),
+        ("run", LessonAction::Run),
+        ("select_poses", LessonAction::SelectPoses),
+        ("montecarlo", LessonAction::MonteCarlo),
+    ];
+
+    pub fn parse(s: &str) -> Option<LessonAction> {
+        Self::ALL.iter().find(|(n, _)| *n == s).map(|(_, a)| *a)
+    }
+
+    pub fn names() -> Vec<&'static str> {
+        Self::ALL.iter().map(|(n, _)| *n).collect()
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct LessonStep {
+    pub title: String,
+    /// Layout names of the views to bring into sight and outline.
+    pub views: Vec<String>,
+    pub action: Option<(LessonAction, String)>,
+    /// Paragraphs; `**bold**` marks strong text.
+    pub paragraphs: Vec<String>,
+}
+
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Lesson {
+    pub steps: Vec<LessonStep>,
+}
+
+impl Lesson {
+    /// Parses the lesson format (see the comment at the top of `assets/lesson.md`).
+    /// Errors name the line.
+    pub fn parse(text: &str) -> Result<Lesson, String> {
+        let mut steps: Vec<LessonStep> = Vec::new();
+        let mut in_comment = false;
+        let mut paragraph = String::new();
+        let mut settings = true;
+        let flush = |steps: &mut Vec<LessonStep>, paragraph: &mut String| {
+            if let (Some(step), false) = (steps.last_mut(), paragraph.trim().is_empty()) {
+                step.paragraphs.push(paragraph.trim().to_string());
+            }
+            paragraph.clear();
+        };
+        for (n, line) in text.lines().enumerate() {
+            let at = |msg: String| format!("lesson.md, line {}: {msg}", n + 1);
+            let t = line.trim();
+            if in_comment {
+                in_comment = !t.contains("-->");
+                continue;
+            }
+            if t.starts_with("<!--") {
+                in_comment = !t.contains("-->");
+                continue;
+            }
+            if let Some(title) = t.strip_prefix("## ") {
+                flush(&mut steps, &mut paragraph);
+                steps.push(LessonStep {
+                    title: title.trim().to_string(),
+                    views: Vec::new(),
+                    action: None,
+                    paragraphs: Vec::new(),
+                });
+                settings = true;
+                continue;
+            }
+            let Some(step) = steps.last_mut() else { continue }; // the title and intro
+            if settings {
+                if let Some(v) = t.strip_prefix("views:") {
+                    step.views = v.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
+                    continue;
+                }
+                if let Some(v) = t.strip_prefix("try:") {
+                    let (name, label) = v.split_once('|').unwrap_or((v, v));
+                    let action = LessonAction::parse(name.trim()).ok_or_else(|| {
+                        at(format!("unknown action `{}`: use one of {}", name.trim(), LessonAction::names().join(", ")))
+                    })?;
+                    step.action = Some((action, label.trim().to_string()));
+                    continue;
+                }
+            }
+            if t.is_empty() {
+                flush(&mut steps, &mut paragraph);
+                continue;
+            }
+            settings = false;
+            if !paragraph.is_empty() {
+                paragraph.push(' ');
+            }
+            paragraph.push_str(t);
+        }
+        flush(&mut steps, &mut paragraph);
+        if steps.is_empty() {
+            return Err("lesson.md: no steps (each step starts with a `## ` heading)".into());
+        }
+        Ok(Lesson { steps })
+    }
+
+    /// The shipped lesson (parsed once; its tests keep it valid).
+    pub fn builtin() -> &'static Lesson {
+        static LESSON: OnceLock<Lesson> = OnceLock::new();
+        LESSON.get_or_init(|| Lesson::parse(LESSON_MD).unwrap_or_default())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_lesson_has_ten_steps_each_with_text_views_and_an_action() {
+        let lesson = Lesson::parse(LESSON_MD).unwrap();
+        assert_eq!(lesson.steps.len(), 10);
+        for s in &lesson.steps {
+            assert!(!s.views.is_empty() && s.action.is_some(), "{}", s.title);
+            let sentences: usize = s.paragraphs.iter().map(|p| p.matches(". ").count() + 1).sum();
+            assert!((2..=9).contains(&sentences), "{}: {sentences} sentences", s.title);
+            // Each step cites the paper: a section, figure or table.
+            let text = s.paragraphs.join(" ");
+            assert!(text.contains("section") || text.contains("Fig.") || text.contains("Table"), "{}", s.title);
+        }
+        assert_eq!(lesson.steps[3].action.as_ref().map(|a| a.0), Some(LessonAction::ExploreNull));
+    }
+
+    #[test]
+    fn bad_lessons_name_the_line() {
+        let e = Lesson::parse("# t\n\n## One\ntry: dance | Dance\ntext\n").unwrap_err();
+        assert!(e.starts_with("lesson.md, line 4: unknown action `dance`"), "{e}");
+        assert!(Lesson::parse("no steps at all").is_err());
+        let l = Lesson::parse("## A\nviews: a, b\nOne.\n\n**Two** three.\n## B\nx").unwrap();
+        assert_eq!(l.steps[0].views, ["a", "b"]);
+        assert_eq!(l.steps[0].paragraphs, ["One.", "**Two** three."]);
+        assert_eq!(l.steps[1].paragraphs, ["x"]);
+    }
+}

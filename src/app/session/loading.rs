@@ -1,0 +1,243 @@
+//! Loading: a trial, a model, a built-in sample, a file of either kind, or a
+//! trial simulated here. On error nothing changes and the message is kept.
+
+use std::cell::RefCell;
+
+use super::url::stem;
+use super::{AppState, Derived};
+use crate::calibration::Calibration;
+use crate::kinematics::Model;
+use crate::samples::SAMPLES;
+use crate::sim::{add_outliers, curl_inputs, perturb, random_poses, simulate, CurlOptions, Noise, OUTLIER_RANGE_MM};
+use crate::trial::Trial;
+
+/// The motion of a simulated trial.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SimulatedMotion {
+    /// The paper's planar curl/uncurl (Fig. 8).
+    Curl,
+    /// Curl/uncurl with a side-to-side MCP motion: m becomes identifiable.
+    CurlWithAbduction,
+    /// Poses drawn uniformly over each input's range.
+    Random,
+}
+
+impl SimulatedMotion {
+    pub const ALL: [SimulatedMotion; 3] = [SimulatedMotion::Curl, SimulatedMotion::CurlWithAbduction, SimulatedMotion::Random];
+    pub fn label(self) -> &'static str {
+        match self {
+            SimulatedMotion::Curl => "curl/uncurl (planar)",
+            SimulatedMotion::CurlWithAbduction => "curl/uncurl with abduction",
+            SimulatedMotion::Random => "random poses",
+        }
+    }
+}
+
+/// Settings of the simulate panel: every option of `fingercal simulate`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimulateSettings {
+    pub motion: SimulatedMotion,
+    pub poses: usize,
+    pub cycles: f64,
+    pub rate_hz: f64,
+    pub coupled_dip: bool,
+    /// Amplitude of the abduction motion (base sensor), rad.
+    pub abduction: f64,
+    pub noise: Noise,
+    /// Fraction of tracker points displaced by 20-60 mm.
+    pub outliers: f64,
+    pub seed: u64,
+    /// Relative error put on the initial estimate (0: the initial values as they are).
+    pub init_error: f64,
+    /// The simulated finger: one value per model parameter (Table 4's calibrated values by default).
+    pub truth: Vec<f64>,
+}
+
+impl Default for SimulateSettings {
+    fn default() -> Self {
+        let curl = CurlOptions::default();
+        SimulateSettings {
+            motion: SimulatedMotion::Curl,
+            poses: 500,
+            cycles: curl.cycles,
+            rate_hz: curl.rate_hz,
+            coupled_dip: false,
+            abduction: 0.15,
+            noise: Noise::PAPER,
+            outliers: 0.0,
+            seed: 1,
+            init_error: 0.0,
+            truth: Model::index_finger_truth(),
+        }
+    }
+}
+
+impl AppState {
+    /// Replaces the trial; on error nothing changes and the message is kept.
+    pub fn load_trial(&mut self, bytes: &[u8], name: &str) -> Result<(), String> {
+        let result = Trial::from_bytes(bytes, name, self.model()).and_then(|trial| {
+            let mut model = self.model().clone();
+            model.set_identified(self.cal.identified());
+            Calibration::with_initial(model, trial, *self.cal.options(), self.cal.initial_parameters().to_vec())
+        });
+        let cal = self.keep_error(result)?;
+        let truth = std::str::from_utf8(bytes).ok().and_then(|t| Trial::truth_of(t, cal.model()));
+        self.install(cal, name.to_string(), truth);
+        Ok(())
+    }
+
+    /// A trial together with its model; on error nothing changes.
+    fn load_trial_with_model(&mut self, model: Model, bytes: &[u8], name: &str) -> Result<(), String> {
+        let result = Trial::from_bytes(bytes, name, &model)
+            .and_then(|trial| Calibration::new(model, trial, *self.cal.options()));
+        let cal = self.keep_error(result)?;
+        let truth = std::str::from_utf8(bytes).ok().and_then(|t| Trial::truth_of(t, cal.model()));
+        self.install_model(cal, name.to_string(), truth);
+        Ok(())
+    }
+
+    /// Loads another chain (model JSON). The trial stays if its inputs are the
+    /// model's; otherwise a curl trial of the model at its nominal values is
+    /// simulated, so that there is something to see. On error nothing changes.
+    pub fn load_model(&mut self, bytes: &[u8], name: &str) -> Result<(), String> {
+        let mut simulated_here = false;
+        let max = crate::limits::MAX_MODEL_BYTES;
+        let result = (bytes.len() as u64 <= max)
+            .then_some(bytes)
+            .ok_or_else(|| {
+                let n = bytes.len();
+                crate::Error::new(format!("file is {n} bytes; the limit is {max} bytes (MAX_MODEL_BYTES)")).in_file(name)
+            })
+            .and_then(|bytes| {
+                std::str::from_utf8(bytes).map_err(|_| crate::Error::new("model file is not UTF-8 text").in_file(name))
+            })
+            .and_then(|text| Model::from_json(text.trim_start_matches('\u{feff}')).map_err(|e| e.in_file(name)))
+            .and_then(|model| {
+                let names: Vec<&str> = model.inputs().iter().map(|i| i.name.as_str()).collect();
+                let fits = self.trial().input_names.iter().map(String::as_str).eq(names.iter().copied());
+                let trial = if fits {
+                    self.trial().clone()
+                } else {
+                    simulated_here = true;
+                    let curl = CurlOptions::default();
+                    let inputs = curl_inputs(&model, &curl);
+                    let noise = Noise { angle_rad: 0.002, position_mm: 0.3 };
+                    let mut t = simulate(&model, &model.nominal(), &inputs, curl.rate_hz, noise, 1);
+                    t.name = format!("simulated for {}", model.name());
+                    t
+                };
+                Calibration::new(model, trial, *self.cal.options())
+            });
+        let cal = self.keep_error(result)?;
+        let label = cal.trial().name.clone();
+        // A trial simulated here has the model's nominal values as its
+        // truth; a kept trial's truth belonged to the old model.
+        let truth = simulated_here.then(|| cal.model().nominal());
+        self.install_model(cal, label, truth);
+        Ok(())
+    }
+
+    /// A file picked or dropped: a model JSON (it has `links`) or a trial.
+    pub fn load_file(&mut self, bytes: &[u8], name: &str) -> Result<(), String> {
+        if crate::io::looks_like_model(bytes) {
+            self.load_model(bytes, name)
+        } else {
+            self.load_trial(bytes, name)
+        }
+    }
+
+    pub fn load_sample(&mut self, index: usize) {
+        let Some(s) = SAMPLES.get(index) else { return };
+        let model = match s.model {
+            Some(text) => Model::from_json(text),
+            None => Ok(Model::index_finger()),
+        };
+        let Ok(model) = model else { return };
+        // The sample's own model, unless it is loaded already (edits stay).
+        let result = if model.name() != self.model().name() {
+            self.load_trial_with_model(model, s.text.as_bytes(), s.file)
+        } else {
+            self.load_trial(s.text.as_bytes(), s.file)
+        };
+        if result.is_ok() {
+            self.trial_label = s.name.to_string();
+            self.sample = Some((self.trial_revision, stem(s.file)));
+        }
+    }
+
+    fn install(&mut self, cal: Calibration, label: String, truth: Option<Vec<f64>>) {
+        self.truth = truth.filter(|t| t.len() == cal.model().n_parameters()).map(|t| (self.trial_revision + 1, t));
+        self.cal = cal;
+        self.trial_label = label;
+        self.error = None;
+        self.pose = 0;
+        self.running = false;
+        self.trial_revision += 1;
+        // The compared trial is calibrated again for the new one's options.
+        self.refresh_compare();
+    }
+
+    /// Installs a calibration of another model: what belonged to the old one goes.
+    fn install_model(&mut self, cal: Calibration, label: String, truth: Option<Vec<f64>>) {
+        self.simulate.truth = cal.model().nominal();
+        self.compare = None;
+        self.selection = None;
+        self.reduction = None;
+        self.derived = RefCell::new(Derived::of(&cal));
+        self.jacobian_parameter = None;
+        self.explorer.selected = None;
+        self.install(cal, label, truth);
+    }
+
+    /// A fresh simulated trial of the Table 4 finger; the initial estimate is the
+    /// model's nominal values, perturbed by `init_error`.
+    pub fn simulate(&mut self) {
+        let s = self.simulate.clone();
+        let mut model = self.model().clone();
+        model.set_identified(self.cal.identified());
+        if s.truth.len() != model.n_parameters() || s.truth.iter().any(|v| !v.is_finite()) {
+            self.error = Some("the true finger needs a finite value for every parameter".into());
+            return;
+        }
+        let curl = CurlOptions {
+            poses: s.poses.max(1),
+            cycles: s.cycles,
+            rate_hz: s.rate_hz,
+            coupled_dip: s.coupled_dip,
+            abduction: if s.motion == SimulatedMotion::CurlWithAbduction { s.abduction } else { 0.0 },
+            ..CurlOptions::default()
+        };
+        let inputs = match s.motion {
+            SimulatedMotion::Random => random_poses(&model, curl.poses, s.seed ^ 0x7261_6e64),
+            _ => curl_inputs(&model, &curl),
+        };
+        let mut trial = simulate(&model, &s.truth, &inputs, curl.rate_hz, s.noise, s.seed);
+        let moved = add_outliers(&mut trial, s.outliers, OUTLIER_RANGE_MM, s.seed);
+        // The user's initial values stay; only an asked-for error is added.
+        let initial = perturb(self.cal.initial_parameters(), self.cal.identified(), s.init_error, s.seed ^ 0xdead_beef);
+        let Ok(cal) = self.keep_error(Calibration::with_initial(model, trial, *self.cal.options(), initial)) else {
+            return;
+        };
+        let label = format!("Simulated: {} poses, {}, seed {}", s.poses, s.motion.label(), s.seed);
+        self.install(cal, label, Some(s.truth.clone()));
+        if !moved.is_empty() {
+            self.trial_label.push_str(&format!(", {} outliers", moved.len()));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_model_over_the_limit_is_refused_and_the_model_stays() {
+        let mut state = AppState::new();
+        let before = state.model().name().to_string();
+        let big = vec![b' '; crate::limits::MAX_MODEL_BYTES as usize + 1];
+        let e = state.load_model(&big, "huge.json").unwrap_err();
+        assert!(e.contains("huge.json") && e.contains("MAX_MODEL_BYTES"), "{e}");
+        assert_eq!(state.error.as_deref(), Some(e.as_str()));
+        assert_eq!(state.model().name(), before);
+    }
+}

@@ -1,0 +1,298 @@
+//! The session: what the app owns, free of views. One `Calibration` plus the
+//! state around it (the loaded trial's label and truth, a comparison, a pose
+//! selection, a kept ghost, the reduction walk, the explorer's selection, the
+//! Monte Carlo job, the lesson step) and the data derived from it. Panels read
+//! it each frame and call into it; nothing mirrors engine state by hand. It
+//! imports no panel and no plotting code.
+
+mod api;
+mod compare;
+mod derived;
+mod explorer;
+mod ghost;
+mod lesson;
+mod loading;
+mod montecarlo;
+mod reduction_walk;
+mod selection;
+mod url;
+
+use std::cell::{Ref, RefCell};
+
+pub use compare::CompareTrial;
+pub use derived::Derived;
+pub use explorer::{signed_column, Explorer, SingularVector, SvSet, TraceMotion};
+pub use ghost::Ghost;
+pub use lesson::{Lesson, LessonAction};
+pub use loading::{SimulateSettings, SimulatedMotion};
+pub use montecarlo::{MonteCarloSettings, MonteCarloState};
+pub use selection::PoseSelection;
+pub use url::{stem, UrlState};
+
+use super::layout::Layout;
+use crate::calibration::{Calibration, Criterion, Holdout, Options, ReductionRule, Scaling};
+use crate::kinematics::Model;
+use crate::samples::SAMPLES;
+use crate::trial::Trial;
+
+pub struct AppState {
+    pub cal: Calibration,
+    pub trial_label: String,
+    pub error: Option<String>,
+    pub pose: usize,
+    pub playing: bool,
+    /// Run to convergence, one step per frame so the learner sees it happen.
+    pub running: bool,
+    pub simulate: SimulateSettings,
+    /// Poses the view advances per frame while playing.
+    pub play_speed: usize,
+    /// Which rule *Reduce model* uses.
+    pub reduction_rule: ReductionRule,
+    /// Changes with every trial loaded (the finger view refits its camera).
+    pub trial_revision: u64,
+    /// Named widget rectangles of the last frame (for tests and the lesson).
+    pub layout: Layout,
+    /// The trial compared with the loaded one, if any.
+    pub compare: Option<CompareTrial>,
+    /// *Select poses*: K and the criterion, and the last selection.
+    pub select_k: usize,
+    pub select_criterion: Criterion,
+    selection: Option<PoseSelection>,
+    /// The Monte Carlo window: its settings, a run in progress, the last result.
+    pub montecarlo: MonteCarloState,
+    /// The singular-vector explorer's selection and animation.
+    pub explorer: Explorer,
+    /// The kept run, if any.
+    ghost: Option<Ghost>,
+    /// The parameter whose Jacobian column the finger view draws (model index).
+    pub jacobian_parameter: Option<usize>,
+    /// The furthest iteration of this run: the iteration scrubber's range.
+    /// Keyed to the problem and options, as the solver is deterministic
+    /// given them.
+    scrub: (u64, crate::calibration::Options, Vec<bool>, usize),
+    /// The true parameter values of a simulated trial (from the app's
+    /// simulation or a `# truth:` comment), with the trial revision they belong to.
+    truth: Option<(u64, Vec<f64>)>,
+    /// The guided lesson's open step (0-based), if the lesson is open.
+    pub lesson_step: Option<usize>,
+    /// Set when a lesson step opens: its side-panel views are scrolled into sight once.
+    pub lesson_focus: bool,
+    /// The built-in sample loaded (file stem), with the trial revision it
+    /// was loaded at: a later load of anything else makes it stale.
+    sample: Option<(u64, &'static str)>,
+    reduction: Option<reduction_walk::ReductionWalk>,
+    derived: RefCell<Derived>,
+}
+
+
+impl AppState {
+    pub fn new() -> AppState {
+        let model = Model::index_finger();
+        let sample = &SAMPLES[0];
+        let trial =
+            Trial::from_bytes(sample.text.as_bytes(), sample.file, &model).expect("the shipped sample trial parses");
+        let cal = Calibration::new(model, trial, Options::default()).expect("the shipped sample trial calibrates");
+        AppState {
+            derived: RefCell::new(Derived::of(&cal)),
+            cal,
+            trial_label: sample.name.to_string(),
+            error: None,
+            pose: 0,
+            playing: false,
+            running: false,
+            simulate: SimulateSettings::default(),
+            play_speed: 1,
+            reduction_rule: ReductionRule::default(),
+            trial_revision: 0,
+            layout: Layout::default(),
+            compare: None,
+            select_k: 30,
+            select_criterion: Criterion::O1,
+            selection: None,
+            montecarlo: Default::default(),
+            explorer: Explorer::default(),
+            truth: Trial::truth_of(sample.text, &Model::index_finger()).map(|t| (0, t)),
+            ghost: None,
+            jacobian_parameter: None,
+            scrub: (0, Options::default(), Vec::new(), 0),
+            lesson_step: None,
+            lesson_focus: false,
+            sample: Some((0, stem(sample.file))),
+            reduction: None,
+        }
+    }
+
+    pub fn model(&self) -> &Model {
+        self.cal.model()
+    }
+
+    pub fn trial(&self) -> &Trial {
+        self.cal.trial()
+    }
+
+    /// Everything computed from the calibration (spectra, Fig. 7), brought up
+    /// to date with it first: it can never be stale.
+    pub fn derived(&self) -> Ref<'_, Derived> {
+        // While another `Ref` is alive the state is borrowed, so the
+        // calibration cannot have changed since that `Ref` brought it up to date.
+        if let Ok(mut d) = self.derived.try_borrow_mut() {
+            d.update(&self.cal);
+        }
+        self.derived.borrow()
+    }
+
+    /// The true values of the shown trial's parameters, when it was simulated.
+    pub fn truth(&self) -> Option<&[f64]> {
+        self.truth.as_ref().filter(|(rev, _)| *rev == self.trial_revision).map(|(_, t)| &t[..])
+    }
+
+    /// The loaded built-in sample's file stem, while it is still the trial shown.
+    pub fn sample_stem(&self) -> Option<&'static str> {
+        self.sample.filter(|(rev, _)| *rev == self.trial_revision).map(|(_, s)| s)
+    }
+
+    /// One iteration; returns false once the solver has stopped.
+    pub fn step(&mut self) -> bool {
+        self.cal.step().is_some()
+    }
+
+    /// Runs to convergence at once (the JS API; the UI animates instead).
+    pub fn run_to_end(&mut self) {
+        self.running = false;
+        self.cal.solve();
+    }
+
+    pub fn reset(&mut self) {
+        self.running = false;
+        self.cal.reset();
+    }
+
+    /// The one place an action's outcome is kept: an error is shown (and
+    /// handed back as text), a success clears the error shown.
+    fn keep_error<T>(&mut self, result: crate::Result<T>) -> Result<T, String> {
+        match result {
+            Ok(v) => {
+                self.error = None;
+                Ok(v)
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                self.error = Some(msg.clone());
+                Err(msg)
+            }
+        }
+    }
+
+    pub fn set_options(&mut self, options: Options) {
+        if options != *self.cal.options() {
+            self.running = false;
+            self.cal.set_options(options);
+        }
+    }
+
+    /// Changes the initial estimate or the identified set and starts over.
+    pub fn set_problem(&mut self, initial: Vec<f64>, identified: Vec<usize>) {
+        self.running = false;
+        let result = self.cal.set_problem(initial, identified);
+        let _ = self.keep_error(result);
+    }
+
+    /// Holds out a fraction of the poses (`None`: fit them all) and starts over.
+    pub fn set_holdout(&mut self, holdout: Option<Holdout>) {
+        self.running = false;
+        let result = self.cal.set_holdout(holdout);
+        let _ = self.keep_error(result);
+    }
+
+    /// Excludes pose p from the fit by hand (or brings it back) and refits at once.
+    pub fn set_excluded(&mut self, p: usize, excluded: bool) {
+        self.running = false;
+        let result = self.cal.set_excluded(p, excluded);
+        if self.keep_error(result).is_ok() {
+            self.cal.solve();
+        }
+    }
+
+    /// The iteration scrubber's range: the furthest iteration this run (same
+    /// problem and options) has reached.
+    pub fn scrub_max(&self) -> usize {
+        let (rev, options, in_fit, max) = &self.scrub;
+        if *rev == self.cal.problem_revision() && options == self.cal.options() && in_fit == self.cal.in_fit() {
+            (*max).max(self.cal.iterations())
+        } else {
+            self.cal.iterations()
+        }
+    }
+
+    /// Shows the run as it was after iteration k (0 = the initial estimate):
+    /// the solver is deterministic, so it starts over and takes k steps. The
+    /// later iterations stay within the scrubber's reach.
+    pub fn scrub_to(&mut self, k: usize) {
+        let max = self.scrub_max();
+        let k = k.min(max);
+        if k == self.cal.iterations() {
+            return;
+        }
+        self.running = false;
+        self.cal.reset();
+        self.cal.run(k);
+        self.scrub = (self.cal.problem_revision(), *self.cal.options(), self.cal.in_fit().to_vec(), max);
+    }
+
+    /// The identified set's spectrum under none, column and extremal scaling
+    /// (computed when first asked for, then kept until the parameters change).
+    pub fn spectra_by_scaling(&self) -> Vec<(Scaling, crate::calibration::Spectrum)> {
+        drop(self.derived());
+        let mut d = self.derived.borrow_mut();
+        d.by_scaling.get_or_insert_with(|| Derived::spectra_by_scaling(&self.cal)).clone()
+    }
+
+    /// The explorer's selected singular vector, with what moving along it needs.
+    pub fn singular_vector(&self) -> Option<SingularVector> {
+        let (set, k) = self.explorer.selected?;
+        let d = self.derived();
+        match set {
+            SvSet::Planar => {
+                let ones = vec![1.0; d.planar_parameters.len()];
+                let base = self.cal.initial_parameters();
+                SingularVector::of(set, k, &d.planar, &d.planar_parameters, &ones, base, self.model())
+            }
+            SvSet::Identified => SingularVector::of(
+                set,
+                k,
+                &d.identified_scaled,
+                self.cal.identified(),
+                &d.scale_factors,
+                self.cal.parameters(),
+                self.model(),
+            ),
+        }
+    }
+
+    /// Where the explorer opens: the planar set's first numerically zero
+    /// singular value (sigma_10 for the index finger), else its smallest.
+    pub fn first_null_vector(&self) -> (SvSet, usize) {
+        let d = self.derived();
+        (SvSet::Planar, d.planar.rank.min(d.planar.singular_values.len().saturating_sub(1)))
+    }
+
+    /// Selects sigma_k (1-based, as the paper counts) of a set; an out-of-range k is an error.
+    pub fn select_singular_value(&mut self, set: SvSet, k: usize) -> Result<(), String> {
+        let n = match set {
+            SvSet::Planar => self.derived().planar.singular_values.len(),
+            SvSet::Identified => self.cal.identified().len(),
+        };
+        if k == 0 || k > n {
+            return Err(format!("singular value {k} does not exist: the {} has {n} (1 to {n})", set.label()));
+        }
+        self.explorer.selected = Some((set, k - 1));
+        Ok(())
+    }
+}
+
+
+impl Default for AppState {
+    fn default() -> Self {
+        AppState::new()
+    }
+}
