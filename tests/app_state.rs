@@ -175,14 +175,14 @@ fn select_poses_then_calibrate_on_the_selection() {
 
 #[test]
 fn simulate_has_the_cli_options_and_keeps_the_edited_initial_values() {
-    use fingercal::app::Motion;
+    use fingercal::app::SimulatedMotion;
     let mut s = AppState::new();
     // Edit one initial value, then simulate with abduction, outliers and another truth.
     let mut initial = s.cal.initial_parameters().to_vec();
     let d3 = s.model().parameter_index("d3").unwrap();
     initial[d3] = 41.0;
     s.set_problem(initial.clone(), s.cal.identified().to_vec());
-    s.simulate.motion = Motion::CurlWithAbduction;
+    s.simulate.motion = SimulatedMotion::CurlWithAbduction;
     s.simulate.poses = 300;
     s.simulate.rate_hz = 50.0;
     s.simulate.outliers = 0.1;
