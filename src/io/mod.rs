@@ -8,7 +8,7 @@ pub use report::{
     residuals_csv, AnalyzeReport, Correlation, HistoryEntry, OtherTrial, ParameterReport, Report, Timing, Tolerances,
     Validation,
 };
-pub use selection_file::{parse_selection, read_selection};
+pub use selection_file::{parse_selection, read_selection, SelectionFile};
 
 /// Whether a file's bytes are a model JSON (an object with `links`) rather than a trial.
 pub fn looks_like_model(bytes: &[u8]) -> bool {
