@@ -1,0 +1,45 @@
+//! `fingercal analyze`: the SVD analysis of a trial's D (rank, model reduction, conditioning).
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use fingercal::calibration::{analyze, check_problem, ReductionRule};
+use fingercal::io::AnalyzeReport;
+use fingercal::Result;
+use fingercal::Trial;
+
+use super::options::{choice, load_model};
+use super::output::{out, print_analysis};
+
+#[derive(Args)]
+pub struct AnalyzeArgs {
+    /// Trial file (CSV or JSON).
+    trial: PathBuf,
+    /// Model JSON (default: the built-in index finger).
+    #[arg(long, value_name = "MODEL.json")]
+    model: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+    /// How model reduction picks what to remove while D is rank deficient:
+    /// subset (lowest kappa over the null space's parameter sets) or
+    /// null-vector (largest component of the last column of V).
+    #[arg(long, default_value_t = ReductionRule::Subset, value_parser = choice::<ReductionRule>())]
+    reduction: ReductionRule,
+}
+
+pub fn run(a: AnalyzeArgs) -> Result<()> {
+    let model = load_model(a.model.as_deref())?;
+    let trial = Trial::load(&a.trial, &model)?;
+    check_problem(&model, &trial, &model.planar_parameters())?;
+    let analysis = analyze(&model, &model.nominal(), &trial, a.reduction);
+    let names: Vec<String> = model.parameters().iter().map(|p| p.name.clone()).collect();
+    let r = AnalyzeReport::new(&analysis, &names);
+    if a.json {
+        out!("{}", r.to_json());
+        return Ok(());
+    }
+    print_analysis(&r, &analysis, a.reduction, &trial);
+    Ok(())
+}

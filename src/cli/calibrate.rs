@@ -1,0 +1,100 @@
+//! `fingercal calibrate`: identify a trial's link parameters and report them.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::Args;
+
+use fingercal::calibration::{Calibration, Holdout};
+use fingercal::io::{read_selection, residuals_csv, Report, Timing};
+use fingercal::Trial;
+use fingercal::{Error, Result};
+
+use super::options::{holdout_fraction, load_model, write_output, SolverArgs};
+use super::output::{out, print_report};
+
+#[derive(Args)]
+pub struct CalibrateArgs {
+    /// Trial file (CSV or JSON).
+    trial: PathBuf,
+    /// Model JSON (default: the built-in index finger, Table 4 initial estimates).
+    #[arg(long, value_name = "MODEL.json")]
+    model: Option<PathBuf>,
+    #[command(flatten)]
+    solver: SolverArgs,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Time the solve N times and add best and median times to the report.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    repeat: Option<u64>,
+    /// Write the calibrated model (identified values as nominal) to this JSON file.
+    #[arg(long, value_name = "MODEL.json")]
+    save_model: Option<PathBuf>,
+    /// Hold out this fraction of the poses (seeded, random), fit on the rest and report the test RMS.
+    #[arg(long, value_name = "FRAC", value_parser = holdout_fraction)]
+    holdout: Option<f64>,
+    /// Seed of the hold-out draw.
+    #[arg(long, default_value_t = 1, requires = "holdout")]
+    seed: u64,
+    /// Also report this trial's RMS and VAF at the calibrated parameters (may be repeated).
+    #[arg(long, value_name = "TRIAL.csv")]
+    validate: Vec<PathBuf>,
+    /// Write the per-pose residuals (pose,t,ex,ey,ez,norm,weight,outlier,set) to this CSV ('-' for stdout).
+    #[arg(long, value_name = "OUT.csv")]
+    residuals: Option<PathBuf>,
+    /// Fit only the poses of this selection (`fingercal select -o`); the rest are test poses.
+    #[arg(long, value_name = "SELECTION.json", conflicts_with = "holdout")]
+    poses_from: Option<PathBuf>,
+}
+
+pub fn run(a: CalibrateArgs) -> Result<()> {
+    let model = load_model(a.model.as_deref())?;
+    let trial = Trial::load(&a.trial, &model)?;
+    let options = a.solver.options();
+    let source = a.trial.display().to_string();
+    let mut cal = Calibration::new(model.clone(), trial.clone(), options).map_err(|e| e.in_file(&source))?;
+    if a.json && a.residuals.as_deref() == Some(Path::new("-")) {
+        return Err(Error::new("--json and --residuals - both write to standard output: give --residuals a file"));
+    }
+    let holdout = a.holdout.map(|f| Holdout::new(f, a.seed)).transpose()?;
+    cal.set_holdout(holdout).map_err(|e| e.in_file(&source))?;
+    let selection = a.poses_from.as_deref().map(|p| read_selection(p, trial.len())).transpose()?;
+    if let Some(poses) = &selection {
+        cal.set_selection(Some(poses)).map_err(|e| e.in_file(&source))?;
+    }
+    // Every --validate file parses before the solve: a typo costs nothing.
+    let others = a.validate.iter().map(|p| Trial::load(p, &model).map(|t| (p, t))).collect::<Result<Vec<_>>>()?;
+    cal.solve();
+    let mut report = Report::new(&cal);
+    for (path, other) in &others {
+        let fit = cal.validate_on(other)?;
+        report.add_other_trial(&cal, &path.display().to_string(), fit);
+    }
+    if let Some(path) = &a.residuals {
+        write_output(path, &residuals_csv(&cal))?;
+    }
+    if let Some(n) = a.repeat {
+        let mut times = Vec::with_capacity(n as usize);
+        for _ in 0..n {
+            let start = Instant::now();
+            let mut c = Calibration::new(model.clone(), trial.clone(), options)?;
+            c.set_holdout(holdout)?;
+            c.set_selection(selection.as_deref())?;
+            c.solve();
+            std::hint::black_box(c.parameters());
+            times.push(start.elapsed().as_secs_f64());
+        }
+        report.timing = Timing::of(times);
+    }
+    if let Some(path) = &a.save_model {
+        let calibrated = cal.model().with_nominal(cal.parameters());
+        write_output(path, &(calibrated.to_json() + "\n"))?;
+    }
+    if a.json {
+        out!("{}", report.to_json());
+    } else if a.residuals.as_deref() != Some(Path::new("-")) {
+        print_report(&report, &trial);
+    }
+    Ok(())
+}
