@@ -58,7 +58,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
     };
     let image = match (&a.state, &file) {
         (Some(state), file) => {
-            if file.is_some() && state.split('&').any(|p| p.trim_start_matches(['#', '?']).starts_with("trial=")) {
+            if file.is_some() && fingercal::app::UrlState::pairs(state).any(|(key, _)| key == "trial") {
                 return Err(Error::new("give either a trial file or trial= in --state, not both"));
             }
             let file = file.as_ref().map(|(b, n)| (&b[..], n.as_str()));

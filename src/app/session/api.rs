@@ -4,7 +4,7 @@
 
 use super::AppState;
 use crate::calibration::Holdout;
-use crate::io::Report;
+use crate::io::{Report, SelectionFile};
 
 impl AppState {
     pub fn report_json(&self) -> String {
@@ -71,23 +71,10 @@ impl AppState {
 
     /// The selection as `fingercal select --json` writes it (`calibrate --poses-from` reads it).
     pub fn selection_json(&self) -> String {
-        let Some(s) = self.pose_selection() else { return "null".into() };
-        let names: Vec<&str> =
-            self.cal.identified().iter().map(|&j| self.model().parameters()[j].name.as_str()).collect();
-        serde_json::to_string_pretty(&serde_json::json!({
-            "trial": self.trial().name,
-            "criterion": s.criterion,
-            "k": s.k,
-            "scaling": self.cal.options().scaling.name(),
-            "parameters": names,
-            "poses": s.poses,
-            "value": s.value,
-            "value_all_poses": s.value_all_poses,
-            "random_median": s.random_median,
-            "random_subsets": crate::calibration::RANDOM_SUBSETS,
-            "swaps": s.swaps,
-        }))
-        .unwrap_or_else(|_| "null".into())
+        let Some(s) = self.pose_selection_state() else { return "null".into() };
+        let scaling = self.cal.options().scaling;
+        SelectionFile::new(self.trial().name.clone(), self.model(), self.cal.identified(), scaling, &s.selection, s.seed)
+            .to_json()
     }
 
     /// Options by name, for the JS API: `{"loss": "huber", "holdout": 0.3}`.

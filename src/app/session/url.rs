@@ -25,14 +25,19 @@ pub struct UrlState {
 }
 
 impl UrlState {
+    /// The `key=value` pairs of a link's state, in order (a leading `#` or
+    /// `?` is skipped; a key without `=` has an empty value).
+    pub fn pairs(text: &str) -> impl Iterator<Item = (&str, &str)> {
+        let text = text.trim().trim_start_matches(['#', '?']);
+        text.split('&').filter(|p| !p.is_empty()).map(|pair| pair.split_once('=').unwrap_or((pair, "")))
+    }
+
     /// Parses `key=value&...` (a leading `#` or `?` is skipped). Returns the
     /// state and one message per bad value.
     pub fn parse(text: &str) -> (UrlState, Vec<String>) {
         let mut s = UrlState::default();
         let mut bad = Vec::new();
-        let text = text.trim().trim_start_matches(['#', '?']);
-        for pair in text.split('&').filter(|p| !p.is_empty()) {
-            let (key, value) = pair.split_once('=').unwrap_or((pair, ""));
+        for (key, value) in UrlState::pairs(text) {
             let mut fail = |hint: &str| bad.push(format!("`{key}={value}` in the link: {hint}; the default is kept"));
             match key {
                 "trial" => {
