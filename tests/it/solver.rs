@@ -1,6 +1,6 @@
 //! The steppable solver: records, reset, stop reasons, statistics.
 
-mod common;
+use crate::common;
 
 use fingercal::calibration::{Calibration, Method, Options, StopReason};
 use fingercal::io::Report;

@@ -1,5 +1,4 @@
 //! Shared helpers for the integration tests.
-#![allow(dead_code)]
 
 use fingercal::kinematics::Model;
 use fingercal::sim::{simulate, CurlOptions, Noise};

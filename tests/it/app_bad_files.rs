@@ -1,6 +1,5 @@
 //! Loading each bad file of the engine's list leaves the loaded trial and
 //! calibration exactly as they were, and shows the message.
-#![cfg(feature = "app")]
 
 use fingercal::app::AppState;
 

@@ -1,6 +1,5 @@
 //! The app's derived data follows the calibration: it is recomputed whenever
 //! its inputs change and never shows a stale spectrum or reduction log.
-#![cfg(feature = "app")]
 
 use fingercal::app::AppState;
 use fingercal::calibration::{Options, Scaling};

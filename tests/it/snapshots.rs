@@ -1,7 +1,6 @@
 //! Headless screenshots of the whole app (egui_kittest + wgpu on lavapipe),
 //! compared with the references in tests/snapshots/. `UPDATE_SNAPSHOTS=1`
 //! rewrites them; a failure writes a .diff.png next to the reference.
-#![cfg(feature = "app")]
 
 use egui_kittest::kittest::Queryable;
 use fingercal::app::{harness, FingercalApp};

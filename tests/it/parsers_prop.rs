@@ -1,7 +1,7 @@
 //! Property tests of the trial (CSV, JSON) and model parsers: arbitrary bytes
 //! and mutations of valid files never panic, every error names a line and a
 //! column inside the file, and a valid trial written back reads back equal.
-//! `cargo test --test parsers_prop -- --ignored` runs the long version.
+//! `cargo test --release --test it parsers_prop -- --ignored` runs the long version.
 
 use fingercal::kinematics::Model;
 use fingercal::{Error, Trial};
@@ -138,7 +138,7 @@ fn parsers_never_panic_and_name_positions_inside_the_file() {
     run_all(256);
 }
 
-/// The long run: `cargo test --release --test parsers_prop -- --ignored`.
+/// The long run: `cargo test --release --test it parsers_long_run -- --ignored`.
 #[test]
 #[ignore]
 fn parsers_long_run() {

@@ -2,7 +2,7 @@
 //! and outliers, per-pose residuals, repeatability between trials, and
 //! standard errors checked against a Monte Carlo spread.
 
-mod common;
+use crate::common;
 
 use fingercal::calibration::{
     compare, Calibration, Fit, Holdout, Loss, Options, PoseSet, StopReason, AUTO_SCALE_FACTOR,

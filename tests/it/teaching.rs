@@ -1,6 +1,5 @@
 //! Teaching mode: the singular-vector explorer, the shareable URL state and
 //! the lesson, through the app state the UI and the JS API share.
-#![cfg(feature = "app")]
 
 use fingercal::app::{AppState, SvSet};
 

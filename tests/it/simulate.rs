@@ -3,7 +3,7 @@
 //! parameters, against 9 for the planar curl), and tracker outliers are
 //! displaced by what they claim.
 
-mod common;
+use crate::common;
 
 use fingercal::calibration::{analyze, ReductionRule};
 use fingercal::kinematics::Model;

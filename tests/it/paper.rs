@@ -2,7 +2,7 @@
 //! rank 9 of 12 (Table 2), elimination order m, a0, alpha0 (Table 3), the
 //! conditioning before and after scaling, and convergence (Table 4).
 
-mod common;
+use crate::common;
 
 use fingercal::calibration::{analyze, Calibration, Method, Options, ReductionRule, Scaling, StopReason};
 use fingercal::kinematics::Model;

@@ -2,7 +2,7 @@
 //! D is better conditioned than random K-subsets, no single swap improves
 //! it, and O1's choice does not depend on the column scaling.
 
-mod common;
+use crate::common;
 
 use fingercal::calibration::{
     improving_swap, jacobian_of, scale_columns, scale_factors, select_for_trial, select_poses, Calibration, Criterion,
