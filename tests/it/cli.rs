@@ -8,13 +8,39 @@ fn run(args: &[&str]) -> String {
     String::from_utf8(out.stdout).unwrap()
 }
 
+/// The subcommands `fingercal --help` lists (clap's own `help` left out),
+/// with their one-line descriptions.
+fn listed_subcommands() -> Vec<(String, String)> {
+    let text = run(&["--help"]);
+    let list = text.split_once("\nCommands:\n").expect("--help lists the commands").1;
+    list.lines()
+        .take_while(|l| l.starts_with("  "))
+        .map(|l| {
+            let (name, about) = l.trim_start().split_once(' ').unwrap_or((l.trim(), ""));
+            (name.to_string(), about.trim().to_string())
+        })
+        .filter(|(name, _)| name != "help")
+        .collect()
+}
+
 #[test]
 fn every_subcommand_has_help() {
-    for cmd in ["simulate", "calibrate", "analyze", "montecarlo"] {
-        let text = run(&[cmd, "--help"]);
-        assert!(text.contains("Usage:"), "{cmd}");
+    let listed = listed_subcommands();
+    let names: Vec<&str> = listed.iter().map(|(n, _)| n.as_str()).collect();
+    // The list is read from --help, so that a new subcommand is checked
+    // without being named here; these at least must be in it (render only
+    // with the app), or the list was misread.
+    for cmd in ["simulate", "calibrate", "analyze", "montecarlo", "compare", "select"] {
+        assert!(names.contains(&cmd), "fingercal --help lists {names:?}, not {cmd}");
     }
-    assert!(run(&["--help"]).contains("calibrate"));
+    assert_eq!(names.contains(&"render"), cfg!(feature = "app"), "{names:?}");
+    for (cmd, about) in &listed {
+        assert!(!about.is_empty(), "{cmd} has no description in --help");
+        let text = run(&[cmd, "--help"]);
+        assert!(text.contains(&format!("Usage: fingercal {cmd}")), "{cmd} --help: {text}");
+        assert!(text.starts_with(about.trim_end_matches('.')), "{cmd} --help does not open with {about:?}: {text}");
+        assert!(text.contains("Options:") && text.contains("-h, --help"), "{cmd} --help: {text}");
+    }
 }
 
 #[test]
