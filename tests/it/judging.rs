@@ -322,11 +322,21 @@ fn standard_errors_match_the_monte_carlo_spread_under_tracker_noise() {
     }
 }
 
-/// The ratio with the paper's glove noise (reported, not asserted: the
-/// standard errors assume tracker noise only). Run with `--ignored --nocapture`.
+/// With the paper's glove noise the ratio leaves the tracker-noise band: the
+/// standard errors assume tracker noise only, and glove noise enters through
+/// D, not e. They come out too small for theta0 and a1 and several times too
+/// large for alpha1, s0 and b (README, "What the standard errors assume").
 #[test]
-#[ignore]
-fn standard_errors_against_the_monte_carlo_spread_with_glove_noise() {
+fn standard_errors_miss_the_monte_carlo_spread_under_glove_noise() {
     let ratios = se_over_spread(Noise::PAPER, 200);
     eprintln!("reported SE / Monte Carlo SD, glove 0.035 rad + tracker 0.5 mm: {ratios:?}");
+    let ratio = |name: &str| ratios.iter().find(|(n, _)| n == name).unwrap().1;
+    for name in ["theta0", "a1"] {
+        assert!(ratio(name) < 0.8, "{name}: the reported error should be too small: {ratios:?}");
+    }
+    for name in ["alpha1", "s0", "b"] {
+        assert!(ratio(name) > 2.0, "{name}: the reported error should be too large: {ratios:?}");
+    }
+    // Off, but not absurdly: the README's 0.69-3.8.
+    assert!(ratios.iter().all(|(_, r)| (0.5..5.0).contains(r)), "{ratios:?}");
 }

@@ -227,14 +227,27 @@ fn under_tracker_noise_the_selection_spreads_the_estimates_least() {
     assert!((selected / median - predicted).abs() < 0.08, "{} vs {predicted}", selected / median);
 }
 
-/// With the paper's glove noise the D-optimal poses (extreme, long lever
-/// arms) carry the largest angle-noise errors; reported, not asserted.
-/// Run with `--ignored --nocapture`.
+/// D-optimality assumes tracker noise. With the paper's glove noise the
+/// selected poses (extreme, long lever arms) carry the largest angle-noise
+/// errors, and a calibration on them predicts the trial worse than one on a
+/// random 30-subset (README: 2.2 mm against 1.0 mm), on the truth and on the
+/// held-out poses alike.
 #[test]
-#[ignore]
-fn selection_against_random_subsets_with_glove_noise() {
+fn with_glove_noise_the_selection_predicts_worse_than_random_subsets() {
     let (selected, random, test, random_test) = selected_against_random(Noise::PAPER);
     eprintln!(
         "paper noise, 30 poses: endpoint error against the truth {selected:.3} mm selected, {random:.3} mm random median; test RMS {test:.3} vs {random_test:.3} mm"
     );
+    assert!(selected > 1.5 * random, "against the truth: selected {selected} mm, random median {random} mm");
+    assert!(test > random_test, "held-out RMS: selected {test} mm, random median {random_test} mm");
+    // Under tracker noise alone the selection predicts about as well as a
+    // random subset (what it buys there is a smaller spread of the estimates,
+    // `under_tracker_noise_the_selection_spreads_the_estimates_least`): the
+    // loss above is the glove noise's.
+    let glove = selected / random;
+    let (selected, random, test, random_test) = selected_against_random(Noise { angle_rad: 0.0, position_mm: 0.5 });
+    eprintln!(
+        "tracker noise, 30 poses: endpoint error against the truth {selected:.3} mm selected, {random:.3} mm random median; test RMS {test:.3} vs {random_test:.3} mm"
+    );
+    assert!(selected < 1.25 * random && selected / random < glove / 1.5, "{selected} vs {random} (glove: {glove}x)");
 }
