@@ -23,6 +23,18 @@ fn listed_subcommands() -> Vec<(String, String)> {
         .collect()
 }
 
+/// The CLI for `render`, which opens a headless GPU device: with a runtime
+/// directory of its own when the test run has none (set on the child, not
+/// on this process, whose other threads read the environment).
+#[cfg(feature = "app")]
+fn render() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_fingercal"));
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        c.env("XDG_RUNTIME_DIR", std::env::temp_dir());
+    }
+    c
+}
+
 #[test]
 fn every_subcommand_has_help() {
     let listed = listed_subcommands();
@@ -133,8 +145,7 @@ fn human_readable_tables() {
 fn render_writes_the_app_screenshot() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("shot.png");
-    std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
-    let o = Command::new(env!("CARGO_BIN_EXE_fingercal"))
+    let o = render()
         .args(["render", "assets/trial2.csv", "--out", out.to_str().unwrap(), "--size", "960x640", "--iterations", "2"])
         .output()
         .unwrap();
@@ -153,8 +164,7 @@ fn render_writes_the_app_screenshot() {
 fn render_with_a_huge_iteration_count_stops_when_the_solver_stops() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("shot.png");
-    std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
-    let o = Command::new(env!("CARGO_BIN_EXE_fingercal"))
+    let o = render()
         .args(["render", "assets/trial1.csv", "--out", out.to_str().unwrap(), "--size", "640x400"])
         .args(["--iterations", "18446744073709551615"])
         .output()
@@ -166,18 +176,22 @@ fn render_with_a_huge_iteration_count_stops_when_the_solver_stops() {
 #[cfg(feature = "app")]
 #[test]
 fn render_rejects_bad_arguments() {
+    let d = tempfile::tempdir().unwrap();
+    let x = d.path().join("x.png");
+    let x = x.to_str().unwrap();
     let bad = |args: &[&str], want: &str| {
-        let o = Command::new(env!("CARGO_BIN_EXE_fingercal")).args(args).output().unwrap();
+        let o = render().args(args).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "{args:?}");
         assert!(err.contains(want), "{args:?}: {err}");
         assert!(!err.contains("panicked"), "{err}");
+        assert!(!std::path::Path::new(x).exists(), "{args:?} wrote a PNG");
     };
-    bad(&["render", "assets/trial1.csv", "--out", "/tmp/x.png", "--size", "12x"], "not a whole number");
-    bad(&["render", "assets/trial1.csv", "--out", "/tmp/x.png", "--size", "100x100"], "out of range");
-    bad(&["render", "/no/trial.csv", "--out", "/tmp/x.png"], "no such file");
+    bad(&["render", "assets/trial1.csv", "--out", x, "--size", "12x"], "not a whole number");
+    bad(&["render", "assets/trial1.csv", "--out", x, "--size", "100x100"], "out of range");
+    bad(&["render", "/no/trial.csv", "--out", x], "no such file");
     bad(
-        &["render", "assets/trial1.csv", "--out", "/tmp/x.png", "--iterations", "2", "--converged"],
+        &["render", "assets/trial1.csv", "--out", x, "--iterations", "2", "--converged"],
         "cannot be used with",
     );
     bad(&["render", "assets/trial1.csv"], "--out");
@@ -315,22 +329,24 @@ fn select_then_calibrate_on_the_selection() {
 fn render_a_link_state_headlessly_and_refuse_bad_states() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("state.png");
-    std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
-    let run = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_fingercal")).args(args).output().unwrap();
+    let run = |args: &[&str]| render().args(args).output().unwrap();
     let o = run(&["render", "--state", "trial=trial2&method=gn&iter=3&sv=12", "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let img = image::open(&out).unwrap().to_rgba8();
     assert_eq!(img.dimensions(), (1280, 800));
+    let x = d.path().join("x.png");
+    let x = x.to_str().unwrap();
     let bad = |args: &[&str], want: &str| {
         let o = run(args);
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "{args:?}");
         assert!(err.contains(want), "{args:?}: {err}");
         assert!(!err.contains("panicked"), "{err}");
+        assert!(!std::path::Path::new(x).exists(), "{args:?} wrote a PNG");
     };
-    bad(&["render", "--state", "trial=trial2&method=newton", "--out", "/tmp/x.png"], "use gn or lm");
-    bad(&["render", "--state", "sv=13", "--out", "/tmp/x.png"], "1 to 12");
-    bad(&["render", "--state", "trial=nope", "--out", "/tmp/x.png"], "no built-in trial");
-    bad(&["render", "assets/trial1.csv", "--state", "trial=trial2", "--out", "/tmp/x.png"], "not both");
-    bad(&["render", "--out", "/tmp/x.png"], "<TRIAL>");
+    bad(&["render", "--state", "trial=trial2&method=newton", "--out", x], "use gn or lm");
+    bad(&["render", "--state", "sv=13", "--out", x], "1 to 12");
+    bad(&["render", "--state", "trial=nope", "--out", x], "no built-in trial");
+    bad(&["render", "assets/trial1.csv", "--state", "trial=trial2", "--out", x], "not both");
+    bad(&["render", "--out", x], "<TRIAL>");
 }

@@ -7,11 +7,23 @@ use fingercal::app::{harness, FingercalApp};
 
 const SIZE: (u32, u32) = (1280, 800);
 
-fn app() -> egui_kittest::Harness<'static, FingercalApp> {
-    std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
-    let mut h = harness(SIZE, true).unwrap_or_else(|e| panic!("{e}"));
+/// The app at `size` in the dark or light theme, three frames in.
+fn app_at(size: (u32, u32), dark: bool) -> egui_kittest::Harness<'static, FingercalApp> {
+    // A runtime directory for the GPU stack when the test run has none; set
+    // once, since setting the environment races with every thread reading it.
+    static RUNTIME_DIR: std::sync::Once = std::sync::Once::new();
+    RUNTIME_DIR.call_once(|| {
+        if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+            std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+        }
+    });
+    let mut h = harness(size, dark).unwrap_or_else(|e| panic!("{e}"));
     h.run_steps(3);
     h
+}
+
+fn app() -> egui_kittest::Harness<'static, FingercalApp> {
+    app_at(SIZE, true)
 }
 
 fn plots_region(img: &image::RgbaImage) -> Vec<u8> {
@@ -319,9 +331,7 @@ fn snapshot_lesson_step_four_after_try_it() {
 
 #[test]
 fn snapshot_light_theme_converged() {
-    std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
-    let mut h = harness(SIZE, false).unwrap_or_else(|e| panic!("{e}"));
-    h.run_steps(3);
+    let mut h = app_at(SIZE, false);
     converge(&mut h);
     assert!(!h.state().ctx.global_style().visuals.dark_mode);
     h.snapshot("15_light_theme");
@@ -329,9 +339,7 @@ fn snapshot_light_theme_converged() {
 
 #[test]
 fn snapshot_small_screen_1024x600() {
-    std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
-    let mut h = harness((1024, 600), true).unwrap_or_else(|e| panic!("{e}"));
-    h.run_steps(3);
+    let mut h = app_at((1024, 600), true);
     converge(&mut h);
     // Nothing is cut off: the finger view and all six plots are on screen.
     let l = &h.state().state.layout;
