@@ -204,11 +204,16 @@ fn bad_arguments_are_clear() {
         .unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("bogus"));
-    let out = Command::new(env!("CARGO_BIN_EXE_fingercal"))
-        .args(["simulate", "--noise-angle", "-1", "-o", "/tmp/x.csv"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
+    // A negative noise level is refused by its own check, not by clap taking
+    // `-1` for an unknown flag (as `--noise-angle -1` would be), and nothing
+    // is written.
+    let d = dir();
+    let out_file = d.path().join("x.csv");
+    for flag in ["--noise-angle", "--noise-pos"] {
+        let e = arg_fails(&["simulate", "--poses", "20", &format!("{flag}=-1"), "-o", out_file.to_str().unwrap()]);
+        assert!(e.contains(flag) && e.contains("finite number >= 0"), "{flag}: {e}");
+        assert!(!out_file.exists(), "{flag}: a trial was written");
+    }
 }
 
 #[test]
