@@ -267,3 +267,25 @@ fn another_model_loads_in_the_app_and_a_bad_one_changes_nothing() {
     s.run_to_end();
     assert!(s.cal.converged());
 }
+
+/// The app and `fingercal select` write the same selection file (one writer,
+/// `io::SelectionFile`): the same poses, values, scaling and seed.
+#[test]
+fn the_app_writes_the_selection_file_the_cli_writes() {
+    let mut s = AppState::new();
+    s.select_k = 30;
+    s.select_poses();
+    let app: serde_json::Value = serde_json::from_str(&s.selection_json()).unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_fingercal"))
+        .args(["select", "assets/trial1.csv", "--poses", "30", "--json"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cli: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (mut app, mut cli) = (app.as_object().unwrap().clone(), cli.as_object().unwrap().clone());
+    assert_eq!(app.remove("seed"), Some(serde_json::json!(1)));
+    // The trial is named as each was given it: the sample's file, the path.
+    assert!(cli.remove("trial").unwrap().as_str().unwrap().ends_with(app.remove("trial").unwrap().as_str().unwrap()));
+    cli.remove("seed");
+    assert_eq!(app, cli);
+}

@@ -348,5 +348,6 @@ fn render_a_link_state_headlessly_and_refuse_bad_states() {
     bad(&["render", "--state", "sv=13", "--out", x], "1 to 12");
     bad(&["render", "--state", "trial=nope", "--out", x], "no built-in trial");
     bad(&["render", "assets/trial1.csv", "--state", "trial=trial2", "--out", x], "not both");
+    bad(&["render", "assets/trial1.csv", "--state", "#iter=2&trial=trial2", "--out", x], "not both");
     bad(&["render", "--out", x], "<TRIAL>");
 }

@@ -17,6 +17,7 @@ mod second_model;
 mod selection;
 mod simulate;
 mod solver;
+mod structure;
 
 // The app's state and pictures: only with the app feature.
 #[cfg(feature = "app")]
