@@ -253,7 +253,7 @@ impl Report {
                 })
                 .collect(),
             correlation: stats.correlation.as_ref().map(|c| Correlation {
-                parameters: cal.identified().iter().map(|&j| model.parameters()[j].name.clone()).collect(),
+                parameters: model.parameter_names(cal.identified()),
                 matrix: (0..c.nrows()).map(|r| (0..c.ncols()).map(|k| c[(r, k)]).collect()).collect(),
             }),
             warnings,

@@ -49,7 +49,7 @@ impl Trial {
         let mut values = vec![None; model.n_parameters()];
         for pair in line.split_whitespace() {
             let (name, v) = pair.split_once('=')?;
-            let j = model.parameters().iter().position(|p| p.name == name)?;
+            let j = model.parameter_index(name)?;
             let v: f64 = v.parse().ok().filter(|v: &f64| v.is_finite())?;
             if values[j].replace(v).is_some() {
                 return None;

@@ -234,6 +234,19 @@ impl Model {
     pub fn parameter_index(&self, name: &str) -> Option<usize> {
         self.file.parameters.iter().position(|p| p.name == name)
     }
+    /// The name of parameter j (Table 1's symbol for the index finger).
+    pub fn parameter_name(&self, j: usize) -> &str {
+        &self.file.parameters[j].name
+    }
+    /// The names of the parameters `columns` (indices into the parameter
+    /// vector, e.g. the identified set or D's columns), in that order.
+    pub fn parameter_names(&self, columns: &[usize]) -> Vec<String> {
+        columns.iter().map(|&j| self.parameter_name(j).to_string()).collect()
+    }
+    /// Every parameter's name, in file (Table 1) order.
+    pub fn all_parameter_names(&self) -> Vec<String> {
+        self.file.parameters.iter().map(|p| p.name.clone()).collect()
+    }
     /// Indices of the parameters flagged for identification, in Table 1 order.
     pub fn identified(&self) -> Vec<usize> {
         (0..self.n_parameters()).filter(|&j| self.file.parameters[j].identify).collect()

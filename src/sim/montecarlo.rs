@@ -274,7 +274,7 @@ fn summarise(model: &Model, outcomes: &[Outcome]) -> MonteCarlo {
     for (c, &j) in identified.iter().enumerate() {
         let errs: Vec<f64> = ok.iter().map(|o| o.errors[c]).collect();
         let reported: Vec<f64> = ok.iter().filter_map(|o| o.reported_std_errors[c]).collect();
-        let name = model.parameters()[j].name.clone();
+        let name = model.parameter_name(j).to_string();
         order.push(name.clone());
         let n = errs.len() as f64;
         let mean = (!errs.is_empty()).then(|| errs.iter().sum::<f64>() / n);
