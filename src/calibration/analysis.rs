@@ -7,7 +7,8 @@ use serde::{Deserialize, Serialize};
 
 use super::linalg::LeastSquares;
 use super::measures::{observability, observability_index, Observability};
-use super::scaling::{extremal_scaling_of, scale_columns, scale_factors, Scaling};
+use super::jacobian::{jacobian_of, ScaledJacobian};
+use super::scaling::{extremal_scaling_of, Scaling};
 use crate::kinematics::Model;
 use crate::trial::Trial;
 
@@ -34,11 +35,6 @@ impl Spectrum {
             v: ls.v,
         }
     }
-}
-
-/// The unscaled D of a trial for the parameters `columns`.
-pub fn jacobian_of(model: &Model, params: &[f64], trial: &Trial, columns: &[usize]) -> DMatrix<f64> {
-    model.identification_jacobian(params, &trial.inputs, columns).0
 }
 
 /// Which rule picks the parameter to remove while D is rank deficient.
@@ -145,7 +141,7 @@ struct Reducer<'a> {
 
 impl Reducer<'_> {
     fn name(&self, j: usize) -> &str {
-        &self.model.parameters()[j].name
+        self.model.parameter_name(j)
     }
 
     /// D restricted to the parameters `cols`.
@@ -160,8 +156,7 @@ impl Reducer<'_> {
 
     /// The same under extremal scaling.
     fn scaled(&self, cols: &[usize]) -> Spectrum {
-        let t: Vec<f64> = cols.iter().map(|&j| self.extremal[j]).collect();
-        Spectrum::of(scale_columns(self.columns(cols), &t))
+        Spectrum::of(ScaledJacobian::of(self.columns(cols), Scaling::Extremal, cols, &self.extremal).dh)
     }
 
     /// The parameters left without `set`.
@@ -372,8 +367,7 @@ pub fn conditioning_by_pose_count(d: &DMatrix<f64>, scaling: Scaling, extremal: 
         .map(|n| {
             let idx = even_subsample(m, n);
             let sub = DMatrix::from_fn(3 * n, n_cols, |r, c| d[(3 * idx[r / 3] + r % 3, c)]);
-            let t = scale_factors(scaling, &sub, &columns, extremal);
-            let s = Spectrum::of(scale_columns(sub, &t));
+            let s = Spectrum::of(ScaledJacobian::of(sub, scaling, &columns, extremal).dh);
             PoseCountPoint {
                 poses: n,
                 condition_number: s.condition_number,
@@ -405,11 +399,11 @@ pub fn analyze(model: &Model, params: &[f64], trial: &Trial, rule: ReductionRule
     let reduction = model_reduction(model, params, trial, &start, WELL_CONDITIONED, rule);
     let cols = &reduction.remaining;
     let extremal = extremal_scaling_of(model);
-    let t: Vec<f64> = cols.iter().map(|&j| extremal[j]).collect();
     let d = jacobian_of(model, params, trial, cols);
+    let ScaledJacobian { dh, t } = ScaledJacobian::of(d.clone(), Scaling::Extremal, cols, &extremal);
     let by_pose_count = conditioning_by_pose_count(&d, Scaling::Extremal, &t);
-    let reduced_unscaled = Spectrum::of(d.clone());
-    let reduced_scaled = Spectrum::of(scale_columns(d, &t));
+    let reduced_unscaled = Spectrum::of(d);
+    let reduced_scaled = Spectrum::of(dh);
     let observability = observability(&reduced_scaled.singular_values, trial.len());
     Analysis { full_parameters: start, full, reduction, reduced_unscaled, reduced_scaled, observability, by_pose_count }
 }

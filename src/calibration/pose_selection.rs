@@ -335,10 +335,8 @@ pub fn select_for_trial(
     criterion: Criterion,
     seed: u64,
 ) -> Result<Selection> {
-    let d = super::jacobian_of(model, params, trial, identified);
-    let extremal = super::extremal_scaling_of(model);
-    let t = super::scale_factors(scaling, &d, identified, &extremal);
-    select_poses(&super::scale_columns(d, &t), k, criterion, seed).map_err(|e| e.in_file(trial.name.clone()))
+    let d = super::scaled_jacobian(model, params, trial, identified, scaling).dh;
+    select_poses(&d, k, criterion, seed).map_err(|e| e.in_file(trial.name.clone()))
 }
 
 /// Whether some single swap of a selected pose for an unselected one raises
