@@ -5,9 +5,9 @@
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
+use super::jacobian::{jacobian_of, ScaledJacobian};
 use super::linalg::LeastSquares;
 use super::measures::{observability, observability_index, Observability};
-use super::jacobian::{jacobian_of, ScaledJacobian};
 use super::scaling::{extremal_scaling_of, Scaling};
 use crate::kinematics::Model;
 use crate::trial::Trial;

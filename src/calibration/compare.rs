@@ -53,7 +53,10 @@ fn finite(x: f64) -> Option<f64> {
 /// identified set. Different models are an error.
 pub fn compare(a: &Calibration, b: &Calibration) -> Result<Comparison> {
     let (ma, mb) = (a.model(), b.model());
-    if ma.all_parameter_names() != mb.all_parameter_names() || a.trial().input_names != b.trial().input_names || ma.links() != mb.links() {
+    if ma.all_parameter_names() != mb.all_parameter_names()
+        || a.trial().input_names != b.trial().input_names
+        || ma.links() != mb.links()
+    {
         return Err(Error::new(format!(
             "compare needs both trials calibrated with one model: `{}` and `{}` were calibrated with different \
              models ({} and {})",

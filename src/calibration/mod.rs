@@ -13,11 +13,11 @@ mod scaling;
 mod solver;
 
 pub use analysis::{
-    analyze, conditioning_by_pose_count, even_subsample, model_reduction, null_participation, pose_counts,
-    Analysis, PoseCountPoint, Reduction, ReductionRule, ReductionStep, Spectrum, MAX_SUBSETS, WELL_CONDITIONED,
+    analyze, conditioning_by_pose_count, even_subsample, model_reduction, null_participation, pose_counts, Analysis,
+    PoseCountPoint, Reduction, ReductionRule, ReductionStep, Spectrum, MAX_SUBSETS, WELL_CONDITIONED,
 };
-pub use jacobian::{jacobian_of, scaled_jacobian, ScaledJacobian};
 pub use compare::{compare, CompareSide, Comparison, ParameterComparison, SIGNIFICANT_SE};
+pub use jacobian::{jacobian_of, scaled_jacobian, ScaledJacobian};
 pub use linalg::{condition_number, LeastSquares};
 pub use measures::{observability, observability_index, rms_error, vaf, Observability, VAF_UNDEFINED};
 pub use pose_selection::{

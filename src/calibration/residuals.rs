@@ -7,7 +7,15 @@ use serde::Serialize;
 use super::measures::{rms_error, vaf};
 use super::pose_sets::PoseSet;
 use super::robust::median;
-use super::solver::{subset_pair, Calibration};
+
+/// The errors and measurements of the poses that `keep` selects.
+fn subset_pair(
+    errors: &[Vector3<f64>],
+    measured: &[Vector3<f64>],
+    keep: impl Fn(usize) -> bool,
+) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
+    (0..errors.len().min(measured.len())).filter(|&p| keep(p)).map(|p| (errors[p], measured[p])).unzip()
+}
 
 /// RMS and VAF over a set of poses.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -48,22 +56,28 @@ pub struct Residuals {
 }
 
 impl Residuals {
-    pub fn of(cal: &Calibration) -> Residuals {
-        let fit = cal.fit();
-        let measured = &cal.trial().measured;
-        let norms: Vec<f64> = fit.errors.iter().map(|e| e.norm()).collect();
-        let sets: Vec<PoseSet> = (0..norms.len()).map(|p| cal.pose_set(p)).collect();
-        let in_fit = cal.in_fit();
-        let scale = cal.loss_scale_at(fit);
-        let weights = cal.weights_at(fit, scale);
+    /// The residuals of the errors `errors` (of every pose; `measured` the
+    /// measurements, `sets` each pose's role) at IRLS weights `weights` and
+    /// loss scale `scale`, the outliers above `outlier_factor` times the
+    /// median error norm of the fitted (`Train`) poses.
+    /// (`Residuals::of` takes them from a calibration.)
+    pub fn new(
+        errors: &[Vector3<f64>],
+        measured: &[Vector3<f64>],
+        sets: Vec<PoseSet>,
+        weights: Vec<f64>,
+        scale: Option<f64>,
+        outlier_factor: f64,
+    ) -> Residuals {
+        let norms: Vec<f64> = errors.iter().map(|e| e.norm()).collect();
+        let in_fit: Vec<bool> = sets.iter().map(|&s| s == PoseSet::Train).collect();
         let threshold_mm = median((0..norms.len()).filter(|&p| in_fit[p]).map(|p| norms[p]))
-            .map(|m| cal.options().outlier_factor * m)
+            .map(|m| outlier_factor * m)
             .filter(|t| t.is_finite());
         let outlier: Vec<bool> = norms.iter().map(|&n| threshold_mm.is_some_and(|t| n > t)).collect();
-        let train = SetFit::of(&fit.errors, measured, |p| in_fit[p]);
-        let test =
-            sets.contains(&PoseSet::Test).then(|| SetFit::of(&fit.errors, measured, |p| sets[p] == PoseSet::Test));
-        let inliers = SetFit::of(&fit.errors, measured, |p| in_fit[p] && !outlier[p]);
+        let train = SetFit::of(errors, measured, |p| in_fit[p]);
+        let test = sets.contains(&PoseSet::Test).then(|| SetFit::of(errors, measured, |p| sets[p] == PoseSet::Test));
+        let inliers = SetFit::of(errors, measured, |p| in_fit[p] && !outlier[p]);
         Residuals { norms, weights, outlier, threshold_mm, loss_scale_mm: scale, sets, train, test, inliers }
     }
 

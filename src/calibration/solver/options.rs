@@ -1,0 +1,129 @@
+//! What the solver is told and what it answers (section 3.1, DESIGN §3): the
+//! method, the options with their convergence tolerances, and why it stopped.
+
+use serde::{Deserialize, Serialize};
+
+use crate::calibration::robust::{Loss, OUTLIER_FACTOR};
+use crate::calibration::scaling::Scaling;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum Method {
+    /// Gauss-Newton, the paper's method.
+    #[serde(rename = "gn")]
+    GaussNewton,
+    /// Levenberg-Marquardt: damped steps, a step that raises the RMS is rejected.
+    #[default]
+    #[serde(rename = "lm")]
+    LevenbergMarquardt,
+}
+
+impl Method {
+    pub const ALL: [Method; 2] = [Method::GaussNewton, Method::LevenbergMarquardt];
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::GaussNewton => "gn",
+            Method::LevenbergMarquardt => "lm",
+        }
+    }
+    pub fn label(self) -> &'static str {
+        match self {
+            Method::GaussNewton => "Gauss-Newton",
+            Method::LevenbergMarquardt => "Levenberg-Marquardt",
+        }
+    }
+}
+
+crate::names::named!(Method, "method");
+
+/// Default `max_rejected_tries`: Levenberg-Marquardt tries (lambda x10 each)
+/// before a step stalls.
+pub const MAX_REJECTED_TRIES: usize = 20;
+
+/// Why the solver stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// The relative change of the cost or of the parameters fell below its tolerance.
+    Converged,
+    /// Levenberg-Marquardt: no damped step lowered the cost in `max_rejected_tries`
+    /// tries. The parameters are the best found, but the convergence test was not met.
+    Stalled,
+    /// `max_iterations` steps were taken.
+    IterationCap,
+    /// The scaled D lost rank: the parameters have no unique solution; reduce the model.
+    RankDeficient,
+    /// The RMS became huge or not finite; the last good parameters are kept.
+    Diverged,
+}
+
+impl StopReason {
+    pub fn describe(self) -> &'static str {
+        match self {
+            StopReason::Converged => "converged",
+            StopReason::Stalled => "stalled: no damped step lowered the cost (best parameters kept)",
+            StopReason::IterationCap => "iteration cap reached",
+            StopReason::RankDeficient => "rank deficient: reduce the model",
+            StopReason::Diverged => "diverged",
+        }
+    }
+    /// The name used in reports (`stop_reason`).
+    pub fn name(self) -> &'static str {
+        match self {
+            StopReason::Converged => "converged",
+            StopReason::Stalled => "stalled",
+            StopReason::IterationCap => "iteration_cap",
+            StopReason::RankDeficient => "rank_deficient",
+            StopReason::Diverged => "diverged",
+        }
+    }
+}
+
+/// Default `cost_tolerance`: Ceres' function_tolerance. At the paper's noise a
+/// step that changes the cost by 1e-6 of itself changes the RMS in the 7th
+/// digit and the parameters far inside their standard errors.
+pub const COST_TOLERANCE: f64 = 1e-6;
+/// Default `parameter_tolerance` (MINPACK's xtol is sqrt(eps) = 1.5e-8).
+pub const PARAMETER_TOLERANCE: f64 = 1e-8;
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Options {
+    pub method: Method,
+    pub scaling: Scaling,
+    pub max_iterations: usize,
+    /// Levenberg-Marquardt: initial lambda as a fraction of sigma_1^2.
+    pub damping: f64,
+    /// Converged when a step changes the cost F = 1/2 ||e||^2 by at most this
+    /// fraction of F: |F_k - F_k+1| <= tol F_k.
+    pub cost_tolerance: f64,
+    /// Converged when the step is small against the parameters:
+    /// ||W dphi|| <= tol (||W phi|| + tol), with W the column norms of the
+    /// unscaled D. W makes the test free of units (rad or mm), of the number
+    /// of poses and of the chosen scaling, as MINPACK's `diag` does.
+    pub parameter_tolerance: f64,
+    /// Levenberg-Marquardt: rejected tries in one step before it stops as `Stalled`.
+    pub max_rejected_tries: usize,
+    /// The loss on each pose's error norm (IRLS; see `robust`).
+    pub loss: Loss,
+    /// The loss scale k, mm; `None`: re-estimated at each iteration as
+    /// `AUTO_SCALE_FACTOR` times the median pose error norm.
+    pub loss_scale: Option<f64>,
+    /// Outliers: poses whose error norm exceeds this times the median one.
+    pub outlier_factor: f64,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            method: Method::default(),
+            scaling: Scaling::default(),
+            max_iterations: 50,
+            damping: 1e-3,
+            cost_tolerance: COST_TOLERANCE,
+            parameter_tolerance: PARAMETER_TOLERANCE,
+            max_rejected_tries: MAX_REJECTED_TRIES,
+            loss: Loss::Linear,
+            loss_scale: None,
+            outlier_factor: OUTLIER_FACTOR,
+        }
+    }
+}

@@ -1,0 +1,143 @@
+//! One iteration of the identification loop (section 3.1, DESIGN §3): the
+//! linearisation e = (D H)(H^-1 dphi) at the current parameters, then
+//! Gauss-Newton's step or the first Levenberg-Marquardt try that does not
+//! raise the cost.
+//!
+//! The D here is not `scaled_jacobian`'s: it is assembled from the kept
+//! stacked forward pass (`Calibration::jacobian`), taken out of its cache
+//! rather than copied, and its rows weighed (IRLS) before it is scaled.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::{Calibration, Fit, IterationRecord, Method, StopReason};
+use crate::calibration::jacobian::ScaledJacobian;
+use crate::calibration::linalg::LeastSquares;
+use crate::kinematics::Forward;
+
+/// One iteration's linear problem, fixed for all its tries.
+pub(super) struct Linearisation {
+    /// The factorised weighted, scaled D H, with the weighted errors.
+    pub ls: LeastSquares,
+    /// H = diag(t): the scaling's factors, one per identified parameter.
+    pub t: Vec<f64>,
+    /// MINPACK's diag: the column norms of the weighted unscaled D.
+    pub w: Vec<f64>,
+    /// The loss scale k of this iteration (IRLS).
+    pub scale: Option<f64>,
+    /// The cost at the current parameters, at that scale.
+    pub cost_before: f64,
+}
+
+/// A try that the solver takes: the scaled step, the parameters and fit after
+/// it, the damping it was solved with and how many tries were rejected first.
+pub(super) struct Accepted {
+    pub x: DVector<f64>,
+    pub next: Vec<f64>,
+    pub fit: Fit,
+    pub damping: Option<f64>,
+    pub rejected: usize,
+}
+
+impl Calibration {
+    /// The linear problem at the current parameters: D of the identified
+    /// parameters and e, their rows weighed by sqrt(w_p), then D scaled.
+    /// Takes D out of its cache: the step replaces the state it belongs to.
+    fn linearise(&mut self) -> Linearisation {
+        self.jacobian();
+        let mut d = self.jacobian.take().unwrap_or_else(|| DMatrix::zeros(0, 0));
+        let mut e =
+            DVector::from_iterator(3 * self.fit.errors.len(), self.fit.errors.iter().flat_map(|e| [e.x, e.y, e.z]));
+        // IRLS: the weights and the loss scale of this iteration, fixed for its tries.
+        let scale = self.loss_scale_at(&self.fit);
+        Self::weigh_rows(&mut d, Some(&mut e), &self.weights_at(&self.fit, scale));
+        // MINPACK's diag: the column norms of the (weighted) unscaled D.
+        let w: Vec<f64> = d.column_iter().map(|c| c.norm()).collect();
+        let ScaledJacobian { dh, t } = ScaledJacobian::of(d, self.options.scaling, &self.identified, &self.extremal);
+        let ls = LeastSquares::new(dh, Some(&e));
+        let cost_before = self.cost_at(&self.fit, scale);
+        Linearisation { ls, t, w, scale, cost_before }
+    }
+
+    /// The fit at the parameters after a scaled step `x`, from the forward
+    /// pass alone (no Jacobian): what a try costs. The pass is left in `pass`
+    /// so that an accepted try's D needs no second one.
+    fn try_params(&self, t: &[f64], x: &DVector<f64>, pass: &mut Forward) -> (Vec<f64>, Fit) {
+        let mut next = self.params.clone();
+        for (c, &j) in self.identified.iter().enumerate() {
+            next[j] += t[c] * x[c];
+        }
+        self.model.forward_into(&next, &self.trial.inputs, Some(&self.trig), pass);
+        let fit = Fit::from_predicted_in(&self.trial, pass.endpoints(), self.fit_mask());
+        (next, fit)
+    }
+
+    /// The step of this iteration: Gauss-Newton's, or the first
+    /// Levenberg-Marquardt try that does not raise the cost (lambda x10 after
+    /// each rejection). `None` when `max_rejected_tries` tries were rejected.
+    fn accepted_try(&mut self, lin: &Linearisation, pass: &mut Forward) -> Option<Accepted> {
+        let (ls, t) = (&lin.ls, &lin.t[..]);
+        let s1 = ls.singular_values[0];
+        if self.options.method == Method::GaussNewton {
+            let x = ls.solve(0.0);
+            let (next, fit) = self.try_params(t, &x, pass);
+            return Some(Accepted { x, next, fit, damping: None, rejected: 0 });
+        }
+        let mut lambda = self.lambda.unwrap_or(self.options.damping.max(0.0) * s1 * s1);
+        for rejected in 0..self.options.max_rejected_tries.max(1) {
+            let x = ls.solve(lambda);
+            let (next, fit) = self.try_params(t, &x, pass);
+            if fit.is_finite() && self.cost_at(&fit, lin.scale) <= lin.cost_before {
+                self.lambda = Some((lambda / 10.0).max(s1 * s1 * 1e-16));
+                return Some(Accepted { x, next, fit, damping: Some(lambda), rejected });
+            }
+            lambda = if lambda > 0.0 { lambda * 10.0 } else { s1 * s1 * 1e-6 };
+        }
+        None
+    }
+
+    /// One iteration. Returns its record, or `None` once the solver has stopped
+    /// (see `stop_reason`).
+    pub fn step(&mut self) -> Option<&IterationRecord> {
+        if self.stop.is_some() {
+            return None;
+        }
+        if self.history.len() >= self.options.max_iterations {
+            self.stop = Some(StopReason::IterationCap);
+            return None;
+        }
+        let lin = self.linearise();
+        if lin.ls.rank < self.identified.len() {
+            self.stop = Some(StopReason::RankDeficient);
+            return None;
+        }
+        // D is built, so the forward pass it came from is free for the tries.
+        let mut pass = self.forward.take().unwrap_or_default();
+        let Some(accepted) = self.accepted_try(&lin, &mut pass) else {
+            self.stop = Some(StopReason::Stalled);
+            return None;
+        };
+        let diverged_at = 1e4 * self.initial_fit.rms_mm.max(1.0);
+        let fit = &accepted.fit;
+        if !fit.is_finite() || fit.rms_mm > diverged_at || accepted.next.iter().any(|v| !v.is_finite()) {
+            self.stop = Some(StopReason::Diverged);
+            return None;
+        }
+        Some(self.take_step(lin, accepted, pass))
+    }
+
+    /// Steps until the solver stops or `max` more iterations were taken.
+    pub fn run(&mut self, max: usize) -> Option<StopReason> {
+        for _ in 0..max {
+            if self.step().is_none() {
+                break;
+            }
+        }
+        self.stop
+    }
+
+    /// Runs to convergence (or the iteration cap).
+    pub fn solve(&mut self) -> StopReason {
+        self.run(usize::MAX);
+        self.stop.unwrap_or(StopReason::IterationCap)
+    }
+}
