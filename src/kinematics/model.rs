@@ -108,90 +108,13 @@ impl From<Model> for ModelFile {
 }
 
 impl Model {
+    /// Validates a model file and resolves its links' names to indices.
     pub fn new(file: ModelFile) -> Result<Model> {
-        if file.links.is_empty() {
-            return Err(Error::new("model has no links"));
-        }
-        if file.inputs.is_empty() {
-            return Err(Error::new("model has no inputs: every pose would be the same"));
-        }
-        use crate::limits::{MAX_LINKS, MAX_PARAMETERS};
-        if file.parameters.len() > MAX_PARAMETERS {
-            return Err(Error::new(format!(
-                "model has {} parameters; the limit is {MAX_PARAMETERS} (MAX_PARAMETERS)",
-                file.parameters.len()
-            )));
-        }
-        if file.links.len() > MAX_LINKS {
-            return Err(Error::new(format!(
-                "model has {} links; the limit is {MAX_LINKS} (MAX_LINKS)",
-                file.links.len()
-            )));
-        }
-        if file.inputs.len() > crate::limits::MAX_COLUMNS {
-            return Err(Error::new(format!(
-                "model has {} inputs; the limit is {} (MAX_COLUMNS)",
-                file.inputs.len(),
-                crate::limits::MAX_COLUMNS
-            )));
-        }
-        let mut seen = std::collections::HashSet::new();
-        for p in &file.parameters {
-            if p.name.is_empty() {
-                return Err(Error::new("a parameter has an empty name"));
-            }
-            if !seen.insert(p.name.as_str()) {
-                return Err(Error::new(format!("parameter `{}` is defined twice", p.name)));
-            }
-            if !p.nominal.is_finite() {
-                return Err(Error::new(format!("parameter `{}` has a non-finite nominal value", p.name)));
-            }
-        }
-        let mut seen_inputs = std::collections::HashSet::new();
-        for i in &file.inputs {
-            if !seen_inputs.insert(i.name.as_str()) {
-                return Err(Error::new(format!("input `{}` is defined twice", i.name)));
-            }
-            if ["x", "y", "z", "t"].contains(&i.name.as_str()) {
-                return Err(Error::new(format!("input name `{}` is reserved for the trial", i.name)));
-            }
-            if !(i.range[0].is_finite() && i.range[1].is_finite() && i.range[0] <= i.range[1]) {
-                return Err(Error::new(format!("input `{}` has an invalid range", i.name)));
-            }
-        }
-        let param = |name: &str, link: usize| -> Result<usize> {
-            file.parameters
-                .iter()
-                .position(|p| p.name == name)
-                .ok_or_else(|| Error::new(format!("link {link} names unknown parameter `{name}`")))
-        };
-        let input = |name: &str, link: usize| -> Result<usize> {
-            file.inputs
-                .iter()
-                .position(|p| p.name == name)
-                .ok_or_else(|| Error::new(format!("link {link} names unknown input `{name}`")))
-        };
-        for name in file.planar.iter().flatten() {
-            if !file.parameters.iter().any(|p| &p.name == name) {
-                return Err(Error::new(format!("`planar` names unknown parameter `{name}`")));
-            }
-        }
-        let mut links = Vec::with_capacity(file.links.len());
-        for (k, link) in file.links.iter().enumerate() {
-            let (convention, joint, names) = match link {
-                Link::Dh { joint, s, a, alpha } => (Convention::Dh, joint, [s, a, alpha]),
-                Link::Hayati { joint, d, alpha, beta } => (Convention::Hayati, joint, [d, alpha, beta]),
-            };
-            let joint = match joint {
-                Joint::Fixed { theta } => JointIndex::Fixed(param(theta, k)?),
-                Joint::Measured { input: i } => JointIndex::Measured(input(i, k)?),
-                Joint::Linear { input: i, slope, offset } => {
-                    JointIndex::Linear { input: input(i, k)?, slope: param(slope, k)?, offset: param(offset, k)? }
-                }
-            };
-            let p = [param(names[0], k)?, param(names[1], k)?, param(names[2], k)?];
-            links.push(LinkIndex { convention, joint, p });
-        }
+        check_sizes(&file)?;
+        check_parameters(&file.parameters)?;
+        check_inputs(&file.inputs)?;
+        check_planar(&file)?;
+        let links = resolve_links(&file)?;
         Ok(Model { file, links })
     }
 
@@ -374,4 +297,110 @@ impl Model {
             None => (0..self.n_parameters()).collect(),
         }
     }
+}
+
+/// A model needs links and inputs, and no more of anything than the limits allow.
+fn check_sizes(file: &ModelFile) -> Result<()> {
+    if file.links.is_empty() {
+        return Err(Error::new("model has no links"));
+    }
+    if file.inputs.is_empty() {
+        return Err(Error::new("model has no inputs: every pose would be the same"));
+    }
+    use crate::limits::{MAX_LINKS, MAX_PARAMETERS};
+    if file.parameters.len() > MAX_PARAMETERS {
+        return Err(Error::new(format!(
+            "model has {} parameters; the limit is {MAX_PARAMETERS} (MAX_PARAMETERS)",
+            file.parameters.len()
+        )));
+    }
+    if file.links.len() > MAX_LINKS {
+        return Err(Error::new(format!("model has {} links; the limit is {MAX_LINKS} (MAX_LINKS)", file.links.len())));
+    }
+    if file.inputs.len() > crate::limits::MAX_COLUMNS {
+        return Err(Error::new(format!(
+            "model has {} inputs; the limit is {} (MAX_COLUMNS)",
+            file.inputs.len(),
+            crate::limits::MAX_COLUMNS
+        )));
+    }
+    Ok(())
+}
+
+/// Every parameter has a name of its own and a finite nominal value.
+fn check_parameters(parameters: &[Parameter]) -> Result<()> {
+    let mut seen = std::collections::HashSet::new();
+    for p in parameters {
+        if p.name.is_empty() {
+            return Err(Error::new("a parameter has an empty name"));
+        }
+        if !seen.insert(p.name.as_str()) {
+            return Err(Error::new(format!("parameter `{}` is defined twice", p.name)));
+        }
+        if !p.nominal.is_finite() {
+            return Err(Error::new(format!("parameter `{}` has a non-finite nominal value", p.name)));
+        }
+    }
+    Ok(())
+}
+
+/// Every input has a name of its own, not one of the trial's (x, y, z, t),
+/// and a finite range.
+fn check_inputs(inputs: &[Input]) -> Result<()> {
+    let mut seen = std::collections::HashSet::new();
+    for i in inputs {
+        if !seen.insert(i.name.as_str()) {
+            return Err(Error::new(format!("input `{}` is defined twice", i.name)));
+        }
+        if ["x", "y", "z", "t"].contains(&i.name.as_str()) {
+            return Err(Error::new(format!("input name `{}` is reserved for the trial", i.name)));
+        }
+        if !(i.range[0].is_finite() && i.range[1].is_finite() && i.range[0] <= i.range[1]) {
+            return Err(Error::new(format!("input `{}` has an invalid range", i.name)));
+        }
+    }
+    Ok(())
+}
+
+/// The `planar` list names parameters of the model.
+fn check_planar(file: &ModelFile) -> Result<()> {
+    for name in file.planar.iter().flatten() {
+        if !file.parameters.iter().any(|p| &p.name == name) {
+            return Err(Error::new(format!("`planar` names unknown parameter `{name}`")));
+        }
+    }
+    Ok(())
+}
+
+/// Each link with its parameter and input names resolved to indices.
+fn resolve_links(file: &ModelFile) -> Result<Vec<LinkIndex>> {
+    let param = |name: &str, link: usize| -> Result<usize> {
+        file.parameters
+            .iter()
+            .position(|p| p.name == name)
+            .ok_or_else(|| Error::new(format!("link {link} names unknown parameter `{name}`")))
+    };
+    let input = |name: &str, link: usize| -> Result<usize> {
+        file.inputs
+            .iter()
+            .position(|p| p.name == name)
+            .ok_or_else(|| Error::new(format!("link {link} names unknown input `{name}`")))
+    };
+    let mut links = Vec::with_capacity(file.links.len());
+    for (k, link) in file.links.iter().enumerate() {
+        let (convention, joint, names) = match link {
+            Link::Dh { joint, s, a, alpha } => (Convention::Dh, joint, [s, a, alpha]),
+            Link::Hayati { joint, d, alpha, beta } => (Convention::Hayati, joint, [d, alpha, beta]),
+        };
+        let joint = match joint {
+            Joint::Fixed { theta } => JointIndex::Fixed(param(theta, k)?),
+            Joint::Measured { input: i } => JointIndex::Measured(input(i, k)?),
+            Joint::Linear { input: i, slope, offset } => {
+                JointIndex::Linear { input: input(i, k)?, slope: param(slope, k)?, offset: param(offset, k)? }
+            }
+        };
+        let p = [param(names[0], k)?, param(names[1], k)?, param(names[2], k)?];
+        links.push(LinkIndex { convention, joint, p });
+    }
+    Ok(links)
 }
