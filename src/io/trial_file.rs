@@ -160,19 +160,31 @@ fn too_many_poses(line: usize) -> Error {
     Error::new(format!("more than {MAX_POSES} poses (MAX_POSES); split the trial")).at(line, Some(1))
 }
 
-fn from_csv(text: &str, model: &Model) -> Result<Trial> {
-    let raw_lines: Vec<&str> = text.split('\n').collect();
-    // csv positions are 1-based; a missing one (never expected) reads as line 1.
-    let raw = |line: usize| raw_lines.get(line.saturating_sub(1)).copied().unwrap_or("").trim_end_matches('\r');
-    let line_of = |r: &csv::StringRecord| r.position().map_or(1, |p| p.line().max(1) as usize);
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .comment(Some(b'#'))
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
-    let mut records = reader.records();
-    let header = loop {
+/// The raw lines of a CSV text, for the columns of error messages.
+struct RawLines<'a>(Vec<&'a str>);
+
+impl<'a> RawLines<'a> {
+    fn of(text: &'a str) -> RawLines<'a> {
+        RawLines(text.split('\n').collect())
+    }
+
+    /// Line `line` (1-based) without its CR; a missing one (never expected) reads as empty.
+    fn get(&self, line: usize) -> &'a str {
+        self.0.get(line.saturating_sub(1)).copied().unwrap_or("").trim_end_matches('\r')
+    }
+}
+
+/// The 1-based line of a record; csv positions are 1-based, and a missing
+/// one (never expected) reads as line 1.
+fn line_of(r: &csv::StringRecord) -> usize {
+    r.position().map_or(1, |p| p.line().max(1) as usize)
+}
+
+type Records<'r> = csv::StringRecordsIter<'r, &'r [u8]>;
+
+/// The header: the first record that is not blank.
+fn read_header(records: &mut Records) -> Result<csv::StringRecord> {
+    loop {
         match records.next() {
             None => {
                 return Err(Error::new("empty file: expected a header row such as `t,theta2,theta3,theta4,x,y,z`")
@@ -180,63 +192,91 @@ fn from_csv(text: &str, model: &Model) -> Result<Trial> {
             }
             Some(Err(e)) => return Err(csv_error(&e)),
             Some(Ok(r)) if r.iter().all(|f| f.is_empty()) => continue,
-            Some(Ok(r)) => break r,
+            Some(Ok(r)) => return Ok(r),
         }
-    };
-    let header_line = line_of(&header);
+    }
+}
+
+/// The header's column names, lower case: at most `MAX_COLUMNS`, none twice.
+fn column_names(header: &csv::StringRecord, raw: &RawLines) -> Result<Vec<String>> {
+    let header_line = line_of(header);
     if header.len() > MAX_COLUMNS {
         return Err(Error::new(format!(
             "the header has {} columns; the limit is {MAX_COLUMNS} (MAX_COLUMNS)",
             header.len()
         ))
-        .at(header_line, Some(field_column(raw(header_line), MAX_COLUMNS))));
+        .at(header_line, Some(field_column(raw.get(header_line), MAX_COLUMNS))));
     }
     let names: Vec<String> = header.iter().map(|s| s.to_ascii_lowercase()).collect();
     let mut first_seen = std::collections::HashMap::with_capacity(names.len());
     for (i, n) in names.iter().enumerate() {
         if let Some(first) = first_seen.insert(n.as_str(), i) {
             return Err(Error::new(format!("duplicate column `{n}` (columns {} and {})", first + 1, i + 1))
-                .at(header_line, Some(field_column(raw(header_line), i))));
+                .at(header_line, Some(field_column(raw.get(header_line), i))));
         }
     }
-    let find = |n: &str| names.iter().position(|m| m == n);
-    let mut sources = Vec::with_capacity(model.n_inputs());
-    let mut missing = Vec::new();
-    for input in model.inputs() {
-        match (find(&input.name.to_ascii_lowercase()), input.default) {
-            (Some(c), _) => sources.push(Source::Column(c)),
-            (None, Some(d)) => sources.push(Source::Default(d)),
-            (None, None) => missing.push(input.name.clone()),
-        }
-    }
-    let xyz: Vec<Option<usize>> = ["x", "y", "z"].iter().map(|n| find(n)).collect();
-    for (n, c) in ["x", "y", "z"].iter().zip(&xyz) {
-        if c.is_none() {
-            missing.push(n.to_string());
-        }
-    }
-    if !missing.is_empty() {
-        return Err(Error::new(format!(
-            "missing required column{} `{}` (found: {})",
-            if missing.len() > 1 { "s" } else { "" },
-            missing.join("`, `"),
-            names.join(", ")
-        ))
-        .at(header_line, Some(1)));
-    }
-    let xyz: Vec<usize> = xyz.into_iter().flatten().collect();
-    let t_col = find("t");
+    Ok(names)
+}
 
-    let mut inputs = Vec::new();
-    let mut measured = Vec::new();
-    let mut time = Vec::new();
-    for rec in records {
-        let rec = rec.map_err(|e| csv_error(&e))?;
-        let line = line_of(&rec);
-        if rec.iter().all(|f| f.is_empty()) {
-            continue; // blank line
+/// Where each value of a pose comes from: the model's inputs (a column or
+/// a default), the measured x, y, z, and the time if the trial has a `t`.
+struct Columns {
+    sources: Vec<Source>,
+    xyz: [usize; 3],
+    t: Option<usize>,
+}
+
+impl Columns {
+    /// The columns of `names`; an error names every required column missing.
+    fn find(names: &[String], model: &Model, header_line: usize) -> Result<Columns> {
+        let find = |n: &str| names.iter().position(|m| m == n);
+        let mut sources = Vec::with_capacity(model.n_inputs());
+        let mut missing = Vec::new();
+        for input in model.inputs() {
+            match (find(&input.name.to_ascii_lowercase()), input.default) {
+                (Some(c), _) => sources.push(Source::Column(c)),
+                (None, Some(d)) => sources.push(Source::Default(d)),
+                (None, None) => missing.push(input.name.clone()),
+            }
         }
-        if measured.len() == MAX_POSES {
+        let xyz = ["x", "y", "z"].map(find);
+        for (n, c) in ["x", "y", "z"].iter().zip(&xyz) {
+            if c.is_none() {
+                missing.push(n.to_string());
+            }
+        }
+        match xyz {
+            [Some(x), Some(y), Some(z)] if missing.is_empty() => Ok(Columns { sources, xyz: [x, y, z], t: find("t") }),
+            _ => Err(Error::new(format!(
+                "missing required column{} `{}` (found: {})",
+                if missing.len() > 1 { "s" } else { "" },
+                missing.join("`, `"),
+                names.join(", ")
+            ))
+            .at(header_line, Some(1))),
+        }
+    }
+}
+
+/// The poses read from the data rows.
+#[derive(Default)]
+struct Rows {
+    inputs: Vec<f64>,
+    measured: Vec<Vector3<f64>>,
+    time: Vec<f64>,
+}
+
+impl Rows {
+    /// Appends one data row (line `line`, not blank) of `names.len()` fields.
+    fn push(
+        &mut self,
+        rec: &csv::StringRecord,
+        line: usize,
+        names: &[String],
+        cols: &Columns,
+        raw: &RawLines,
+    ) -> Result<()> {
+        if self.measured.len() == MAX_POSES {
             return Err(too_many_poses(line));
         }
         if rec.len() != names.len() {
@@ -246,29 +286,54 @@ fn from_csv(text: &str, model: &Model) -> Result<Trial> {
                 if rec.len() == 1 { "" } else { "s" },
                 names.len()
             ))
-            .at(line, Some(field_column(raw(line), rec.len().min(names.len())))));
+            .at(line, Some(field_column(raw.get(line), rec.len().min(names.len())))));
         }
         let get = |c: usize| -> Result<f64> {
             parse_number(&rec[c]).map_err(|msg| {
-                Error::new(format!("column `{}`: {msg}", names[c])).at(line, Some(field_column(raw(line), c)))
+                Error::new(format!("column `{}`: {msg}", names[c])).at(line, Some(field_column(raw.get(line), c)))
             })
         };
-        for s in &sources {
-            inputs.push(match *s {
+        for s in &cols.sources {
+            self.inputs.push(match *s {
                 Source::Column(c) => get(c)?,
                 Source::Default(d) => d,
             });
         }
-        measured.push(Vector3::new(get(xyz[0])?, get(xyz[1])?, get(xyz[2])?));
-        time.push(match t_col {
+        let [x, y, z] = cols.xyz;
+        self.measured.push(Vector3::new(get(x)?, get(y)?, get(z)?));
+        self.time.push(match cols.t {
             Some(c) => get(c)?,
-            None => measured.len().saturating_sub(1) as f64 / DEFAULT_RATE_HZ,
+            None => self.measured.len().saturating_sub(1) as f64 / DEFAULT_RATE_HZ,
         });
+        Ok(())
     }
-    if measured.is_empty() {
+}
+
+fn from_csv(text: &str, model: &Model) -> Result<Trial> {
+    let raw = RawLines::of(text);
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let mut records = reader.records();
+    let header = read_header(&mut records)?;
+    let header_line = line_of(&header);
+    let names = column_names(&header, &raw)?;
+    let cols = Columns::find(&names, model, header_line)?;
+    let mut rows = Rows::default();
+    for rec in records {
+        let rec = rec.map_err(|e| csv_error(&e))?;
+        if rec.iter().all(|f| f.is_empty()) {
+            continue; // blank line
+        }
+        rows.push(&rec, line_of(&rec), &names, &cols, &raw)?;
+    }
+    if rows.measured.is_empty() {
         return Err(Error::new("header only: the file has no data rows").at(header_line, Some(1)));
     }
-    Ok(parsed(model, inputs, measured, time))
+    Ok(parsed(model, rows.inputs, rows.measured, rows.time))
 }
 
 /// A parsed trial in the model's input order (the name is set by `from_bytes`).
