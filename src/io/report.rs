@@ -4,9 +4,10 @@
 use serde::Serialize;
 
 use crate::calibration::{
-    Analysis, Calibration, Loss, Observability, PoseCountPoint, PoseSet, ReductionRule, ReductionStep, Scaling, SetFit,
-    VAF_UNDEFINED,
+    Analysis, Calibration, IterationRecord, Loss, Observability, PoseCountPoint, PoseSet, ReductionRule, ReductionStep,
+    Scaling, SetFit, VAF_UNDEFINED,
 };
+use crate::kinematics::Parameter;
 
 /// A number as it may be reported: itself when finite, else `None` (`null`).
 fn finite(x: f64) -> Option<f64> {
@@ -162,33 +163,9 @@ fn ordered<S: serde::Serializer>(v: &[(String, ParameterReport)], s: S) -> Resul
 impl Report {
     pub fn new(cal: &Calibration) -> Report {
         let stats = cal.statistics();
-        let model = cal.model();
         let mut warnings = Vec::new();
-        let w = &mut warnings;
-        let parameters = model
-            .parameters()
-            .iter()
-            .enumerate()
-            .map(|(j, p)| {
-                let report = ParameterReport {
-                    value: checked(cal.parameters()[j], &format!("{}'s value", p.name), w),
-                    initial: checked(cal.initial_parameters()[j], &format!("{}'s initial value", p.name), w),
-                    identified: cal.identified().contains(&j),
-                    std_error: stats.std_errors[j].and_then(finite),
-                    unit: p.unit.clone(),
-                };
-                (p.name.clone(), report)
-            })
-            .collect();
-        if let Some(note) = stats.std_error_note {
-            warnings.push(note.to_string());
-        }
-        if cal.fit().vaf_percent.is_none() {
-            warnings.push(VAF_UNDEFINED.to_string());
-        }
-        if stats.condition_number.is_none() {
-            warnings.push("condition_number is null: the scaled D is rank deficient".into());
-        }
+        let parameters = parameter_reports(cal, &mut warnings);
+        warnings.extend(statistics_warnings(cal));
         let singular_values =
             stats.singular_values.iter().all(|s| s.is_finite()).then(|| stats.singular_values.clone());
         if singular_values.is_none() {
@@ -228,34 +205,9 @@ impl Report {
             outlier_factor: options.outlier_factor,
             inlier_rms_mm: res.inliers.rms_mm.and_then(finite),
             inlier_vaf_percent: res.inliers.vaf_percent.and_then(finite),
-            validation: match (cal.holdout(), cal.selection()) {
-                (Some(h), _) => {
-                    Some(Validation { holdout_fraction: Some(h.fraction), seed: Some(h.seed), ..Validation::of(cal) })
-                }
-                (None, Some(_)) => Some(Validation::of(cal)),
-                (None, None) => None,
-            },
-            history: cal
-                .history()
-                .iter()
-                .map(|h| HistoryEntry {
-                    iteration: h.iteration,
-                    rms_mm: finite(h.rms_mm),
-                    vaf_percent: h.vaf_percent.and_then(finite),
-                    step_norm: finite(h.step_norm),
-                    relative_cost_change: finite(h.relative_cost_change),
-                    relative_step: finite(h.relative_step),
-                    condition_number: h.condition_number.and_then(finite),
-                    damping: h.damping.and_then(finite),
-                    rejected: h.rejected,
-                    test_rms_mm: h.test_rms_mm.and_then(finite),
-                    loss_scale_mm: h.loss_scale_mm.and_then(finite),
-                })
-                .collect(),
-            correlation: stats.correlation.as_ref().map(|c| Correlation {
-                parameters: model.parameter_names(cal.identified()),
-                matrix: (0..c.nrows()).map(|r| (0..c.ncols()).map(|k| c[(r, k)]).collect()).collect(),
-            }),
+            validation: Validation::of_split(cal),
+            history: cal.history().iter().map(HistoryEntry::of).collect(),
+            correlation: Correlation::of(cal),
             warnings,
             timing: None,
         }
@@ -278,7 +230,83 @@ impl Report {
     }
 }
 
+/// Each parameter's value, initial value, flag, standard error and unit, in
+/// Table 1 order; a value that is not finite is null, with a warning.
+fn parameter_reports(cal: &Calibration, warnings: &mut Vec<String>) -> Vec<(String, ParameterReport)> {
+    let stats = cal.statistics();
+    let params = cal.model().parameters();
+    let report = |(j, p): (usize, &Parameter)| {
+        let report = ParameterReport {
+            value: checked(cal.parameters()[j], &format!("{}'s value", p.name), warnings),
+            initial: checked(cal.initial_parameters()[j], &format!("{}'s initial value", p.name), warnings),
+            identified: cal.identified().contains(&j),
+            std_error: stats.std_errors[j].and_then(finite),
+            unit: p.unit.clone(),
+        };
+        (p.name.clone(), report)
+    };
+    params.iter().enumerate().map(report).collect()
+}
+
+/// Why the standard errors, the VAF or the condition number are null, if they are.
+fn statistics_warnings(cal: &Calibration) -> Vec<String> {
+    let stats = cal.statistics();
+    let mut warnings = Vec::new();
+    if let Some(note) = stats.std_error_note {
+        warnings.push(note.to_string());
+    }
+    if cal.fit().vaf_percent.is_none() {
+        warnings.push(VAF_UNDEFINED.to_string());
+    }
+    if stats.condition_number.is_none() {
+        warnings.push("condition_number is null: the scaled D is rank deficient".into());
+    }
+    warnings
+}
+
+impl HistoryEntry {
+    /// One iteration's record, every number finite or null.
+    fn of(h: &IterationRecord) -> HistoryEntry {
+        HistoryEntry {
+            iteration: h.iteration,
+            rms_mm: finite(h.rms_mm),
+            vaf_percent: h.vaf_percent.and_then(finite),
+            step_norm: finite(h.step_norm),
+            relative_cost_change: finite(h.relative_cost_change),
+            relative_step: finite(h.relative_step),
+            condition_number: h.condition_number.and_then(finite),
+            damping: h.damping.and_then(finite),
+            rejected: h.rejected,
+            test_rms_mm: h.test_rms_mm.and_then(finite),
+            loss_scale_mm: h.loss_scale_mm.and_then(finite),
+        }
+    }
+}
+
+impl Correlation {
+    /// The identified parameters' correlations; `None` when the standard
+    /// errors are undefined.
+    fn of(cal: &Calibration) -> Option<Correlation> {
+        cal.statistics().correlation.as_ref().map(|c| Correlation {
+            parameters: cal.model().parameter_names(cal.identified()),
+            matrix: (0..c.nrows()).map(|r| (0..c.ncols()).map(|k| c[(r, k)]).collect()).collect(),
+        })
+    }
+}
+
 impl Validation {
+    /// The validation section: with a hold-out or a pose selection, the
+    /// train / test split (and the hold-out's fraction and seed); else none.
+    fn of_split(cal: &Calibration) -> Option<Validation> {
+        match (cal.holdout(), cal.selection()) {
+            (Some(h), _) => {
+                Some(Validation { holdout_fraction: Some(h.fraction), seed: Some(h.seed), ..Validation::of(cal) })
+            }
+            (None, Some(_)) => Some(Validation::of(cal)),
+            (None, None) => None,
+        }
+    }
+
     /// The train / test split of a calibration (no hold-out: every fitted pose trains).
     fn of(cal: &Calibration) -> Validation {
         let res = cal.residuals();
