@@ -5,8 +5,8 @@
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use fingercal::calibration::{
-    analyze, compare, jacobian_of, scale_columns, scale_factors, select_poses, Calibration, Criterion as SelectBy,
-    Loss, Options, ReductionRule, Scaling,
+    analyze, compare, scaled_jacobian, select_poses, Calibration, Criterion as SelectBy, Loss, Options, ReductionRule,
+    Scaling,
 };
 use fingercal::kinematics::Model;
 use fingercal::sim::{montecarlo, MonteCarloOptions, MonteCarloRun};
@@ -49,10 +49,7 @@ fn benches(c: &mut Criterion) {
         })
     });
     c.bench_function("select_30_of_500_poses_o1", |b| {
-        let ident = model.identified();
-        let d = jacobian_of(&model, &model.nominal(), &trial, &ident);
-        let t = scale_factors(Scaling::Extremal, &d, &ident, &fingercal::calibration::extremal_scaling_of(&model));
-        let d = scale_columns(d, &t);
+        let d = scaled_jacobian(&model, &model.nominal(), &trial, &model.identified(), Scaling::Extremal).dh;
         b.iter(|| black_box(select_poses(&d, 30, SelectBy::O1, 1).unwrap()))
     });
     c.bench_function("one_step_plus_analysis", |b| {

@@ -277,6 +277,9 @@ fn add_column(data: &mut [f64], rows: usize, c: Option<usize>, start: usize, n: 
 /// D (3m x columns.len(), column-major) and the predicted endpoints; from the
 /// kept forward pass `forward` when given (it must be of these parameters and
 /// inputs), else running it.
+///
+/// One function on purpose (80 lines): the solver's hot loop, whose per-link
+/// column writes share the batch's lanes, its `put` and the previous origin.
 pub(crate) fn stacked_jacobian(
     prepared: &Prepared,
     n_params: usize,
