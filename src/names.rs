@@ -29,11 +29,7 @@ pub fn unknown<T: Named>(s: &str) -> String {
 /// spelling since its first release) reads as `null_vector`.
 pub fn parse<T: Named>(s: &str) -> Result<T, String> {
     let s = s.trim();
-    T::all()
-        .iter()
-        .copied()
-        .find(|v| v.name() == s || v.name().replace('_', "-") == s)
-        .ok_or_else(|| unknown::<T>(s))
+    T::all().iter().copied().find(|v| v.name() == s || v.name().replace('_', "-") == s).ok_or_else(|| unknown::<T>(s))
 }
 
 /// Implements `Named`, `Display` and `FromStr` from the enum's own `ALL` and `name`.

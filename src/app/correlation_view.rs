@@ -9,8 +9,7 @@ pub struct CorrelationView;
 
 impl Panel for CorrelationView {
     fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
-        let names: Vec<&str> =
-            state.cal.identified().iter().map(|&j| state.model().parameters()[j].name.as_str()).collect();
+        let names = state.model().parameter_names(state.cal.identified());
         let stats = state.cal.statistics();
         let Some(c) = stats.correlation.as_ref().filter(|c| c.nrows() == names.len() && !names.is_empty()) else {
             ui.weak(stats.std_error_note.unwrap_or("no correlations"));
@@ -20,11 +19,11 @@ impl Panel for CorrelationView {
         egui::Grid::new("correlation").spacing([2.0, 2.0]).show(ui, |ui| {
             ui.label("");
             for n in &names {
-                ui.small(*n);
+                ui.small(n);
             }
             ui.end_row();
             for (r, n) in names.iter().enumerate() {
-                ui.small(*n);
+                ui.small(n);
                 for (k, other) in names.iter().enumerate() {
                     let v = c[(r, k)] as f32;
                     let strength = (v.abs() * 255.0) as u8;

@@ -129,7 +129,12 @@ impl FingerView {
                 for (k, color) in AXIS.iter().enumerate() {
                     let dir = Self::v(&f.rotation.column(k).into_owned());
                     let at = Self::v(&f.origin);
-                    scene.segments.push(Segment { a: at, b: at + dir * 12.0 * scale, radius: 0.6 * scale, color: *color });
+                    scene.segments.push(Segment {
+                        a: at,
+                        b: at + dir * 12.0 * scale,
+                        radius: 0.6 * scale,
+                        color: *color,
+                    });
                 }
             }
         }

@@ -35,13 +35,7 @@ pub enum LessonInput {
 }
 
 impl LessonPanel {
-    pub fn ui(
-        &mut self,
-        ui: &mut egui::Ui,
-        lesson: &Lesson,
-        step: usize,
-        layout: &mut Layout,
-    ) -> Option<LessonInput> {
+    pub fn ui(&mut self, ui: &mut egui::Ui, lesson: &Lesson, step: usize, layout: &mut Layout) -> Option<LessonInput> {
         let Some(s) = lesson.steps.get(step) else { return Some(LessonInput::Close) };
         let n = lesson.steps.len();
         let mut input = None;

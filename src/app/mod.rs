@@ -23,10 +23,10 @@ mod platform;
 mod plots;
 mod reduction_log;
 mod select_panel;
+mod session;
 mod settings;
 mod simulate_panel;
 mod solver_controls;
-mod session;
 mod timeline;
 mod trial_loader;
 
@@ -308,12 +308,15 @@ impl FingercalApp {
             return;
         }
         let s = &self.driver.stats;
-        egui::Area::new(egui::Id::unique("frame_time")).anchor(egui::Align2::RIGHT_TOP, [-12.0, 36.0]).show(ctx, |ui| {
-            ui.monospace(format!(
-                "ui {:.2} ms (max {:.2}) | frame {:.2} ms",
-                s.last_ui_ms, s.max_ui_ms, s.last_frame_ms
-            ));
-        });
+        egui::Area::new(egui::Id::unique("frame_time")).anchor(egui::Align2::RIGHT_TOP, [-12.0, 36.0]).show(
+            ctx,
+            |ui| {
+                ui.monospace(format!(
+                    "ui {:.2} ms (max {:.2}) | frame {:.2} ms",
+                    s.last_ui_ms, s.max_ui_ms, s.last_frame_ms
+                ));
+            },
+        );
     }
 
     /// After the layout: the Monte Carlo job's next chunk, the frame

@@ -8,9 +8,9 @@
 use egui_plot::{Line, Plot, PlotPoints, Points};
 
 use super::explorer::component_bars;
-use super::session::signed_column;
 use super::panel::Panel;
 use super::plots::spectrum_points;
+use super::session::signed_column;
 use super::session::AppState;
 use crate::calibration::{null_participation, Reduction, ReductionRule, Spectrum};
 
@@ -62,8 +62,7 @@ fn before_after(ui: &mut egui::Ui, before: &[f64], after: &[f64]) {
 
 /// The row just applied, explained.
 fn explain(ui: &mut egui::Ui, state: &AppState, r: &Reduction, shown: usize) {
-    let names =
-        |idx: &[usize]| -> Vec<String> { idx.iter().map(|&j| state.model().parameters()[j].name.clone()).collect() };
+    let names = |idx: &[usize]| -> Vec<String> { state.model().parameter_names(idx) };
     if shown == 0 {
         ui.label(format!(
             "Start: the {} planar parameters, κ {}. Reduce model removes one parameter per click.",

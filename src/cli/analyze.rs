@@ -34,7 +34,7 @@ pub fn run(a: AnalyzeArgs) -> Result<()> {
     let trial = Trial::load(&a.trial, &model)?;
     check_problem(&model, &trial, &model.planar_parameters())?;
     let analysis = analyze(&model, &model.nominal(), &trial, a.reduction);
-    let names: Vec<String> = model.parameters().iter().map(|p| p.name.clone()).collect();
+    let names = model.all_parameter_names();
     let r = AnalyzeReport::new(&analysis, &names);
     if a.json {
         out!("{}", r.to_json());

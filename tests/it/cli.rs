@@ -190,10 +190,7 @@ fn render_rejects_bad_arguments() {
     bad(&["render", "assets/trial1.csv", "--out", x, "--size", "12x"], "not a whole number");
     bad(&["render", "assets/trial1.csv", "--out", x, "--size", "100x100"], "out of range");
     bad(&["render", "/no/trial.csv", "--out", x], "no such file");
-    bad(
-        &["render", "assets/trial1.csv", "--out", x, "--iterations", "2", "--converged"],
-        "cannot be used with",
-    );
+    bad(&["render", "assets/trial1.csv", "--out", x, "--iterations", "2", "--converged"], "cannot be used with");
     bad(&["render", "assets/trial1.csv"], "--out");
     bad(&["render", "assets/trial1.csv", "--out", "/no/dir/x.png"], "cannot write PNG");
 }

@@ -12,5 +12,5 @@ pub fn curl_trial(noise: Noise, seed: u64) -> Trial {
 }
 
 pub fn names(model: &Model, idx: &[usize]) -> Vec<String> {
-    idx.iter().map(|&j| model.parameters()[j].name.clone()).collect()
+    model.parameter_names(idx)
 }

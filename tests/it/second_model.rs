@@ -61,9 +61,9 @@ fn a_fresh_arm_simulation_is_recovered_from_its_nominal_values() {
 #[test]
 fn the_arm_declares_its_own_table_3_start_set() {
     let model = arm();
-    let planar: Vec<&str> = model.planar_parameters().iter().map(|&j| model.parameters()[j].name.as_str()).collect();
+    let planar = model.parameter_names(&model.planar_parameters());
     assert_eq!(planar.len(), 12);
-    assert!(planar.contains(&"o1") && !planar.contains(&"k1"));
+    assert!(planar.iter().any(|n| n == "o1") && !planar.iter().any(|n| n == "k1"));
     let trial = Trial::load(std::path::Path::new("assets/planar_arm_trial.csv"), &model).unwrap();
     let a = analyze(&model, &model.nominal(), &trial, ReductionRule::Subset);
     assert_eq!(a.full_parameters.len(), 12);

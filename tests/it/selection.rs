@@ -5,8 +5,8 @@
 use crate::common;
 
 use fingercal::calibration::{
-    improving_swap, jacobian_of, scale_columns, scale_factors, select_for_trial, select_poses, Calibration, Criterion,
-    Options, PoseSet, Scaling, StopReason,
+    improving_swap, scaled_jacobian, select_for_trial, select_poses, Calibration, Criterion, Options, PoseSet, Scaling,
+    StopReason,
 };
 use fingercal::kinematics::Model;
 use fingercal::sim::Noise;
@@ -14,10 +14,7 @@ use fingercal::sim::Noise;
 fn scaled_d(scaling: Scaling) -> nalgebra::DMatrix<f64> {
     let model = Model::index_finger();
     let trial = common::curl_trial(Noise::PAPER, 1);
-    let ident = model.identified();
-    let d = jacobian_of(&model, &model.nominal(), &trial, &ident);
-    let t = scale_factors(scaling, &d, &ident, &fingercal::calibration::extremal_scaling_of(&model));
-    scale_columns(d, &t)
+    scaled_jacobian(&model, &model.nominal(), &trial, &model.identified(), scaling).dh
 }
 
 #[test]
@@ -207,12 +204,7 @@ fn under_tracker_noise_the_selection_spreads_the_estimates_least() {
     assert!(selected < random[0], "{selected} vs {random:?}");
     let k_random: Vec<f64> = {
         let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(9);
-        let d = {
-            let ident = model.identified();
-            let d = jacobian_of(&model, &model.nominal(), &trial, &ident);
-            let t = scale_factors(Scaling::Extremal, &d, &ident, &fingercal::calibration::extremal_scaling_of(&model));
-            scale_columns(d, &t)
-        };
+        let d = scaled_jacobian(&model, &model.nominal(), &trial, &model.identified(), Scaling::Extremal).dh;
         (0..7)
             .map(|_| {
                 let pick = rand::seq::index::sample(&mut rng, 500, 30).into_vec();

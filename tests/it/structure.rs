@@ -184,7 +184,8 @@ fn imports(file: &str, text: &str, modules: &BTreeMap<Vec<String>, String>) -> B
             if line.starts_with("pub use") || line.starts_with("pub(crate) use") {
                 continue;
             }
-            let path: String = code[k..].chars().take_while(|c| c.is_alphanumeric() || *c == '_' || *c == ':').collect();
+            let path: String =
+                code[k..].chars().take_while(|c| c.is_alphanumeric() || *c == '_' || *c == ':').collect();
             paths.push(path);
         }
     }
@@ -235,7 +236,14 @@ fn circles(graph: &BTreeMap<String, BTreeSet<String>>) -> Vec<Vec<String>> {
             }
         }
     }
-    let mut t = T { g: graph, index: BTreeMap::new(), low: BTreeMap::new(), stack: Vec::new(), on: BTreeSet::new(), out: Vec::new() };
+    let mut t = T {
+        g: graph,
+        index: BTreeMap::new(),
+        low: BTreeMap::new(),
+        stack: Vec::new(),
+        on: BTreeSet::new(),
+        out: Vec::new(),
+    };
     for v in graph.keys() {
         if !t.index.contains_key(v.as_str()) {
             visit(&mut t, v);
@@ -346,7 +354,10 @@ fn no_file_over_600_lines_and_no_function_over_80() {
 
 /// A file's first five lines, where a `long:` comment would say why it is long.
 fn head_of(files: &[(String, String)], name: &str) -> String {
-    files.iter().find(|(f, _)| f == name).map_or(String::new(), |(_, t)| t.lines().take(5).collect::<Vec<_>>().join("\n"))
+    files
+        .iter()
+        .find(|(f, _)| f == name)
+        .map_or(String::new(), |(_, t)| t.lines().take(5).collect::<Vec<_>>().join("\n"))
 }
 
 #[test]
@@ -361,7 +372,8 @@ fn every_design_section_a_comment_cites_exists() {
     let mut cited = 0;
     for (file, text) in all_sources() {
         for (k, _) in text.match_indices("DESIGN §") {
-            let n: String = text[k + "DESIGN §".len()..].chars().take_while(|c| c.is_ascii_digit() || *c == '.').collect();
+            let n: String =
+                text[k + "DESIGN §".len()..].chars().take_while(|c| c.is_ascii_digit() || *c == '.').collect();
             let n = n.trim_end_matches('.');
             assert!(sections.contains(n), "{file} cites DESIGN §{n}, which docs/DESIGN.md does not have");
             cited += 1;
@@ -373,10 +385,11 @@ fn every_design_section_a_comment_cites_exists() {
 #[test]
 fn the_import_map_reads_use_trees_and_finds_circles() {
     assert_eq!(expand_use("a::{b, c::{d, e}}"), ["a::b", "a::c::d", "a::c::e"]);
-    let g: BTreeMap<String, BTreeSet<String>> = [("a", vec!["b"]), ("b", vec!["c"]), ("c", vec!["a"]), ("d", vec!["a"])]
-        .into_iter()
-        .map(|(k, v)| (k.to_string(), v.into_iter().map(str::to_string).collect()))
-        .collect();
+    let g: BTreeMap<String, BTreeSet<String>> =
+        [("a", vec!["b"]), ("b", vec!["c"]), ("c", vec!["a"]), ("d", vec!["a"])]
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v.into_iter().map(str::to_string).collect()))
+            .collect();
     assert_eq!(circles(&g), vec![vec!["a".to_string(), "b".into(), "c".into()]]);
     let map = import_map();
     // A sibling's item, a parent's item and an inline path are all seen.

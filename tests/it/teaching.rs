@@ -138,9 +138,7 @@ fn reduction_walkthrough_one_row_per_click_then_scaling_and_back() {
     use fingercal::calibration::Scaling;
     let mut s = AppState::new();
     s.set_options(fingercal::calibration::Options { scaling: Scaling::None, ..*s.cal.options() });
-    let names = |s: &AppState| -> Vec<String> {
-        s.cal.identified().iter().map(|&j| s.model().parameters()[j].name.clone()).collect()
-    };
+    let names = |s: &AppState| -> Vec<String> { s.model().parameter_names(s.cal.identified()) };
     s.reduction_forward();
     let (r, shown) = s.reduction_walk().unwrap();
     assert_eq!((r.start.len(), r.steps.len(), shown), (12, 3, 1));

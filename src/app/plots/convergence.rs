@@ -63,9 +63,7 @@ fn rms_plot(ui: &mut egui::Ui, state: &AppState, height: f32) -> egui::Rect {
     let test_rms: Vec<Option<[f64; 2]>> = std::iter::once(initial_test)
         .chain(state.cal.history().iter().map(|h| h.test_rms_mm.map(|r| [h.iteration as f64, log10(r)])))
         .collect();
-    let ghost = state
-        .ghost()
-        .map(|g| (format!("ghost: {}", g.label), log(&g.rms)));
+    let ghost = state.ghost().map(|g| (format!("ghost: {}", g.label), log(&g.rms)));
     let o = state.cal.options();
     let now = format!("RMS: {}, {} scaling", o.method.label(), o.scaling.name());
     let mut plot = iteration_plot("convergence", height, YAxis::Log10)
@@ -96,7 +94,7 @@ fn rms_plot(ui: &mut egui::Ui, state: &AppState, height: f32) -> egui::Rect {
 
 fn trajectory_plot(ui: &mut egui::Ui, state: &AppState, height: f32) -> egui::Rect {
     let cal = &state.cal;
-    let names: Vec<String> = cal.identified().iter().map(|&j| cal.model().parameters()[j].name.clone()).collect();
+    let names = cal.model().parameter_names(cal.identified());
     let curves: Vec<Vec<[f64; 2]>> = cal
         .identified()
         .iter()

@@ -19,7 +19,7 @@ impl AppState {
     /// `identified` the D of the identified set at the current parameters,
     /// scaled as selected (`scaling`).
     pub fn analysis_json(&self) -> String {
-        let names = |idx: &[usize]| idx.iter().map(|&j| self.model().parameters()[j].name.clone()).collect::<Vec<_>>();
+        let names = |idx: &[usize]| self.model().parameter_names(idx);
         let section = |idx: &[usize], s: &crate::calibration::Spectrum| {
             serde_json::json!({
                 "parameters": names(idx),
@@ -73,8 +73,15 @@ impl AppState {
     pub fn selection_json(&self) -> String {
         let Some(s) = self.pose_selection_state() else { return "null".into() };
         let scaling = self.cal.options().scaling;
-        SelectionFile::new(self.trial().name.clone(), self.model(), self.cal.identified(), scaling, &s.selection, s.seed)
-            .to_json()
+        SelectionFile::new(
+            self.trial().name.clone(),
+            self.model(),
+            self.cal.identified(),
+            scaling,
+            &s.selection,
+            s.seed,
+        )
+        .to_json()
     }
 
     /// Options by name, for the JS API: `{"loss": "huber", "holdout": 0.3}`.

@@ -3,7 +3,7 @@
 //! calibration's revisions), so no panel can show a stale spectrum.
 
 use crate::calibration::{
-    conditioning_by_pose_count, jacobian_of, scale_columns, Calibration, Loss, PoseCountPoint, Scaling, Spectrum,
+    conditioning_by_pose_count, jacobian_of, Calibration, Loss, PoseCountPoint, Scaling, Spectrum,
 };
 
 pub struct Derived {
@@ -69,21 +69,14 @@ impl Derived {
                 condition_number: st.condition_number,
             }
         } else {
-            Spectrum::of(scale_columns(d.clone(), &scale_factors))
+            Spectrum::of(cal.scaled_jacobian(cal.options().scaling).dh)
         };
         AtParameters { current_unscaled: Spectrum::of(d.clone()), identified_scaled, scale_factors, by_pose_count }
     }
 
     /// The identified set's spectrum under each scaling at the current parameters.
     pub fn spectra_by_scaling(cal: &Calibration) -> Vec<(Scaling, Spectrum)> {
-        let d = cal.jacobian();
-        Scaling::ALL
-            .iter()
-            .map(|&sc| {
-                let t = crate::calibration::scale_factors(sc, d, cal.identified(), cal.extremal_factors());
-                (sc, Spectrum::of(scale_columns(d.clone(), &t)))
-            })
-            .collect()
+        Scaling::ALL.iter().map(|&sc| (sc, Spectrum::of(cal.scaled_jacobian(sc).dh))).collect()
     }
 
     /// Recomputes what the calibration's changes made stale.

@@ -137,7 +137,7 @@ impl SingularVector {
             sigma: spectrum.singular_values[k],
             sigma_1: spectrum.singular_values.first().copied().unwrap_or(0.0),
             columns: columns.to_vec(),
-            names: columns.iter().map(|&j| params[j].name.clone()).collect(),
+            names: model.parameter_names(columns),
             units,
             v,
             factors: factors.to_vec(),
@@ -175,7 +175,12 @@ impl SingularVector {
 
     /// How far the whole predicted trace and the linkage's joints move at the
     /// peak of the swing: what the tracker would see against what happens.
-    pub fn motion_at_peak(&self, model: &crate::kinematics::Model, trial: &crate::Trial, amplitude: f64) -> TraceMotion {
+    pub fn motion_at_peak(
+        &self,
+        model: &crate::kinematics::Model,
+        trial: &crate::Trial,
+        amplitude: f64,
+    ) -> TraceMotion {
         let peak = self.displaced(amplitude, std::f64::consts::FRAC_PI_2);
         let base = Fit::new(model, &self.base, trial);
         let moved = Fit::new(model, &peak, trial);
@@ -240,4 +245,3 @@ pub struct TraceMotion {
     pub trace_max_mm: f64,
     pub joints_max_mm: f64,
 }
-

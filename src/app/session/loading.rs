@@ -23,7 +23,8 @@ pub enum SimulatedMotion {
 }
 
 impl SimulatedMotion {
-    pub const ALL: [SimulatedMotion; 3] = [SimulatedMotion::Curl, SimulatedMotion::CurlWithAbduction, SimulatedMotion::Random];
+    pub const ALL: [SimulatedMotion; 3] =
+        [SimulatedMotion::Curl, SimulatedMotion::CurlWithAbduction, SimulatedMotion::Random];
     pub fn label(self) -> &'static str {
         match self {
             SimulatedMotion::Curl => "curl/uncurl (planar)",
@@ -106,7 +107,8 @@ impl AppState {
             .then_some(bytes)
             .ok_or_else(|| {
                 let n = bytes.len();
-                crate::Error::new(format!("file is {n} bytes; the limit is {max} bytes (MAX_MODEL_BYTES)")).in_file(name)
+                crate::Error::new(format!("file is {n} bytes; the limit is {max} bytes (MAX_MODEL_BYTES)"))
+                    .in_file(name)
             })
             .and_then(|bytes| {
                 std::str::from_utf8(bytes).map_err(|_| crate::Error::new("model file is not UTF-8 text").in_file(name))

@@ -84,7 +84,6 @@ pub struct AppState {
     derived: RefCell<Derived>,
 }
 
-
 impl AppState {
     pub fn new() -> AppState {
         let model = Model::index_finger();
@@ -289,7 +288,6 @@ impl AppState {
         Ok(())
     }
 }
-
 
 impl Default for AppState {
     fn default() -> Self {
