@@ -2,9 +2,10 @@
 //! (Modeling and Parameter Estimation of the Human Index Finger), and a
 //! visualiser that steps through it.
 //!
-//! The engine (`trial`, `kinematics`, `calibration`, `sim`, `io`, `limits`) is GUI-free and builds
-//! with `--no-default-features`. The `app` feature adds the egui app and our
-//! wgpu linkage renderer.
+//! The engine (`trial`, `kinematics`, `calibration`, `sim`, `io`, `names`,
+//! `limits`) is GUI-free and builds with `--no-default-features`. The `app`
+//! feature adds the egui app and our wgpu linkage renderer. ARCHITECTURE.md
+//! gives the layers; "DESIGN §n" in comments is a section of docs/DESIGN.md.
 
 pub mod calibration;
 pub mod error;
