@@ -5,7 +5,7 @@
 //! The engine (`trial`, `kinematics`, `calibration`, `sim`, `io`, `names`,
 //! `limits`) is GUI-free and builds with `--no-default-features`. The `app`
 //! feature adds the egui app and our wgpu linkage renderer. ARCHITECTURE.md
-//! gives the layers; "DESIGN §n" in comments is a section of docs/DESIGN.md.
+//! gives the layers; a comment citing a DESIGN section means docs/DESIGN.md.
 
 pub mod calibration;
 pub mod error;
