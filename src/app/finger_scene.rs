@@ -49,10 +49,15 @@ impl FingerView {
             ..Scene::default()
         };
         let scale = self.shape_scale();
-        let explored = explored(state);
+        // The explorer's predicted trace is the scene's alone: the labels
+        // need only the displaced parameters.
+        let explored = explored_parameters(state).map(|(set, parameters)| {
+            let trace = Fit::new(state.model(), &parameters, state.trial()).predicted.iter().map(Self::v).collect();
+            Explored { set, parameters, trace }
+        });
         let (measured, predicted) = self.traces(&mut scene, state, explored.as_ref(), scale);
         pose_markers(&mut scene, state, &measured, scale);
-        let p = state.pose.min(state.trial().len().saturating_sub(1));
+        let p = selected_pose(state);
         let params = explored.as_ref().map_or(state.cal.parameters(), |e| &e.parameters[..]);
         let frames = state.model().frames(params, state.trial().pose(p));
         let linkage = linkage(state, &frames, scale);
@@ -80,10 +85,9 @@ impl FingerView {
     /// same walk over the links as the scene's, so they follow the linkage
     /// wherever the explorer swings it.
     pub(super) fn axis_labels(&self, state: &AppState) -> Vec<(Vector3<f32>, String)> {
-        let explored = explored(state);
-        let p = state.pose.min(state.trial().len().saturating_sub(1));
-        let params = explored.as_ref().map_or(state.cal.parameters(), |e| &e.parameters[..]);
-        let frames = state.model().frames(params, state.trial().pose(p));
+        let explored = explored_parameters(state);
+        let params = explored.as_ref().map_or(state.cal.parameters(), |(_, q)| &q[..]);
+        let frames = state.model().frames(params, state.trial().pose(selected_pose(state)));
         linkage(state, &frames, self.shape_scale()).labels
     }
 
@@ -159,7 +163,7 @@ impl FingerView {
             _ if self.show_jacobian => cal.identified().to_vec(),
             _ => return (Vec::new(), 1.0),
         };
-        let p = state.pose.min(cal.trial().len().saturating_sub(1));
+        let p = selected_pose(state);
         let d = cal.jacobian();
         let Some(at) = cal.fit().predicted.get(p).copied() else { return (Vec::new(), 1.0) };
         let mut arrows: Vec<JacobianArrow> = wanted
@@ -186,13 +190,15 @@ impl FingerView {
     }
 }
 
-/// The explorer's swing, when a singular vector is selected.
-fn explored(state: &AppState) -> Option<Explored> {
-    state.singular_vector().map(|sv| {
-        let parameters = sv.displaced(state.explorer.amplitude, state.explorer.phase);
-        let trace = Fit::new(state.model(), &parameters, state.trial()).predicted.iter().map(FingerView::v).collect();
-        Explored { set: sv.set, parameters, trace }
-    })
+/// Where the explorer's swing has moved the parameters, when a singular
+/// vector is selected: the linkage is drawn there.
+fn explored_parameters(state: &AppState) -> Option<(SvSet, Vec<f64>)> {
+    state.singular_vector().map(|sv| (sv.set, sv.displaced(state.explorer.amplitude, state.explorer.phase)))
+}
+
+/// The pose whose linkage is drawn.
+fn selected_pose(state: &AppState) -> usize {
+    state.pose.min(state.trial().len().saturating_sub(1))
 }
 
 /// A pose selection, as rings of larger spheres on the measured trace; then
