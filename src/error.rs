@@ -68,6 +68,20 @@ impl fmt::Display for Error {
 
 impl std::error::Error for Error {}
 
+/// Bytes handed over without a path (the app, the JS API) held to the same
+/// size limit as a file read by `read_file`, with the same message.
+pub fn check_size(bytes: &[u8], max_bytes: u64, limit: &str, name: &str) -> Result<()> {
+    match bytes.len() as u64 {
+        n if n > max_bytes => Err(too_big(n, max_bytes, limit).in_file(name)),
+        _ => Ok(()),
+    }
+}
+
+/// "file is N bytes; the limit is M bytes (LIMIT)".
+fn too_big(n: u64, max_bytes: u64, limit: &str) -> Error {
+    Error::new(format!("file is {n} bytes; the limit is {max_bytes} bytes ({limit})"))
+}
+
 /// Reads a file for the loaders, at most `max_bytes` of it (`limit` names the
 /// limit in the message), turning I/O failures into messages that name it.
 /// Reads through `take`, so a device or pipe that never ends cannot hang us.
@@ -79,8 +93,7 @@ pub fn read_file(path: &std::path::Path, max_bytes: u64, limit: &str) -> Result<
     if meta.is_dir() {
         return Err(Error::new("is a directory, not a file").in_file(&name));
     }
-    let too_big =
-        |n: u64| Error::new(format!("file is {n} bytes; the limit is {max_bytes} bytes ({limit})")).in_file(&name);
+    let too_big = |n: u64| too_big(n, max_bytes, limit).in_file(&name);
     if meta.len() > max_bytes {
         return Err(too_big(meta.len()));
     }

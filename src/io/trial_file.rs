@@ -22,13 +22,7 @@ impl Trial {
 
     /// Parses trial text handed over without a path (the app, the JS API).
     pub fn from_bytes(bytes: &[u8], name: &str, model: &Model) -> Result<Trial> {
-        if bytes.len() as u64 > MAX_TRIAL_BYTES {
-            return Err(Error::new(format!(
-                "file is {} bytes; the limit is {MAX_TRIAL_BYTES} bytes (MAX_TRIAL_BYTES)",
-                bytes.len()
-            ))
-            .in_file(name));
-        }
+        crate::error::check_size(bytes, MAX_TRIAL_BYTES, "MAX_TRIAL_BYTES", name)?;
         let text = text_of(bytes).map_err(|e| e.in_file(name))?;
         let result = if text.trim_start().starts_with('{') { from_json(text, model) } else { from_csv(text, model) };
         result

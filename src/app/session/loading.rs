@@ -102,15 +102,8 @@ impl AppState {
     /// simulated, so that there is something to see. On error nothing changes.
     pub fn load_model(&mut self, bytes: &[u8], name: &str) -> Result<(), String> {
         let mut simulated_here = false;
-        let max = crate::limits::MAX_MODEL_BYTES;
-        let result = (bytes.len() as u64 <= max)
-            .then_some(bytes)
-            .ok_or_else(|| {
-                let n = bytes.len();
-                crate::Error::new(format!("file is {n} bytes; the limit is {max} bytes (MAX_MODEL_BYTES)"))
-                    .in_file(name)
-            })
-            .and_then(|bytes| {
+        let result = crate::error::check_size(bytes, crate::limits::MAX_MODEL_BYTES, "MAX_MODEL_BYTES", name)
+            .and_then(|()| {
                 std::str::from_utf8(bytes).map_err(|_| crate::Error::new("model file is not UTF-8 text").in_file(name))
             })
             .and_then(|text| Model::from_json(text.trim_start_matches('\u{feff}')).map_err(|e| e.in_file(name)))
