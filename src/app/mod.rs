@@ -238,8 +238,8 @@ impl FingercalApp {
         });
         self.help.show(&ctx);
         self.lesson_outlines(&ctx);
-        self.compare_window(&ctx);
-        self.montecarlo_window(&ctx);
+        self.show_compare_window(&ctx);
+        self.show_montecarlo_window(&ctx);
         self.frame_time_overlay(&ctx);
         self.end_frame(&ctx, iterations);
     }
@@ -263,7 +263,7 @@ impl FingercalApp {
         });
     }
 
-    fn compare_window(&mut self, ctx: &egui::Context) {
+    fn show_compare_window(&mut self, ctx: &egui::Context) {
         let mut open = self.state.compare.as_ref().is_some_and(|c| c.open);
         if !open {
             return;
@@ -284,7 +284,7 @@ impl FingercalApp {
         }
     }
 
-    fn montecarlo_window(&mut self, ctx: &egui::Context) {
+    fn show_montecarlo_window(&mut self, ctx: &egui::Context) {
         if !self.state.montecarlo.open {
             return;
         }

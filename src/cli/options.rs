@@ -87,12 +87,7 @@ where
     T: Named + FromStr<Err = String> + Clone + Send + Sync,
 {
     let values = T::all().iter().map(|v| match v.name() {
-        name if name.contains('_') => {
-            // clap keeps `&'static str` names; the few kebab spellings live as
-            // long as the process, and the parser is built once per run.
-            let kebab: &'static str = Box::leak(name.replace('_', "-").into_boxed_str());
-            PossibleValue::new(kebab).alias(name)
-        }
+        name if name.contains('_') => PossibleValue::new(name.replace('_', "-")).alias(name),
         name => PossibleValue::new(name),
     });
     PossibleValuesParser::new(values).try_map(|s: String| s.parse::<T>())

@@ -54,7 +54,7 @@ impl SelectionFile {
         SelectionFile {
             criterion: selection.criterion,
             k: selection.k,
-            parameters: identified.iter().map(|&j| model.parameters()[j].name.clone()).collect(),
+            parameters: model.parameter_names(identified),
             poses: selection.poses.clone(),
             random_median: selection.random_median,
             random_subsets: RANDOM_SUBSETS,
