@@ -5,6 +5,7 @@ mod compare;
 mod jacobian;
 mod linalg;
 mod measures;
+mod noise_model;
 mod pose_selection;
 mod pose_sets;
 mod residuals;
@@ -23,11 +24,16 @@ pub use measures::{observability, observability_index, rms_error, vaf, Observabi
 pub use pose_selection::{
     criterion_of, improving_swap, min_poses, select_for_trial, select_poses, Criterion, Selection, RANDOM_SUBSETS,
 };
+pub use noise_model::{
+    chi2_3_quantile_upper, chi2_3_survival, outlier_threshold_squared, NoiseModel, OUTLIER_FALSE_ALARM,
+    PAPER_INPUT_NOISE_RAD, PAPER_POSITION_NOISE_MM,
+};
 pub use pose_sets::{Holdout, PoseSet, MAX_HOLDOUT};
-pub use residuals::{Residuals, SetFit};
+pub use residuals::{OutlierTest, Residuals, SetFit};
 pub use robust::{loss_scale, median, Loss, AUTO_SCALE_FACTOR, OUTLIER_FACTOR};
 pub use scaling::{extremal_scaling, extremal_scaling_of, scale_columns, scale_factors, Scaling, EXTREMAL_POSES};
 pub use solver::{
-    check_problem, Calibration, Fit, IterationRecord, Method, Options, Statistics, StopReason, COST_TOLERANCE,
-    MAX_REJECTED_TRIES, PARAMETER_TOLERANCE, STD_ERRORS_NO_DOF, STD_ERRORS_RANK_DEFICIENT,
+    check_problem, Calibration, Estimator, Fit, IterationRecord, Method, Options, OutlierRule, Statistics, StdErrors,
+    StopReason, COST_TOLERANCE, MAX_REJECTED_TRIES, PARAMETER_TOLERANCE, STD_ERRORS_NO_DOF,
+    STD_ERRORS_RANK_DEFICIENT,
 };

@@ -7,6 +7,7 @@ use serde::Serialize;
 use super::measures::{rms_error, vaf};
 use super::pose_sets::PoseSet;
 use super::robust::median;
+use super::solver::OutlierRule;
 
 /// The errors and measurements of the poses that `keep` selects.
 fn subset_pair(
@@ -34,6 +35,15 @@ impl SetFit {
     }
 }
 
+/// How `Residuals::new` finds outliers.
+#[derive(Debug, Clone, PartialEq)]
+pub enum OutlierTest {
+    /// Error norm above `factor` times the median one of the fitted poses.
+    Median { factor: f64 },
+    /// Squared Mahalanobis distance of each pose (every pose) above a threshold.
+    NoiseModel { distances_squared: Vec<f64>, threshold_squared: f64 },
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Residuals {
     /// ||e_p||, mm, per pose.
@@ -41,10 +51,17 @@ pub struct Residuals {
     /// The final IRLS weight of each pose (1 for every fitted pose under the
     /// linear loss; 0 for poses held out or excluded).
     pub weights: Vec<f64>,
-    /// ||e_p|| > `threshold_mm`, for every pose (held-out and excluded ones too).
+    /// Above the outlier rule's threshold, for every pose (held-out and
+    /// excluded ones too).
     pub outlier: Vec<bool>,
-    /// `outlier_factor` times the median error norm of the fitted poses.
+    pub rule: OutlierRule,
+    /// The median rule's threshold: `outlier_factor` times the median error
+    /// norm of the fitted poses (`None` under the noise-model rule).
     pub threshold_mm: Option<f64>,
+    /// The noise-model rule: each pose's Mahalanobis distance sqrt(eᵀC⁻¹e)
+    /// under its own covariance, and the threshold (both in σ).
+    pub distances: Option<Vec<f64>>,
+    pub distance_threshold: Option<f64>,
     /// The loss scale k at the current parameters (robust losses only).
     pub loss_scale_mm: Option<f64>,
     pub sets: Vec<PoseSet>,
@@ -58,8 +75,7 @@ pub struct Residuals {
 impl Residuals {
     /// The residuals of the errors `errors` (of every pose; `measured` the
     /// measurements, `sets` each pose's role) at IRLS weights `weights` and
-    /// loss scale `scale`, the outliers above `outlier_factor` times the
-    /// median error norm of the fitted (`Train`) poses.
+    /// loss scale `scale`, the outliers by `test`.
     /// (`Residuals::of` takes them from a calibration.)
     pub fn new(
         errors: &[Vector3<f64>],
@@ -67,18 +83,41 @@ impl Residuals {
         sets: Vec<PoseSet>,
         weights: Vec<f64>,
         scale: Option<f64>,
-        outlier_factor: f64,
+        test: OutlierTest,
     ) -> Residuals {
         let norms: Vec<f64> = errors.iter().map(|e| e.norm()).collect();
         let in_fit: Vec<bool> = sets.iter().map(|&s| s == PoseSet::Train).collect();
-        let threshold_mm = median((0..norms.len()).filter(|&p| in_fit[p]).map(|p| norms[p]))
-            .map(|m| outlier_factor * m)
-            .filter(|t| t.is_finite());
-        let outlier: Vec<bool> = norms.iter().map(|&n| threshold_mm.is_some_and(|t| n > t)).collect();
+        let (rule, threshold_mm, distances, distance_threshold, outlier) = match test {
+            OutlierTest::Median { factor } => {
+                let threshold = median((0..norms.len()).filter(|&p| in_fit[p]).map(|p| norms[p]))
+                    .map(|m| factor * m)
+                    .filter(|t| t.is_finite());
+                let outlier: Vec<bool> = norms.iter().map(|&n| threshold.is_some_and(|t| n > t)).collect();
+                (OutlierRule::Median, threshold, None, None, outlier)
+            }
+            OutlierTest::NoiseModel { distances_squared, threshold_squared } => {
+                let outlier: Vec<bool> = distances_squared.iter().map(|&d| d > threshold_squared).collect();
+                let d: Vec<f64> = distances_squared.iter().map(|d| d.sqrt()).collect();
+                (OutlierRule::NoiseModel, None, Some(d), Some(threshold_squared.sqrt()), outlier)
+            }
+        };
         let train = SetFit::of(errors, measured, |p| in_fit[p]);
-        let test = sets.contains(&PoseSet::Test).then(|| SetFit::of(errors, measured, |p| sets[p] == PoseSet::Test));
+        let held = sets.contains(&PoseSet::Test).then(|| SetFit::of(errors, measured, |p| sets[p] == PoseSet::Test));
         let inliers = SetFit::of(errors, measured, |p| in_fit[p] && !outlier[p]);
-        Residuals { norms, weights, outlier, threshold_mm, loss_scale_mm: scale, sets, train, test, inliers }
+        Residuals {
+            norms,
+            weights,
+            outlier,
+            rule,
+            threshold_mm,
+            distances,
+            distance_threshold,
+            loss_scale_mm: scale,
+            sets,
+            train,
+            test: held,
+            inliers,
+        }
     }
 
     /// Indices of the outliers, ascending.

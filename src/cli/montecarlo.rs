@@ -50,6 +50,7 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
         poses: a.poses as usize,
         seed: a.seed,
         solver: a.solver.options(),
+        fit_noise: None,
     };
     opts.check(&model)?;
     let bar = (!a.json && std::io::stderr().is_terminal()).then(|| progress_bar(opts.trials as u64));

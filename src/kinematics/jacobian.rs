@@ -125,4 +125,11 @@ impl Model {
         let prepared = Prepared::new(&self.links, params);
         super::stacked::stacked_jacobian(&prepared, self.n_parameters(), k, inputs, None, columns, Some(forward)).0
     }
+
+    /// d endpoint / d input of every pose from a forward pass already run at
+    /// `params` (`forward_trig`): m x k x 3 (pose, input, coordinate).
+    pub fn input_jacobian_from_forward(&self, params: &[f64], forward: &Forward) -> Vec<f64> {
+        let k = self.n_inputs().max(1);
+        super::stacked::stacked_input_jacobian(&Prepared::new(&self.links, params), k, forward)
+    }
 }

@@ -360,3 +360,38 @@ pub(crate) fn stacked_jacobian(
     }
     (d, predicted)
 }
+
+/// The derivative of each pose's endpoint with respect to each input, from a
+/// kept forward pass (of these parameters): m x k x 3, pose-major, then input,
+/// then x, y, z. A measured joint's column is z_{i-1} x (p - o_{i-1}), the
+/// screw of its theta; a linear joint's is that times its slope. An input no
+/// joint reads has a zero column. The errors-in-variables fit needs it.
+pub(crate) fn stacked_input_jacobian(prepared: &Prepared, k: usize, forward: &Forward) -> Vec<f64> {
+    let m = forward.poses;
+    let links = forward.links;
+    let mut out = vec![0.0; m * k * 3];
+    for (b, p) in forward.ends.iter().enumerate() {
+        let start = b * W;
+        let n = W.min(m - start);
+        let mut o_prev: V = [Lane::ZERO; 3];
+        for (link, s) in prepared.links.iter().zip(&forward.states[b * links..(b + 1) * links]) {
+            let (which, factor) = match link.joint {
+                JointIndex::Fixed(_) => (None, 0.0),
+                JointIndex::Measured(which) => (Some(which), 1.0),
+                JointIndex::Linear { input, .. } => (Some(input), link.slope),
+            };
+            if let Some(which) = which {
+                let col = cross_to(&s.z_prev, p, &o_prev);
+                for i in 0..n {
+                    let v = at(&col, i) * factor;
+                    let at_out = ((start + i) * k + which) * 3;
+                    out[at_out] += v.x;
+                    out[at_out + 1] += v.y;
+                    out[at_out + 2] += v.z;
+                }
+            }
+            o_prev = s.o_after;
+        }
+    }
+    out
+}

@@ -1,7 +1,7 @@
 use serde::Serialize;
 
 use super::motion::{perturb, simulate, CurlOptions, Noise};
-use crate::calibration::{Calibration, Fit, Options, StopReason};
+use crate::calibration::{Calibration, Estimator, Fit, NoiseModel, Options, StopReason};
 use crate::error::{Error, Result};
 use crate::kinematics::Model;
 use crate::limits::MAX_MONTECARLO_POSES;
@@ -14,6 +14,9 @@ pub struct MonteCarloOptions {
     pub poses: usize,
     pub seed: u64,
     pub solver: Options,
+    /// The noise model of the fits (EIV, or least squares' outlier test);
+    /// `None`: the simulated noise, `noise`.
+    pub fit_noise: Option<Noise>,
 }
 
 impl Default for MonteCarloOptions {
@@ -25,6 +28,7 @@ impl Default for MonteCarloOptions {
             poses: 500,
             seed: 1,
             solver: Options::default(),
+            fit_noise: None,
         }
     }
 }
@@ -44,6 +48,11 @@ impl MonteCarloOptions {
                 3 * self.poses
             )));
         }
+        if self.solver.estimator == Estimator::ErrorsInVariables {
+            self.noise_model(model).check(model).map_err(|e| {
+                Error::new(format!("an errors-in-variables Monte Carlo needs a noise model: {}", e.message))
+            })?;
+        }
         let total = (self.trials as u64).saturating_mul(self.poses as u64);
         if total > MAX_MONTECARLO_POSES {
             return Err(Error::new(format!(
@@ -52,6 +61,12 @@ impl MonteCarloOptions {
             )));
         }
         Ok(())
+    }
+
+    /// The noise model the fits are given: `fit_noise`, else the simulated noise.
+    pub fn noise_model(&self, model: &Model) -> NoiseModel {
+        let n = self.fit_noise.unwrap_or(self.noise);
+        NoiseModel::uniform(model, n.angle_rad, n.position_mm)
     }
 }
 
@@ -155,20 +170,45 @@ fn one_trial(model: &Model, truth: &[f64], opts: &MonteCarloOptions, i: usize) -
     let trial = simulate(model, truth, &inputs, curl.rate_hz, opts.noise, seed);
     let identified = model.identified();
     let initial = perturb(truth, &identified, opts.init_error, seed ^ 0xdead_beef);
-    let floor = Fit::new(model, truth, &trial).rms_mm;
+    let eiv = opts.solver.estimator == Estimator::ErrorsInVariables;
+    let noise = (eiv || opts.fit_noise.is_some()).then(|| opts.noise_model(model));
+    // The global minimum's cost can be no larger than the cost at the true
+    // parameters (and, for errors in variables, the true inputs).
+    let floor = match (&noise, eiv) {
+        (Some(n), true) => eiv_cost_at_truth(model, truth, &inputs, &trial, n),
+        _ => Fit::new(model, truth, &trial).cost(),
+    };
     let Ok(mut cal) = Calibration::with_initial(model.clone(), trial, opts.solver, initial) else {
         return failed("not_started");
     };
+    if cal.set_noise_model(noise).is_err() {
+        return failed("not_started");
+    }
     let reason = cal.solve();
     // Converged means: the solver says so (a stall is not convergence), and it
-    // found the global minimum, whose RMS can be no larger than the RMS at the
-    // true parameters.
-    let global = cal.fit().rms_mm <= floor * (1.0 + 1e-9) + 1e-9;
+    // found the global minimum.
+    let global = cal.fit().cost() <= floor * (1.0 + 1e-9) + 1e-9;
     let converged = reason == StopReason::Converged && global;
     let reason = if reason == StopReason::Converged && !global { "local_minimum" } else { reason.name() };
     let errors = identified.iter().map(|&j| cal.parameters()[j] - truth[j]).collect();
     let reported_std_errors = identified.iter().map(|&j| cal.statistics().std_errors[j]).collect();
     Outcome { trial: i, converged, reason, iterations: cal.iterations(), errors, reported_std_errors }
+}
+
+/// The errors-in-variables cost (twice `Fit::cost`) at the true parameters
+/// and the true inputs `inputs`.
+fn eiv_cost_at_truth(model: &Model, truth: &[f64], inputs: &[f64], trial: &crate::Trial, noise: &NoiseModel) -> f64 {
+    let k = model.n_inputs();
+    let st2 = noise.position_mm.powi(2);
+    let predicted = model.endpoints(truth, inputs);
+    let mut cost = 0.0;
+    for (p, (y, f)) in trial.measured.iter().zip(&predicted).enumerate() {
+        cost += (y - f).norm_squared() / st2;
+        for (i, s) in noise.input_rad.iter().enumerate().filter(|(_, s)| **s > 0.0) {
+            cost += (trial.inputs[p * k + i] - inputs[p * k + i]).powi(2) / (s * s);
+        }
+    }
+    0.5 * cost
 }
 
 /// A Monte Carlo run that can be advanced a few trials at a time (the app:

@@ -75,6 +75,7 @@ impl MonteCarloState {
             poses: s.poses,
             seed: s.seed,
             solver,
+            fit_noise: None,
         };
         let run = match MonteCarloRun::new(model, truth, opts) {
             Ok(r) => r,

@@ -19,6 +19,12 @@ pub struct Fit {
     pub rms_mm: f64,
     /// Over the fitted poses; `None` when their measurements have no variance.
     pub vaf_percent: Option<f64>,
+    /// What the estimator minimises, per pose (every pose): ||e_p||^2, mm^2,
+    /// for least squares; for errors in variables the whitened squared
+    /// residual of both variables, ||y_p - f(q^_p)||^2 / σ_t^2 +
+    /// Σ_i (q_pi - q^_pi)^2 / σ_i^2 (DESIGN §5.3), while `errors` stay those
+    /// at the measured inputs.
+    pub pose_cost: Vec<f64>,
 }
 
 impl Fit {
@@ -42,15 +48,19 @@ impl Fit {
                 (fitted.rms_mm.unwrap_or(f64::NAN), fitted.vaf_percent)
             }
         };
-        Fit { errors, predicted, rms_mm, vaf_percent }
+        let pose_cost = errors.iter().map(|e| e.norm_squared()).collect();
+        Fit { errors, predicted, rms_mm, vaf_percent, pose_cost }
     }
 
-    /// The least-squares cost F = 1/2 sum ||e_p||^2.
+    /// The estimator's cost F = 1/2 sum of `pose_cost` (least squares:
+    /// 1/2 sum ||e_p||^2).
     pub fn cost(&self) -> f64 {
-        0.5 * self.errors.iter().map(|e| e.norm_squared()).sum::<f64>()
+        0.5 * self.pose_cost.iter().sum::<f64>()
     }
 
     pub fn is_finite(&self) -> bool {
-        self.rms_mm.is_finite() && self.errors.iter().all(|e| e.iter().all(|x| x.is_finite()))
+        self.rms_mm.is_finite()
+            && self.errors.iter().all(|e| e.iter().all(|x| x.is_finite()))
+            && self.pose_cost.iter().all(|c| c.is_finite())
     }
 }

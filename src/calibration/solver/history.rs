@@ -72,7 +72,7 @@ impl Calibration {
     /// records it and applies the convergence test and the iteration cap.
     pub(super) fn take_step(&mut self, lin: Linearisation, accepted: Accepted, pass: Forward) -> &IterationRecord {
         let progress = Progress::of(self, &lin, &accepted);
-        let Accepted { x, next, fit, damping, rejected } = accepted;
+        let Accepted { x, next, fit, damping, rejected, corrected } = accepted;
         let (w_step, w_params) = (progress.w_step, progress.w_params);
         let ls = lin.ls;
         let record = IterationRecord {
@@ -92,6 +92,9 @@ impl Calibration {
         };
         self.params = next;
         self.fit = fit;
+        if corrected.is_some() {
+            self.corrected = corrected;
+        }
         self.jacobian = OnceCell::new();
         self.forward = Some(pass);
         self.statistics = OnceCell::new();

@@ -2,31 +2,37 @@
 //! `robust`): the loss scale, each fitted pose's weight, the robust cost,
 //! and the weighing of D's and e's rows.
 
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, DVector};
 
 use super::{Calibration, Fit};
 use crate::calibration::robust::loss_scale;
 
 impl Calibration {
-    /// The loss scale k at a fit (see `robust::loss_scale`).
+    /// The loss scale k at a fit (see `robust::loss_scale`): mm for least
+    /// squares, in σ for errors in variables (it acts on whitened residuals).
     pub fn loss_scale_at(&self, fit: &Fit) -> Option<f64> {
-        let norms = fit.errors.iter().zip(&self.in_fit).filter(|(_, &f)| f).map(|(e, _)| e.norm());
-        loss_scale(self.options.loss, self.options.loss_scale, norms)
+        let norms = fit.pose_cost.iter().zip(&self.in_fit).filter(|(_, &f)| f).map(|(c, _)| c.sqrt());
+        // A given k in mm is, for whitened residuals, k / σ_t.
+        let given = match self.eiv_noise() {
+            Some(noise) => self.options.loss_scale.map(|k| k / noise.position_mm),
+            None => self.options.loss_scale,
+        };
+        loss_scale(self.options.loss, given, norms)
     }
 
     /// The IRLS weight of each pose at a fit: 0 for poses not fitted.
     pub fn weights_at(&self, fit: &Fit, scale: Option<f64>) -> Vec<f64> {
         let loss = self.options.loss;
-        let weight = |e: &Vector3<f64>| loss.weight_of_squared(e.norm_squared(), scale);
-        fit.errors.iter().zip(&self.in_fit).map(|(e, &f)| if f { weight(e) } else { 0.0 }).collect()
+        let weight = |c: f64| loss.weight_of_squared(c, scale);
+        fit.pose_cost.iter().zip(&self.in_fit).map(|(&c, &f)| if f { weight(c) } else { 0.0 }).collect()
     }
 
     /// The cost sum_p rho(||e_p||) over the fitted poses at scale k (F = 1/2
     /// sum ||e_p||^2 for the linear loss).
     pub(super) fn cost_at(&self, fit: &Fit, scale: Option<f64>) -> f64 {
         let loss = self.options.loss;
-        let fitted = fit.errors.iter().zip(&self.in_fit).filter(|(_, &f)| f);
-        fitted.map(|(e, _)| loss.rho_of_squared(e.norm_squared(), scale)).sum()
+        let fitted = fit.pose_cost.iter().zip(&self.in_fit).filter(|(_, &f)| f);
+        fitted.map(|(&c, _)| loss.rho_of_squared(c, scale)).sum()
     }
 
     /// Rows 3p..3p+3 of `d` and `e` times sqrt(w_p); nothing when every weight is 1.

@@ -5,21 +5,24 @@
 //! loop has its own file: `options` (method, options, stop reasons), `fit`
 //! (errors at a parameter vector), `poses` (which poses are fitted), `irls`
 //! (robust weights), `step` (the linearisation and the GN / LM tries),
-//! `history` (the record of a step and the convergence test) and
-//! `statistics` (spectrum, standard errors, correlations).
+//! `history` (the record of a step and the convergence test),
+//! `statistics` (spectrum, standard errors, correlations) and `eiv` (the
+//! errors-in-variables linearisation and tries).
 
 use std::cell::OnceCell;
 
 use nalgebra::DMatrix;
 
 use super::jacobian::ScaledJacobian;
+use super::noise_model::{outlier_threshold_squared, NoiseModel};
 use super::pose_sets::{Holdout, PoseSet};
-use super::residuals::{Residuals, SetFit};
+use super::residuals::{OutlierTest, Residuals, SetFit};
 use super::scaling::{extremal_scaling_of, scale_factors, Scaling};
 use crate::error::{Error, Result};
 use crate::kinematics::Model;
 use crate::trial::Trial;
 
+mod eiv;
 mod fit;
 mod history;
 mod irls;
@@ -28,11 +31,16 @@ mod poses;
 mod statistics;
 mod step;
 #[cfg(test)]
+mod eiv_tests;
+#[cfg(test)]
 mod tests;
 
 pub use fit::Fit;
 pub use history::IterationRecord;
-pub use options::{Method, Options, StopReason, COST_TOLERANCE, MAX_REJECTED_TRIES, PARAMETER_TOLERANCE};
+pub use options::{
+    Estimator, Method, Options, OutlierRule, StdErrors, StopReason, COST_TOLERANCE, MAX_REJECTED_TRIES,
+    PARAMETER_TOLERANCE,
+};
 pub use statistics::{Statistics, STD_ERRORS_NO_DOF, STD_ERRORS_RANK_DEFICIENT};
 
 /// A calibration that the app owns and steps.
@@ -72,6 +80,13 @@ pub struct Calibration {
     /// Fitted poses: neither test nor excluded.
     in_fit: Vec<bool>,
     residuals: OnceCell<Residuals>,
+    /// The noise model given (`set_noise_model`); `paper_noise` stands in
+    /// for an errors-in-variables fit given none.
+    noise: Option<NoiseModel>,
+    paper_noise: NoiseModel,
+    /// Errors in variables: the current estimate q^ of every pose's true
+    /// inputs (row-major as `trial.inputs`); `None` for least squares.
+    corrected: Option<Vec<f64>>,
 }
 
 /// A revision number unique in the process, so that two calibrations never
@@ -96,6 +111,7 @@ impl Calibration {
             return Err(Error::new("initial estimate must give a finite value for every parameter"));
         }
         let extremal = extremal_scaling_of(&model);
+        let paper_noise = NoiseModel::paper(&model);
         let m = trial.len();
         let trig = model.input_trig(&trial.inputs);
         // The pass is kept: the first try reuses its buffers.
@@ -133,6 +149,14 @@ impl Calibration {
             selection: None,
             in_fit: vec![true; m],
             residuals: OnceCell::new(),
+            noise: None,
+            paper_noise,
+            corrected: None,
+        })
+        .map(|mut cal| {
+            // Errors in variables starts from q^ = q and its own pose costs.
+            cal.reset();
+            cal
         })
     }
 
@@ -191,6 +215,13 @@ impl Calibration {
     pub fn reset(&mut self) {
         self.params = self.initial.clone();
         self.fit = self.initial_fit.clone();
+        self.corrected = None;
+        if let Some(noise) = self.eiv_noise() {
+            // q^ = q: the pose cost is the tracker term alone.
+            let s2 = noise.position_mm.powi(2);
+            self.fit.pose_cost = self.fit.errors.iter().map(|e| e.norm_squared() / s2).collect();
+            self.corrected = Some(self.trial.inputs.clone());
+        }
         self.history.clear();
         self.stop = None;
         self.lambda = None;
@@ -227,6 +258,51 @@ impl Calibration {
         self.reset();
     }
 
+    /// The noise model the fit weighs with or tests outliers by: the one
+    /// given, else the paper's for an errors-in-variables fit, else none.
+    pub fn noise_model(&self) -> Option<&NoiseModel> {
+        match (&self.noise, self.options.estimator) {
+            (Some(n), _) => Some(n),
+            (None, Estimator::ErrorsInVariables) => Some(&self.paper_noise),
+            (None, Estimator::LeastSquares) => None,
+        }
+    }
+    /// The noise model given by `set_noise_model`, if any.
+    pub fn given_noise_model(&self) -> Option<&NoiseModel> {
+        self.noise.as_ref()
+    }
+    /// The noise model an errors-in-variables fit weighs with; `None` for least squares.
+    pub(super) fn eiv_noise(&self) -> Option<&NoiseModel> {
+        (self.options.estimator == Estimator::ErrorsInVariables).then(|| self.noise_model()).flatten()
+    }
+
+    /// Sets the noise model (`None`: the paper's for EIV, none for least
+    /// squares) and starts over. On error nothing changes.
+    pub fn set_noise_model(&mut self, noise: Option<NoiseModel>) -> Result<()> {
+        if let Some(n) = &noise {
+            n.check(&self.model)?;
+        }
+        self.noise = noise;
+        self.reset();
+        Ok(())
+    }
+
+    /// Errors in variables: the estimated true inputs q^ of every pose
+    /// (row-major as the trial's inputs); `None` for least squares.
+    pub fn corrected_inputs(&self) -> Option<&[f64]> {
+        self.corrected.as_deref()
+    }
+
+    /// The outlier rule in force: the one chosen, else the noise model's
+    /// when there is a noise model, else the median rule.
+    pub fn outlier_rule(&self) -> OutlierRule {
+        match self.options.outlier_rule {
+            Some(r) => r,
+            None if self.noise_model().is_some() => OutlierRule::NoiseModel,
+            None => OutlierRule::Median,
+        }
+    }
+
     /// Changes the initial estimate and which parameters are identified, then
     /// starts over. On error nothing changes.
     pub fn set_problem(&mut self, initial: Vec<f64>, identified: Vec<usize>) -> Result<()> {
@@ -261,14 +337,23 @@ impl Calibration {
 
     /// The unscaled D of the identified parameters at the current parameters
     /// (computed once per state).
+    /// Errors in variables linearises at the corrected inputs q^.
     pub fn jacobian(&self) -> &DMatrix<f64> {
-        self.jacobian.get_or_init(|| match &self.forward {
-            Some(f) => self.model.jacobian_from_forward(&self.params, &self.trial.inputs, f, &self.identified),
-            None => {
-                let (inputs, trig) = (&self.trial.inputs, Some(&self.trig[..]));
-                self.model.identification_jacobian_trig(&self.params, inputs, trig, &self.identified).0
+        self.jacobian.get_or_init(|| {
+            let inputs = self.linearisation_inputs();
+            match &self.forward {
+                Some(f) => self.model.jacobian_from_forward(&self.params, inputs, f, &self.identified),
+                None => {
+                    let trig = self.corrected.is_none().then_some(&self.trig[..]);
+                    self.model.identification_jacobian_trig(&self.params, inputs, trig, &self.identified).0
+                }
             }
         })
+    }
+
+    /// The inputs the model is linearised at: the measured ones, or q^.
+    pub(super) fn linearisation_inputs(&self) -> &[f64] {
+        self.corrected.as_deref().unwrap_or(&self.trial.inputs)
     }
 
     /// The factors of the selected scaling for the current D (one per identified parameter).
@@ -290,7 +375,14 @@ impl Residuals {
         let sets: Vec<PoseSet> = (0..fit.errors.len()).map(|p| cal.pose_set(p)).collect();
         let scale = cal.loss_scale_at(fit);
         let weights = cal.weights_at(fit, scale);
-        Residuals::new(&fit.errors, &cal.trial().measured, sets, weights, scale, cal.options().outlier_factor)
+        let test = match (cal.outlier_rule(), cal.noise_distances_squared()) {
+            (OutlierRule::NoiseModel, Some(distances_squared)) => OutlierTest::NoiseModel {
+                threshold_squared: outlier_threshold_squared(distances_squared.len()),
+                distances_squared,
+            },
+            _ => OutlierTest::Median { factor: cal.options().outlier_factor },
+        };
+        Residuals::new(&fit.errors, &cal.trial().measured, sets, weights, scale, test)
     }
 }
 

@@ -35,6 +35,99 @@ impl Method {
 
 crate::names::named!(Method, "method");
 
+/// What the fit treats as noisy (DESIGN §5.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum Estimator {
+    /// Least squares: the glove angles are exact, the tracker noisy (the paper's method).
+    #[default]
+    #[serde(rename = "ls")]
+    LeastSquares,
+    /// Errors in variables: the true angles of every pose are unknowns too,
+    /// weighed by the noise model (maximum likelihood with known noise).
+    #[serde(rename = "eiv")]
+    ErrorsInVariables,
+}
+
+impl Estimator {
+    pub const ALL: [Estimator; 2] = [Estimator::LeastSquares, Estimator::ErrorsInVariables];
+    pub fn name(self) -> &'static str {
+        match self {
+            Estimator::LeastSquares => "ls",
+            Estimator::ErrorsInVariables => "eiv",
+        }
+    }
+    pub fn label(self) -> &'static str {
+        match self {
+            Estimator::LeastSquares => "least squares",
+            Estimator::ErrorsInVariables => "errors in variables",
+        }
+    }
+}
+
+crate::names::named!(Estimator, "estimator");
+
+/// Which poses are outliers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum OutlierRule {
+    /// Error norm above `outlier_factor` times the median one.
+    #[serde(rename = "median")]
+    Median,
+    /// Squared Mahalanobis distance under the pose's own covariance above the
+    /// χ²₃ quantile at a 1 % family-wise false-alarm rate.
+    #[serde(rename = "noise_model")]
+    NoiseModel,
+}
+
+impl OutlierRule {
+    pub const ALL: [OutlierRule; 2] = [OutlierRule::Median, OutlierRule::NoiseModel];
+    pub fn name(self) -> &'static str {
+        match self {
+            OutlierRule::Median => "median",
+            OutlierRule::NoiseModel => "noise_model",
+        }
+    }
+    pub fn label(self) -> &'static str {
+        match self {
+            OutlierRule::Median => "x median",
+            OutlierRule::NoiseModel => "noise model (1 % family-wise)",
+        }
+    }
+}
+
+crate::names::named!(OutlierRule, "outlier rule");
+
+/// How least squares' standard errors are computed (EIV's always come from
+/// the noise model).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum StdErrors {
+    /// σ² (DᵀD)⁻¹: the errors independent, of one variance (Table 4's).
+    #[default]
+    #[serde(rename = "model")]
+    Model,
+    /// The pose-clustered sandwich (DᵀD)⁻¹ (Σ_p D_pᵀ e_p e_pᵀ D_p) (DᵀD)⁻¹,
+    /// robust to errors whose size and direction vary from pose to pose.
+    #[serde(rename = "sandwich")]
+    Sandwich,
+}
+
+impl StdErrors {
+    pub const ALL: [StdErrors; 2] = [StdErrors::Model, StdErrors::Sandwich];
+    pub fn name(self) -> &'static str {
+        match self {
+            StdErrors::Model => "model",
+            StdErrors::Sandwich => "sandwich",
+        }
+    }
+    pub fn label(self) -> &'static str {
+        match self {
+            StdErrors::Model => "model",
+            StdErrors::Sandwich => "sandwich (pose-clustered)",
+        }
+    }
+}
+
+crate::names::named!(StdErrors, "standard errors");
+
 /// Default `max_rejected_tries`: Levenberg-Marquardt tries (lambda x10 each)
 /// before a step stalls.
 pub const MAX_REJECTED_TRIES: usize = 20;
@@ -107,8 +200,17 @@ pub struct Options {
     /// The loss scale k, mm; `None`: re-estimated at each iteration as
     /// `AUTO_SCALE_FACTOR` times the median pose error norm.
     pub loss_scale: Option<f64>,
-    /// Outliers: poses whose error norm exceeds this times the median one.
+    /// Outliers under `OutlierRule::Median`: poses whose error norm exceeds
+    /// this times the median one.
     pub outlier_factor: f64,
+    #[serde(default)]
+    pub estimator: Estimator,
+    /// `None`: the noise-model rule when the fit has a noise model (EIV, or
+    /// least squares given one), else the median rule.
+    #[serde(default)]
+    pub outlier_rule: Option<OutlierRule>,
+    #[serde(default)]
+    pub std_errors: StdErrors,
 }
 
 impl Default for Options {
@@ -124,6 +226,9 @@ impl Default for Options {
             loss: Loss::Linear,
             loss_scale: None,
             outlier_factor: OUTLIER_FACTOR,
+            estimator: Estimator::default(),
+            outlier_rule: None,
+            std_errors: StdErrors::default(),
         }
     }
 }

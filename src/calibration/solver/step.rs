@@ -9,6 +9,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::eiv::EivLinear;
 use super::{Calibration, Fit, IterationRecord, Method, StopReason};
 use crate::calibration::jacobian::ScaledJacobian;
 use crate::calibration::linalg::LeastSquares;
@@ -26,6 +27,8 @@ pub(super) struct Linearisation {
     pub scale: Option<f64>,
     /// The cost at the current parameters, at that scale.
     pub cost_before: f64,
+    /// Errors in variables: how q^ moves with the step.
+    pub eiv: Option<EivLinear>,
 }
 
 /// A try that the solver takes: the scaled step, the parameters and fit after
@@ -36,17 +39,32 @@ pub(super) struct Accepted {
     pub fit: Fit,
     pub damping: Option<f64>,
     pub rejected: usize,
+    /// Errors in variables: q^ after the step.
+    pub corrected: Option<Vec<f64>>,
 }
 
 impl Calibration {
     /// The linear problem at the current parameters: D of the identified
     /// parameters and e, their rows weighed by sqrt(w_p), then D scaled.
     /// Takes D out of its cache: the step replaces the state it belongs to.
+    /// Errors in variables: D at q^, whitened, and the reduced errors (see `eiv`).
     fn linearise(&mut self) -> Linearisation {
+        if self.corrected.is_some() && self.forward.is_none() {
+            let pass = self.model.forward_trig(&self.params, self.linearisation_inputs(), None);
+            self.forward = Some(pass);
+        }
         self.jacobian();
         let mut d = self.jacobian.take().unwrap_or_else(|| DMatrix::zeros(0, 0));
-        let mut e =
-            DVector::from_iterator(3 * self.fit.errors.len(), self.fit.errors.iter().flat_map(|e| [e.x, e.y, e.z]));
+        let (mut e, eiv) = match (self.eiv_noise(), &self.forward) {
+            (Some(noise), Some(forward)) => {
+                let (e, lin) = self.eiv_whiten(noise, forward, &mut d);
+                (e, Some(lin))
+            }
+            _ => {
+                let errors = &self.fit.errors;
+                (DVector::from_iterator(3 * errors.len(), errors.iter().flat_map(|e| [e.x, e.y, e.z])), None)
+            }
+        };
         // IRLS: the weights and the loss scale of this iteration, fixed for its tries.
         let scale = self.loss_scale_at(&self.fit);
         Self::weigh_rows(&mut d, Some(&mut e), &self.weights_at(&self.fit, scale));
@@ -55,40 +73,54 @@ impl Calibration {
         let ScaledJacobian { dh, t } = ScaledJacobian::of(d, self.options.scaling, &self.identified, &self.extremal);
         let ls = LeastSquares::new(dh, Some(&e));
         let cost_before = self.cost_at(&self.fit, scale);
-        Linearisation { ls, t, w, scale, cost_before }
+        Linearisation { ls, t, w, scale, cost_before, eiv }
     }
 
     /// The fit at the parameters after a scaled step `x`, from the forward
     /// pass alone (no Jacobian): what a try costs. The pass is left in `pass`
     /// so that an accepted try's D needs no second one.
-    fn try_params(&self, t: &[f64], x: &DVector<f64>, pass: &mut Forward) -> (Vec<f64>, Fit) {
+    /// Errors in variables moves q^ with the step, runs the pass at q^ and
+    /// returns q^ too.
+    fn try_params(
+        &self,
+        lin: &Linearisation,
+        x: &DVector<f64>,
+        pass: &mut Forward,
+    ) -> (Vec<f64>, Fit, Option<Vec<f64>>) {
         let mut next = self.params.clone();
+        let dphi: Vec<f64> = (0..self.identified.len()).map(|c| lin.t[c] * x[c]).collect();
         for (c, &j) in self.identified.iter().enumerate() {
-            next[j] += t[c] * x[c];
+            next[j] += dphi[c];
+        }
+        if let (Some(eiv), Some(noise)) = (&lin.eiv, self.eiv_noise()) {
+            let q_hat = self.eiv_moved_inputs(eiv, &dphi);
+            self.model.forward_into(&next, &q_hat, None, pass);
+            let fit = self.eiv_fit(noise, &q_hat, pass);
+            return (next, fit, Some(q_hat));
         }
         self.model.forward_into(&next, &self.trial.inputs, Some(&self.trig), pass);
         let fit = Fit::from_predicted_in(&self.trial, pass.endpoints(), self.fit_mask());
-        (next, fit)
+        (next, fit, None)
     }
 
     /// The step of this iteration: Gauss-Newton's, or the first
     /// Levenberg-Marquardt try that does not raise the cost (lambda x10 after
     /// each rejection). `None` when `max_rejected_tries` tries were rejected.
     fn accepted_try(&mut self, lin: &Linearisation, pass: &mut Forward) -> Option<Accepted> {
-        let (ls, t) = (&lin.ls, &lin.t[..]);
+        let ls = &lin.ls;
         let s1 = ls.singular_values[0];
         if self.options.method == Method::GaussNewton {
             let x = ls.solve(0.0);
-            let (next, fit) = self.try_params(t, &x, pass);
-            return Some(Accepted { x, next, fit, damping: None, rejected: 0 });
+            let (next, fit, corrected) = self.try_params(lin, &x, pass);
+            return Some(Accepted { x, next, fit, damping: None, rejected: 0, corrected });
         }
         let mut lambda = self.lambda.unwrap_or(self.options.damping.max(0.0) * s1 * s1);
         for rejected in 0..self.options.max_rejected_tries.max(1) {
             let x = ls.solve(lambda);
-            let (next, fit) = self.try_params(t, &x, pass);
+            let (next, fit, corrected) = self.try_params(lin, &x, pass);
             if fit.is_finite() && self.cost_at(&fit, lin.scale) <= lin.cost_before {
                 self.lambda = Some((lambda / 10.0).max(s1 * s1 * 1e-16));
-                return Some(Accepted { x, next, fit, damping: Some(lambda), rejected });
+                return Some(Accepted { x, next, fit, damping: Some(lambda), rejected, corrected });
             }
             lambda = if lambda > 0.0 { lambda * 10.0 } else { s1 * s1 * 1e-6 };
         }
@@ -112,10 +144,15 @@ impl Calibration {
         }
         // D is built, so the forward pass it came from is free for the tries.
         let mut pass = self.forward.take().unwrap_or_default();
-        let Some(accepted) = self.accepted_try(&lin, &mut pass) else {
+        let Some(mut accepted) = self.accepted_try(&lin, &mut pass) else {
             self.stop = Some(StopReason::Stalled);
             return None;
         };
+        if accepted.corrected.is_some() {
+            // Reported at the measured inputs; the cost stays the estimator's.
+            let pose_cost = std::mem::take(&mut accepted.fit.pose_cost);
+            accepted.fit = self.reported_fit(&accepted.next, pose_cost);
+        }
         let diverged_at = 1e4 * self.initial_fit.rms_mm.max(1.0);
         let fit = &accepted.fit;
         if !fit.is_finite() || fit.rms_mm > diverged_at || accepted.next.iter().any(|v| !v.is_finite()) {

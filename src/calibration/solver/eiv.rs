@@ -1,0 +1,166 @@
+//! Errors in variables (DESIGN §5.3): the true inputs q^_p of every pose are
+//! unknowns beside the parameters, and the cost is
+//! Σ_p ||y_p - f(q^_p, phi)||² / σ_t² + Σ_p Σ_i (q_pi - q^_pi)² / σ_i².
+//!
+//! Each pose's q^_p touches only that pose's rows, so the step eliminates
+//! them pose by pose (a Schur complement of a k x k block). What is left is
+//! a 3m x L least-squares problem like the paper's, its rows whitened by the
+//! pose's covariance C_p = σ_t² I + J_p Σ J_pᵀ (Woodbury), so the same QR,
+//! scaling, damping and statistics serve both estimators, and an iteration
+//! costs O(m). With the step dphi known, each pose's q^ follows in closed form.
+
+use nalgebra::{DMatrix, DVector, Vector3};
+
+use super::{Calibration, Fit};
+use crate::calibration::noise_model::NoiseModel;
+use crate::kinematics::Forward;
+
+/// What an iteration's tries need to move q^ with the step: for each pose,
+/// q^'_p = anchor_p - B_p dphi (dphi unscaled).
+pub(super) struct EivLinear {
+    /// q_p + K_p ẽ_p, m x k.
+    anchor: Vec<f64>,
+    /// K_p D_p, m x k x L (row-major per pose), K_p = Σ J_pᵀ C_p⁻¹.
+    gain_d: Vec<f64>,
+}
+
+impl Calibration {
+    /// Whitens D (of the identified parameters, at q^) in place, pose by
+    /// pose, and returns the whitened reduced errors ẽ_p = y_p - f(q^_p) -
+    /// J_p (q_p - q^_p), with what the tries need. `forward` is the pass at
+    /// the current parameters and q^.
+    pub(super) fn eiv_whiten(
+        &self,
+        noise: &NoiseModel,
+        forward: &Forward,
+        d: &mut DMatrix<f64>,
+    ) -> (DVector<f64>, EivLinear) {
+        let (k, l) = (self.model.n_inputs(), d.ncols());
+        let m = self.trial.len();
+        let rows = 3 * m;
+        let q = &self.trial.inputs;
+        let q_hat = self.linearisation_inputs();
+        let jq = self.model.input_jacobian_from_forward(&self.params, forward);
+        let ends = forward.endpoints();
+        let mut e = DVector::zeros(rows);
+        let mut anchor = vec![0.0; m * k];
+        let mut gain_d = vec![0.0; m * k * l];
+        let data = d.as_mut_slice();
+        for p in 0..m {
+            let j = &jq[p * k * 3..(p + 1) * k * 3];
+            let col = |i: usize| Vector3::new(j[3 * i], j[3 * i + 1], j[3 * i + 2]);
+            let mut et = self.trial.measured[p] - ends[p];
+            for i in 0..k {
+                et -= col(i) * (q[p * k + i] - q_hat[p * k + i]);
+            }
+            // σ_t > 0 makes C SPD; only a non-finite J fails, and then the
+            // pose's rows are left out (zero) rather than mixed in unwhitened.
+            let Some(chol) = noise.pose_covariance(j).cholesky() else {
+                for c in 0..l {
+                    data[c * rows + 3 * p..c * rows + 3 * p + 3].fill(0.0);
+                }
+                continue;
+            };
+            for i in 0..k {
+                let s2 = noise.input_rad[i].powi(2);
+                let gain = if s2 > 0.0 { chol.solve(&col(i)) * s2 } else { Vector3::zeros() };
+                anchor[p * k + i] = q[p * k + i] + gain.dot(&et);
+                for c in 0..l {
+                    let dp = &data[c * rows + 3 * p..c * rows + 3 * p + 3];
+                    gain_d[(p * k + i) * l + c] = gain.x * dp[0] + gain.y * dp[1] + gain.z * dp[2];
+                }
+            }
+            let lower = chol.l();
+            for c in 0..l {
+                let dp = &mut data[c * rows + 3 * p..c * rows + 3 * p + 3];
+                let w = lower.solve_lower_triangular(&Vector3::new(dp[0], dp[1], dp[2])).unwrap_or_default();
+                dp.copy_from_slice(w.as_slice());
+            }
+            let w = lower.solve_lower_triangular(&et).unwrap_or_default();
+            e.rows_mut(3 * p, 3).copy_from(&w);
+        }
+        (e, EivLinear { anchor, gain_d })
+    }
+
+    /// The q^ after an unscaled step `dphi`.
+    pub(super) fn eiv_moved_inputs(&self, lin: &EivLinear, dphi: &[f64]) -> Vec<f64> {
+        let l = dphi.len();
+        lin.anchor
+            .iter()
+            .enumerate()
+            .map(|(r, a)| a - lin.gain_d[r * l..(r + 1) * l].iter().zip(dphi).map(|(g, x)| g * x).sum::<f64>())
+            .collect()
+    }
+
+    /// The fit at parameters `params` and inputs `q_hat`, whose endpoints are
+    /// `pass`'s: errors at q^ and the EIV pose cost (see `Fit::pose_cost`).
+    pub(super) fn eiv_fit(&self, noise: &NoiseModel, q_hat: &[f64], pass: &Forward) -> Fit {
+        let mut fit = Fit::from_predicted_in(&self.trial, pass.endpoints(), self.fit_mask());
+        let k = self.model.n_inputs();
+        let st2 = noise.position_mm.powi(2);
+        let q = &self.trial.inputs;
+        for (p, c) in fit.pose_cost.iter_mut().enumerate() {
+            let mut input_term = 0.0;
+            for i in 0..k {
+                let s2 = noise.input_rad[i].powi(2);
+                if s2 > 0.0 {
+                    input_term += (q[p * k + i] - q_hat[p * k + i]).powi(2) / s2;
+                }
+            }
+            *c = *c / st2 + input_term;
+        }
+        fit
+    }
+
+    /// The fit reported for parameters `params`: errors, RMS and VAF at the
+    /// measured inputs (what the calibrated model predicts from the glove),
+    /// with the estimator's own `pose_cost`.
+    pub(super) fn reported_fit(&self, params: &[f64], pose_cost: Vec<f64>) -> Fit {
+        let pass = self.model.forward_trig(params, &self.trial.inputs, Some(&self.trig));
+        let mut fit = Fit::from_predicted_in(&self.trial, pass.endpoints(), self.fit_mask());
+        fit.pose_cost = pose_cost;
+        fit
+    }
+
+    /// Each pose's input corrections q^ - q (row-major as the trial's
+    /// inputs), errors in variables only.
+    pub fn input_corrections(&self) -> Option<Vec<f64>> {
+        let q_hat = self.corrected.as_ref()?;
+        Some(q_hat.iter().zip(&self.trial.inputs).map(|(a, b)| a - b).collect())
+    }
+
+    /// The squared Mahalanobis distance of every pose's error at the measured
+    /// inputs under its own covariance σ_t² I + J_q Σ J_qᵀ (J_q at the
+    /// measured inputs); `None` without a noise model.
+    pub fn noise_distances_squared(&self) -> Option<Vec<f64>> {
+        let noise = self.noise_model()?;
+        let k = self.model.n_inputs();
+        let local;
+        let pass = match (&self.forward, &self.corrected) {
+            (Some(f), None) => f,
+            _ => {
+                local = self.model.forward_trig(&self.params, &self.trial.inputs, Some(&self.trig));
+                &local
+            }
+        };
+        let jq = self.model.input_jacobian_from_forward(&self.params, pass);
+        let errors = &self.fit.errors;
+        Some((0..errors.len()).map(|p| noise.mahalanobis_squared(&errors[p], &jq[p * k * 3..(p + 1) * k * 3])).collect())
+    }
+
+    /// χ²/dof: the weighted cost over the fitted poses' 3m - L degrees of
+    /// freedom; about 1 when the noise model is right. Errors in variables:
+    /// the minimised cost; least squares given a noise model: the squared
+    /// Mahalanobis distances. `None` without a noise model or a degree left.
+    pub fn chi2_per_dof(&self) -> Option<f64> {
+        let dof = (3 * self.fit_poses()).checked_sub(self.identified.len()).filter(|&d| d > 0)? as f64;
+        let sum: f64 = if self.corrected.is_some() {
+            self.fit.pose_cost.iter().zip(&self.in_fit).filter(|(_, &f)| f).map(|(c, _)| c).sum()
+        } else {
+            let d2 = self.noise_distances_squared()?;
+            d2.iter().zip(&self.in_fit).filter(|(_, &f)| f).map(|(c, _)| c).sum()
+        };
+        let chi2 = sum / dof;
+        chi2.is_finite().then_some(chi2)
+    }
+}
