@@ -11,6 +11,7 @@ mod bad_input;
 mod cli;
 mod jacobian;
 mod judging;
+mod noisy_angles;
 mod paper;
 mod parsers_prop;
 mod second_model;

@@ -164,3 +164,24 @@ impl Calibration {
         chi2.is_finite().then_some(chi2)
     }
 }
+
+/// χ²/dof outside this range says the noise model is wrong: for hundreds of
+/// degrees of freedom a right one lies within a few percent of 1.
+pub const CHI2_PER_DOF_PLAUSIBLE: (f64, f64) = (0.5, 2.0);
+
+impl Calibration {
+    /// A warning when χ²/dof is far from 1 (`CHI2_PER_DOF_PLAUSIBLE`): the
+    /// noise model is wrong, and so are the EIV weights and standard errors.
+    pub fn noise_model_warning(&self) -> Option<String> {
+        let chi2 = self.chi2_per_dof()?;
+        let (lo, hi) = CHI2_PER_DOF_PLAUSIBLE;
+        let which = if chi2 > hi {
+            "too small: the errors are larger than it allows (or the model misses something)"
+        } else if chi2 < lo {
+            "too large: the errors are smaller than it says (are the angles noise-free?)"
+        } else {
+            return None;
+        };
+        Some(format!("χ²/dof = {chi2:.3}, far from 1: the noise model looks {which}"))
+    }
+}

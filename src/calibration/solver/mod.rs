@@ -35,6 +35,7 @@ mod eiv_tests;
 #[cfg(test)]
 mod tests;
 
+pub use eiv::CHI2_PER_DOF_PLAUSIBLE;
 pub use fit::Fit;
 pub use history::IterationRecord;
 pub use options::{

@@ -1,0 +1,164 @@
+//! Noisy glove angles (issue: errors in both variables): the EIV fit is
+//! unbiased and its standard errors match its spread; least squares with
+//! sandwich standard errors; the noise-model outlier rule on clean and
+//! spoiled trials; a wrong or missing noise model.
+
+use fingercal::calibration::{Calibration, Estimator, NoiseModel, Options, OutlierRule, StdErrors};
+use fingercal::kinematics::Model;
+use fingercal::sim::{self, curl_inputs, montecarlo, simulate, CurlOptions, MonteCarlo, MonteCarloOptions, Noise};
+
+/// (parameter, bias / spread, reported / spread) of a Monte Carlo run.
+fn ratios(mc: &MonteCarlo) -> Vec<(String, f64, f64)> {
+    mc.order
+        .iter()
+        .map(|name| {
+            let p = &mc.parameters[name];
+            let spread = p.std_error.unwrap();
+            (name.clone(), p.mean_error.unwrap() / spread, p.mean_reported_std_error.unwrap() / spread)
+        })
+        .collect()
+}
+
+fn run(estimator: Estimator, std_errors: StdErrors, trials: usize) -> MonteCarlo {
+    let opts = MonteCarloOptions {
+        trials,
+        init_error: 0.1,
+        seed: 7,
+        solver: Options { estimator, std_errors, ..Options::default() },
+        ..MonteCarloOptions::default()
+    };
+    montecarlo(&Model::index_finger(), &Model::index_finger_truth(), &opts, &|| {})
+}
+
+fn print(label: &str, r: &[(String, f64, f64)]) {
+    for (name, bias, ratio) in r {
+        println!("{label} {name:>7}: bias/spread {bias:+.3}  reported/spread {ratio:.3}");
+    }
+}
+
+/// The short run of the suite (60 trials of 500 poses); the long one is
+/// `--ignored`. Bias within a quarter of the spread, reported standard
+/// errors within 0.8-1.25 of the spread, for every identified parameter.
+#[test]
+fn errors_in_variables_is_unbiased_and_its_standard_errors_are_honest() {
+    let mc = run(Estimator::ErrorsInVariables, StdErrors::Model, 60);
+    assert_eq!(mc.converged, 60, "{:?}", mc.not_converged);
+    let r = ratios(&mc);
+    print("eiv", &r);
+    for (name, bias, ratio) in &r {
+        assert!(bias.abs() <= 0.25, "{name}: bias {bias:+.3} of the spread");
+        assert!((0.8..=1.25).contains(ratio), "{name}: reported / spread {ratio:.3}");
+    }
+    // Least squares on the same trials is biased in d2 and s1 (the issue's table).
+    let ls = ratios(&run(Estimator::LeastSquares, StdErrors::Model, 60));
+    print("ls", &ls);
+    let bias = |name: &str| ls.iter().find(|r| r.0 == name).unwrap().1;
+    assert!(bias("d2") < -0.5 && bias("s1") < -0.5, "least squares' bias: d2 {} s1 {}", bias("d2"), bias("s1"));
+}
+
+#[test]
+#[ignore = "long: 300 trials per estimator; numbers in the closing note"]
+fn the_long_monte_carlo_of_both_estimators() {
+    for (label, estimator, se) in [
+        ("eiv", Estimator::ErrorsInVariables, StdErrors::Model),
+        ("ls-model", Estimator::LeastSquares, StdErrors::Model),
+        ("ls-sandwich", Estimator::LeastSquares, StdErrors::Sandwich),
+    ] {
+        let mc = run(estimator, se, 300);
+        for name in &mc.order {
+            let p = &mc.parameters[name];
+            println!(
+                "{label} {name:>7}: mean error {:+.5}  spread {:.5}  reported {:.5}",
+                p.mean_error.unwrap(),
+                p.std_error.unwrap(),
+                p.mean_reported_std_error.unwrap()
+            );
+        }
+    }
+}
+
+/// Least squares' sandwich standard errors track its spread where the
+/// model-based ones are several times too large (alpha1, b, s0).
+#[test]
+fn sandwich_standard_errors_track_the_spread_of_least_squares() {
+    let sandwich = ratios(&run(Estimator::LeastSquares, StdErrors::Sandwich, 60));
+    let model = ratios(&run(Estimator::LeastSquares, StdErrors::Model, 60));
+    print("ls-sandwich", &sandwich);
+    for ((name, _, s), (_, _, m)) in sandwich.iter().zip(&model) {
+        assert!((0.75..=1.3).contains(s), "{name}: sandwich reported / spread {s:.3}");
+        if ["alpha1", "b", "s0"].contains(&name.as_str()) {
+            assert!(*m > 2.0, "{name}: the model-based ratio {m:.3} was expected far above 1");
+        }
+    }
+}
+
+fn clean_trial(poses: usize, seed: u64) -> fingercal::Trial {
+    let model = Model::index_finger();
+    let curl = CurlOptions { poses, ..CurlOptions::default() };
+    simulate(&model, &Model::index_finger_truth(), &curl_inputs(&model, &curl), curl.rate_hz, Noise::PAPER, seed)
+}
+
+/// The noise-model rule flags almost nothing on a clean trial of any size,
+/// where the 4 x median rule flags hundreds, and still finds 20-60 mm
+/// outliers.
+#[test]
+fn the_noise_model_rule_flags_almost_no_clean_pose_and_every_gross_one() {
+    let model = Model::index_finger();
+    let mut trial = clean_trial(100_000, 5);
+    let options = Options { estimator: Estimator::LeastSquares, ..Options::default() };
+    let mut cal = Calibration::new(model.clone(), trial.clone(), options).unwrap();
+    cal.set_noise_model(Some(NoiseModel::paper(&model))).unwrap();
+    cal.solve();
+    assert_eq!(cal.outlier_rule(), OutlierRule::NoiseModel);
+    let clean = cal.residuals().outliers().len();
+    let median_rule = {
+        let mut c = Calibration::new(model.clone(), trial.clone(), Options::default()).unwrap();
+        c.solve();
+        c.residuals().outliers().len()
+    };
+    println!("clean 100 000 poses: {clean} flagged by the noise model, {median_rule} by 4 x median");
+    assert!(clean <= 5, "{clean} clean poses flagged");
+    assert!(median_rule > 100, "the median rule was expected to flag hundreds, flagged {median_rule}");
+    let moved = sim::add_outliers(&mut trial, 0.001, sim::OUTLIER_RANGE_MM, 9);
+    let mut cal = Calibration::new(model.clone(), trial, options).unwrap();
+    cal.set_noise_model(Some(NoiseModel::paper(&model))).unwrap();
+    cal.solve();
+    let found = cal.residuals().outliers();
+    assert!(moved.iter().all(|p| found.contains(p)), "{} of {} injected outliers found", found.len(), moved.len());
+    assert!(found.len() <= moved.len() + 5);
+    // EIV uses the same rule by default.
+    let eiv = Options { estimator: Estimator::ErrorsInVariables, ..Options::default() };
+    let mut cal = Calibration::new(model, clean_trial(20_000, 6), eiv).unwrap();
+    cal.solve();
+    assert_eq!(cal.outlier_rule(), OutlierRule::NoiseModel);
+    assert!(cal.residuals().outliers().len() <= 5, "{:?}", cal.residuals().outliers());
+}
+
+/// χ²/dof tells a wrong noise model: about 1 when right, far from it when
+/// the glove noise is taken 3 times too small or 6 times too large, or when the
+/// trial's angles carry no noise.
+#[test]
+fn chi_square_per_dof_tells_a_wrong_noise_model() {
+    let model = Model::index_finger();
+    let trial = clean_trial(500, 2);
+    let eiv = Options { estimator: Estimator::ErrorsInVariables, ..Options::default() };
+    let chi2 = |trial: fingercal::Trial, rad: f64| {
+        let mut cal = Calibration::new(model.clone(), trial, eiv).unwrap();
+        cal.set_noise_model(Some(NoiseModel::uniform(&model, rad, 0.5))).unwrap();
+        cal.solve();
+        (cal.chi2_per_dof().unwrap(), cal.noise_model_warning())
+    };
+    let (right, none) = chi2(trial.clone(), 0.035);
+    assert!((0.85..1.15).contains(&right) && none.is_none(), "{right} {none:?}");
+    let (small, warn) = chi2(trial.clone(), 0.035 / 3.0);
+    assert!(small > 2.0 && warn.as_deref().is_some_and(|w| w.contains("too small")), "{small} {warn:?}");
+    let (large, warn) = chi2(trial, 0.2);
+    assert!(large < 0.5 && warn.as_deref().is_some_and(|w| w.contains("too large")), "{large} {warn:?}");
+    let curl = CurlOptions::default();
+    let exact = Noise { angle_rad: 0.0, position_mm: 0.5 };
+    let noise_free = simulate(&model, &Model::index_finger_truth(), &curl_inputs(&model, &curl), 25.0, exact, 3);
+    // Planar: the out-of-plane direction still carries the tracker's noise,
+    // so χ²/dof falls to about 1/3, not to 0.
+    let (c, warn) = chi2(noise_free, 0.035);
+    assert!(c < 0.6 && warn.is_some(), "angles without noise: χ²/dof {c}, {warn:?}");
+}
