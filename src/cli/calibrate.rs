@@ -53,7 +53,9 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
     let trial = Trial::load(&a.trial, &model)?;
     let options = a.solver.options();
     let source = a.trial.display().to_string();
+    let noise = a.solver.noise_model(&model)?;
     let mut cal = Calibration::new(model.clone(), trial.clone(), options).map_err(|e| e.in_file(&source))?;
+    cal.set_noise_model(noise.clone())?;
     if a.json && a.residuals.as_deref() == Some(Path::new("-")) {
         return Err(Error::new("--json and --residuals - both write to standard output: give --residuals a file"));
     }
@@ -79,6 +81,7 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
         for _ in 0..n {
             let start = Instant::now();
             let mut c = Calibration::new(model.clone(), trial.clone(), options)?;
+            c.set_noise_model(noise.clone())?;
             c.set_holdout(holdout)?;
             c.set_selection(selection.as_deref())?;
             c.solve();

@@ -43,14 +43,23 @@ pub struct MonteCarloArgs {
 
 pub fn run(a: MonteCarloArgs) -> Result<()> {
     let (model, truth) = model_and_truth(a.model.as_deref())?;
+    let noise = Noise { angle_rad: a.noise_angle, position_mm: a.noise_pos };
+    // The fits' noise model: the simulated noise unless overridden (to show
+    // what a wrong noise model does).
+    let fit_noise = match a.solver.noise_scalars()? {
+        (None, None) => None,
+        (angle, pos) => {
+            Some(Noise { angle_rad: angle.unwrap_or(noise.angle_rad), position_mm: pos.unwrap_or(noise.position_mm) })
+        }
+    };
     let opts = MonteCarloOptions {
         trials: a.trials as usize,
         init_error: a.init_error,
-        noise: Noise { angle_rad: a.noise_angle, position_mm: a.noise_pos },
+        noise,
         poses: a.poses as usize,
         seed: a.seed,
         solver: a.solver.options(),
-        fit_noise: None,
+        fit_noise,
     };
     opts.check(&model)?;
     let bar = (!a.json && std::io::stderr().is_terminal()).then(|| progress_bar(opts.trials as u64));

@@ -8,8 +8,9 @@ use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::Args;
 
 use fingercal::calibration::{
-    Loss, Method, Options, Scaling, AUTO_SCALE_FACTOR, COST_TOLERANCE, MAX_HOLDOUT, MAX_REJECTED_TRIES, OUTLIER_FACTOR,
-    PARAMETER_TOLERANCE,
+    Estimator, Loss, Method, NoiseModel, Options, OutlierRule, Scaling, StdErrors, AUTO_SCALE_FACTOR, COST_TOLERANCE,
+    MAX_HOLDOUT, MAX_REJECTED_TRIES, OUTLIER_FACTOR, PARAMETER_TOLERANCE, PAPER_INPUT_NOISE_RAD,
+    PAPER_POSITION_NOISE_MM,
 };
 use fingercal::kinematics::Model;
 use fingercal::names::Named;
@@ -27,8 +28,17 @@ static CONVERGENCE_HELP: std::sync::LazyLock<String> = std::sync::LazyLock::new(
          reweighted least squares inside the same steps: pose p's rows of D and e are weighted by sqrt(w_p), \
          w_p = rho'(r_p)/r_p. Without --loss-scale the scale k is re-estimated at every iteration as \
          {AUTO_SCALE_FACTOR} times the median error norm of the fitted poses. Outliers are the poses whose error \
-         norm at the solution exceeds --outlier-factor (default {OUTLIER_FACTOR}) times that median; they are \
-         flagged under every loss, the linear one included."
+         norm at the solution exceeds --outlier-factor (default {OUTLIER_FACTOR}) times that median (the median \
+         rule); they are flagged under every loss, the linear one included.\n\n\
+         Noisy angles (--estimator eiv): errors in variables. The true angles of every pose are unknowns too, and the \
+         fit minimises sum_p |y_p - f(q^_p, phi)|^2 / st^2 + sum_p sum_i (q_pi - q^_pi)^2 / s_i^2, with \
+         s_i = --input-noise (rad, default {PAPER_INPUT_NOISE_RAD} on each glove input, none on the base sensor) and \
+         st = --position-noise (mm, default {PAPER_POSITION_NOISE_MM}): the paper's noise model of section 3.6. \
+         Its standard errors come from that noise model; chi2_per_dof checks it (about 1 when it is right). \
+         A robust loss acts on each pose's whitened residual, and --loss-scale is then read as mm at the tracker. \
+         With a noise model (eiv, or ls given --input-noise or --position-noise) a pose is an outlier when its \
+         error's Mahalanobis distance under its own covariance st^2 I + J_q S J_q^T exceeds the chi-square \
+         quantile at a 1 % family-wise false-alarm rate over all poses; --outlier-rule median keeps the median rule."
     )
 });
 
@@ -59,6 +69,22 @@ pub struct SolverArgs {
     /// Outliers: poses whose error norm exceeds this times the median pose error norm.
     #[arg(long, default_value_t = OUTLIER_FACTOR, value_parser = positive)]
     outlier_factor: f64,
+    /// ls: least squares, the glove angles exact (the paper's); eiv: errors in variables, the angles noisy too.
+    #[arg(long, default_value_t = Estimator::LeastSquares, value_parser = choice::<Estimator>())]
+    estimator: Estimator,
+    /// Glove noise, rad: one σ for every glove input, or a list (theta2=0.035,theta3=0.035,theta4=0.02;
+    /// inputs not named are exact). Default with eiv: 0.035 on each glove input.
+    #[arg(long, value_name = "RAD|NAME=RAD,...")]
+    input_noise: Option<String>,
+    /// Tracker noise on each coordinate, mm. Default with eiv: 0.5.
+    #[arg(long, value_name = "MM", value_parser = positive)]
+    position_noise: Option<f64>,
+    /// Outlier rule (default: noise-model when there is a noise model, else median).
+    #[arg(long, value_parser = choice::<OutlierRule>())]
+    outlier_rule: Option<OutlierRule>,
+    /// Least squares' standard errors: model (σ² (DᵀD)⁻¹, Table 4's) or sandwich (pose-clustered, robust).
+    #[arg(long, default_value_t = StdErrors::Model, value_parser = choice::<StdErrors>())]
+    std_errors: StdErrors,
 }
 
 impl SolverArgs {
@@ -72,9 +98,71 @@ impl SolverArgs {
             loss: self.loss,
             loss_scale: self.loss_scale,
             outlier_factor: self.outlier_factor,
+            estimator: self.estimator,
+            outlier_rule: self.outlier_rule,
+            std_errors: self.std_errors,
             ..Options::default()
         }
     }
+
+    /// The noise model of the fit: given by --input-noise / --position-noise
+    /// (the other half the paper's), or the paper's for eiv; `None` for
+    /// least squares given neither.
+    pub fn noise_model(&self, model: &Model) -> Result<Option<NoiseModel>> {
+        if self.input_noise.is_none() && self.position_noise.is_none() && self.estimator == Estimator::LeastSquares {
+            return Ok(None);
+        }
+        let position = self.position_noise.unwrap_or(PAPER_POSITION_NOISE_MM);
+        let noise = match self.input_noise.as_deref() {
+            None => NoiseModel::uniform(model, PAPER_INPUT_NOISE_RAD, position),
+            Some(spec) => match parse_input_noise(spec)? {
+                InputNoise::Every(rad) => NoiseModel::uniform(model, rad, position),
+                InputNoise::Named(list) => NoiseModel::named(model, &list, position)?,
+            },
+        };
+        noise.check(model)?;
+        Ok(Some(noise))
+    }
+
+    /// The scalars of --input-noise / --position-noise, for Monte Carlo
+    /// (whose noise is one σ for every glove input); `None` for each not given.
+    pub fn noise_scalars(&self) -> Result<(Option<f64>, Option<f64>)> {
+        let input = match self.input_noise.as_deref().map(parse_input_noise).transpose()? {
+            None => None,
+            Some(InputNoise::Every(rad)) => Some(rad),
+            Some(InputNoise::Named(_)) => {
+                return Err(Error::new(
+                    "--input-noise: Monte Carlo simulates one σ on every glove input, so it takes one number, not a list",
+                ))
+            }
+        };
+        Ok((input, self.position_noise))
+    }
+}
+
+/// What --input-noise says.
+enum InputNoise {
+    Every(f64),
+    Named(Vec<(String, f64)>),
+}
+
+/// `0.035`, or `theta2=0.035,theta3=0.02`: each σ a finite number >= 0.
+fn parse_input_noise(spec: &str) -> Result<InputNoise> {
+    let sigma = |v: &str, what: &str| match v.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+        _ => Err(Error::new(format!("--input-noise: {what} `{}` is not a finite number >= 0 rad", v.trim()))),
+    };
+    if !spec.contains('=') {
+        return sigma(spec, "σ").map(InputNoise::Every);
+    }
+    let mut list = Vec::new();
+    for item in spec.split(',') {
+        let Some((name, value)) = item.split_once('=') else {
+            return Err(Error::new(format!("--input-noise: `{item}` is not NAME=RAD (e.g. theta2=0.035)")));
+        };
+        list.push((name.trim().to_string(), sigma(value, &format!("the σ of {}", name.trim()))?));
+    }
+    Ok(InputNoise::Named(list))
 }
 
 /// One of the engine's choices (`Scaling`, `Method`, ...) as a clap value:

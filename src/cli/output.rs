@@ -32,7 +32,19 @@ pub fn cell(v: Option<f64>, width: usize, decimals: usize) -> String {
 
 /// `calibrate`'s report as text.
 pub fn print_report(r: &Report, trial: &Trial) {
-    out!("trial {} ({} poses), scaling {}, method {}", trial.name, r.poses, r.scaling.name(), r.method);
+    out!(
+        "trial {} ({} poses), scaling {}, method {}, estimator {}, std errors {}",
+        trial.name,
+        r.poses,
+        r.scaling.name(),
+        r.method,
+        r.estimator,
+        r.std_errors
+    );
+    if let (Some(inputs), Some(pos)) = (&r.input_noise_rad, r.position_noise_mm) {
+        let sigma: Vec<String> = inputs.iter().map(|(n, s)| format!("{n} {s}")).collect();
+        out!("noise model: inputs (rad) {}; tracker {pos} mm", sigma.join(", "));
+    }
     out!();
     out!(
         "{:<10} {:<5} {:>8} {:>14} {:>14} {:>12} {:>12}",
@@ -60,16 +72,28 @@ pub fn print_report(r: &Report, trial: &Trial) {
     out!();
     out!("RMS error   {} mm  (initial {} mm)", cell(r.rms_mm, 10, 4), fmt_opt(r.initial_rms_mm));
     out!("VAF         {} %   (initial {} %)", cell(r.vaf_percent, 10, 3), fmt_opt(r.initial_vaf_percent));
+    let above = match r.outlier_distance_threshold {
+        Some(d) => format!("Mahalanobis distance above {d:.3} σ"),
+        None => format!("above {} mm", fmt_opt(r.outlier_threshold_mm)),
+    };
     out!(
-        "inliers     {} mm, VAF {} %  ({} outlier{} above {} mm; loss {}{})",
+        "inliers     {} mm, VAF {} %  ({} outlier{} {above}; loss {}{})",
         cell(r.inlier_rms_mm, 10, 4),
         fmt_opt(r.inlier_vaf_percent),
         r.outliers.len(),
         if r.outliers.len() == 1 { "" } else { "s" },
-        fmt_opt(r.outlier_threshold_mm),
         r.loss.name(),
-        r.loss_scale_mm.map_or(String::new(), |k| format!(", scale {k:.4} mm"))
+        r.loss_scale_mm.map_or(String::new(), |k| {
+            if r.estimator == "eiv" {
+                format!(", scale {k:.4} σ")
+            } else {
+                format!(", scale {k:.4} mm")
+            }
+        })
     );
+    if let Some(c) = r.chi2_per_dof {
+        out!("χ²/dof      {c:>10.4}     (about 1 when the noise model is right)");
+    }
     if let Some(v) = &r.validation {
         print_validation(v);
     }
@@ -217,13 +241,17 @@ pub fn print_analysis(r: &AnalyzeReport, analysis: &Analysis, rule: ReductionRul
 /// `montecarlo`'s summary and its table of the parameters' errors.
 pub fn print_montecarlo(mc: &MonteCarlo, opts: &MonteCarloOptions, elapsed_s: f64) {
     out!(
-        "{} trials, {} poses, initial error up to {:.0} %, noise {} rad / {} mm",
+        "{} trials, {} poses, initial error up to {:.0} %, noise {} rad / {} mm, estimator {}",
         mc.trials,
         opts.poses,
         100.0 * opts.init_error,
         opts.noise.angle_rad,
-        opts.noise.position_mm
+        opts.noise.position_mm,
+        opts.solver.estimator.name()
     );
+    if let Some(n) = opts.fit_noise {
+        out!("fits' noise model: {} rad / {} mm (not the simulated noise)", n.angle_rad, n.position_mm);
+    }
     out!("converged   {} of {} ({:.1} %)", mc.converged, mc.trials, 100.0 * mc.convergence_rate);
     for (reason, n) in &mc.not_converged {
         out!("            {n} stopped: {}", reason.replace('_', " "));

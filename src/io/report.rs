@@ -116,6 +116,16 @@ pub struct Report {
     pub singular_values: Option<Vec<f64>>,
     pub scaling: Scaling,
     pub method: String,
+    /// `ls` (least squares) or `eiv` (errors in variables).
+    pub estimator: String,
+    /// The noise model's σ per input, rad, by name; `null` without a noise model.
+    pub input_noise_rad: Option<std::collections::BTreeMap<String, f64>>,
+    pub position_noise_mm: Option<f64>,
+    /// The weighted cost over its degrees of freedom under the noise model
+    /// (about 1 when the noise model is right); `null` without one.
+    pub chi2_per_dof: Option<f64>,
+    /// `model` or `sandwich`.
+    pub std_errors: String,
     pub tolerances: Tolerances,
     pub poses: usize,
     /// Poses fitted: not held out, not excluded.
@@ -125,9 +135,13 @@ pub struct Report {
     pub loss: Loss,
     /// The loss scale k at the solution, mm (robust losses only).
     pub loss_scale_mm: Option<f64>,
-    /// Poses of error norm above `outlier_threshold_mm`, 0-based.
+    /// Outliers by `outlier_rule`, 0-based.
     pub outliers: Vec<usize>,
+    /// `median` (error norm above `outlier_threshold_mm`) or `noise_model`
+    /// (Mahalanobis distance above `outlier_distance_threshold`, in σ).
+    pub outlier_rule: String,
     pub outlier_threshold_mm: Option<f64>,
+    pub outlier_distance_threshold: Option<f64>,
     pub outlier_factor: f64,
     /// RMS and VAF over the fitted poses that are not outliers.
     pub inlier_rms_mm: Option<f64>,
@@ -190,6 +204,13 @@ impl Report {
             singular_values,
             scaling: options.scaling,
             method: options.method.name().into(),
+            estimator: options.estimator.name().into(),
+            input_noise_rad: cal.noise_model().map(|n| {
+                cal.trial().input_names.iter().cloned().zip(n.input_rad.iter().copied()).collect()
+            }),
+            position_noise_mm: cal.noise_model().map(|n| n.position_mm),
+            chi2_per_dof: cal.chi2_per_dof().and_then(finite),
+            std_errors: stats.std_errors_kind.name().into(),
             tolerances: Tolerances {
                 cost_tolerance: options.cost_tolerance,
                 parameter_tolerance: options.parameter_tolerance,
@@ -201,7 +222,9 @@ impl Report {
             loss: options.loss,
             loss_scale_mm: res.loss_scale_mm.and_then(finite),
             outliers: res.outliers(),
+            outlier_rule: res.rule.name().into(),
             outlier_threshold_mm: res.threshold_mm.and_then(finite),
+            outlier_distance_threshold: res.distance_threshold.and_then(finite),
             outlier_factor: options.outlier_factor,
             inlier_rms_mm: res.inliers.rms_mm.and_then(finite),
             inlier_vaf_percent: res.inliers.vaf_percent.and_then(finite),
@@ -260,6 +283,12 @@ fn statistics_warnings(cal: &Calibration) -> Vec<String> {
     }
     if stats.condition_number.is_none() {
         warnings.push("condition_number is null: the scaled D is rank deficient".into());
+    }
+    if let Some(w) = cal.noise_model_warning() {
+        warnings.push(w);
+    }
+    if cal.noise_model().is_some_and(|n| !n.has_input_noise()) && cal.corrected_inputs().is_some() {
+        warnings.push("no input has noise in the noise model: errors in variables is least squares here".into());
     }
     warnings
 }
@@ -327,16 +356,26 @@ impl Validation {
 /// The per-pose residuals file (`calibrate --residuals`, the app's export):
 /// `pose,t,ex,ey,ez,norm,weight,outlier,set`, one row per pose; `set` is
 /// train, test or excluded; `outlier` is 1 or 0. Errors are measured minus
-/// predicted, mm.
+/// predicted at the measured inputs, mm. Errors in variables adds one column
+/// `dq_<input>` per input: the correction q^ - q of the pose's reading, rad.
 pub fn residuals_csv(cal: &Calibration) -> String {
     use std::fmt::Write;
     let res = cal.residuals();
     let errors = &cal.fit().errors;
+    let corrections = cal.input_corrections();
+    let names = &cal.trial().input_names;
+    let k = names.len();
     let mut out = String::with_capacity(80 * (errors.len() + 1));
-    out.push_str("pose,t,ex,ey,ez,norm,weight,outlier,set\n");
+    out.push_str("pose,t,ex,ey,ez,norm,weight,outlier,set");
+    if corrections.is_some() {
+        for n in names {
+            let _ = write!(out, ",dq_{n}");
+        }
+    }
+    out.push('\n');
     let num = |x: f64| if x.is_finite() { format!("{x}") } else { String::new() };
     for (p, e) in errors.iter().enumerate() {
-        let _ = writeln!(
+        let _ = write!(
             out,
             "{p},{},{},{},{},{},{},{},{}",
             num(cal.trial().time[p]),
@@ -348,6 +387,12 @@ pub fn residuals_csv(cal: &Calibration) -> String {
             u8::from(res.outlier[p]),
             res.sets[p].name()
         );
+        if let Some(c) = &corrections {
+            for v in &c[p * k..(p + 1) * k] {
+                let _ = write!(out, ",{}", num(*v));
+            }
+        }
+        out.push('\n');
     }
     out
 }
