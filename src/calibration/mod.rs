@@ -28,7 +28,7 @@ pub use noise_model::{
     chi2_3_quantile_upper, chi2_3_survival, outlier_threshold_squared, NoiseModel, OUTLIER_FALSE_ALARM,
     PAPER_INPUT_NOISE_RAD, PAPER_POSITION_NOISE_MM,
 };
-pub use pose_sets::{Holdout, PoseSet, MAX_HOLDOUT};
+pub use pose_sets::{block_length, cycle_length, Holdout, HoldoutBy, PoseSet, MAX_HOLDOUT};
 pub use residuals::{OutlierTest, Residuals, SetFit};
 pub use robust::{loss_scale, median, Loss, AUTO_SCALE_FACTOR, OUTLIER_FACTOR};
 pub use scaling::{extremal_scaling, extremal_scaling_of, scale_columns, scale_factors, Scaling, EXTREMAL_POSES};

@@ -5,12 +5,12 @@ use std::time::Instant;
 
 use clap::Args;
 
-use fingercal::calibration::{Calibration, Holdout};
+use fingercal::calibration::{Calibration, Holdout, HoldoutBy};
 use fingercal::io::{read_selection, residuals_csv, Report, Timing};
 use fingercal::Trial;
 use fingercal::{Error, Result};
 
-use super::options::{holdout_fraction, load_model, write_output, SolverArgs};
+use super::options::{choice, holdout_fraction, load_model, write_output, SolverArgs};
 use super::output::{out, print_report};
 
 #[derive(Args)]
@@ -31,9 +31,13 @@ pub struct CalibrateArgs {
     /// Write the calibrated model (identified values as nominal) to this JSON file.
     #[arg(long, value_name = "MODEL.json")]
     save_model: Option<PathBuf>,
-    /// Hold out this fraction of the poses (seeded, random), fit on the rest and report the test RMS.
+    /// Hold out this fraction of the poses (seeded), fit on the rest and report the test RMS.
     #[arg(long, value_name = "FRAC", value_parser = holdout_fraction)]
     holdout: Option<f64>,
+    /// block: contiguous runs of at least one curl cycle (a model error shows); random: single poses, each
+    /// with near-copies among its training neighbours.
+    #[arg(long, default_value_t = HoldoutBy::Block, value_parser = choice::<HoldoutBy>(), requires = "holdout")]
+    holdout_by: HoldoutBy,
     /// Seed of the hold-out draw.
     #[arg(long, default_value_t = 1, requires = "holdout")]
     seed: u64,
@@ -59,7 +63,7 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
     if a.json && a.residuals.as_deref() == Some(Path::new("-")) {
         return Err(Error::new("--json and --residuals - both write to standard output: give --residuals a file"));
     }
-    let holdout = a.holdout.map(|f| Holdout::new(f, a.seed)).transpose()?;
+    let holdout = a.holdout.map(|f| Holdout::new(f, a.seed).map(|h| h.by(a.holdout_by))).transpose()?;
     cal.set_holdout(holdout).map_err(|e| e.in_file(&source))?;
     let selection = a.poses_from.as_deref().map(|p| read_selection(p, trial.len())).transpose()?;
     if let Some(poses) = &selection {

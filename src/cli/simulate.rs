@@ -44,6 +44,11 @@ pub struct SimulateArgs {
     /// Displace this fraction of the tracker points by 20-60 mm in random directions (outliers).
     #[arg(long, default_value_t = 0.0, value_parser = fraction, value_name = "FRAC")]
     outliers: f64,
+    /// Add a smooth angle-dependent error of this amplitude to each glove reading (rad; section 4.3's Hall
+    /// sensors: about 0.035 = 2°): A sin(2π u + 1.1 i), u the true angle's place in its range. No estimator
+    /// removes it; the `# truth:` header records it.
+    #[arg(long, default_value_t = 0.0, value_parser = non_negative, value_name = "RAD")]
+    glove_nonlinearity: f64,
     /// Output CSV ('-' for standard output).
     #[arg(short, long, value_name = "TRIAL.csv")]
     output: PathBuf,
@@ -66,9 +71,13 @@ pub fn run(a: SimulateArgs) -> Result<()> {
     };
     let noise = Noise { angle_rad: a.noise_angle, position_mm: a.noise_pos };
     let mut trial = sim::simulate(&model, &truth, &inputs, curl.rate_hz, noise, a.seed);
+    sim::add_glove_nonlinearity(&mut trial, &model, &inputs, a.glove_nonlinearity);
     let moved = sim::add_outliers(&mut trial, a.outliers, sim::OUTLIER_RANGE_MM, a.seed);
-    let truth_text: Vec<String> =
+    let mut truth_text: Vec<String> =
         model.parameters().iter().zip(&truth).map(|(p, v)| format!("{}={}", p.name, v)).collect();
+    if a.glove_nonlinearity > 0.0 {
+        truth_text.push(format!("{}={}", sim::GLOVE_NONLINEARITY_KEY, a.glove_nonlinearity));
+    }
     let comment = format!(
         "fingercal simulate: {} {} poses at {} Hz, seed {}\nnoise: glove {} rad, tracker {} mm, {} outliers of 20-60 mm\ntruth: {}",
         trial.len(),

@@ -61,6 +61,8 @@ pub struct OtherTrial {
 pub struct Validation {
     /// The held-out fraction and its seed; `null` without `--holdout`.
     pub holdout_fraction: Option<f64>,
+    /// `block` or `random`; `null` without a hold-out.
+    pub holdout_by: Option<String>,
     pub seed: Option<u64>,
     /// 0-based indices into the trial.
     pub train_poses: Vec<usize>,
@@ -329,7 +331,12 @@ impl Validation {
     fn of_split(cal: &Calibration) -> Option<Validation> {
         match (cal.holdout(), cal.selection()) {
             (Some(h), _) => {
-                Some(Validation { holdout_fraction: Some(h.fraction), seed: Some(h.seed), ..Validation::of(cal) })
+                Some(Validation {
+                    holdout_fraction: Some(h.fraction),
+                    holdout_by: Some(h.by.name().into()),
+                    seed: Some(h.seed),
+                    ..Validation::of(cal)
+                })
             }
             (None, Some(_)) => Some(Validation::of(cal)),
             (None, None) => None,
@@ -342,6 +349,7 @@ impl Validation {
         let test = res.test.unwrap_or(SetFit { poses: 0, rms_mm: None, vaf_percent: None });
         Validation {
             holdout_fraction: None,
+            holdout_by: None,
             seed: None,
             train_poses: cal.poses_in(PoseSet::Train),
             test_poses: cal.poses_in(PoseSet::Test),

@@ -43,6 +43,10 @@ impl Trial {
         let mut values = vec![None; model.n_parameters()];
         for pair in line.split_whitespace() {
             let (name, v) = pair.split_once('=')?;
+            // What simulate says of the glove, not a parameter.
+            if name == crate::sim::GLOVE_NONLINEARITY_KEY {
+                continue;
+            }
             let j = model.parameter_index(name)?;
             let v: f64 = v.parse().ok().filter(|v: &f64| v.is_finite())?;
             if values[j].replace(v).is_some() {

@@ -146,6 +146,32 @@ pub fn curl_inputs(model: &Model, opts: &CurlOptions) -> Vec<f64> {
     out
 }
 
+/// The `# truth:` key of `simulate --glove-nonlinearity` (not a parameter).
+pub const GLOVE_NONLINEARITY_KEY: &str = "glove_nonlinearity_rad";
+
+/// Adds a smooth, angle-dependent error to each glove reading of `trial`
+/// (simulated from the true inputs `inputs`): a Hall sensor's non-linearity
+/// (section 4.3 puts the UDHM's at about ±2°). Reading i of a pose gains
+/// A sin(2π u + 1.1 i), u the true angle's place in the input's range, so
+/// the error is the same at every return to an angle: no estimator can tell
+/// it from the kinematics. Inputs with a default (the base sensor) are left alone.
+pub fn add_glove_nonlinearity(trial: &mut Trial, model: &Model, inputs: &[f64], amplitude_rad: f64) {
+    let k = model.n_inputs();
+    if amplitude_rad == 0.0 || k == 0 {
+        return;
+    }
+    for (n, reading) in trial.inputs.iter_mut().enumerate() {
+        let i = n % k;
+        let input = &model.inputs()[i];
+        let [lo, hi] = input.range;
+        if input.default.is_some() || hi <= lo {
+            continue;
+        }
+        let u = (inputs[n] - lo) / (hi - lo);
+        *reading += amplitude_rad * (std::f64::consts::TAU * u + 1.1 * i as f64).sin();
+    }
+}
+
 /// How far `--outliers` displaces a tracker point, mm (a reflection or a swapped marker).
 pub const OUTLIER_RANGE_MM: (f64, f64) = (20.0, 60.0);
 

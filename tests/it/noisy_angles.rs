@@ -162,3 +162,64 @@ fn chi_square_per_dof_tells_a_wrong_noise_model() {
     let (c, warn) = chi2(noise_free, 0.035);
     assert!(c < 0.6 && warn.is_some(), "angles without noise: χ²/dof {c}, {warn:?}");
 }
+
+/// A structural error the model does not identify (a true alpha2 of
+/// 0.2 rad): held-out blocks of whole curl cycles show it as a test RMS
+/// above the training RMS; randomly held-out poses, each with near-copies in
+/// training, do not. Means over ten seeds.
+#[test]
+fn block_holdout_shows_a_model_error_that_a_random_one_hides() {
+    use fingercal::calibration::{Holdout, HoldoutBy};
+    let model = Model::index_finger();
+    let mut truth = Model::index_finger_truth();
+    truth[model.parameter_index("alpha2").unwrap()] = 0.2;
+    let curl = CurlOptions { abduction: 0.15, ..CurlOptions::default() };
+    let inputs = curl_inputs(&model, &curl);
+    let noise = Noise { angle_rad: 0.0, position_mm: 0.5 };
+    let mean_ratio = |by: HoldoutBy| {
+        let ratios: Vec<f64> = (1..=10)
+            .map(|seed| {
+                let trial = simulate(&model, &truth, &inputs, curl.rate_hz, noise, seed);
+                let mut cal = Calibration::new(model.clone(), trial, Options::default()).unwrap();
+                cal.set_holdout(Some(Holdout::new(0.3, seed).unwrap().by(by))).unwrap();
+                cal.solve();
+                let r = cal.residuals();
+                r.test.unwrap().rms_mm.unwrap() / r.train.rms_mm.unwrap()
+            })
+            .collect();
+        ratios.iter().sum::<f64>() / ratios.len() as f64
+    };
+    let (block, random) = (mean_ratio(HoldoutBy::Block), mean_ratio(HoldoutBy::Random));
+    println!("test / train RMS with a true alpha2 of 0.2 rad: block {block:.3}, random {random:.3}");
+    assert!(block > 1.05 && block > random + 0.05, "block {block:.3} random {random:.3}");
+}
+
+/// simulate's glove non-linearity: what no estimator removes. Its readings
+/// are off by a smooth function of the angle, within ±A, and the fit's RMS
+/// rises with it whichever estimator runs.
+#[test]
+fn glove_nonlinearity_is_bounded_smooth_and_not_removed_by_either_estimator() {
+    let model = Model::index_finger();
+    let truth = Model::index_finger_truth();
+    let curl = CurlOptions::default();
+    let inputs = curl_inputs(&model, &curl);
+    let exact = Noise { angle_rad: 0.0, position_mm: 0.5 };
+    let clean = simulate(&model, &truth, &inputs, curl.rate_hz, exact, 4);
+    let mut bent = clean.clone();
+    sim::add_glove_nonlinearity(&mut bent, &model, &inputs, 0.035);
+    let offsets: Vec<f64> = bent.inputs.iter().zip(&clean.inputs).map(|(a, b)| a - b).collect();
+    assert!(offsets.iter().all(|d| d.abs() <= 0.035 + 1e-12));
+    assert!(offsets.iter().step_by(4).all(|&d| d == 0.0), "the base sensor is left alone");
+    assert!(offsets.iter().any(|d| d.abs() > 0.03));
+    for estimator in [Estimator::LeastSquares, Estimator::ErrorsInVariables] {
+        let rms = |trial: &fingercal::Trial| {
+            let mut cal = Calibration::new(model.clone(), trial.clone(), Options { estimator, ..Options::default() })
+                .unwrap();
+            cal.solve();
+            cal.fit().rms_mm
+        };
+        let (a, b) = (rms(&clean), rms(&bent));
+        println!("{estimator:?}: RMS {a:.3} mm clean, {b:.3} mm with ±2° non-linearity");
+        assert!(b > 1.2 * a, "{estimator:?}: {a} -> {b}");
+    }
+}

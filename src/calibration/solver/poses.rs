@@ -39,13 +39,13 @@ impl Calibration {
         self.excluded.get(p).copied().unwrap_or(false)
     }
 
-    /// Holds out a seeded random fraction of the poses (`None`: fit them all)
+    /// Holds out a seeded fraction of the poses, by blocks or at random (`None`: fit them all)
     /// and starts over. On error nothing changes.
     pub fn set_holdout(&mut self, holdout: Option<Holdout>) -> Result<()> {
         let m = self.trial.len();
         let mut test = vec![false; m];
         if let Some(h) = holdout {
-            for p in h.test_poses(m) {
+            for p in h.test_poses(&self.trial) {
                 test[p] = true;
             }
         }
