@@ -223,3 +223,138 @@ fn glove_nonlinearity_is_bounded_smooth_and_not_removed_by_either_estimator() {
         assert!(b > 1.2 * a, "{estimator:?}: {a} -> {b}");
     }
 }
+
+/// The CLI's names, exactly as scripts use them.
+mod cli {
+    use std::process::Command;
+
+    fn fingercal(args: &[&str]) -> std::process::Output {
+        Command::new(env!("CARGO_BIN_EXE_fingercal")).args(args).output().unwrap()
+    }
+
+    fn json(args: &[&str]) -> serde_json::Value {
+        let out = fingercal(args);
+        assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice(&out.stdout).unwrap()
+    }
+
+    /// One-line error on stderr naming `needle`, no panic, nothing on stdout.
+    fn fails(args: &[&str], needle: &str) {
+        let out = fingercal(args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} should fail");
+        assert!(!stderr.contains("panicked") && stderr.contains(needle), "{args:?}: {stderr}");
+        assert!(out.stdout.is_empty(), "{args:?} printed {}", String::from_utf8_lossy(&out.stdout));
+    }
+
+    #[test]
+    fn calibrate_estimator_eiv_reports_its_noise_model_and_chi_square() {
+        let v = json(&["calibrate", "assets/trial1.csv", "--estimator", "eiv", "--json"]);
+        assert_eq!(v["estimator"], "eiv");
+        assert_eq!(v["input_noise_rad"]["theta2"], 0.035);
+        assert_eq!(v["input_noise_rad"]["base"], 0.0);
+        assert_eq!(v["position_noise_mm"], 0.5);
+        let chi2 = v["chi2_per_dof"].as_f64().unwrap();
+        assert!((0.9..1.1).contains(&chi2), "{chi2}");
+        assert_eq!(v["outlier_rule"], "noise_model");
+        assert!(v["outlier_distance_threshold"].as_f64().unwrap() > 3.0);
+        let ls = json(&["calibrate", "assets/trial1.csv", "--json"]);
+        assert_eq!(ls["estimator"], "ls");
+        assert!(ls["input_noise_rad"].is_null() && ls["chi2_per_dof"].is_null());
+        assert_eq!(ls["outlier_rule"], "median");
+        // The bias the estimator removes: d2 moves by more than a standard error.
+        let d2 = |r: &serde_json::Value| r["parameters"]["d2"]["value"].as_f64().unwrap();
+        assert!((d2(&v) - d2(&ls)).abs() > ls["parameters"]["d2"]["std_error"].as_f64().unwrap());
+        // A list, and least squares given a noise model: its outlier rule and χ².
+        let v = json(&[
+            "calibrate",
+            "assets/trial1.csv",
+            "--input-noise",
+            "theta2=0.035,theta3=0.035,theta4=0.02",
+            "--position-noise",
+            "0.5",
+            "--std-errors",
+            "sandwich",
+            "--json",
+        ]);
+        assert_eq!(v["estimator"], "ls");
+        assert_eq!(v["input_noise_rad"]["theta4"], 0.02);
+        assert_eq!(v["std_errors"], "sandwich");
+        assert_eq!(v["outlier_rule"], "noise_model");
+        assert!(v["chi2_per_dof"].as_f64().is_some());
+        let v = json(&["calibrate", "assets/trial1.csv", "--estimator", "eiv", "--outlier-rule", "median", "--json"]);
+        assert_eq!(v["outlier_rule"], "median");
+        let v = json(&["calibrate", "assets/trial1.csv", "--holdout", "0.3", "--json"]);
+        assert_eq!(v["validation"]["holdout_by"], "block");
+    }
+
+    #[test]
+    fn residuals_carry_the_input_corrections() {
+        let out = fingercal(&["calibrate", "assets/trial1.csv", "--estimator", "eiv", "--residuals", "-"]);
+        assert!(out.status.success());
+        let text = String::from_utf8(out.stdout).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(
+            lines.next().unwrap(),
+            "pose,t,ex,ey,ez,norm,weight,outlier,set,dq_base,dq_theta2,dq_theta3,dq_theta4"
+        );
+        let rows: Vec<Vec<f64>> =
+            lines.map(|l| l.split(',').skip(9).map(|x| x.parse().unwrap()).collect()).collect();
+        assert_eq!(rows.len(), 500);
+        assert!(rows.iter().all(|r| r[0] == 0.0), "the base sensor is exact");
+        let rms = (rows.iter().map(|r| r[1] * r[1]).sum::<f64>() / 500.0).sqrt();
+        assert!(rms > 0.005 && rms < 0.035, "theta2 corrections RMS {rms} rad");
+    }
+
+    #[test]
+    fn bad_noise_models_are_refused_clearly() {
+        let t = "assets/trial1.csv";
+        fails(&["calibrate", t, "--estimator", "eiv", "--input-noise=-0.1"], "finite number >= 0");
+        fails(&["calibrate", t, "--estimator", "eiv", "--input-noise", "NaN"], "finite number >= 0");
+        fails(&["calibrate", t, "--estimator", "eiv", "--input-noise", "theta9=0.01"], "theta9");
+        fails(&["calibrate", t, "--estimator", "eiv", "--input-noise", "theta2"], "finite number");
+        fails(&["calibrate", t, "--estimator", "eiv", "--input-noise", "theta2=x"], "theta2");
+        fails(&["calibrate", t, "--estimator", "eiv", "--position-noise", "0"], "finite number > 0");
+        fails(&["calibrate", t, "--estimator", "bogus"], "bogus");
+        fails(&["montecarlo", "--trials", "2", "--estimator", "eiv", "--input-noise", "theta2=0.01"], "one number");
+        fails(&["montecarlo", "--trials", "2", "--estimator", "eiv", "--noise-pos", "0"], "noise model");
+    }
+
+    #[test]
+    fn a_badly_wrong_noise_model_warns_and_still_fits() {
+        let v = json(&["calibrate", "assets/trial1.csv", "--estimator", "eiv", "--input-noise", "0.005", "--json"]);
+        assert!(v["converged"].as_bool().unwrap());
+        let warnings = v["warnings"].as_array().unwrap();
+        assert!(warnings.iter().any(|w| w.as_str().unwrap().contains("far from 1")), "{warnings:?}");
+        // A trial whose angles carry no noise at all: the warning says so.
+        let v = json(&["calibrate", "assets/noise_free.csv", "--estimator", "eiv", "--json"]);
+        let warnings = v["warnings"].as_array().unwrap();
+        assert!(warnings.iter().any(|w| w.as_str().unwrap().contains("noise-free")), "{warnings:?}");
+    }
+
+    #[test]
+    fn montecarlo_runs_either_estimator_and_a_wrong_noise_model() {
+        let args = ["montecarlo", "--trials", "8", "--poses", "300", "--init-error", "0.1", "--json"];
+        let eiv = json(&[&args[..], &["--estimator", "eiv"]].concat());
+        assert_eq!(eiv["converged"], 8);
+        let wrong = json(&[&args[..], &["--estimator", "eiv", "--input-noise", "0.01"]].concat());
+        let se = |v: &serde_json::Value| v["parameters"]["d2"]["mean_reported_std_error"].as_f64().unwrap();
+        assert!(se(&wrong) < 0.8 * se(&eiv), "a smaller noise model claims smaller errors");
+        let out = fingercal(&[&args[..7], &["--estimator", "eiv"]].concat());
+        assert!(String::from_utf8_lossy(&out.stdout).contains("estimator eiv"));
+    }
+
+    #[test]
+    fn simulate_records_the_glove_nonlinearity() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bent.csv");
+        let p = path.to_str().unwrap();
+        let out = fingercal(&["simulate", "--poses", "50", "--glove-nonlinearity", "0.035", "-o", p]);
+        assert!(out.status.success());
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.lines().any(|l| l.starts_with("# truth:") && l.contains("glove_nonlinearity_rad=0.035")));
+        // The truth still parses: the app reads it for its truth markers.
+        let model = fingercal::kinematics::Model::index_finger();
+        assert!(fingercal::Trial::truth_of(&text, &model).is_some());
+    }
+}
