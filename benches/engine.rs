@@ -1,15 +1,16 @@
 //! Engine speed: a full solve (500 poses, 9 parameters) with the linear and
-//! the Huber loss, one step plus its analysis, analyze, compare on the two
-//! samples, selecting 30 of 500 poses, one 16-trial Monte Carlo chunk and a
-//! 1000-trial Monte Carlo run.
+//! the Huber loss and by errors in variables, one step plus its analysis,
+//! analyze, compare on the two samples, selecting 30 of 500 poses, one
+//! 16-trial Monte Carlo chunk, a 1000-trial Monte Carlo run, and one
+//! iteration of each estimator at 1k, 10k and 100k poses (linear in m).
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::{black_box, criterion_group, criterion_main, BatchSize, Criterion};
 use fingercal::calibration::{
-    analyze, compare, scaled_jacobian, select_poses, Calibration, Criterion as SelectBy, Loss, Options, ReductionRule,
-    Scaling,
+    analyze, compare, scaled_jacobian, select_poses, Calibration, Criterion as SelectBy, Estimator, Loss, Options,
+    ReductionRule, Scaling,
 };
 use fingercal::kinematics::Model;
-use fingercal::sim::{montecarlo, MonteCarloOptions, MonteCarloRun};
+use fingercal::sim::{curl_inputs, montecarlo, simulate, CurlOptions, MonteCarloOptions, MonteCarloRun, Noise};
 use fingercal::Trial;
 
 fn trial(model: &Model) -> Trial {
@@ -37,6 +38,14 @@ fn benches(c: &mut Criterion) {
             black_box(cal.solve());
         })
     });
+    c.bench_function("eiv_solve_500_poses_9_params", |b| {
+        let options = Options { estimator: Estimator::ErrorsInVariables, ..Options::default() };
+        b.iter(|| {
+            let mut cal = Calibration::new(model.clone(), trial.clone(), options).unwrap();
+            black_box(cal.solve());
+        })
+    });
+    per_iteration(c, &model);
     c.bench_function("compare_trial1_trial2", |b| {
         let second = fingercal::samples::SAMPLES.iter().position(|s| s.file == "trial2.csv").unwrap();
         let other = sample(&model, second);
@@ -77,6 +86,26 @@ fn benches(c: &mut Criterion) {
         let opts = MonteCarloOptions { trials: 1000, ..MonteCarloOptions::default() };
         b.iter(|| black_box(montecarlo(&model, &Model::index_finger_truth(), &opts, &|| {})))
     });
+    group.finish();
+}
+
+/// One iteration (linearise, solve, one forward pass per try) of each
+/// estimator at 1k, 10k and 100k poses: both must grow linearly with m.
+fn per_iteration(c: &mut Criterion, model: &Model) {
+    let mut group = c.benchmark_group("iteration");
+    group.sample_size(10);
+    for poses in [1_000, 10_000, 100_000] {
+        let curl = CurlOptions { poses, cycles: poses as f64 / 100.0, ..CurlOptions::default() };
+        let trial =
+            simulate(model, &Model::index_finger_truth(), &curl_inputs(model, &curl), 25.0, Noise::PAPER, 1);
+        for estimator in Estimator::ALL {
+            let options = Options { estimator, ..Options::default() };
+            let base = Calibration::new(model.clone(), trial.clone(), options).unwrap();
+            group.bench_function(format!("{}_one_iteration_{poses}_poses", estimator.name()), |b| {
+                b.iter_batched(|| base.clone(), |mut cal| black_box(cal.step().is_some()), BatchSize::LargeInput)
+            });
+        }
+    }
     group.finish();
 }
 

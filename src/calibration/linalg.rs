@@ -64,6 +64,31 @@ impl LeastSquares {
         LeastSquares { singular_values, v, utb, rank, tolerance }
     }
 
+    /// The same decomposition from the normal equations N = AᵀA, g = Aᵀb of
+    /// an A with `rows` rows, by the eigenvalues of N (σ_i² and V). It forms
+    /// no A: one pass over A builds N and g, where QR takes one per column.
+    /// N's eigenvalues carry an error of about eps σ_1², so this is taken
+    /// only while κ <= `NORMAL_EQUATIONS_MAX_KAPPA` (the step is then good to
+    /// about eps κ²); `None` beyond, and the caller factorises A itself.
+    pub fn from_normal(n: DMatrix<f64>, g: &DVector<f64>, rows: usize) -> Option<LeastSquares> {
+        let cols = n.ncols();
+        if cols == 0 || rows <= cols || !n.iter().chain(g.iter()).all(|x| x.is_finite()) {
+            return None;
+        }
+        let eig = n.symmetric_eigen();
+        let mut order: Vec<usize> = (0..cols).collect();
+        order.sort_by(|&i, &j| eig.eigenvalues[j].total_cmp(&eig.eigenvalues[i]));
+        let singular_values: Vec<f64> = order.iter().map(|&i| eig.eigenvalues[i].max(0.0).sqrt()).collect();
+        let (s1, s_min) = (singular_values[0], singular_values[cols - 1]);
+        if !(s_min > 0.0 && s1 / s_min <= NORMAL_EQUATIONS_MAX_KAPPA) {
+            return None;
+        }
+        let v = DMatrix::from_fn(cols, cols, |r, k| eig.eigenvectors[(r, order[k])]);
+        let utb = (0..cols).map(|k| v.column(k).dot(g) / singular_values[k]).collect();
+        let tolerance = s1 * rows.max(cols) as f64 * f64::EPSILON;
+        Some(LeastSquares { singular_values, v, utb, rank: cols, tolerance })
+    }
+
     pub fn cols(&self) -> usize {
         self.v.nrows()
     }
@@ -99,6 +124,12 @@ impl LeastSquares {
         out
     }
 }
+
+/// The largest κ at which `LeastSquares::from_normal` answers: its step is
+/// then good to about eps κ² = 2e-8 of itself, far inside the convergence
+/// tolerances. The scaled D of the finger has κ of 20-100; unscaled, or
+/// near rank deficiency, the solver falls back to QR.
+pub const NORMAL_EQUATIONS_MAX_KAPPA: f64 = 1e4;
 
 /// kappa = sigma_1 / sigma_r for a full-rank spectrum; `None` otherwise.
 pub fn condition_number(singular_values: &[f64], rank: usize) -> Option<f64> {
@@ -159,6 +190,30 @@ fn householder_r_in<L: Lanes>(a: DMatrix<f64>, b: Option<&[f64]>) -> (DMatrix<f6
     (r, rhs.map(|b| DVector::from_column_slice(&b[..n])))
 }
 
+/// N = AᵀA and g = Aᵀb (`LeastSquares::from_normal`'s input): each entry a
+/// SIMD dot product of two contiguous columns. nalgebra's `tr_mul` ran these
+/// one f64 at a time.
+pub fn normal_equations(a: &DMatrix<f64>, b: &DVector<f64>) -> (DMatrix<f64>, DVector<f64>) {
+    crate::simd::with_lanes!(normal_equations_in(a: &DMatrix<f64>, b: &DVector<f64>) -> (DMatrix<f64>, DVector<f64>))
+}
+
+#[inline(always)]
+fn normal_equations_in<L: Lanes>(a: &DMatrix<f64>, b: &DVector<f64>) -> (DMatrix<f64>, DVector<f64>) {
+    let (rows, n) = a.shape();
+    let data = a.as_slice();
+    let col = |c: usize| &data[c * rows..(c + 1) * rows];
+    let mut normal = DMatrix::zeros(n, n);
+    for r in 0..n {
+        for c in r..n {
+            let v = dot::<L>(col(r), col(c));
+            normal[(r, c)] = v;
+            normal[(c, r)] = v;
+        }
+    }
+    let g = DVector::from_iterator(n, (0..n).map(|c| dot::<L>(col(c), b.as_slice())));
+    (normal, g)
+}
+
 /// Dot product with eight accumulators in two SIMD vectors: two chains of
 /// additions, so that neither waits on the other (with one, the loop ran at
 /// the latency of an add).
@@ -192,6 +247,29 @@ mod tests {
         let mut s: Vec<f64> = a.clone().svd(false, false).singular_values.iter().copied().collect();
         s.sort_by(|x, y| y.total_cmp(x));
         s
+    }
+
+    #[test]
+    fn the_normal_equations_give_the_qr_decomposition() {
+        let a = random(1500, 9, 11);
+        let b = DVector::from_iterator(1500, random(1500, 1, 12).iter().copied());
+        let (n, g) = normal_equations(&a, &b);
+        assert!((&n - a.tr_mul(&a)).amax() < 1e-10 && (&g - a.tr_mul(&b)).amax() < 1e-10);
+        let qr = LeastSquares::new(a.clone(), Some(&b));
+        let ne = LeastSquares::from_normal(n, &g, 1500).expect("well conditioned");
+        for (x, y) in qr.singular_values.iter().zip(&ne.singular_values) {
+            assert!((x - y).abs() < 1e-10 * x, "{x} vs {y}");
+        }
+        for damping in [0.0, 1.0, 100.0] {
+            assert!((qr.solve(damping) - ne.solve(damping)).amax() < 1e-10);
+        }
+        // Ill conditioned: left to QR.
+        let mut bad = a;
+        let c0 = bad.column(0).clone_owned();
+        let c1 = &c0 + bad.column(1) * 1e-6;
+        bad.column_mut(1).copy_from(&c1);
+        let (n, g) = normal_equations(&bad, &b);
+        assert!(LeastSquares::from_normal(n, &g, 1500).is_none());
     }
 
     #[test]

@@ -29,11 +29,11 @@ pub use noise_model::{
     PAPER_INPUT_NOISE_RAD, PAPER_POSITION_NOISE_MM,
 };
 pub use pose_sets::{block_length, cycle_length, Holdout, HoldoutBy, PoseSet, MAX_HOLDOUT};
-pub use residuals::{OutlierTest, Residuals, SetFit};
+pub use residuals::{OutlierRule, OutlierTest, Residuals, SetFit};
 pub use robust::{loss_scale, median, Loss, AUTO_SCALE_FACTOR, OUTLIER_FACTOR};
 pub use scaling::{extremal_scaling, extremal_scaling_of, scale_columns, scale_factors, Scaling, EXTREMAL_POSES};
 pub use solver::{
-    check_problem, Calibration, Estimator, CHI2_PER_DOF_PLAUSIBLE, Fit, IterationRecord, Method, Options, OutlierRule, Statistics, StdErrors,
+    check_problem, Calibration, Estimator, CHI2_PER_DOF_PLAUSIBLE, Fit, IterationRecord, Method, Options, Statistics, StdErrors,
     StopReason, COST_TOLERANCE, MAX_REJECTED_TRIES, PARAMETER_TOLERANCE, STD_ERRORS_NO_DOF,
     STD_ERRORS_RANK_DEFICIENT,
 };

@@ -2,12 +2,11 @@
 //! outliers, and RMS / VAF over the training, test and inlier poses.
 
 use nalgebra::Vector3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::measures::{rms_error, vaf};
 use super::pose_sets::PoseSet;
 use super::robust::median;
-use super::solver::OutlierRule;
 
 /// The errors and measurements of the poses that `keep` selects.
 fn subset_pair(
@@ -34,6 +33,36 @@ impl SetFit {
         SetFit { poses: e.len(), rms_mm: rms_error(&e), vaf_percent: vaf(&e, &y) }
     }
 }
+
+/// Which poses are outliers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum OutlierRule {
+    /// Error norm above `outlier_factor` times the median one.
+    #[serde(rename = "median")]
+    Median,
+    /// Squared Mahalanobis distance under the pose's own covariance above the
+    /// χ²₃ quantile at a 1 % family-wise false-alarm rate.
+    #[serde(rename = "noise_model")]
+    NoiseModel,
+}
+
+impl OutlierRule {
+    pub const ALL: [OutlierRule; 2] = [OutlierRule::Median, OutlierRule::NoiseModel];
+    pub fn name(self) -> &'static str {
+        match self {
+            OutlierRule::Median => "median",
+            OutlierRule::NoiseModel => "noise_model",
+        }
+    }
+    pub fn label(self) -> &'static str {
+        match self {
+            OutlierRule::Median => "x median",
+            OutlierRule::NoiseModel => "noise model (1 % family-wise)",
+        }
+    }
+}
+
+crate::names::named!(OutlierRule, "outlier rule");
 
 /// How `Residuals::new` finds outliers.
 #[derive(Debug, Clone, PartialEq)]

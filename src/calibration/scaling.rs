@@ -85,16 +85,22 @@ pub fn extremal_scaling_of(model: &Model) -> Arc<Vec<f64>> {
 
 /// Scale factors for the identified columns of `d`.
 pub fn scale_factors(kind: Scaling, d: &DMatrix<f64>, columns: &[usize], extremal: &[f64]) -> Vec<f64> {
+    let norms: Vec<f64> = match kind {
+        Scaling::Column => d.column_iter().map(|c| c.norm()).collect(),
+        _ => Vec::new(),
+    };
+    scale_factors_of_norms(kind, &norms, columns, extremal)
+}
+
+/// `scale_factors` from D's column norms (what column scaling needs of D;
+/// the solver has them from DᵀD's diagonal).
+pub fn scale_factors_of_norms(kind: Scaling, norms: &[f64], columns: &[usize], extremal: &[f64]) -> Vec<f64> {
     match kind {
         Scaling::None => vec![1.0; columns.len()],
         Scaling::Column => (0..columns.len())
-            .map(|c| {
-                let n = d.column(c).norm();
-                if n > 0.0 {
-                    1.0 / n
-                } else {
-                    1.0
-                }
+            .map(|c| match norms.get(c) {
+                Some(&n) if n > 0.0 => 1.0 / n,
+                _ => 1.0,
             })
             .collect(),
         Scaling::Extremal => columns.iter().map(|&j| extremal[j]).collect(),

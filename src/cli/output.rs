@@ -30,8 +30,8 @@ pub fn cell(v: Option<f64>, width: usize, decimals: usize) -> String {
     v.map_or(format!("{:>width$}", "-"), |x| format!("{x:>width$.decimals$}"))
 }
 
-/// `calibrate`'s report as text.
-pub fn print_report(r: &Report, trial: &Trial) {
+/// The first lines of `calibrate`'s report: the trial, the options and the noise model.
+fn print_report_header(r: &Report, trial: &Trial) {
     out!(
         "trial {} ({} poses), scaling {}, method {}, estimator {}, std errors {}",
         trial.name,
@@ -45,6 +45,11 @@ pub fn print_report(r: &Report, trial: &Trial) {
         let sigma: Vec<String> = inputs.iter().map(|(n, s)| format!("{n} {s}")).collect();
         out!("noise model: inputs (rad) {}; tracker {pos} mm", sigma.join(", "));
     }
+}
+
+/// `calibrate`'s report as text.
+pub fn print_report(r: &Report, trial: &Trial) {
+    print_report_header(r, trial);
     out!();
     out!(
         "{:<10} {:<5} {:>8} {:>14} {:>14} {:>12} {:>12}",

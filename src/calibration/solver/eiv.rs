@@ -15,6 +15,47 @@ use super::{Calibration, Fit};
 use crate::calibration::noise_model::NoiseModel;
 use crate::kinematics::Forward;
 
+/// G⁻¹ of a 3 x 3 SPD C = G Gᵀ (Cholesky, G lower), written out: it runs
+/// once per pose and iteration, where nalgebra's generic one cost a third
+/// of an EIV solve.
+struct Whitening {
+    /// G⁻¹, lower triangular, row-major: [a, 0, 0; b, c, 0; d, f, h].
+    inv: [f64; 6],
+}
+
+impl Whitening {
+    fn of(m: &nalgebra::Matrix3<f64>) -> Option<Whitening> {
+        let l00 = m[(0, 0)].sqrt();
+        let l10 = m[(1, 0)] / l00;
+        let l20 = m[(2, 0)] / l00;
+        let l11 = (m[(1, 1)] - l10 * l10).sqrt();
+        let l21 = (m[(2, 1)] - l20 * l10) / l11;
+        let l22 = (m[(2, 2)] - l20 * l20 - l21 * l21).sqrt();
+        if !(l00 > 0.0 && l11 > 0.0 && l22 > 0.0 && l22.is_finite() && l21.is_finite()) {
+            return None;
+        }
+        // Forward substitution on the identity.
+        let (a, c, h) = (1.0 / l00, 1.0 / l11, 1.0 / l22);
+        let b = -l10 * a * c;
+        let d = -(l20 * a + l21 * b) * h;
+        let f = -l21 * c * h;
+        Some(Whitening { inv: [a, b, c, d, f, h] })
+    }
+    /// G⁻¹ v.
+    #[inline(always)]
+    fn apply(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        let [a, b, c, d, f, h] = self.inv;
+        Vector3::new(a * v.x, b * v.x + c * v.y, d * v.x + f * v.y + h * v.z)
+    }
+    /// C⁻¹ v = G⁻ᵀ G⁻¹ v.
+    #[inline(always)]
+    fn solve(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        let [a, b, c, d, f, h] = self.inv;
+        let w = self.apply(v);
+        Vector3::new(a * w.x + b * w.y + d * w.z, c * w.y + f * w.z, h * w.z)
+    }
+}
+
 /// What an iteration's tries need to move q^ with the step: for each pose,
 /// q^'_p = anchor_p - B_p dphi (dphi unscaled).
 pub(super) struct EivLinear {
@@ -55,7 +96,7 @@ impl Calibration {
             }
             // σ_t > 0 makes C SPD; only a non-finite J fails, and then the
             // pose's rows are left out (zero) rather than mixed in unwhitened.
-            let Some(chol) = noise.pose_covariance(j).cholesky() else {
+            let Some(white) = Whitening::of(&noise.pose_covariance(j)) else {
                 for c in 0..l {
                     data[c * rows + 3 * p..c * rows + 3 * p + 3].fill(0.0);
                 }
@@ -63,21 +104,24 @@ impl Calibration {
             };
             for i in 0..k {
                 let s2 = noise.input_rad[i].powi(2);
-                let gain = if s2 > 0.0 { chol.solve(&col(i)) * s2 } else { Vector3::zeros() };
+                if s2 == 0.0 {
+                    anchor[p * k + i] = q[p * k + i];
+                    continue;
+                }
+                // K_p's row i: σ_i² J_iᵀ C⁻¹.
+                let gain = white.solve(&col(i)) * s2;
                 anchor[p * k + i] = q[p * k + i] + gain.dot(&et);
                 for c in 0..l {
                     let dp = &data[c * rows + 3 * p..c * rows + 3 * p + 3];
                     gain_d[(p * k + i) * l + c] = gain.x * dp[0] + gain.y * dp[1] + gain.z * dp[2];
                 }
             }
-            let lower = chol.l();
             for c in 0..l {
                 let dp = &mut data[c * rows + 3 * p..c * rows + 3 * p + 3];
-                let w = lower.solve_lower_triangular(&Vector3::new(dp[0], dp[1], dp[2])).unwrap_or_default();
+                let w = white.apply(&Vector3::new(dp[0], dp[1], dp[2]));
                 dp.copy_from_slice(w.as_slice());
             }
-            let w = lower.solve_lower_triangular(&et).unwrap_or_default();
-            e.rows_mut(3 * p, 3).copy_from(&w);
+            e.rows_mut(3 * p, 3).copy_from(&white.apply(&et));
         }
         (e, EivLinear { anchor, gain_d })
     }
@@ -94,22 +138,28 @@ impl Calibration {
 
     /// The fit at parameters `params` and inputs `q_hat`, whose endpoints are
     /// `pass`'s: errors at q^ and the EIV pose cost (see `Fit::pose_cost`).
+    /// A try needs only the cost: `rms_mm` is that of these errors, and the
+    /// VAF is left out (the accepted try's fit is `reported_fit`).
     pub(super) fn eiv_fit(&self, noise: &NoiseModel, q_hat: &[f64], pass: &Forward) -> Fit {
-        let mut fit = Fit::from_predicted_in(&self.trial, pass.endpoints(), self.fit_mask());
+        let predicted = pass.endpoints();
+        let errors: Vec<nalgebra::Vector3<f64>> =
+            self.trial.measured.iter().zip(&predicted).map(|(y, f)| y - f).collect();
         let k = self.model.n_inputs();
         let st2 = noise.position_mm.powi(2);
         let q = &self.trial.inputs;
-        for (p, c) in fit.pose_cost.iter_mut().enumerate() {
-            let mut input_term = 0.0;
-            for i in 0..k {
-                let s2 = noise.input_rad[i].powi(2);
-                if s2 > 0.0 {
-                    input_term += (q[p * k + i] - q_hat[p * k + i]).powi(2) / s2;
-                }
-            }
-            *c = *c / st2 + input_term;
-        }
-        fit
+        let inv_s2: Vec<f64> = noise.input_rad.iter().map(|s| if *s > 0.0 { 1.0 / (s * s) } else { 0.0 }).collect();
+        let pose_cost: Vec<f64> = errors
+            .iter()
+            .enumerate()
+            .map(|(p, e)| {
+                let input_term: f64 =
+                    (0..k).map(|i| (q[p * k + i] - q_hat[p * k + i]).powi(2) * inv_s2[i]).sum();
+                e.norm_squared() / st2 + input_term
+            })
+            .collect();
+        let sum: f64 = self.in_fit.iter().zip(&errors).filter(|(&f, _)| f).map(|(_, e)| e.norm_squared()).sum();
+        let rms_mm = (sum / self.fit_poses().max(1) as f64).sqrt();
+        Fit { errors, predicted, rms_mm, vaf_percent: None, pose_cost }
     }
 
     /// The fit reported for parameters `params`: errors, RMS and VAF at the

@@ -16,7 +16,7 @@ use nalgebra::DMatrix;
 use super::jacobian::ScaledJacobian;
 use super::noise_model::{outlier_threshold_squared, NoiseModel};
 use super::pose_sets::{Holdout, PoseSet};
-use super::residuals::{OutlierTest, Residuals, SetFit};
+use super::residuals::{OutlierRule, OutlierTest, Residuals, SetFit};
 use super::scaling::{extremal_scaling_of, scale_factors, Scaling};
 use crate::error::{Error, Result};
 use crate::kinematics::Model;
@@ -39,7 +39,7 @@ pub use eiv::CHI2_PER_DOF_PLAUSIBLE;
 pub use fit::Fit;
 pub use history::IterationRecord;
 pub use options::{
-    Estimator, Method, Options, OutlierRule, StdErrors, StopReason, COST_TOLERANCE, MAX_REJECTED_TRIES,
+    Estimator, Method, Options, StdErrors, StopReason, COST_TOLERANCE, MAX_REJECTED_TRIES,
     PARAMETER_TOLERANCE,
 };
 pub use statistics::{Statistics, STD_ERRORS_NO_DOF, STD_ERRORS_RANK_DEFICIENT};
@@ -155,8 +155,7 @@ impl Calibration {
             corrected: None,
         })
         .map(|mut cal| {
-            // Errors in variables starts from q^ = q and its own pose costs.
-            cal.reset();
+            cal.start_errors_in_variables();
             cal
         })
     }
@@ -216,13 +215,7 @@ impl Calibration {
     pub fn reset(&mut self) {
         self.params = self.initial.clone();
         self.fit = self.initial_fit.clone();
-        self.corrected = None;
-        if let Some(noise) = self.eiv_noise() {
-            // q^ = q: the pose cost is the tracker term alone.
-            let s2 = noise.position_mm.powi(2);
-            self.fit.pose_cost = self.fit.errors.iter().map(|e| e.norm_squared() / s2).collect();
-            self.corrected = Some(self.trial.inputs.clone());
-        }
+        self.start_errors_in_variables();
         self.history.clear();
         self.stop = None;
         self.lambda = None;
@@ -231,6 +224,17 @@ impl Calibration {
         self.jacobian = OnceCell::new();
         self.forward = None;
         self.revision = next_revision();
+    }
+
+    /// Errors in variables starts from q^ = q, where each pose's cost is the
+    /// tracker term alone; least squares has no q^.
+    fn start_errors_in_variables(&mut self) {
+        self.corrected = None;
+        if let Some(noise) = self.eiv_noise() {
+            let s2 = noise.position_mm.powi(2);
+            self.fit.pose_cost = self.fit.errors.iter().map(|e| e.norm_squared() / s2).collect();
+            self.corrected = Some(self.trial.inputs.clone());
+        }
     }
 
     /// Per-pose residuals, weights, outliers and the train / test / inlier

@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::calibration::residuals::OutlierRule;
 use crate::calibration::robust::{Loss, OUTLIER_FACTOR};
 use crate::calibration::scaling::Scaling;
 
@@ -66,35 +67,6 @@ impl Estimator {
 
 crate::names::named!(Estimator, "estimator");
 
-/// Which poses are outliers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum OutlierRule {
-    /// Error norm above `outlier_factor` times the median one.
-    #[serde(rename = "median")]
-    Median,
-    /// Squared Mahalanobis distance under the pose's own covariance above the
-    /// χ²₃ quantile at a 1 % family-wise false-alarm rate.
-    #[serde(rename = "noise_model")]
-    NoiseModel,
-}
-
-impl OutlierRule {
-    pub const ALL: [OutlierRule; 2] = [OutlierRule::Median, OutlierRule::NoiseModel];
-    pub fn name(self) -> &'static str {
-        match self {
-            OutlierRule::Median => "median",
-            OutlierRule::NoiseModel => "noise_model",
-        }
-    }
-    pub fn label(self) -> &'static str {
-        match self {
-            OutlierRule::Median => "x median",
-            OutlierRule::NoiseModel => "noise model (1 % family-wise)",
-        }
-    }
-}
-
-crate::names::named!(OutlierRule, "outlier rule");
 
 /// How least squares' standard errors are computed (EIV's always come from
 /// the noise model).

@@ -11,8 +11,8 @@ use nalgebra::{DMatrix, DVector};
 
 use super::eiv::EivLinear;
 use super::{Calibration, Fit, IterationRecord, Method, StopReason};
-use crate::calibration::jacobian::ScaledJacobian;
-use crate::calibration::linalg::LeastSquares;
+use crate::calibration::linalg::{normal_equations, LeastSquares};
+use crate::calibration::scaling::{scale_columns, scale_factors_of_norms};
 use crate::kinematics::Forward;
 
 /// One iteration's linear problem, fixed for all its tries.
@@ -68,10 +68,18 @@ impl Calibration {
         // IRLS: the weights and the loss scale of this iteration, fixed for its tries.
         let scale = self.loss_scale_at(&self.fit);
         Self::weigh_rows(&mut d, Some(&mut e), &self.weights_at(&self.fit, scale));
+        // N = DᵀD and g = Dᵀe in one pass; the scaled problem is H N H, H g.
+        let (normal, g) = normal_equations(&d, &e);
         // MINPACK's diag: the column norms of the (weighted) unscaled D.
-        let w: Vec<f64> = d.column_iter().map(|c| c.norm()).collect();
-        let ScaledJacobian { dh, t } = ScaledJacobian::of(d, self.options.scaling, &self.identified, &self.extremal);
-        let ls = LeastSquares::new(dh, Some(&e));
+        let w: Vec<f64> = (0..normal.ncols()).map(|c| normal[(c, c)].max(0.0).sqrt()).collect();
+        let t = scale_factors_of_norms(self.options.scaling, &w, &self.identified, &self.extremal);
+        let scaled = DMatrix::from_fn(t.len(), t.len(), |r, c| normal[(r, c)] * t[r] * t[c]);
+        let gs = DVector::from_iterator(t.len(), g.iter().zip(&t).map(|(g, t)| g * t));
+        let ls = match LeastSquares::from_normal(scaled, &gs, d.nrows()) {
+            Some(ls) => ls,
+            // Ill-conditioned: QR of D H itself.
+            None => LeastSquares::new(scale_columns(d, &t), Some(&e)),
+        };
         let cost_before = self.cost_at(&self.fit, scale);
         Linearisation { ls, t, w, scale, cost_before, eiv }
     }
