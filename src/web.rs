@@ -215,8 +215,11 @@ pub fn time_solve_json(n: u32) -> Result<String, JsValue> {
 /// `set_options_json('{"loss":"huber","holdout":0.3}')`. Keys: method (gn|lm),
 /// scaling (none|column|extremal), loss (linear|huber|cauchy), loss_scale
 /// (mm; null = automatic), outlier_factor, max_iterations, holdout (a fraction
-/// in (0, 0.9]; 0 or null = none) and seed. A bad key or value throws and
-/// changes nothing.
+/// in (0, 0.9]; 0 or null = none), holdout_by (block|random), seed, estimator
+/// (ls|eiv), std_errors (model|sandwich), outlier_rule (median|noise_model;
+/// null = automatic), input_noise (rad: a number, or {"theta2": 0.035, ...}),
+/// position_noise (mm) and noise_model (null drops the one set). A bad key or
+/// value throws and changes nothing.
 #[wasm_bindgen]
 pub fn set_options_json(json: String) -> Result<(), JsValue> {
     with_app(|a| a.state.set_options_json(&json))?.map_err(|e| JsValue::from_str(&e))

@@ -6,7 +6,7 @@
 use nalgebra::Vector3;
 
 use super::finger_view::FingerView;
-use super::palette::{self, COMPARE, ERROR, EXCLUDED, GHOST, MEASURED, OUTLIER, PREDICTED, SELECTED, TEST};
+use super::palette::{self, COMPARE, CORRECTED, ERROR, EXCLUDED, GHOST, MEASURED, OUTLIER, PREDICTED, SELECTED, TEST};
 use super::session::{AppState, SvSet};
 use crate::calibration::{Fit, PoseSet};
 use crate::kinematics::{Frame, Joint, Link};
@@ -64,6 +64,9 @@ impl FingerView {
         scene.segments.extend(linkage.segments);
         scene.spheres.extend(linkage.spheres);
         self.frame_axes(&mut scene, &frames, scale);
+        if explored.is_none() {
+            corrected_linkage(&mut scene, state, p, scale);
+        }
         // Measured LED, predicted endpoint and the error between them.
         let endpoint = explored.as_ref().and_then(|e| e.trace.get(p)).or(predicted.get(p));
         if let (Some(y), Some(x)) = (measured.get(p), endpoint) {
@@ -224,6 +227,23 @@ fn pose_markers(scene: &mut Scene, state: &AppState, measured: &[Vector3<f32>], 
             let x = FingerView::v(&state.cal.fit().predicted[q]);
             scene.segments.push(Segment { a: *y, b: x, radius: 0.35 * scale, color: OUTLIER });
         }
+    }
+}
+
+/// Errors in variables: the linkage at the pose's corrected angles q^, thin,
+/// ending at f(q^): where the fit says the finger was.
+fn corrected_linkage(scene: &mut Scene, state: &AppState, p: usize, scale: f32) {
+    let Some(q_hat) = state.cal.corrected_inputs() else { return };
+    let k = state.model().n_inputs();
+    let Some(q) = q_hat.get(p * k..(p + 1) * k) else { return };
+    let frames = state.model().frames(state.cal.parameters(), q);
+    let o: Vec<Vector3<f32>> = frames.iter().map(|f| FingerView::v(&f.origin)).collect();
+    // From the first joint on: the fixed offset from the tracker is not drawn.
+    for w in o.windows(2).skip(1) {
+        scene.segments.push(Segment { a: w[0], b: w[1], radius: 1.0 * scale, color: CORRECTED });
+    }
+    if let Some(&tip) = o.last() {
+        scene.spheres.push(Sphere { center: tip, radius: 2.2 * scale, color: CORRECTED });
     }
 }
 

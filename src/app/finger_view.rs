@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use nalgebra::Vector3;
 
-use super::palette::{self, COMPARE, ERROR, EXCLUDED, GHOST, MEASURED, OUTLIER, PREDICTED, SELECTED, TEST};
+use super::palette::{self, COMPARE, CORRECTED, ERROR, EXCLUDED, GHOST, MEASURED, OUTLIER, PREDICTED, SELECTED, TEST};
 use super::panel::Panel;
 use super::session::AppState;
 use crate::calibration::PoseSet;
@@ -236,6 +236,8 @@ fn legend(ui: &egui::Ui, state: &AppState, rect: egui::Rect) {
     }
     if state.explorer.selected.is_some() {
         legend.push(("moved along v_k (ghost)", GHOST));
+    } else if state.cal.corrected_inputs().is_some() {
+        legend.push(("at the corrected angles (EIV)", CORRECTED));
     }
     for (label, c) in legend {
         let color = palette::color32(c);

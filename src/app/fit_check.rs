@@ -8,7 +8,7 @@ use super::palette::{color32, EXCLUDED, OUTLIER, TEST};
 use super::panel::Panel;
 use super::platform::{self, PickFor, Picked};
 use super::session::AppState;
-use crate::calibration::{Holdout, Loss, PoseSet, AUTO_SCALE_FACTOR, OUTLIER_FACTOR};
+use crate::calibration::{Holdout, HoldoutBy, Loss, OutlierRule, PoseSet, AUTO_SCALE_FACTOR, OUTLIER_FACTOR};
 use crate::samples::SAMPLES;
 
 /// Rows of the worst-poses list.
@@ -36,11 +36,12 @@ pub struct FitCheck {
     /// The hold-out fraction the slider shows while the hold-out is off.
     fraction: f64,
     seed: u64,
+    by: HoldoutBy,
 }
 
 impl FitCheck {
     pub fn new(tx: Sender<Picked>) -> FitCheck {
-        FitCheck { tx, fraction: 0.3, seed: 1 }
+        FitCheck { tx, fraction: 0.3, seed: 1, by: HoldoutBy::Block }
     }
 
     fn loss_controls(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
@@ -78,12 +79,37 @@ impl FitCheck {
                 });
                 ui.end_row();
             }
-            ui.label("Outlier above");
-            ui.add(egui::DragValue::new(&mut options.outlier_factor).range(1.0..=50.0).speed(0.05).suffix(" x median"))
+            let rule = state.cal.outlier_rule();
+            // Without a noise model only the median rule exists: no choice to show.
+            if state.cal.noise_model().is_some() {
+                ui.label("Outlier rule");
+                let shown = match options.outlier_rule {
+                    None => format!("auto: {}", rule.label()),
+                    Some(r) => r.label().to_string(),
+                };
+                egui::ComboBox::from_id_salt("outlier_rule").selected_text(shown).show_ui(ui, |ui| {
+                    ui.selectable_value(&mut options.outlier_rule, None, "auto");
+                    for r in OutlierRule::ALL {
+                        ui.selectable_value(&mut options.outlier_rule, Some(r), r.label());
+                    }
+                })
+                .response
+                .on_hover_text(
+                    "auto: the noise model's rule when there is a noise model (errors in variables, or one set for \
+                     least squares), else the median rule",
+                );
+                ui.end_row();
+            }
+            if rule == OutlierRule::Median {
+                ui.label("Outlier above");
+                ui.add(
+                    egui::DragValue::new(&mut options.outlier_factor).range(1.0..=50.0).speed(0.05).suffix(" x median"),
+                )
                 .on_hover_text(format!(
                     "a pose is an outlier when its error exceeds this times the median (default {OUTLIER_FACTOR})"
                 ));
-            ui.end_row();
+                ui.end_row();
+            }
         });
         state.set_options(options);
     }
@@ -93,6 +119,7 @@ impl FitCheck {
         if let Some(h) = current {
             self.fraction = h.fraction;
             self.seed = h.seed;
+            self.by = h.by;
         }
         let mut on = current.is_some();
         ui.horizontal(|ui| {
@@ -102,7 +129,25 @@ impl FitCheck {
             ui.label("seed");
             ui.add_enabled(on, egui::DragValue::new(&mut self.seed).range(0..=u32::MAX as u64));
         });
-        let wanted = if on { Holdout::new(self.fraction, self.seed).ok() } else { None };
+        // Only while holding out: the default layout keeps its rows.
+        if on {
+            ui.horizontal(|ui| {
+                ui.label("test poses by");
+                egui::ComboBox::from_id_salt("holdout_by")
+                    .selected_text(self.by.name())
+                    .show_ui(ui, |ui| {
+                        for b in HoldoutBy::ALL {
+                            ui.selectable_value(&mut self.by, b, b.name());
+                        }
+                    })
+                    .response
+                    .on_hover_text(
+                        "block: whole curl cycles held out, so a model error shows in the test RMS; random: single \
+                     poses, each with near-copies among its training neighbours",
+                    );
+            });
+        }
+        let wanted = if on { Holdout::new(self.fraction, self.seed).ok().map(|h| h.by(self.by)) } else { None };
         if wanted != current {
             state.set_holdout(wanted);
         }
@@ -129,7 +174,11 @@ impl FitCheck {
             ));
             ui.end_row();
             ui.colored_label(color32(OUTLIER), "Outliers");
-            ui.strong(format!("{} above {}", r.outliers().len(), mm(r.threshold_mm)));
+            let above = match r.distance_threshold {
+                Some(d) => format!("above {d:.2} σ (Mahalanobis, 1 % family-wise)"),
+                None => format!("above {}", mm(r.threshold_mm)),
+            };
+            ui.strong(format!("{} {above}", r.outliers().len()));
             ui.end_row();
         });
     }
@@ -174,6 +223,10 @@ impl FitCheck {
         ui.horizontal(|ui| {
             ui.label(format!("Pose {p}: {norm:.2} mm, weight {weight:.2}, {}", set.name()));
         });
+        if let Some(text) = corrected_angles(state, p) {
+            let r = ui.label(text);
+            state.layout.record("corrected_angles", r.rect);
+        }
         ui.horizontal(|ui| {
             let mut excluded = state.cal.is_excluded(p);
             let r = ui.checkbox(&mut excluded, "Exclude this pose");
@@ -282,4 +335,21 @@ impl Panel for CompareWindow {
             c.parameters.len()
         ));
     }
+}
+
+/// Errors in variables: pose p's measured angles and the fit's corrected
+/// ones, for the inputs the noise model takes as noisy.
+fn corrected_angles(state: &AppState, p: usize) -> Option<String> {
+    let q_hat = state.cal.corrected_inputs()?;
+    let noise = state.cal.noise_model()?;
+    let k = state.model().n_inputs();
+    let q = state.trial().inputs.get(p * k..(p + 1) * k)?;
+    let parts: Vec<String> = (0..k)
+        .filter(|&i| noise.input_rad[i] > 0.0)
+        .map(|i| {
+            let (a, b) = (q[i], q_hat[p * k + i]);
+            format!("{} {a:.3} → {b:.3} ({:+.2}°)", state.model().inputs()[i].name, (b - a).to_degrees())
+        })
+        .collect();
+    (!parts.is_empty()).then(|| format!("Angles, measured → corrected (rad): {}", parts.join(", ")))
 }

@@ -18,7 +18,7 @@ impl Panel for FitSummary {
         let stats = cal.statistics();
         egui::Grid::new("fit").num_columns(2).show(ui, |ui| {
             ui.label("Iteration");
-            ui.strong(cal.iterations().to_string());
+            ui.strong(format!("{} ({})", cal.iterations(), cal.options().estimator.label()));
             ui.end_row();
             ui.label("RMS error");
             ui.strong(format!("{:.4} mm (initial {:.3})", cal.fit().rms_mm, cal.initial_fit().rms_mm));
@@ -30,8 +30,22 @@ impl Panel for FitSummary {
                 or_reason(cal.fit().vaf_percent, pct, "undefined"),
                 or_reason(cal.initial_fit().vaf_percent, pct, "undefined")
             ))
-            .on_hover_text("undefined when the measured endpoints have no variance");
+            .on_hover_text(
+                "variance accounted for: 100 (1 − Σ var(e) / Σ var(y)) over x, y and z; the variance of the \
+                 errors, so a constant offset does not lower it. Undefined when the measured endpoints have \
+                 no variance",
+            );
             ui.end_row();
+            if let Some(chi2) = cal.chi2_per_dof() {
+                ui.label("χ²/dof");
+                let text = egui::RichText::new(format!("{chi2:.3}")).strong();
+                let text =
+                    if cal.noise_model_warning().is_some() { text.color(ui.visuals().warn_fg_color) } else { text };
+                ui.label(text).on_hover_text(cal.noise_model_warning().unwrap_or_else(|| {
+                    "the weighted cost over its degrees of freedom: about 1 when the noise model is right".into()
+                }));
+                ui.end_row();
+            }
             ui.label(format!("κ, {} scaling", cal.options().scaling.name()));
             ui.strong(or_reason(stats.condition_number, |k| format!("{k:.2}"), "rank deficient"))
                 .on_hover_text("condition number sigma_1 / sigma_r of the scaled D at the current parameters");

@@ -35,14 +35,23 @@ pub enum LessonInput {
 }
 
 impl LessonPanel {
-    pub fn ui(&mut self, ui: &mut egui::Ui, lesson: &Lesson, step: usize, layout: &mut Layout) -> Option<LessonInput> {
+    /// `live` fills a paragraph's `{name}` placeholders with numbers computed
+    /// from the app's state (`AppState::lesson_live`).
+    pub fn ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        lesson: &Lesson,
+        step: usize,
+        layout: &mut Layout,
+        live: &dyn Fn(&str) -> String,
+    ) -> Option<LessonInput> {
         let Some(s) = lesson.steps.get(step) else { return Some(LessonInput::Close) };
         let n = lesson.steps.len();
         let mut input = None;
         ui.label(egui::RichText::new(format!("Lesson, step {} of {n}: {}", step + 1, s.title)).strong().size(16.0));
         ui.add_space(4.0);
         for p in &s.paragraphs {
-            paragraph(ui, p);
+            paragraph(ui, &live(p));
             ui.add_space(4.0);
         }
         if let Some((action, label)) = &s.action {
@@ -83,6 +92,12 @@ impl FingercalApp {
     pub(super) fn lesson_section(&mut self, ui: &mut egui::Ui) {
         let Some(step) = self.state.lesson_step else { return };
         let lesson = session::Lesson::builtin();
+        // The step's paragraphs with their live numbers, filled before the
+        // window borrows the layout.
+        let filled: Vec<(String, String)> = lesson
+            .steps
+            .get(step)
+            .map_or_else(Vec::new, |s| s.paragraphs.iter().map(|p| (p.clone(), self.state.lesson_live(p))).collect());
         let max_h = (ui.available_height() * 0.45).max(120.0);
         let mut input = None;
         let frame = egui::Frame::group(ui.style())
@@ -91,7 +106,9 @@ impl FingercalApp {
         let r = frame.show(ui, |ui| {
             ui.set_width(ui.available_width());
             egui::ScrollArea::vertical().id_salt("lesson_scroll").max_height(max_h).show(ui, |ui| {
-                input = LessonPanel.ui(ui, lesson, step, &mut self.state.layout);
+                input = LessonPanel.ui(ui, lesson, step, &mut self.state.layout, &|p| {
+                    filled.iter().find(|(a, _)| a == p).map_or_else(|| p.to_string(), |(_, b)| b.clone())
+                });
             });
         });
         self.state.layout.record("lesson", r.response.rect);
@@ -148,6 +165,10 @@ impl FingercalApp {
             A::Run => state.running = true,
             A::SelectPoses => state.select_poses(),
             A::MonteCarlo => state.montecarlo.open = true,
+            A::CompareEstimators => {
+                self.side.parameters.both_estimators = true;
+                state.montecarlo.open = true;
+            }
         }
         self.ctx.request_repaint();
     }

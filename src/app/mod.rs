@@ -40,8 +40,8 @@ pub use layout::{Layout, NamedRect};
 pub use panel::Panel;
 pub use platform::now_ms;
 pub use session::{
-    AppState, CompareTrial, Derived, Explorer, Ghost, MonteCarloSettings, MonteCarloState, SimulateSettings,
-    SimulatedMotion, SingularVector, SvSet, UrlState,
+    AppState, CompareTrial, Derived, Explorer, Ghost, LessonAction, MonteCarloSettings, MonteCarloState,
+    SimulateSettings, SimulatedMotion, SingularVector, SvSet, UrlState,
 };
 
 use correlation_view::CorrelationView;

@@ -5,7 +5,9 @@
 use egui_plot::{Bar, BarChart, Plot};
 
 use super::panel::Panel;
-use super::session::AppState;
+use super::session::{AppState, MonteCarloSettings};
+use crate::calibration::Estimator;
+use crate::sim::MonteCarlo;
 
 /// The Monte Carlo window's contents.
 #[derive(Default)]
@@ -39,6 +41,11 @@ impl Panel for MonteCarloPanel {
         if let Some(e) = &state.montecarlo.error {
             ui.colored_label(ui.visuals().error_fg_color, e);
         }
+        // Both estimators' runs first: the comparison the section is about.
+        if let [(sa, a), (sb, b)] = &state.montecarlo.by_estimator[..] {
+            ui.separator();
+            side_by_side(ui, (sa, a), (sb, b));
+        }
         if let Some((mc, seconds, cancelled)) = &state.montecarlo.result {
             ui.separator();
             results(ui, mc, *seconds, *cancelled);
@@ -66,6 +73,18 @@ fn settings(ui: &mut egui::Ui, state: &mut AppState) {
             ui.add(egui::DragValue::new(&mut s.noise.angle_rad).range(0.0..=0.5).speed(0.001));
             ui.label("Tracker noise (mm)");
             ui.add(egui::DragValue::new(&mut s.noise.position_mm).range(0.0..=20.0).speed(0.01));
+            ui.end_row();
+            ui.label("Estimator");
+            let combo =
+                egui::ComboBox::from_id_salt("mc_estimator").selected_text(s.estimator.label()).show_ui(ui, |ui| {
+                    for e in Estimator::ALL {
+                        ui.selectable_value(&mut s.estimator, e, e.label());
+                    }
+                });
+            combo.response.on_hover_text(
+                "errors in variables fits with the simulated noise as its noise model; run each estimator once \
+                 to see them side by side",
+            );
             ui.end_row();
         });
     });
@@ -145,4 +164,52 @@ fn results(ui: &mut egui::Ui, mc: &crate::sim::MonteCarlo, seconds: f64, cancell
         }
     });
     ui.weak("se / sd near 1: the calibrations' standard errors tell the truth about their spread.");
+}
+
+/// The last run of each estimator: bias, spread and reported standard
+/// error per parameter (the issue's table, live). Only when both ran on the
+/// same trials: same count, poses, noise, initial error and seed.
+fn side_by_side(
+    ui: &mut egui::Ui,
+    (sa, a): (&MonteCarloSettings, &MonteCarlo),
+    (sb, b): (&MonteCarloSettings, &MonteCarlo),
+) {
+    let same = MonteCarloSettings { estimator: sa.estimator, ..*sb } == *sa;
+    if !same {
+        ui.weak("Run both estimators with the same settings to set them side by side.");
+        return;
+    }
+    let (a, b, ea, eb) = if sa.estimator == Estimator::LeastSquares {
+        (a, b, sa.estimator, sb.estimator)
+    } else {
+        (b, a, sb.estimator, sa.estimator)
+    };
+    ui.label(format!("The same {} simulated trials, fitted by each estimator:", sa.trials));
+    let cell = |v: Option<f64>| v.map_or("-".into(), |x| format!("{x:+.2e}"));
+    let ratio = |p: &crate::sim::ParameterError| {
+        p.mean_reported_std_error
+            .zip(p.std_error)
+            .filter(|(_, sd)| *sd > 0.0)
+            .map_or("-".into(), |(a, b)| format!("{:.2}", a / b))
+    };
+    egui::Grid::new("mc_side_by_side").num_columns(7).striped(true).show(ui, |ui| {
+        ui.strong("parameter");
+        for e in [ea, eb] {
+            ui.strong(format!("{} bias", e.name()));
+            ui.strong(format!("{} sd", e.name()));
+            ui.strong(format!("{} se/sd", e.name()));
+        }
+        ui.end_row();
+        for name in &a.order {
+            let (Some(pa), Some(pb)) = (a.parameters.get(name), b.parameters.get(name)) else { continue };
+            ui.label(name);
+            for p in [pa, pb] {
+                ui.monospace(cell(p.mean_error));
+                ui.monospace(cell(p.std_error).trim_start_matches('+').to_string());
+                ui.monospace(ratio(p));
+            }
+            ui.end_row();
+        }
+    });
+    ui.weak("bias: mean error against the truth; sd: the spread of the estimates; se/sd: the reported standard errors over that spread.");
 }

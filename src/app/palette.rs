@@ -23,6 +23,8 @@ pub const COMPARE: [f32; 4] = [0.62, 0.48, 0.98, 1.0];
 /// The singular-vector explorer's displaced linkage and trace, and the
 /// components of a vector that matter.
 pub const GHOST: [f32; 4] = [0.35, 0.90, 0.85, 1.0];
+/// Errors in variables: the linkage at the corrected angles (light grey-blue).
+pub const CORRECTED: [f32; 4] = [0.70, 0.78, 0.95, 1.0];
 
 pub fn color32(c: [f32; 4]) -> egui::Color32 {
     egui::Color32::from_rgb((c[0] * 255.0) as u8, (c[1] * 255.0) as u8, (c[2] * 255.0) as u8)

@@ -9,6 +9,8 @@ use super::session::AppState;
 #[derive(Default)]
 pub struct ParameterTable {
     pending: Option<Vec<f64>>,
+    /// Show the other estimator's converged values and standard errors beside these.
+    pub both_estimators: bool,
 }
 
 fn fmt_value(v: f64, unit: &str) -> String {
@@ -19,9 +21,63 @@ fn fmt_value(v: f64, unit: &str) -> String {
     }
 }
 
+/// The other estimator's name, values, standard errors and whether it converged.
+type Other = (crate::calibration::Estimator, Vec<f64>, Vec<Option<f64>>, bool);
+
+impl ParameterTable {
+    /// The title and the both-estimators switch; the other estimator's fit when on.
+    fn header(&mut self, ui: &mut egui::Ui, state: &mut AppState) -> Option<Other> {
+        ui.horizontal(|ui| {
+            ui.label(egui::RichText::new("Parameters (Tables 1 and 4)").strong());
+            let r = ui.checkbox(&mut self.both_estimators, "both estimators");
+            state.layout.named("both_estimators", r).on_hover_text(
+                "beside this fit, the other estimator's converged values and standard errors \
+                 (least squares | errors in variables) on the same trial",
+            );
+        });
+        self.both_estimators.then(|| {
+            let o = state.other_estimator();
+            (o.estimator, o.parameters.clone(), o.std_errors.clone(), o.converged)
+        })
+    }
+}
+
+/// The identified parameters as each estimator fits them, least squares
+/// first, with their standard errors and the difference in the larger one.
+fn side_by_side(ui: &mut egui::Ui, state: &mut AppState, this_se: &[Option<f64>], other: &Other) {
+    let (e_other, other_values, other_se, converged) = other;
+    let this = (state.cal.options().estimator, state.cal.parameters().to_vec(), this_se.to_vec());
+    let that = (*e_other, other_values.clone(), other_se.clone());
+    let (a, b) = if this.0 == crate::calibration::Estimator::LeastSquares { (this, that) } else { (that, this) };
+    ui.add_space(4.0);
+    let note = if *converged { "" } else { " (the other did not converge)" };
+    ui.label(egui::RichText::new(format!("Least squares | errors in variables{note}")).strong());
+    let se = |v: Option<f64>| v.map_or("-".to_string(), |e| format!("{e:.2e}"));
+    let grid = egui::Grid::new("estimators_side_by_side").num_columns(6).striped(true).show(ui, |ui| {
+        for h in ["name", "ls", "ls err", "eiv", "eiv err", "Δ / err"] {
+            ui.strong(h);
+        }
+        ui.end_row();
+        let model = state.model();
+        for &j in state.cal.identified() {
+            let unit = &model.parameters()[j].unit;
+            ui.label(model.parameter_name(j));
+            ui.monospace(fmt_value(a.1[j], unit));
+            ui.monospace(se(a.2[j]));
+            ui.monospace(fmt_value(b.1[j], unit));
+            ui.monospace(se(b.2[j]));
+            let larger = a.2[j].zip(b.2[j]).map(|(x, y)| x.max(y)).filter(|e| *e > 0.0);
+            ui.monospace(larger.map_or("-".into(), |e| format!("{:+.2}", (b.1[j] - a.1[j]) / e)))
+                .on_hover_text("(eiv − ls) over the larger standard error");
+            ui.end_row();
+        }
+    });
+    state.layout.record("estimators_side_by_side", grid.response.rect);
+}
+
 impl Panel for ParameterTable {
     fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
-        ui.label(egui::RichText::new("Parameters (Tables 1 and 4)").strong());
+        let other = self.header(ui, state);
         let model = state.model().clone();
         let stats = state.cal.statistics().clone();
         // A drag's values, unless the model changed under it.
@@ -31,8 +87,7 @@ impl Panel for ParameterTable {
         let ghost = state.ghost().map(|g| (g.label.clone(), g.parameters.clone()));
         let mut identified: Vec<bool> =
             (0..model.n_parameters()).map(|j| state.cal.identified().contains(&j)).collect();
-        let mut changed = false;
-        let mut dragging = false;
+        let (mut changed, mut dragging) = (false, false);
         let columns = 7 + usize::from(truth.is_some()) + usize::from(ghost.is_some());
         let table = egui::Grid::new("parameters").num_columns(columns).striped(true).show(ui, |ui| {
             for h in ["name", "unit", "id", "initial", "current", "change", "std err"] {
@@ -81,6 +136,9 @@ impl Panel for ParameterTable {
         state.layout.record("parameter_table", table.response.rect);
         if let Some(note) = stats.std_error_note {
             ui.weak(note);
+        }
+        if let Some(other) = &other {
+            side_by_side(ui, state, &stats.std_errors, other);
         }
         if dragging {
             self.pending = Some(initial);

@@ -64,7 +64,7 @@ impl LeastSquares {
         LeastSquares { singular_values, v, utb, rank, tolerance }
     }
 
-    /// The same decomposition from the normal equations N = AᵀA, g = Aᵀb of
+    /// The same decomposition from the normal equations N = A^TA, g = A^Tb of
     /// an A with `rows` rows, by the eigenvalues of N (σ_i² and V). It forms
     /// no A: one pass over A builds N and g, where QR takes one per column.
     /// N's eigenvalues carry an error of about eps σ_1², so this is taken
@@ -190,7 +190,7 @@ fn householder_r_in<L: Lanes>(a: DMatrix<f64>, b: Option<&[f64]>) -> (DMatrix<f6
     (r, rhs.map(|b| DVector::from_column_slice(&b[..n])))
 }
 
-/// N = AᵀA and g = Aᵀb (`LeastSquares::from_normal`'s input): each entry a
+/// N = A^TA and g = A^Tb (`LeastSquares::from_normal`'s input): each entry a
 /// SIMD dot product of two contiguous columns. nalgebra's `tr_mul` ran these
 /// one f64 at a time.
 pub fn normal_equations(a: &DMatrix<f64>, b: &DVector<f64>) -> (DMatrix<f64>, DVector<f64>) {

@@ -21,19 +21,19 @@ pub use compare::{compare, CompareSide, Comparison, ParameterComparison, SIGNIFI
 pub use jacobian::{jacobian_of, scaled_jacobian, ScaledJacobian};
 pub use linalg::{condition_number, LeastSquares};
 pub use measures::{observability, observability_index, rms_error, vaf, Observability, VAF_UNDEFINED};
-pub use pose_selection::{
-    criterion_of, improving_swap, min_poses, select_for_trial, select_poses, Criterion, Selection, RANDOM_SUBSETS,
-};
 pub use noise_model::{
     chi2_3_quantile_upper, chi2_3_survival, outlier_threshold_squared, NoiseModel, OUTLIER_FALSE_ALARM,
     PAPER_INPUT_NOISE_RAD, PAPER_POSITION_NOISE_MM,
+};
+pub use pose_selection::{
+    criterion_of, improving_swap, min_poses, select_for_trial, select_poses, Criterion, Selection, RANDOM_SUBSETS,
 };
 pub use pose_sets::{block_length, cycle_length, Holdout, HoldoutBy, PoseSet, MAX_HOLDOUT};
 pub use residuals::{OutlierRule, OutlierTest, Residuals, SetFit};
 pub use robust::{loss_scale, median, Loss, AUTO_SCALE_FACTOR, OUTLIER_FACTOR};
 pub use scaling::{extremal_scaling, extremal_scaling_of, scale_columns, scale_factors, Scaling, EXTREMAL_POSES};
 pub use solver::{
-    check_problem, Calibration, Estimator, CHI2_PER_DOF_PLAUSIBLE, Fit, IterationRecord, Method, Options, Statistics, StdErrors,
-    StopReason, COST_TOLERANCE, MAX_REJECTED_TRIES, PARAMETER_TOLERANCE, STD_ERRORS_NO_DOF,
+    check_problem, Calibration, Estimator, Fit, IterationRecord, Method, Options, Statistics, StdErrors, StopReason,
+    CHI2_PER_DOF_PLAUSIBLE, COST_TOLERANCE, MAX_REJECTED_TRIES, PARAMETER_TOLERANCE, STD_ERRORS_NO_DOF,
     STD_ERRORS_RANK_DEFICIENT,
 };

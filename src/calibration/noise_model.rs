@@ -74,10 +74,7 @@ impl NoiseModel {
             }
         }
         if !(self.position_mm.is_finite() && self.position_mm > 0.0) {
-            return Err(Error::new(format!(
-                "position noise must be a finite number > 0 mm, got {}",
-                self.position_mm
-            )));
+            return Err(Error::new(format!("position noise must be a finite number > 0 mm, got {}", self.position_mm)));
         }
         Ok(())
     }
@@ -88,7 +85,7 @@ impl NoiseModel {
     }
 
     /// The covariance of a pose's error y - f(q, phi) at the measured inputs:
-    /// σ_t² I + J_q Σ_q J_qᵀ, `jq` the pose's k input columns (`k x 3`, input-major).
+    /// σ_t² I + J_q Σ_q J_q^T, `jq` the pose's k input columns (`k x 3`, input-major).
     pub fn pose_covariance(&self, jq: &[f64]) -> Matrix3<f64> {
         let mut c = Matrix3::identity() * self.position_mm.powi(2);
         for (i, &s) in self.input_rad.iter().enumerate() {
@@ -100,7 +97,7 @@ impl NoiseModel {
         c
     }
 
-    /// eᵀ C⁻¹ e: the squared Mahalanobis distance of a pose's error under
+    /// e^T C⁻¹ e: the squared Mahalanobis distance of a pose's error under
     /// its own covariance (`pose_covariance`).
     pub fn mahalanobis_squared(&self, e: &Vector3<f64>, jq: &[f64]) -> f64 {
         match self.pose_covariance(jq).cholesky() {

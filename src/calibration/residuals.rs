@@ -87,7 +87,7 @@ pub struct Residuals {
     /// The median rule's threshold: `outlier_factor` times the median error
     /// norm of the fitted poses (`None` under the noise-model rule).
     pub threshold_mm: Option<f64>,
-    /// The noise-model rule: each pose's Mahalanobis distance sqrt(eᵀC⁻¹e)
+    /// The noise-model rule: each pose's Mahalanobis distance sqrt(e^TC⁻¹e)
     /// under its own covariance, and the threshold (both in σ).
     pub distances: Option<Vec<f64>>,
     pub distance_threshold: Option<f64>,

@@ -93,7 +93,7 @@ pub fn scale_factors(kind: Scaling, d: &DMatrix<f64>, columns: &[usize], extrema
 }
 
 /// `scale_factors` from D's column norms (what column scaling needs of D;
-/// the solver has them from DᵀD's diagonal).
+/// the solver has them from D^TD's diagonal).
 pub fn scale_factors_of_norms(kind: Scaling, norms: &[f64], columns: &[usize], extremal: &[f64]) -> Vec<f64> {
     match kind {
         Scaling::None => vec![1.0; columns.len()],

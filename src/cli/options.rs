@@ -9,8 +9,8 @@ use clap::Args;
 
 use fingercal::calibration::{
     Estimator, Loss, Method, NoiseModel, Options, OutlierRule, Scaling, StdErrors, AUTO_SCALE_FACTOR, COST_TOLERANCE,
-    MAX_HOLDOUT, MAX_REJECTED_TRIES, OUTLIER_FACTOR, PARAMETER_TOLERANCE, PAPER_INPUT_NOISE_RAD,
-    PAPER_POSITION_NOISE_MM,
+    MAX_HOLDOUT, MAX_REJECTED_TRIES, OUTLIER_FACTOR, PAPER_INPUT_NOISE_RAD, PAPER_POSITION_NOISE_MM,
+    PARAMETER_TOLERANCE,
 };
 use fingercal::kinematics::Model;
 use fingercal::names::Named;
@@ -82,7 +82,7 @@ pub struct SolverArgs {
     /// Outlier rule (default: noise-model when there is a noise model, else median).
     #[arg(long, value_parser = choice::<OutlierRule>())]
     outlier_rule: Option<OutlierRule>,
-    /// Least squares' standard errors: model (σ² (DᵀD)⁻¹, Table 4's) or sandwich (pose-clustered, robust).
+    /// Least squares' standard errors: model (σ² (D^TD)⁻¹, Table 4's) or sandwich (pose-clustered, robust).
     #[arg(long, default_value_t = StdErrors::Model, value_parser = choice::<StdErrors>())]
     std_errors: StdErrors,
 }
@@ -130,11 +130,9 @@ impl SolverArgs {
         let input = match self.input_noise.as_deref().map(parse_input_noise).transpose()? {
             None => None,
             Some(InputNoise::Every(rad)) => Some(rad),
-            Some(InputNoise::Named(_)) => {
-                return Err(Error::new(
-                    "--input-noise: Monte Carlo simulates one σ on every glove input, so it takes one number, not a list",
-                ))
-            }
+            Some(InputNoise::Named(_)) => return Err(Error::new(
+                "--input-noise: Monte Carlo simulates one σ on every glove input, so it takes one number, not a list",
+            )),
         };
         Ok((input, self.position_noise))
     }

@@ -207,9 +207,9 @@ impl Report {
             scaling: options.scaling,
             method: options.method.name().into(),
             estimator: options.estimator.name().into(),
-            input_noise_rad: cal.noise_model().map(|n| {
-                cal.trial().input_names.iter().cloned().zip(n.input_rad.iter().copied()).collect()
-            }),
+            input_noise_rad: cal
+                .noise_model()
+                .map(|n| cal.trial().input_names.iter().cloned().zip(n.input_rad.iter().copied()).collect()),
             position_noise_mm: cal.noise_model().map(|n| n.position_mm),
             chi2_per_dof: cal.chi2_per_dof().and_then(finite),
             std_errors: stats.std_errors_kind.name().into(),
@@ -330,14 +330,12 @@ impl Validation {
     /// train / test split (and the hold-out's fraction and seed); else none.
     fn of_split(cal: &Calibration) -> Option<Validation> {
         match (cal.holdout(), cal.selection()) {
-            (Some(h), _) => {
-                Some(Validation {
-                    holdout_fraction: Some(h.fraction),
-                    holdout_by: Some(h.by.name().into()),
-                    seed: Some(h.seed),
-                    ..Validation::of(cal)
-                })
-            }
+            (Some(h), _) => Some(Validation {
+                holdout_fraction: Some(h.fraction),
+                holdout_by: Some(h.by.name().into()),
+                seed: Some(h.seed),
+                ..Validation::of(cal)
+            }),
             (None, Some(_)) => Some(Validation::of(cal)),
             (None, None) => None,
         }

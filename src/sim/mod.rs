@@ -8,6 +8,6 @@ pub use montecarlo::{
     montecarlo, Histogram, MonteCarlo, MonteCarloOptions, MonteCarloRun, Outcome, ParameterError, HISTOGRAM_BINS,
 };
 pub use motion::{
-    add_glove_nonlinearity, add_outliers, curl_inputs, curl_motion, perturb, random_poses, simulate, CurlOptions, Noise, GLOVE_NONLINEARITY_KEY,
-    OUTLIER_RANGE_MM,
+    add_glove_nonlinearity, add_outliers, curl_inputs, curl_motion, perturb, random_poses, simulate, CurlOptions,
+    Noise, GLOVE_NONLINEARITY_KEY, OUTLIER_RANGE_MM,
 };

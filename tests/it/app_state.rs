@@ -289,3 +289,40 @@ fn the_app_writes_the_selection_file_the_cli_writes() {
     cli.remove("seed");
     assert_eq!(app, cli);
 }
+
+/// The noise model and the estimator through the JS API: every key checked,
+/// a bad one changes nothing; the noise model set survives loading another
+/// trial; the lesson's live numbers come from both estimators' fits.
+#[test]
+fn errors_in_variables_through_the_api_and_across_loads() {
+    let mut s = AppState::new();
+    s.set_options_json(r#"{"estimator": "eiv", "input_noise": {"theta2": 0.03, "theta3": 0.03, "theta4": 0.02}}"#)
+        .unwrap();
+    assert_eq!(s.cal.options().estimator, fingercal::calibration::Estimator::ErrorsInVariables);
+    let noise = s.cal.given_noise_model().cloned().unwrap();
+    assert_eq!(noise.input_rad, vec![0.0, 0.03, 0.03, 0.02]);
+    for bad in [
+        r#"{"input_noise": -1}"#,
+        r#"{"input_noise": {"theta9": 0.1}}"#,
+        r#"{"input_noise": "x"}"#,
+        r#"{"position_noise": 0}"#,
+        r#"{"estimator": "ml"}"#,
+        r#"{"holdout": 0.3, "holdout_by": "sideways"}"#,
+        r#"{"std_errors": "bootstrap"}"#,
+    ] {
+        let e = s.set_options_json(bad).unwrap_err();
+        assert!(e.starts_with("options JSON:"), "{bad}: {e}");
+        assert_eq!(s.cal.given_noise_model(), Some(&noise), "{bad} changed the noise model");
+        assert_eq!(s.cal.options().estimator, fingercal::calibration::Estimator::ErrorsInVariables);
+    }
+    s.load_sample(1);
+    assert_eq!(s.cal.given_noise_model(), Some(&noise), "the noise model survives a new trial");
+    s.run_to_end();
+    assert!(s.cal.converged() && s.cal.corrected_inputs().is_some());
+    let text = s.lesson_live("Live: {estimators}");
+    assert!(text.contains("least squares") && text.contains("errors in variables") && !text.contains('{'), "{text}");
+    assert_eq!(s.lesson_live("no placeholder"), "no placeholder");
+    s.set_options_json(r#"{"noise_model": null, "estimator": "ls", "std_errors": "sandwich"}"#).unwrap();
+    assert!(s.cal.given_noise_model().is_none() && s.cal.noise_model().is_none());
+    assert_eq!(s.cal.statistics().std_errors_kind, fingercal::calibration::StdErrors::Sandwich);
+}

@@ -213,8 +213,8 @@ fn glove_nonlinearity_is_bounded_smooth_and_not_removed_by_either_estimator() {
     assert!(offsets.iter().any(|d| d.abs() > 0.03));
     for estimator in [Estimator::LeastSquares, Estimator::ErrorsInVariables] {
         let rms = |trial: &fingercal::Trial| {
-            let mut cal = Calibration::new(model.clone(), trial.clone(), Options { estimator, ..Options::default() })
-                .unwrap();
+            let mut cal =
+                Calibration::new(model.clone(), trial.clone(), Options { estimator, ..Options::default() }).unwrap();
             cal.solve();
             cal.fit().rms_mm
         };
@@ -298,8 +298,7 @@ mod cli {
             lines.next().unwrap(),
             "pose,t,ex,ey,ez,norm,weight,outlier,set,dq_base,dq_theta2,dq_theta3,dq_theta4"
         );
-        let rows: Vec<Vec<f64>> =
-            lines.map(|l| l.split(',').skip(9).map(|x| x.parse().unwrap()).collect()).collect();
+        let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').skip(9).map(|x| x.parse().unwrap()).collect()).collect();
         assert_eq!(rows.len(), 500);
         assert!(rows.iter().all(|r| r[0] == 0.0), "the base sensor is exact");
         let rms = (rows.iter().map(|r| r[1] * r[1]).sum::<f64>() / 500.0).sqrt();

@@ -404,8 +404,9 @@ fn dragging_an_initial_value_restarts_the_solver_once_on_release() {
     converge(&mut h);
     let revision = h.state().state.cal.problem_revision();
     let before = h.state().state.cal.initial_parameters().to_vec();
-    let d2 = h.state().state.model().parameters().iter().position(|p| p.name == "d2").unwrap();
-    let r = h.state().state.layout.get("initial_d2").expect("the d2 field is drawn");
+    // theta0: the first row, in view at 1280 x 800 without scrolling.
+    let d2 = h.state().state.model().parameters().iter().position(|p| p.name == "theta0").unwrap();
+    let r = h.state().state.layout.get("initial_theta0").expect("the theta0 field is drawn");
     let a = egui::pos2(r.x + r.w / 2.0, r.y + r.h / 2.0);
     h.hover_at(a);
     h.run_steps(1);
@@ -423,4 +424,53 @@ fn dragging_an_initial_value_restarts_the_solver_once_on_release() {
     assert_ne!(s.cal.problem_revision(), revision, "the release applies the new value");
     assert!(s.cal.initial_parameters()[d2] > before[d2], "{} -> {}", before[d2], s.cal.initial_parameters()[d2]);
     assert_eq!(s.cal.iterations(), 0, "one restart, from the new initial value");
+}
+
+/// Errors in variables in the app: the estimator switch's fit, least
+/// squares beside it in the parameter table, χ²/dof in the summary, and the
+/// selected pose's corrected angles (the thin linkage and their values).
+#[test]
+fn snapshot_errors_in_variables_beside_least_squares() {
+    // Tall enough for the whole side panel: the table and the fit check.
+    let mut h = app_at((1280, 1800), true);
+    h.state_mut().state.set_options_json(r#"{"estimator": "eiv"}"#).unwrap();
+    converge(&mut h);
+    h.state_mut().perform(fingercal::app::LessonAction::CompareEstimators);
+    h.state_mut().state.montecarlo.open = false;
+    h.state_mut().state.pose = 120;
+    open_fit_check(&mut h);
+    h.run_steps(3);
+    let s = &h.state().state;
+    assert!(s.cal.chi2_per_dof().is_some_and(|c| (0.9..1.1).contains(&c)));
+    assert!(s.layout.get("corrected_angles").is_some(), "the selected pose's corrected angles are shown");
+    let other = s.other_estimator();
+    assert_eq!(other.estimator, fingercal::calibration::Estimator::LeastSquares);
+    let d2 = s.model().parameter_index("d2").unwrap();
+    assert!((other.parameters[d2] - s.cal.parameters()[d2]).abs() > 0.5, "the two estimators differ in d2");
+    drop(other);
+    h.snapshot("21_errors_in_variables");
+}
+
+/// The Monte Carlo window after one run of each estimator on the same
+/// trials: bias, spread and se / sd side by side.
+#[test]
+fn snapshot_monte_carlo_of_both_estimators() {
+    let mut h = app();
+    for estimator in ["ls", "eiv"] {
+        let s = &mut h.state_mut().state;
+        s.montecarlo.open = true;
+        let json =
+            format!(r#"{{"trials": 30, "poses": 300, "seed": 5, "init_error": 0.1, "estimator": "{estimator}"}}"#);
+        s.start_montecarlo_json(&json).unwrap();
+        s.montecarlo.run_blocking();
+        s.montecarlo.result.as_mut().unwrap().1 = 0.25;
+    }
+    h.run_steps(4);
+    let runs = &h.state().state.montecarlo.by_estimator;
+    assert_eq!(runs.len(), 2);
+    let bias = |k: usize| runs[k].1.parameters["d2"].mean_error.unwrap();
+    let (ls, eiv) =
+        if runs[0].0.estimator == fingercal::calibration::Estimator::LeastSquares { (0, 1) } else { (1, 0) };
+    assert!(bias(ls) < -0.3 && bias(eiv).abs() < 0.3, "d2 bias: ls {} eiv {}", bias(ls), bias(eiv));
+    h.snapshot("22_monte_carlo_both_estimators");
 }

@@ -3,7 +3,7 @@
 //! commands the session; nothing here is drawn.
 
 use super::AppState;
-use crate::calibration::Holdout;
+use crate::calibration::{Calibration, Holdout, HoldoutBy, NoiseModel};
 use crate::io::{Report, SelectionFile};
 
 impl AppState {
@@ -88,8 +88,12 @@ impl AppState {
     /// Keys: method (gn|lm), scaling (none|column|extremal), loss
     /// (linear|huber|cauchy), loss_scale (mm, or null for automatic),
     /// outlier_factor, max_iterations, holdout (a fraction in (0, 0.9], or
-    /// 0 / null for none) and seed. Any bad key or value is an error and
-    /// changes nothing.
+    /// 0 / null for none), holdout_by (block|random), seed, estimator
+    /// (ls|eiv), std_errors (model|sandwich), outlier_rule (median|noise_model,
+    /// null = automatic), input_noise (rad: one number for every glove input,
+    /// or {"theta2": 0.035, ...}) and position_noise (mm); noise_model: null
+    /// drops a noise model set. Any bad key or value is an error and changes
+    /// nothing.
     pub fn set_options_json(&mut self, json: &str) -> Result<(), String> {
         let value: serde_json::Value = serde_json::from_str(json).map_err(|e| format!("options JSON: {e}"))?;
         let obj = value.as_object().ok_or("options JSON: expected an object such as {\"loss\": \"huber\"}")?;
@@ -97,15 +101,14 @@ impl AppState {
         let mut holdout = self.cal.holdout();
         let mut seed = holdout.map_or(1, |h| h.seed);
         let mut fraction = holdout.map(|h| h.fraction);
+        let mut by = holdout.map_or(HoldoutBy::Block, |h| h.by);
+        let mut noise = NoiseEdit::default();
         let num = |k: &str, v: &serde_json::Value| v.as_f64().ok_or(format!("options JSON: `{k}` must be a number"));
-        let name = |k: &str, v: &serde_json::Value| -> Result<String, String> {
-            v.as_str().map(str::to_string).ok_or(format!("options JSON: `{k}` must be a string"))
-        };
         for (k, v) in obj {
             match k.as_str() {
-                "method" => options.method = name(k, v)?.parse().map_err(|e| format!("options JSON: {e}"))?,
-                "scaling" => options.scaling = name(k, v)?.parse().map_err(|e| format!("options JSON: {e}"))?,
-                "loss" => options.loss = name(k, v)?.parse().map_err(|e| format!("options JSON: {e}"))?,
+                "method" => options.method = named(k, v)?,
+                "scaling" => options.scaling = named(k, v)?,
+                "loss" => options.loss = named(k, v)?,
                 "loss_scale" if v.is_null() => options.loss_scale = None,
                 "loss_scale" => {
                     let x = num(k, v)?;
@@ -132,30 +135,45 @@ impl AppState {
                     fraction = (x != 0.0).then_some(x);
                 }
                 "seed" => seed = v.as_u64().ok_or("options JSON: `seed` must be a whole number >= 0")?,
+                "holdout_by" => by = named(k, v)?,
+                "estimator" => options.estimator = named(k, v)?,
+                "std_errors" => options.std_errors = named(k, v)?,
+                "outlier_rule" if v.is_null() => options.outlier_rule = None,
+                "outlier_rule" => options.outlier_rule = Some(named(k, v)?),
+                "input_noise" => noise.input = Some(v.clone()),
+                "position_noise" => noise.position = Some(num(k, v)?),
+                "noise_model" if v.is_null() => noise.drop = true,
                 other => {
                     return Err(format!(
                         "options JSON: unknown key `{other}` (method, scaling, loss, loss_scale, outlier_factor, \
-                     max_iterations, holdout, seed)"
+                     max_iterations, holdout, holdout_by, seed, estimator, std_errors, outlier_rule, input_noise, \
+                     position_noise, noise_model)"
                     ))
                 }
             }
         }
         if let Some(f) = fraction {
-            holdout = Some(Holdout::new(f, seed).map_err(|e| format!("options JSON: {e}"))?);
+            holdout = Some(Holdout::new(f, seed).map_err(|e| format!("options JSON: {e}"))?.by(by));
         } else {
             holdout = None;
         }
+        let noise = noise.resolve(&self.cal)?;
         // Everything else is checked: a hold-out that fails changes nothing either.
         if holdout != self.cal.holdout() {
             self.running = false;
             self.cal.set_holdout(holdout).map_err(|e| e.to_string())?;
+        }
+        if noise.as_ref() != self.cal.given_noise_model() {
+            self.running = false;
+            self.cal.set_noise_model(noise).map_err(|e| format!("options JSON: {e}"))?;
         }
         self.set_options(options);
         Ok(())
     }
 
     /// Starts a Monte Carlo run (the JS API): `{"trials": 200, "poses": 500,
-    /// "init_error": 0.8, "noise_angle": 0.035, "noise_pos": 0.5, "seed": 1}`,
+    /// "init_error": 0.8, "noise_angle": 0.035, "noise_pos": 0.5, "seed": 1,
+    /// "estimator": "eiv"}`,
     /// every key optional. The model, identified set and options are the app's;
     /// the truth is the simulate panel's.
     pub fn start_montecarlo_json(&mut self, json: &str) -> Result<(), String> {
@@ -163,6 +181,11 @@ impl AppState {
         let obj = value.as_object().ok_or("Monte Carlo JSON: expected an object")?;
         let mut s = self.montecarlo.settings;
         for (k, v) in obj {
+            if k == "estimator" {
+                let e = v.as_str().ok_or("Monte Carlo JSON: `estimator` must be a string (ls|eiv)")?;
+                s.estimator = e.parse().map_err(|e| format!("Monte Carlo JSON: {e}"))?;
+                continue;
+            }
             let n = v.as_f64().ok_or(format!("Monte Carlo JSON: `{k}` must be a number"))?;
             let whole = v.as_u64().map(|x| x as usize);
             match k.as_str() {
@@ -201,5 +224,55 @@ impl AppState {
             "result": mc.result.as_ref().map(|r| &r.0),
         })
         .to_string()
+    }
+}
+
+/// A named choice (`Method`, `Scaling`, ...) of `set_options_json`.
+fn named<T: std::str::FromStr<Err = String>>(k: &str, v: &serde_json::Value) -> Result<T, String> {
+    let s = v.as_str().ok_or(format!("options JSON: `{k}` must be a string"))?;
+    s.parse().map_err(|e| format!("options JSON: {e}"))
+}
+
+/// The noise-model keys of `set_options_json`, applied together.
+#[derive(Default)]
+struct NoiseEdit {
+    input: Option<serde_json::Value>,
+    position: Option<f64>,
+    drop: bool,
+}
+
+impl NoiseEdit {
+    /// The noise model to set: the one given edited by these keys (from the
+    /// paper's when none is given and a key names one), or none.
+    fn resolve(self, cal: &Calibration) -> Result<Option<NoiseModel>, String> {
+        let model = cal.model();
+        if self.drop {
+            return Ok(None);
+        }
+        if self.input.is_none() && self.position.is_none() {
+            return Ok(cal.given_noise_model().cloned());
+        }
+        let mut noise = cal.given_noise_model().cloned().unwrap_or_else(|| NoiseModel::paper(model));
+        if let Some(p) = self.position {
+            noise.position_mm = p;
+        }
+        match self.input {
+            None => {}
+            Some(serde_json::Value::Number(n)) => {
+                let rad = n.as_f64().unwrap_or(f64::NAN);
+                noise = NoiseModel::uniform(model, rad, noise.position_mm);
+            }
+            Some(serde_json::Value::Object(map)) => {
+                let mut list = Vec::new();
+                for (name, v) in map {
+                    let rad = v.as_f64().ok_or(format!("options JSON: `input_noise.{name}` must be a number (rad)"))?;
+                    list.push((name, rad));
+                }
+                noise = NoiseModel::named(model, &list, noise.position_mm).map_err(|e| format!("options JSON: {e}"))?;
+            }
+            Some(_) => return Err("options JSON: `input_noise` must be a number or {\"theta2\": 0.035, ...}".into()),
+        }
+        noise.check(model).map_err(|e| format!("options JSON: {e}"))?;
+        Ok(Some(noise))
     }
 }

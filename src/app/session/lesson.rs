@@ -21,10 +21,12 @@ pub enum LessonAction {
     Run,
     SelectPoses,
     MonteCarlo,
+    /// Least squares and errors in variables side by side.
+    CompareEstimators,
 }
 
 impl LessonAction {
-    const ALL: [(&'static str, LessonAction); 11] = [
+    const ALL: [(&'static str, LessonAction); 12] = [
         ("show_frames", LessonAction::ShowFrames),
         ("play", LessonAction::Play),
         ("explore_identified_1", LessonAction::ExploreIdentified1),
@@ -36,6 +38,7 @@ impl LessonAction {
         ("run", LessonAction::Run),
         ("select_poses", LessonAction::SelectPoses),
         ("montecarlo", LessonAction::MonteCarlo),
+        ("compare_estimators", LessonAction::CompareEstimators),
     ];
 
     pub fn parse(s: &str) -> Option<LessonAction> {

@@ -161,6 +161,11 @@ impl AppState {
     }
 
     fn install(&mut self, cal: Calibration, label: String, truth: Option<Vec<f64>>) {
+        // The noise model set stays, while it fits the new model's inputs.
+        let mut cal = cal;
+        if let Some(noise) = self.cal.given_noise_model().filter(|n| n.check(cal.model()).is_ok()).cloned() {
+            let _ = cal.set_noise_model(Some(noise));
+        }
         self.truth = truth.filter(|t| t.len() == cal.model().n_parameters()).map(|t| (self.trial_revision + 1, t));
         self.cal = cal;
         self.trial_label = label;

@@ -8,6 +8,7 @@
 mod api;
 mod compare;
 mod derived;
+mod estimators;
 mod explorer;
 mod ghost;
 mod lesson;
@@ -21,6 +22,7 @@ use std::cell::{Ref, RefCell};
 
 pub use compare::CompareTrial;
 pub use derived::Derived;
+pub use estimators::OtherEstimator;
 pub use explorer::{signed_column, Explorer, SingularVector, SvSet, TraceMotion};
 pub use ghost::Ghost;
 pub use lesson::{Lesson, LessonAction};
@@ -82,6 +84,8 @@ pub struct AppState {
     sample: Option<(u64, &'static str)>,
     reduction: Option<reduction_walk::ReductionWalk>,
     derived: RefCell<Derived>,
+    /// The other estimator's fit, for the side-by-side table (`other_estimator`).
+    other_estimator: RefCell<Option<OtherEstimator>>,
 }
 
 impl AppState {
@@ -118,6 +122,7 @@ impl AppState {
             lesson_focus: false,
             sample: Some((0, stem(sample.file))),
             reduction: None,
+            other_estimator: RefCell::new(None),
         }
     }
 

@@ -6,7 +6,7 @@
 
 use super::AppState;
 use crate::app::platform::now_ms;
-use crate::calibration::Options;
+use crate::calibration::{Estimator, Options};
 use crate::kinematics::Model;
 use crate::sim::{MonteCarlo, MonteCarloOptions, MonteCarloRun, Noise};
 
@@ -29,11 +29,20 @@ pub struct MonteCarloSettings {
     pub noise: Noise,
     pub poses: usize,
     pub seed: u64,
+    /// The fits' estimator (their noise model is the simulated noise).
+    pub estimator: Estimator,
 }
 
 impl Default for MonteCarloSettings {
     fn default() -> Self {
-        MonteCarloSettings { trials: 200, init_error: 0.8, noise: Noise::PAPER, poses: 500, seed: 1 }
+        MonteCarloSettings {
+            trials: 200,
+            init_error: 0.8,
+            noise: Noise::PAPER,
+            poses: 500,
+            seed: 1,
+            estimator: Estimator::LeastSquares,
+        }
     }
 }
 
@@ -61,6 +70,11 @@ pub struct MonteCarloState {
     last_budget_ms: f64,
     /// The last result, its wall time (s) and whether it was cancelled.
     pub result: Option<(MonteCarlo, f64, bool)>,
+    /// The settings of the run in progress (the window's may change meanwhile).
+    running_settings: Option<MonteCarloSettings>,
+    /// The last complete run of each estimator, with its settings: the
+    /// window sets them side by side when they share trials and noise.
+    pub by_estimator: Vec<(MonteCarloSettings, MonteCarlo)>,
     pub error: Option<String>,
 }
 
@@ -68,13 +82,14 @@ impl MonteCarloState {
     /// Starts a run of the model's identified set, simulating the finger `truth`.
     pub fn start(&mut self, model: &Model, truth: &[f64], solver: Options) {
         let s = self.settings;
+        self.running_settings = Some(s);
         let opts = MonteCarloOptions {
             trials: s.trials,
             init_error: s.init_error,
             noise: s.noise,
             poses: s.poses,
             seed: s.seed,
-            solver,
+            solver: Options { estimator: s.estimator, ..solver },
             fit_noise: None,
         };
         let run = match MonteCarloRun::new(model, truth, opts) {
@@ -141,7 +156,13 @@ impl MonteCarloState {
 
     fn finish(&mut self, run: &MonteCarloRun, cancelled: bool) {
         let seconds = (now_ms() - self.started_ms) / 1e3;
-        self.result = Some((run.summary(), seconds, cancelled));
+        let summary = run.summary();
+        if !cancelled {
+            let settings = self.running_settings.unwrap_or(self.settings);
+            self.by_estimator.retain(|(s, _)| s.estimator != settings.estimator);
+            self.by_estimator.push((settings, summary.clone()));
+        }
+        self.result = Some((summary, seconds, cancelled));
     }
 
     /// Advances the run (the web: trials for about `WEB_BUDGET_MS`); returns

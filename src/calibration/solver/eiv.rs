@@ -5,7 +5,7 @@
 //! Each pose's q^_p touches only that pose's rows, so the step eliminates
 //! them pose by pose (a Schur complement of a k x k block). What is left is
 //! a 3m x L least-squares problem like the paper's, its rows whitened by the
-//! pose's covariance C_p = σ_t² I + J_p Σ J_pᵀ (Woodbury), so the same QR,
+//! pose's covariance C_p = σ_t² I + J_p Σ J_p^T (Woodbury), so the same QR,
 //! scaling, damping and statistics serve both estimators, and an iteration
 //! costs O(m). With the step dphi known, each pose's q^ follows in closed form.
 
@@ -15,7 +15,7 @@ use super::{Calibration, Fit};
 use crate::calibration::noise_model::NoiseModel;
 use crate::kinematics::Forward;
 
-/// G⁻¹ of a 3 x 3 SPD C = G Gᵀ (Cholesky, G lower), written out: it runs
+/// G⁻¹ of a 3 x 3 SPD C = G G^T (Cholesky, G lower), written out: it runs
 /// once per pose and iteration, where nalgebra's generic one cost a third
 /// of an EIV solve.
 struct Whitening {
@@ -47,7 +47,7 @@ impl Whitening {
         let [a, b, c, d, f, h] = self.inv;
         Vector3::new(a * v.x, b * v.x + c * v.y, d * v.x + f * v.y + h * v.z)
     }
-    /// C⁻¹ v = G⁻ᵀ G⁻¹ v.
+    /// C⁻¹ v = G⁻^T G⁻¹ v.
     #[inline(always)]
     fn solve(&self, v: &Vector3<f64>) -> Vector3<f64> {
         let [a, b, c, d, f, h] = self.inv;
@@ -61,7 +61,7 @@ impl Whitening {
 pub(super) struct EivLinear {
     /// q_p + K_p ẽ_p, m x k.
     anchor: Vec<f64>,
-    /// K_p D_p, m x k x L (row-major per pose), K_p = Σ J_pᵀ C_p⁻¹.
+    /// K_p D_p, m x k x L (row-major per pose), K_p = Σ J_p^T C_p⁻¹.
     gain_d: Vec<f64>,
 }
 
@@ -108,7 +108,7 @@ impl Calibration {
                     anchor[p * k + i] = q[p * k + i];
                     continue;
                 }
-                // K_p's row i: σ_i² J_iᵀ C⁻¹.
+                // K_p's row i: σ_i² J_i^T C⁻¹.
                 let gain = white.solve(&col(i)) * s2;
                 anchor[p * k + i] = q[p * k + i] + gain.dot(&et);
                 for c in 0..l {
@@ -152,8 +152,7 @@ impl Calibration {
             .iter()
             .enumerate()
             .map(|(p, e)| {
-                let input_term: f64 =
-                    (0..k).map(|i| (q[p * k + i] - q_hat[p * k + i]).powi(2) * inv_s2[i]).sum();
+                let input_term: f64 = (0..k).map(|i| (q[p * k + i] - q_hat[p * k + i]).powi(2) * inv_s2[i]).sum();
                 e.norm_squared() / st2 + input_term
             })
             .collect();
@@ -180,7 +179,7 @@ impl Calibration {
     }
 
     /// The squared Mahalanobis distance of every pose's error at the measured
-    /// inputs under its own covariance σ_t² I + J_q Σ J_qᵀ (J_q at the
+    /// inputs under its own covariance σ_t² I + J_q Σ J_q^T (J_q at the
     /// measured inputs); `None` without a noise model.
     pub fn noise_distances_squared(&self) -> Option<Vec<f64>> {
         let noise = self.noise_model()?;
@@ -195,7 +194,9 @@ impl Calibration {
         };
         let jq = self.model.input_jacobian_from_forward(&self.params, pass);
         let errors = &self.fit.errors;
-        Some((0..errors.len()).map(|p| noise.mahalanobis_squared(&errors[p], &jq[p * k * 3..(p + 1) * k * 3])).collect())
+        Some(
+            (0..errors.len()).map(|p| noise.mahalanobis_squared(&errors[p], &jq[p * k * 3..(p + 1) * k * 3])).collect(),
+        )
     }
 
     /// χ²/dof: the weighted cost over the fitted poses' 3m - L degrees of

@@ -40,7 +40,11 @@ fn the_input_jacobian_matches_finite_differences() {
             let fd = (model.endpoint(&params, &plus) - model.endpoint(&params, &minus)) / (2.0 * h);
             for c in 0..3 {
                 let a = jq[(p * k + i) * 3 + c];
-                assert!((a - fd[c]).abs() < 1e-5 * (1.0 + fd[c].abs()), "pose {p} input {i} coord {c}: {a} vs {}", fd[c]);
+                assert!(
+                    (a - fd[c]).abs() < 1e-5 * (1.0 + fd[c].abs()),
+                    "pose {p} input {i} coord {c}: {a} vs {}",
+                    fd[c]
+                );
             }
         }
     }

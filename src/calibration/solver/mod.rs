@@ -23,6 +23,8 @@ use crate::kinematics::Model;
 use crate::trial::Trial;
 
 mod eiv;
+#[cfg(test)]
+mod eiv_tests;
 mod fit;
 mod history;
 mod irls;
@@ -31,16 +33,13 @@ mod poses;
 mod statistics;
 mod step;
 #[cfg(test)]
-mod eiv_tests;
-#[cfg(test)]
 mod tests;
 
 pub use eiv::CHI2_PER_DOF_PLAUSIBLE;
 pub use fit::Fit;
 pub use history::IterationRecord;
 pub use options::{
-    Estimator, Method, Options, StdErrors, StopReason, COST_TOLERANCE, MAX_REJECTED_TRIES,
-    PARAMETER_TOLERANCE,
+    Estimator, Method, Options, StdErrors, StopReason, COST_TOLERANCE, MAX_REJECTED_TRIES, PARAMETER_TOLERANCE,
 };
 pub use statistics::{Statistics, STD_ERRORS_NO_DOF, STD_ERRORS_RANK_DEFICIENT};
 

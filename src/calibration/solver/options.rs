@@ -67,16 +67,15 @@ impl Estimator {
 
 crate::names::named!(Estimator, "estimator");
 
-
 /// How least squares' standard errors are computed (EIV's always come from
 /// the noise model).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 pub enum StdErrors {
-    /// σ² (DᵀD)⁻¹: the errors independent, of one variance (Table 4's).
+    /// σ² (D^TD)⁻¹: the errors independent, of one variance (Table 4's).
     #[default]
     #[serde(rename = "model")]
     Model,
-    /// The pose-clustered sandwich (DᵀD)⁻¹ (Σ_p D_pᵀ e_p e_pᵀ D_p) (DᵀD)⁻¹,
+    /// The pose-clustered sandwich (D^TD)⁻¹ (Σ_p D_p^T e_p e_p^T D_p) (D^TD)⁻¹,
     /// robust to errors whose size and direction vary from pose to pose.
     #[serde(rename = "sandwich")]
     Sandwich,

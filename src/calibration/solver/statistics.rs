@@ -102,8 +102,8 @@ impl Calibration {
     /// `m` fitted poses and sigma^2 the weighted SSR over the 3m - L degrees
     /// of freedom (1 for errors in variables, whose rows are whitened by the
     /// known noise); none while A is rank deficient or no degree is left.
-    /// With `scores` (sandwich): H (AᵀA)⁻¹ (Σ_p g_p g_pᵀ) (AᵀA)⁻¹ H, g_p =
-    /// A_pᵀ e_p, times the small-sample factor G/(G-1) (N-1)/(N-L) of
+    /// With `scores` (sandwich): H (A^TA)⁻¹ (Σ_p g_p g_p^T) (A^TA)⁻¹ H, g_p =
+    /// A_p^T e_p, times the small-sample factor G/(G-1) (N-1)/(N-L) of
     /// clustered errors (G poses, N = 3G rows).
     fn uncertainty(
         &self,
@@ -152,7 +152,7 @@ impl Calibration {
     }
 }
 
-/// g_p = A_pᵀ e_p for each pose: the pose's score, of which the sandwich's
+/// g_p = A_p^T e_p for each pose: the pose's score, of which the sandwich's
 /// meat is built.
 fn pose_scores(a: &DMatrix<f64>, e: &nalgebra::DVector<f64>) -> Vec<nalgebra::DVector<f64>> {
     let m = a.nrows() / 3;

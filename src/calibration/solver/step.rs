@@ -68,7 +68,7 @@ impl Calibration {
         // IRLS: the weights and the loss scale of this iteration, fixed for its tries.
         let scale = self.loss_scale_at(&self.fit);
         Self::weigh_rows(&mut d, Some(&mut e), &self.weights_at(&self.fit, scale));
-        // N = DᵀD and g = Dᵀe in one pass; the scaled problem is H N H, H g.
+        // N = D^TD and g = D^Te in one pass; the scaled problem is H N H, H g.
         let (normal, g) = normal_equations(&d, &e);
         // MINPACK's diag: the column norms of the (weighted) unscaled D.
         let w: Vec<f64> = (0..normal.ncols()).map(|c| normal[(c, c)].max(0.0).sqrt()).collect();

@@ -1,0 +1,112 @@
+//! Errors in variables in the app (DESIGN §5.3): the noise model the user
+//! sets, and the other estimator's fit of the same problem for the
+//! parameter table's side-by-side columns (computed once per problem).
+
+use super::AppState;
+use crate::calibration::{Calibration, Estimator, NoiseModel, Options};
+
+/// The other estimator's converged fit of the current problem.
+pub struct OtherEstimator {
+    /// What it was computed for: problem revision, options (with the other
+    /// estimator), fitted poses and the noise model.
+    key: (u64, Options, Vec<bool>, Option<NoiseModel>),
+    pub estimator: Estimator,
+    pub parameters: Vec<f64>,
+    pub std_errors: Vec<Option<f64>>,
+    pub rms_mm: f64,
+    pub chi2_per_dof: Option<f64>,
+    pub converged: bool,
+}
+
+impl OtherEstimator {
+    fn key_of(cal: &Calibration) -> (u64, Options, Vec<bool>, Option<NoiseModel>) {
+        let mut options = *cal.options();
+        options.estimator = other(options.estimator);
+        (cal.problem_revision(), options, cal.in_fit().to_vec(), cal.given_noise_model().cloned())
+    }
+
+    fn of(cal: &Calibration) -> OtherEstimator {
+        let key = Self::key_of(cal);
+        let mut other = cal.clone();
+        other.set_options(key.1);
+        other.solve();
+        OtherEstimator {
+            estimator: key.1.estimator,
+            parameters: other.parameters().to_vec(),
+            std_errors: other.statistics().std_errors.clone(),
+            rms_mm: other.fit().rms_mm,
+            chi2_per_dof: other.chi2_per_dof(),
+            converged: other.converged(),
+            key,
+        }
+    }
+}
+
+/// The estimator that is not `e`.
+pub fn other(e: Estimator) -> Estimator {
+    match e {
+        Estimator::LeastSquares => Estimator::ErrorsInVariables,
+        Estimator::ErrorsInVariables => Estimator::LeastSquares,
+    }
+}
+
+impl AppState {
+    /// Sets the noise model (`None`: the paper's for EIV, none for least
+    /// squares) and starts over; an invalid one is shown and changes nothing.
+    pub fn set_noise_model(&mut self, noise: Option<NoiseModel>) {
+        if noise.as_ref() == self.cal.given_noise_model() {
+            return;
+        }
+        self.running = false;
+        let result = self.cal.set_noise_model(noise);
+        let _ = self.keep_error(result);
+    }
+
+    /// A lesson paragraph with its live placeholders filled: `{estimators}`
+    /// becomes d2 and s1 as each estimator fits this trial, beside the truth
+    /// when the trial has one. Text without a placeholder is returned as it is.
+    pub fn lesson_live(&self, paragraph: &str) -> String {
+        if !paragraph.contains("{estimators}") {
+            return paragraph.to_string();
+        }
+        paragraph.replace("{estimators}", &self.estimators_sentence())
+    }
+
+    fn estimators_sentence(&self) -> String {
+        let model = self.model();
+        let other = self.other_estimator();
+        let this = (self.cal.options().estimator, self.cal.parameters(), &self.cal.statistics().std_errors);
+        let that = (other.estimator, &other.parameters[..], &other.std_errors);
+        let (ls, eiv) = if this.0 == Estimator::LeastSquares { (this, that) } else { (that, this) };
+        let names = ["d2", "s1"];
+        let value = |(_, p, se): (Estimator, &[f64], &Vec<Option<f64>>), j: usize| match se[j] {
+            Some(e) => format!("{:.2} ± {e:.2}", p[j]),
+            None => format!("{:.2}", p[j]),
+        };
+        let mut parts = Vec::new();
+        for name in names {
+            let Some(j) = model.parameter_index(name) else { continue };
+            let truth = self.truth().map_or(String::new(), |t| format!(", truth {:.2}", t[j]));
+            parts.push(format!(
+                "**{name}**: least squares {}, errors in variables {} mm{truth}",
+                value(ls, j),
+                value(eiv, j)
+            ));
+        }
+        if parts.is_empty() {
+            return "this model has no d2 or s1 to compare".into();
+        }
+        format!("On this trial, fitted live: {}.", parts.join("; "))
+    }
+
+    /// The other estimator's converged fit of this problem (solved on the
+    /// first call after the problem, options, poses or noise model change).
+    pub fn other_estimator(&self) -> std::cell::Ref<'_, OtherEstimator> {
+        let key = OtherEstimator::key_of(&self.cal);
+        let stale = self.other_estimator.borrow().as_ref().is_none_or(|o| o.key != key);
+        if stale {
+            *self.other_estimator.borrow_mut() = Some(OtherEstimator::of(&self.cal));
+        }
+        std::cell::Ref::map(self.other_estimator.borrow(), |o| o.as_ref().expect("computed just above"))
+    }
+}
