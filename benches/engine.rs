@@ -96,8 +96,7 @@ fn per_iteration(c: &mut Criterion, model: &Model) {
     group.sample_size(10);
     for poses in [1_000, 10_000, 100_000] {
         let curl = CurlOptions { poses, cycles: poses as f64 / 100.0, ..CurlOptions::default() };
-        let trial =
-            simulate(model, &Model::index_finger_truth(), &curl_inputs(model, &curl), 25.0, Noise::PAPER, 1);
+        let trial = simulate(model, &Model::index_finger_truth(), &curl_inputs(model, &curl), 25.0, Noise::PAPER, 1);
         for estimator in Estimator::ALL {
             let options = Options { estimator, ..Options::default() };
             let base = Calibration::new(model.clone(), trial.clone(), options).unwrap();

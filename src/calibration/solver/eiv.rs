@@ -61,8 +61,11 @@ impl Whitening {
 pub(super) struct EivLinear {
     /// q_p + K_p ẽ_p, m x k.
     anchor: Vec<f64>,
-    /// K_p D_p, m x k x L (row-major per pose), K_p = Σ J_p^T C_p⁻¹.
+    /// K_p D_p for the noisy inputs, m x noisy x L (row-major per pose),
+    /// K_p = Σ J_p^T C_p⁻¹; an exact input's row is zero and not stored.
     gain_d: Vec<f64>,
+    /// The inputs with σ > 0, ascending.
+    noisy: Vec<usize>,
 }
 
 impl Calibration {
@@ -84,8 +87,9 @@ impl Calibration {
         let jq = self.model.input_jacobian_from_forward(&self.params, forward);
         let ends = forward.endpoints();
         let mut e = DVector::zeros(rows);
-        let mut anchor = vec![0.0; m * k];
-        let mut gain_d = vec![0.0; m * k * l];
+        let noisy: Vec<usize> = (0..k).filter(|&i| noise.input_rad[i] > 0.0).collect();
+        let mut anchor = q.to_vec();
+        let mut gain_d = vec![0.0; m * noisy.len() * l];
         let data = d.as_mut_slice();
         for p in 0..m {
             let j = &jq[p * k * 3..(p + 1) * k * 3];
@@ -102,18 +106,14 @@ impl Calibration {
                 }
                 continue;
             };
-            for i in 0..k {
-                let s2 = noise.input_rad[i].powi(2);
-                if s2 == 0.0 {
-                    anchor[p * k + i] = q[p * k + i];
-                    continue;
-                }
+            for (a, &i) in noisy.iter().enumerate() {
                 // K_p's row i: σ_i² J_i^T C⁻¹.
-                let gain = white.solve(&col(i)) * s2;
-                anchor[p * k + i] = q[p * k + i] + gain.dot(&et);
-                for c in 0..l {
+                let gain = white.solve(&col(i)) * noise.input_rad[i].powi(2);
+                anchor[p * k + i] += gain.dot(&et);
+                let row = &mut gain_d[(p * noisy.len() + a) * l..(p * noisy.len() + a + 1) * l];
+                for (c, g) in row.iter_mut().enumerate() {
                     let dp = &data[c * rows + 3 * p..c * rows + 3 * p + 3];
-                    gain_d[(p * k + i) * l + c] = gain.x * dp[0] + gain.y * dp[1] + gain.z * dp[2];
+                    *g = gain.x * dp[0] + gain.y * dp[1] + gain.z * dp[2];
                 }
             }
             for c in 0..l {
@@ -123,17 +123,19 @@ impl Calibration {
             }
             e.rows_mut(3 * p, 3).copy_from(&white.apply(&et));
         }
-        (e, EivLinear { anchor, gain_d })
+        (e, EivLinear { anchor, gain_d, noisy })
     }
 
     /// The q^ after an unscaled step `dphi`.
     pub(super) fn eiv_moved_inputs(&self, lin: &EivLinear, dphi: &[f64]) -> Vec<f64> {
-        let l = dphi.len();
-        lin.anchor
-            .iter()
-            .enumerate()
-            .map(|(r, a)| a - lin.gain_d[r * l..(r + 1) * l].iter().zip(dphi).map(|(g, x)| g * x).sum::<f64>())
-            .collect()
+        let (l, n) = (dphi.len(), lin.noisy.len());
+        let k = self.model.n_inputs();
+        let mut q_hat = lin.anchor.clone();
+        for (r, row) in lin.gain_d.chunks_exact(l.max(1)).enumerate() {
+            let (p, a) = (r / n, r % n);
+            q_hat[p * k + lin.noisy[a]] -= row.iter().zip(dphi).map(|(g, x)| g * x).sum::<f64>();
+        }
+        q_hat
     }
 
     /// The fit at parameters `params` and inputs `q_hat`, whose endpoints are
@@ -165,7 +167,9 @@ impl Calibration {
     /// measured inputs (what the calibrated model predicts from the glove),
     /// with the estimator's own `pose_cost`.
     pub(super) fn reported_fit(&self, params: &[f64], pose_cost: Vec<f64>) -> Fit {
-        let pass = self.model.forward_trig(params, &self.trial.inputs, Some(&self.trig));
+        // A kept buffer: a fresh 300 kB pass each iteration cost page faults.
+        let mut pass = self.scratch.borrow_mut();
+        self.model.forward_into(params, &self.trial.inputs, Some(&self.trig), &mut pass);
         let mut fit = Fit::from_predicted_in(&self.trial, pass.endpoints(), self.fit_mask());
         fit.pose_cost = pose_cost;
         fit

@@ -87,6 +87,8 @@ pub struct Calibration {
     /// Errors in variables: the current estimate q^ of every pose's true
     /// inputs (row-major as `trial.inputs`); `None` for least squares.
     corrected: Option<Vec<f64>>,
+    /// A forward pass's buffers for `reported_fit`, reused.
+    scratch: std::cell::RefCell<crate::kinematics::Forward>,
 }
 
 /// A revision number unique in the process, so that two calibrations never
@@ -152,6 +154,7 @@ impl Calibration {
             noise: None,
             paper_noise,
             corrected: None,
+            scratch: Default::default(),
         })
         .map(|mut cal| {
             cal.start_errors_in_variables();
