@@ -316,6 +316,79 @@ test('robust fit, hold-out, outliers and compare work through the API and the mo
   await page.close();
 });
 
+// Noisy angles: errors in variables through the API, then the views it
+// touched driven with the mouse at four sizes, and the Monte Carlo window's
+// two estimators side by side.
+test('errors in variables: the estimator switch, both fits side by side and Monte Carlo', async () => {
+  const { page, errors, api, frames, until, report, layout, centre } = await openApp();
+  await api('run');
+  const ls = await report();
+  await api('set_options_json', '{"estimator":"eiv"}');
+  assert.equal(await api('run'), 'converged');
+  const eiv = await report();
+  assert.equal(eiv.estimator, 'eiv');
+  assert.equal(eiv.input_noise_rad.theta2, 0.035);
+  assert.ok(eiv.chi2_per_dof > 0.9 && eiv.chi2_per_dof < 1.1, `χ²/dof ${eiv.chi2_per_dof}`);
+  assert.equal(eiv.outlier_rule, 'noise_model');
+  assert.ok(Math.abs(eiv.parameters.d2.value - ls.parameters.d2.value) > ls.parameters.d2.std_error);
+  const header = (await api('residuals_csv')).split('\n')[0];
+  assert.ok(header.endsWith('dq_base,dq_theta2,dq_theta3,dq_theta4'), header);
+  console.log(`browser EIV: d2 ${eiv.parameters.d2.value.toFixed(3)} ± ${eiv.parameters.d2.std_error.toFixed(3)} mm (least squares ${ls.parameters.d2.value.toFixed(3)}), χ²/dof ${eiv.chi2_per_dof.toFixed(3)}`);
+  // A wrong noise value throws and keeps the fit.
+  const bad = await page.evaluate(() => { try { window.fingercal.set_options_json('{"input_noise":-1}'); return null; } catch (e) { return String(e); } });
+  assert.match(bad, /finite number >= 0/);
+  assert.equal((await report()).iterations, eiv.iterations);
+
+  for (const [w, h] of [[768, 1024], [1024, 600], [1280, 800], [1920, 1080]]) {
+    await page.setViewportSize({ width: w, height: h });
+    await frames(4);
+    let l = await layout();
+    assert.ok(l.estimator, `the estimator switch is drawn at ${w}x${h}`);
+    // The side panel scrolls to the parameter table's switch when it is below the fold.
+    await page.mouse.move(l.estimator.x + 40, Math.min(l.estimator.y + 10, h - 20));
+    for (let i = 0; i < 12 && (!l.both_estimators || l.both_estimators.y + l.both_estimators.h > h - 10); i++) {
+      await page.mouse.wheel(0, 250);
+      await frames(3);
+      l = await layout();
+    }
+    if (!l.estimators_side_by_side) {
+      await page.mouse.click(...centre(l.both_estimators));
+      await until('the side-by-side table', () => JSON.parse(window.fingercal.layout_json()).estimators_side_by_side);
+      l = await layout();
+    }
+    assert.ok(l.estimators_side_by_side.w > 100, `the table is drawn at ${w}x${h}`);
+    // Drag the finger view: the corrected linkage is part of the scene and the view keeps its size.
+    const v = l.finger_view;
+    await page.mouse.move(...centre(v));
+    await page.mouse.down();
+    await page.mouse.move(v.x + v.w / 2 - 60, v.y + v.h / 2 + 20, { steps: 4 });
+    await page.mouse.up();
+    await frames(3);
+    const st = await renderedStats(page, `browser-eiv-${w}x${h}.png`);
+    assert.ok(st.variance > 100 && st.distinctColors > 50, `blank page at ${w}x${h}? ${JSON.stringify(st)}`);
+    await page.mouse.move(l.estimator.x + 40, Math.min(l.estimator.y + 10, h - 20));
+    await page.mouse.wheel(0, -3000);
+    await frames(2);
+  }
+
+  // Monte Carlo with each estimator on the same 20 trials.
+  await page.setViewportSize({ width: 1280, height: 800 });
+  for (const estimator of ['ls', 'eiv']) {
+    await api('start_montecarlo', JSON.stringify({ trials: 20, poses: 300, init_error: 0.1, seed: 5, estimator }));
+    await until(`the ${estimator} Monte Carlo`, () => { const s = JSON.parse(window.fingercal.montecarlo_json()); return !s.running && s.result; });
+  }
+  const both = JSON.parse(await api('montecarlo_json')).by_estimator;
+  assert.deepEqual(Object.keys(both).sort(), ['eiv', 'ls']);
+  const bias = (e) => both[e].parameters.d2.mean_error;
+  console.log(`browser Monte Carlo, 20 trials: d2 bias least squares ${bias('ls').toFixed(3)} mm, errors in variables ${bias('eiv').toFixed(3)} mm`);
+  assert.ok(bias('ls') < -0.3 && Math.abs(bias('eiv')) < 0.3, `${bias('ls')} ${bias('eiv')}`);
+  await frames(3);
+  const st = await renderedStats(page, 'browser-eiv-montecarlo.png');
+  assert.ok(st.variance > 100, JSON.stringify(st));
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
 // Monte Carlo in the browser: 200 trials of 500 poses from the window's Run
 // button, in chunks across frames; the page keeps drawing meanwhile.
 test('Monte Carlo runs in chunks without freezing the page', async () => {

@@ -211,7 +211,8 @@ impl AppState {
         }
     }
 
-    /// `{"running", "done", "total", "seconds", "cancelled", "result"}` of the Monte Carlo window.
+    /// `{"running", "done", "total", "seconds", "cancelled", "result",
+    /// "by_estimator"}` of the Monte Carlo window.
     pub fn montecarlo_json(&self) -> String {
         let mc = &self.montecarlo;
         let (done, total) = mc.progress().unwrap_or((0, 0));
@@ -222,6 +223,8 @@ impl AppState {
             "seconds": mc.result.as_ref().map(|r| r.1),
             "cancelled": mc.result.as_ref().map(|r| r.2),
             "result": mc.result.as_ref().map(|r| &r.0),
+            // The last complete run of each estimator (the window's side-by-side table).
+            "by_estimator": mc.by_estimator.iter().map(|(s, r)| (s.estimator.name(), r)).collect::<std::collections::BTreeMap<_, _>>(),
         })
         .to_string()
     }

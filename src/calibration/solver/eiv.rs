@@ -140,6 +140,32 @@ impl Calibration {
 
     /// The fit at parameters `params` and inputs `q_hat`, whose endpoints are
     /// `pass`'s: errors at q^ and the EIV pose cost (see `Fit::pose_cost`).
+    /// (sin, cos) of q^ from the measured inputs' (`trig`) and the small
+    /// corrections d = q^ - q: sin(q + d) = sin q cos d + cos q sin d, with
+    /// the series of d to d^9 (an error below 3e-19 for |d| <= 0.1 rad; larger
+    /// corrections take `sin_cos`). A try's pass would otherwise spend a
+    /// tenth of an EIV solve in `sin_cos`.
+    pub(super) fn shifted_trig(&self, q_hat: &[f64]) -> Vec<(f64, f64)> {
+        let q = &self.trial.inputs;
+        self.trig
+            .iter()
+            .zip(q.iter().zip(q_hat))
+            .map(|(&(s, c), (&a, &b))| {
+                let d = b - a;
+                if d == 0.0 {
+                    return (s, c);
+                }
+                if d.abs() > 0.1 {
+                    return b.sin_cos();
+                }
+                let d2 = d * d;
+                let sin_d = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))));
+                let cos_d = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0))));
+                (s * cos_d + c * sin_d, c * cos_d - s * sin_d)
+            })
+            .collect()
+    }
+
     /// A try needs only the cost: `rms_mm` is that of these errors, and the
     /// VAF is left out (the accepted try's fit is `reported_fit`).
     pub(super) fn eiv_fit(&self, noise: &NoiseModel, q_hat: &[f64], pass: &Forward) -> Fit {

@@ -235,3 +235,20 @@ fn errors_in_variables_lowers_its_cost_and_corrects_toward_the_truth() {
     let rms = |a: &[f64]| (a.iter().zip(&exact).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len() as f64).sqrt();
     assert!(rms(q_hat) < 0.8 * rms(&trial.inputs), "{} vs {}", rms(q_hat), rms(&trial.inputs));
 }
+
+#[test]
+fn the_shifted_trigonometry_is_sin_cos_to_rounding() {
+    let (model, trial, _) = small_trial(50);
+    let cal = Calibration::new(model, trial.clone(), Options::default()).unwrap();
+    let k = trial.input_names.len();
+    for scale in [0.0, 1e-9, 0.01, 0.05, 0.099, 0.3] {
+        let q_hat: Vec<f64> =
+            trial.inputs.iter().enumerate().map(|(n, q)| q + scale * ((n as f64) * 1.7).sin()).collect();
+        let got = cal.shifted_trig(&q_hat);
+        // Only the inputs a measured joint reads (not the base, column 0).
+        for (n, (&(s, c), q)) in got.iter().zip(&q_hat).enumerate().filter(|(n, _)| n % k != 0) {
+            let (es, ec) = q.sin_cos();
+            assert!((s - es).abs() < 4e-16 && (c - ec).abs() < 4e-16, "d {scale} at {n}: {s} {c} vs {es} {ec}");
+        }
+    }
+}

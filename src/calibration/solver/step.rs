@@ -102,7 +102,8 @@ impl Calibration {
         }
         if let (Some(eiv), Some(noise)) = (&lin.eiv, self.eiv_noise()) {
             let q_hat = self.eiv_moved_inputs(eiv, &dphi);
-            self.model.forward_into(&next, &q_hat, None, pass);
+            let trig = self.shifted_trig(&q_hat);
+            self.model.forward_into(&next, &q_hat, Some(&trig), pass);
             let fit = self.eiv_fit(noise, &q_hat, pass);
             return (next, fit, Some(q_hat));
         }
