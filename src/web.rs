@@ -304,7 +304,8 @@ pub fn time_montecarlo_json(trials: u32) -> Result<String, JsValue> {
             noise: s.noise,
             poses: s.poses,
             seed: s.seed,
-            solver: *a.state.cal.options(),
+            solver: crate::calibration::Options { estimator: s.estimator, ..*a.state.cal.options() },
+            fit_noise: None,
         };
         let start = crate::app::now_ms();
         let run = crate::sim::MonteCarloRun::new(&model, &a.state.simulate.truth, opts).map(|mut run| {

@@ -382,6 +382,8 @@ test('errors in variables: the estimator switch, both fits side by side and Mont
   const bias = (e) => both[e].parameters.d2.mean_error;
   console.log(`browser Monte Carlo, 20 trials: d2 bias least squares ${bias('ls').toFixed(3)} mm, errors in variables ${bias('eiv').toFixed(3)} mm`);
   assert.ok(bias('ls') < -0.3 && Math.abs(bias('eiv')) < 0.3, `${bias('ls')} ${bias('eiv')}`);
+  // The pointer off every widget: no tooltip over the table in the picture.
+  await page.mouse.move(2, 790);
   await frames(3);
   const st = await renderedStats(page, 'browser-eiv-montecarlo.png');
   assert.ok(st.variance > 100, JSON.stringify(st));
