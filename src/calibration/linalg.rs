@@ -197,20 +197,33 @@ pub fn normal_equations(a: &DMatrix<f64>, b: &DVector<f64>) -> (DMatrix<f64>, DV
     crate::simd::with_lanes!(normal_equations_in(a: &DMatrix<f64>, b: &DVector<f64>) -> (DMatrix<f64>, DVector<f64>))
 }
 
+/// Rows per block of `normal_equations`: 9 columns of 2048 rows are 147 kB,
+/// within L2, so that each column is read from memory once.
+const GRAM_BLOCK: usize = 2048;
+
 #[inline(always)]
 fn normal_equations_in<L: Lanes>(a: &DMatrix<f64>, b: &DVector<f64>) -> (DMatrix<f64>, DVector<f64>) {
     let (rows, n) = a.shape();
     let data = a.as_slice();
-    let col = |c: usize| &data[c * rows..(c + 1) * rows];
     let mut normal = DMatrix::zeros(n, n);
-    for r in 0..n {
-        for c in r..n {
-            let v = dot::<L>(col(r), col(c));
-            normal[(r, c)] = v;
-            normal[(c, r)] = v;
+    let mut g = DVector::zeros(n);
+    // Block by block over the rows: with 100 000 poses D is 22 MB, and 45
+    // dot products over whole columns read it 10 times from memory.
+    for start in (0..rows).step_by(GRAM_BLOCK) {
+        let end = (start + GRAM_BLOCK).min(rows);
+        let col = |c: usize| &data[c * rows + start..c * rows + end];
+        for r in 0..n {
+            for c in r..n {
+                normal[(r, c)] += dot::<L>(col(r), col(c));
+            }
+            g[r] += dot::<L>(col(r), &b.as_slice()[start..end]);
         }
     }
-    let g = DVector::from_iterator(n, (0..n).map(|c| dot::<L>(col(c), b.as_slice())));
+    for r in 0..n {
+        for c in 0..r {
+            normal[(r, c)] = normal[(c, r)];
+        }
+    }
     (normal, g)
 }
 
