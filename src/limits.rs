@@ -29,12 +29,22 @@ pub const MAX_MONTECARLO_POSES: u64 = 20_000_000;
 /// the renderer also stays under the device's `max_buffer_size`.
 pub const MAX_SCENE_INSTANCES: usize = 1 << 20;
 
+/// Largest marker or glove file (C3D, TRC, TSV/CSV), bytes: 60,000 frames
+/// of 40 float markers is 38 MB of C3D.
+pub const MAX_LAB_BYTES: u64 = 128 << 20;
+
+/// Most frames (rows) read from a marker file or a glove log: almost three
+/// hours at 100 Hz. A file claiming more is refused before its data are read.
+pub const MAX_FRAMES: usize = 1_000_000;
+
 /// The limits as (name, value, what) rows, for `--help` and the README.
 pub fn table() -> Vec<(&'static str, String, &'static str)> {
     vec![
         ("MAX_TRIAL_BYTES", format!("{} MiB", MAX_TRIAL_BYTES >> 20), "size of a trial file"),
         ("MAX_MODEL_BYTES", format!("{} MiB", MAX_MODEL_BYTES >> 20), "size of a model file"),
         ("MAX_POSES", MAX_POSES.to_string(), "poses in a trial"),
+        ("MAX_LAB_BYTES", format!("{} MiB", MAX_LAB_BYTES >> 20), "size of a marker file or glove log"),
+        ("MAX_FRAMES", MAX_FRAMES.to_string(), "frames of a marker file or rows of a glove log"),
         ("MAX_PARAMETERS", MAX_PARAMETERS.to_string(), "parameters in a model"),
         ("MAX_LINKS", MAX_LINKS.to_string(), "links in a model"),
         ("MAX_COLUMNS", MAX_COLUMNS.to_string(), "columns in a trial's header"),

@@ -1,5 +1,6 @@
 //! Files: trials in (`impl Trial { load, from_bytes, to_csv }`), reports out (DESIGN §4).
 
+pub mod lab;
 mod report;
 mod selection_file;
 mod trial_file;

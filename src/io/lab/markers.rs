@@ -1,0 +1,198 @@
+//! Marker files (DESIGN §4.11): C3D (`c3d.rs`), OpenSim's TRC, a Qualisys
+//! TSV export and a generic CSV/TSV with a time column and X/Y/Z columns per
+//! marker. Each gives one marker's `MarkerTrack`, in mm, with its gaps.
+
+use nalgebra::Vector3;
+
+use super::c3d::{is_c3d, read_c3d};
+use super::text::{cells, lines_of, number_or_gap, text_of};
+use super::track::{pick_label, unit_scale, MarkerTrack};
+use crate::error::{Error, Result};
+use crate::limits::MAX_FRAMES;
+
+/// Reads marker `label` from a marker file of any of the formats; errors name the file.
+pub fn read_markers(bytes: &[u8], name: &str, label: &str) -> Result<MarkerTrack> {
+    let track = if is_c3d(bytes) { read_c3d(bytes, label) } else { read_text(bytes, label) };
+    track.map_err(|e| e.in_file(name))
+}
+
+fn read_text(bytes: &[u8], label: &str) -> Result<MarkerTrack> {
+    let text = text_of(bytes)?;
+    let first = text.trim_start().split(['\t', ',', '\n']).next().unwrap_or("");
+    match first.trim() {
+        "PathFileType" => read_trc(text, label),
+        "NO_OF_FRAMES" => read_qualisys(text, label),
+        _ => read_table(text, label),
+    }
+}
+
+/// TRC: three header lines, marker names, X1/Y1/Z1 names, then the frames.
+fn read_trc(text: &str, label: &str) -> Result<MarkerTrack> {
+    let lines = lines_of(text);
+    if lines.len() < 6 {
+        return Err(Error::new("a TRC file needs 5 header lines and data").at(lines.len().max(1), Some(1)));
+    }
+    let keys = cells(lines[1].1, '\t');
+    let values = cells(lines[2].1, '\t');
+    let value = |key: &str| keys.iter().position(|k| k.eq_ignore_ascii_case(key)).and_then(|i| values.get(i));
+    let rate = value("DataRate").and_then(|v| v.parse::<f64>().ok()).filter(|r| r.is_finite() && *r > 0.0);
+    let rate = rate.ok_or_else(|| Error::new("the TRC header has no DataRate > 0").at(lines[2].0, Some(1)))?;
+    let units = value("Units").map_or("mm", |v| v).to_string();
+    let scale = unit_scale(&units).map_err(|e| e.at(lines[2].0, Some(1)))?;
+    let names = cells(lines[3].1, '\t');
+    let labels: Vec<String> = names.iter().skip(2).step_by(3).map(|s| s.to_string()).collect();
+    let m = pick_label(&labels, label).map_err(|e| e.at(lines[3].0, Some(1)))?;
+    let rows = &lines[5..];
+    let track = Columns { time: Some(1), xyz: 2 + 3 * m, scale, rate, delimiter: '\t' }.read(rows)?;
+    Ok(MarkerTrack { label: labels[m].clone(), units, format: "TRC", ..track })
+}
+
+/// Qualisys: `KEY<TAB>value` lines, then the data (with or without a
+/// Frame/Time header line), X/Y/Z per marker in MARKER_NAMES order, mm.
+fn read_qualisys(text: &str, label: &str) -> Result<MarkerTrack> {
+    let lines = lines_of(text);
+    let mut rate = None;
+    let mut labels = Vec::new();
+    let mut start = lines.len();
+    for (k, (line, raw)) in lines.iter().enumerate() {
+        let c = cells(raw, '\t');
+        let key = c.first().copied().unwrap_or("");
+        if key.starts_with(|ch: char| ch.is_ascii_digit()) || key.eq_ignore_ascii_case("frame") {
+            start = k;
+            break;
+        }
+        match key {
+            "FREQUENCY" => rate = c.get(1).and_then(|v| v.parse::<f64>().ok()).filter(|r| r.is_finite() && *r > 0.0),
+            "MARKER_NAMES" => labels = c[1..].iter().map(|s| s.to_string()).collect(),
+            "NO_OF_FRAMES" => check_count(c.get(1).copied(), *line)?,
+            _ => {}
+        }
+    }
+    let rate = rate.ok_or_else(|| Error::new("the TSV header has no FREQUENCY > 0").at(1, Some(1)))?;
+    let m = pick_label(&labels, label)?;
+    let mut rows = &lines[start..];
+    let (time, first) = match rows.first().map(|(_, r)| cells(r, '\t')) {
+        // A header line: Frame, Time, then NAME X/Y/Z.
+        Some(h) if h.first().is_some_and(|c| c.eq_ignore_ascii_case("frame")) => {
+            rows = &rows[1..];
+            (h.iter().position(|c| c.eq_ignore_ascii_case("time")), 2)
+        }
+        Some(r) if r.len() == 3 * labels.len() + 2 => (Some(1), 2),
+        _ => (None, 0),
+    };
+    let track = Columns { time, xyz: first + 3 * m, scale: 1.0, rate, delimiter: '\t' }.read(rows)?;
+    Ok(MarkerTrack { label: labels[m].clone(), units: "mm".into(), format: "Qualisys TSV", ..track })
+}
+
+/// NO_OF_FRAMES within MAX_FRAMES, before the data are read.
+fn check_count(value: Option<&str>, line: usize) -> Result<()> {
+    match value.and_then(|v| v.parse::<usize>().ok()) {
+        Some(n) if n > MAX_FRAMES => {
+            Err(Error::new(format!("NO_OF_FRAMES is {n}; the limit is {MAX_FRAMES} (MAX_FRAMES)")).at(line, Some(1)))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// A generic table: a header row with a time column (`time`, `t`, `time (s)`)
+/// and `LABEL X`, `LABEL Y`, `LABEL Z` (or `LABEL_X`, `LABEL.X`, `LABEL:X`),
+/// comma- or tab-separated, mm unless a `# units: m` comment says otherwise.
+fn read_table(text: &str, label: &str) -> Result<MarkerTrack> {
+    let lines = lines_of(text);
+    let (line, header) =
+        *lines.first().ok_or_else(|| Error::new("empty file: expected a header row").at(1, Some(1)))?;
+    let delimiter = if header.contains('\t') { '\t' } else { ',' };
+    let names: Vec<String> = cells(header, delimiter).iter().map(|s| s.to_ascii_lowercase()).collect();
+    let time = names.iter().position(|n| super::text::is_time_column(n));
+    let time =
+        time.ok_or_else(|| Error::new(format!("no time column (found: {})", names.join(", "))).at(line, Some(1)))?;
+    let want = label.trim().to_ascii_lowercase();
+    let axis = |a: char| names.iter().position(|n| marker_axis(n) == Some((want.as_str(), a)));
+    let xyz = match (axis('x'), axis('y'), axis('z')) {
+        (Some(x), Some(y), Some(z)) if y == x + 1 && z == x + 2 => x,
+        _ => {
+            let mut labels: Vec<String> =
+                names.iter().filter_map(|n| marker_axis(n)).map(|(l, _)| l.to_string()).collect();
+            labels.dedup();
+            return Err(pick_label(&labels, label)
+                .err()
+                .unwrap_or_else(|| Error::new(format!("marker `{label}` needs adjacent X, Y and Z columns")))
+                .at(line, Some(1)));
+        }
+    };
+    let units = text
+        .lines()
+        .take_while(|l| l.starts_with('#'))
+        .find_map(|l| l.trim_start_matches('#').trim().strip_prefix("units:").map(|u| u.trim().to_string()));
+    let scale = unit_scale(units.as_deref().unwrap_or("mm")).map_err(|e| e.at(1, Some(1)))?;
+    let rows = &lines[1..];
+    let mut track = Columns { time: Some(time), xyz, scale, rate: 0.0, delimiter }.read(rows)?;
+    track.rate_hz =
+        super::text::rate_of(&track.times).ok_or_else(|| Error::new("fewer than two frames").at(line, Some(1)))?;
+    Ok(MarkerTrack {
+        label: label.trim().to_string(),
+        units: units.unwrap_or_else(|| "mm".into()),
+        format: "CSV",
+        ..track
+    })
+}
+
+/// `fingertip x` -> ("fingertip", 'x'); also `_x`, `.x`, `:x`.
+fn marker_axis(name: &str) -> Option<(&str, char)> {
+    let axis = name.chars().last()?;
+    if !matches!(axis, 'x' | 'y' | 'z') || name.len() < 3 {
+        return None;
+    }
+    let stem = &name[..name.len() - 1];
+    let label = stem.strip_suffix([' ', '_', '.', ':'])?.trim();
+    (!label.is_empty()).then_some((label, axis))
+}
+
+/// Where one marker's numbers are in each data row.
+struct Columns {
+    time: Option<usize>,
+    xyz: usize,
+    /// mm per file unit.
+    scale: f64,
+    rate: f64,
+    delimiter: char,
+}
+
+impl Columns {
+    /// The frames of `rows`: a cell empty, NaN or all three zero is a gap;
+    /// other text, or time not increasing, is an error at its line and column.
+    fn read(&self, rows: &[(usize, &str)]) -> Result<MarkerTrack> {
+        let mut times = Vec::with_capacity(rows.len());
+        let mut positions = Vec::with_capacity(rows.len());
+        for &(line, raw) in rows {
+            if times.len() == MAX_FRAMES {
+                return Err(Error::new(format!("more than {MAX_FRAMES} frames (MAX_FRAMES)")).at(line, Some(1)));
+            }
+            let c = cells(raw, self.delimiter);
+            let at = |k: usize| super::text::column_of(raw, self.delimiter, k);
+            let value = |k: usize| {
+                number_or_gap(c.get(k).copied().unwrap_or("")).map_err(|m| Error::new(m).at(line, Some(at(k))))
+            };
+            let t = match self.time {
+                Some(k) => value(k)?.ok_or_else(|| Error::new("empty time").at(line, Some(at(k))))?,
+                None => times.len() as f64 / self.rate,
+            };
+            if times.last().is_some_and(|&last| t <= last) {
+                return Err(
+                    Error::new(format!("time {t} s does not increase")).at(line, Some(at(self.time.unwrap_or(0))))
+                );
+            }
+            let [x, y, z] = [value(self.xyz)?, value(self.xyz + 1)?, value(self.xyz + 2)?];
+            let p = match (x, y, z) {
+                (Some(x), Some(y), Some(z)) if (x, y, z) != (0.0, 0.0, 0.0) => Some(Vector3::new(x, y, z) * self.scale),
+                _ => None,
+            };
+            times.push(t);
+            positions.push(p);
+        }
+        if times.len() < 2 {
+            return Err(Error::new("fewer than two frames").at(rows.first().map_or(1, |r| r.0), Some(1)));
+        }
+        Ok(MarkerTrack { label: String::new(), rate_hz: self.rate, times, positions, units: String::new(), format: "" })
+    }
+}

@@ -1,0 +1,39 @@
+//! One marker's track, what every marker reader returns, and what the
+//! readers share about labels and units.
+
+use nalgebra::Vector3;
+
+use crate::error::{Error, Result};
+
+/// One marker through a recording: a frame's position is `None` in a gap.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MarkerTrack {
+    pub label: String,
+    pub rate_hz: f64,
+    /// Time of each frame on the tracker's clock, s.
+    pub times: Vec<f64>,
+    /// mm.
+    pub positions: Vec<Option<Vector3<f64>>>,
+    /// The units the file gave (or what was assumed).
+    pub units: String,
+    /// `C3D`, `TRC`, `Qualisys TSV` or `CSV`.
+    pub format: &'static str,
+}
+
+/// The index of `label` among `labels` (case-insensitive), or an error listing them.
+pub fn pick_label(labels: &[String], label: &str) -> Result<usize> {
+    labels.iter().position(|l| l.eq_ignore_ascii_case(label.trim())).ok_or_else(|| {
+        let list = if labels.is_empty() { "none".to_string() } else { labels.join(", ") };
+        Error::new(format!("no marker `{label}`; the markers present are: {list}"))
+    })
+}
+
+/// mm per unit (C3D's POINT:UNITS, TRC's Units); an absent one is mm (Vicon's default).
+pub fn unit_scale(units: &str) -> Result<f64> {
+    match units.trim().to_ascii_lowercase().as_str() {
+        "" | "mm" => Ok(1.0),
+        "m" => Ok(1000.0),
+        "cm" => Ok(10.0),
+        other => Err(Error::new(format!("unknown length unit `{other}`; expected mm, cm or m"))),
+    }
+}
