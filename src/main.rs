@@ -12,6 +12,7 @@ use fingercal::{Error, Result};
 fn main() -> ExitCode {
     let result = match Cli::parse().command {
         Some(Command::Simulate(a)) => cli::simulate::run(a),
+        Some(Command::Import(a)) => cli::import::run(a),
         Some(Command::Calibrate(a)) => cli::calibrate::run(a),
         Some(Command::Analyze(a)) => cli::analyze::run(a),
         Some(Command::Montecarlo(a)) => cli::montecarlo::run(a),

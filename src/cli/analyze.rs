@@ -7,15 +7,18 @@ use clap::Args;
 use fingercal::calibration::{analyze, check_problem, ReductionRule};
 use fingercal::io::AnalyzeReport;
 use fingercal::Result;
-use fingercal::Trial;
 
+use super::import::{load_trial, LabArgs};
 use super::options::{choice, load_model};
 use super::output::{out, print_analysis};
 
 #[derive(Args)]
 pub struct AnalyzeArgs {
-    /// Trial file (CSV or JSON).
-    trial: PathBuf,
+    /// Trial file (CSV or JSON); or give the lab's pair with --markers, --marker and --glove.
+    #[arg(required_unless_present = "markers")]
+    trial: Option<PathBuf>,
+    #[command(flatten)]
+    lab: LabArgs,
     /// Model JSON (default: the built-in index finger).
     #[arg(long, value_name = "MODEL.json")]
     model: Option<PathBuf>,
@@ -31,7 +34,7 @@ pub struct AnalyzeArgs {
 
 pub fn run(a: AnalyzeArgs) -> Result<()> {
     let model = load_model(a.model.as_deref())?;
-    let trial = Trial::load(&a.trial, &model)?;
+    let (trial, _) = load_trial(a.trial.as_deref(), &a.lab, &model)?;
     check_problem(&model, &trial, &model.planar_parameters())?;
     let analysis = analyze(&model, &model.nominal(), &trial, a.reduction);
     let names = model.all_parameter_names();

@@ -10,13 +10,17 @@ use fingercal::io::{read_selection, residuals_csv, Report, Timing};
 use fingercal::Trial;
 use fingercal::{Error, Result};
 
+use super::import::{load_trial, LabArgs};
 use super::options::{choice, holdout_fraction, load_model, write_output, SolverArgs};
 use super::output::{out, print_report};
 
 #[derive(Args)]
 pub struct CalibrateArgs {
-    /// Trial file (CSV or JSON).
-    trial: PathBuf,
+    /// Trial file (CSV or JSON); or give the lab's pair with --markers, --marker and --glove.
+    #[arg(required_unless_present = "markers")]
+    trial: Option<PathBuf>,
+    #[command(flatten)]
+    lab: LabArgs,
     /// Model JSON (default: the built-in index finger, Table 4 initial estimates).
     #[arg(long, value_name = "MODEL.json")]
     model: Option<PathBuf>,
@@ -54,9 +58,8 @@ pub struct CalibrateArgs {
 
 pub fn run(a: CalibrateArgs) -> Result<()> {
     let model = load_model(a.model.as_deref())?;
-    let trial = Trial::load(&a.trial, &model)?;
+    let (trial, source) = load_trial(a.trial.as_deref(), &a.lab, &model)?;
     let options = a.solver.options();
-    let source = a.trial.display().to_string();
     let noise = a.solver.noise_model(&model)?;
     let mut cal = Calibration::new(model.clone(), trial.clone(), options).map_err(|e| e.in_file(&source))?;
     cal.set_noise_model(noise.clone())?;

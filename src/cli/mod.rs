@@ -4,6 +4,7 @@
 pub mod analyze;
 pub mod calibrate;
 pub mod compare;
+pub mod import;
 pub mod montecarlo;
 pub mod options;
 pub mod output;
@@ -40,6 +41,8 @@ pub struct Cli {
 pub enum Command {
     /// Simulate a curl/uncurl trial of a finger and write it as CSV.
     Simulate(simulate::SimulateArgs),
+    /// Make a trial of a lab's marker recording (C3D, TRC, TSV) and glove log: align the clocks, resample.
+    Import(import::ImportArgs),
     /// Calibrate a trial: identify the link parameters and print the report.
     Calibrate(calibrate::CalibrateArgs),
     /// SVD analysis: rank, model reduction (Table 3), conditioning against poses (Fig. 7).

@@ -1,0 +1,111 @@
+//! `fingercal import`: a lab's marker recording and glove log made into one
+//! trial CSV (DESIGN §4.11); `LabArgs` is also how `calibrate` and `analyze`
+//! take the pair directly.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use fingercal::io::lab::{import, parse_map, ImportOptions, Imported, DEFAULT_MAX_GAP_S};
+use fingercal::kinematics::Model;
+use fingercal::{Result, Trial};
+
+use super::options::{load_model, positive, write_output};
+use super::output::out;
+
+/// The two recordings and how to align them.
+#[derive(Args, Clone)]
+pub struct LabArgs {
+    /// Marker recording: C3D, TRC, Qualisys TSV, or a CSV/TSV with a time column and LABEL X/Y/Z columns.
+    #[arg(long, value_name = "FILE")]
+    pub markers: Option<PathBuf>,
+    /// The fingertip marker's label (an unknown one lists the labels present).
+    #[arg(long, value_name = "LABEL", requires = "markers")]
+    pub marker: Option<String>,
+    /// Glove log: a CSV with a time column (s) and one column per model input.
+    #[arg(long, value_name = "GLOVE.csv", requires = "markers")]
+    pub glove: Option<PathBuf>,
+    /// Clock offset, s: marker time = glove time + S (default: estimated).
+    #[arg(long, value_name = "S", allow_hyphen_values = true, requires = "markers")]
+    pub offset: Option<f64>,
+    /// Glove columns of the model's inputs: theta2=MCP,theta3=PIP,...
+    #[arg(long, value_name = "INPUT=COLUMN,...", requires = "markers")]
+    pub map: Option<String>,
+    /// The glove's angles are degrees (also when its header says deg).
+    #[arg(long, requires = "markers")]
+    pub degrees: bool,
+    /// Never interpolate the glove across a gap longer than this, ms.
+    #[arg(long, value_name = "MS", default_value_t = DEFAULT_MAX_GAP_S * 1000.0, value_parser = positive)]
+    pub max_gap_ms: f64,
+    /// Apply the clock drift fitted along the recording (it is reported either way).
+    #[arg(long, requires = "markers")]
+    pub drift: bool,
+}
+
+impl LabArgs {
+    /// Whether the pair was given.
+    pub fn given(&self) -> bool {
+        self.markers.is_some()
+    }
+
+    /// Reads and aligns the pair; `--marker` and `--glove` are required with `--markers`.
+    pub fn import(&self, model: &Model) -> Result<Imported> {
+        let need = |what: &str| fingercal::Error::new(format!("--markers needs --{what}"));
+        let markers = self.markers.as_deref().ok_or_else(|| need("markers"))?;
+        let glove = self.glove.as_deref().ok_or_else(|| need("glove"))?;
+        let mut opts = ImportOptions::new(self.marker.as_deref().ok_or_else(|| need("marker"))?);
+        opts.glove.map = self.map.as_deref().map(parse_map).transpose()?.unwrap_or_default();
+        opts.glove.degrees = self.degrees;
+        opts.offset = self.offset;
+        opts.max_gap_s = self.max_gap_ms / 1000.0;
+        opts.drift = self.drift;
+        import(markers, glove, model, &opts)
+    }
+}
+
+/// The trial of a path, or of the lab's pair, and its name for messages.
+pub fn load_trial(path: Option<&std::path::Path>, lab: &LabArgs, model: &Model) -> Result<(Trial, String)> {
+    match path {
+        Some(p) if !lab.given() => Ok((Trial::load(p, model)?, p.display().to_string())),
+        Some(_) => Err(fingercal::Error::new("give a trial file or --markers/--glove, not both")),
+        None => {
+            let imported = lab.import(model)?;
+            let name = lab.markers.as_deref().map_or_else(String::new, |m| m.display().to_string());
+            Ok((imported.trial, name))
+        }
+    }
+}
+
+#[derive(Args)]
+pub struct ImportArgs {
+    #[command(flatten)]
+    lab: LabArgs,
+    /// Model JSON whose inputs the glove log feeds (default: the built-in index finger).
+    #[arg(long, value_name = "MODEL.json")]
+    model: Option<PathBuf>,
+    /// The trial CSV to write ('-' for stdout).
+    #[arg(short, long, value_name = "TRIAL.csv")]
+    output: PathBuf,
+    /// Print the alignment report as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: ImportArgs) -> Result<()> {
+    if !a.lab.given() {
+        return Err(fingercal::Error::new("import needs --markers FILE --marker LABEL --glove GLOVE.csv"));
+    }
+    let model = load_model(a.model.as_deref())?;
+    let imported = a.lab.import(&model)?;
+    let report = &imported.report;
+    write_output(&a.output, &imported.trial.to_csv(&report.provenance()))?;
+    if a.json {
+        out!("{}", report.to_json());
+    } else if a.output.as_os_str() != "-" {
+        out!("{}", report.provenance());
+        for w in &report.warnings {
+            out!("warning: {w}");
+        }
+    }
+    Ok(())
+}
