@@ -11,6 +11,8 @@ mod bad_input;
 mod cli;
 mod jacobian;
 mod judging;
+mod lab_fuzz;
+mod lab_import;
 mod noisy_angles;
 mod paper;
 mod parsers_prop;

@@ -1,0 +1,357 @@
+//! From the lab (DESIGN §4.11): a simulated session written as a marker file
+//! (C3D with c3dio's writer, TRC, Qualisys TSV) and a glove log on its own
+//! clock imports to a trial that calibrates to the truth, with the offset
+//! found; bad recordings fail whole, with a message naming the file.
+
+use std::path::{Path, PathBuf};
+
+use fingercal::calibration::{Calibration, Options};
+use fingercal::io::lab::{import, import_bytes, ImportOptions, Imported};
+use fingercal::kinematics::Model;
+use fingercal::sim::{curl_inputs, simulate, CurlOptions, Noise};
+
+/// The glove starts this much later than the tracker, s.
+pub const TRUE_OFFSET: f64 = 0.37;
+const FINE_HZ: f64 = 1000.0;
+
+/// A session: the finger's true motion at 1 kHz, noisy angles and tip.
+pub struct Session {
+    pub marker_frames: usize,
+    /// Per marker frame (100 Hz): the fingertip, mm, `None` when hidden.
+    pub tip: Vec<Option<[f64; 3]>>,
+    /// Glove samples (50 Hz, own clock from 0): time and (theta2, theta3, theta4), rad.
+    pub glove: Vec<(f64, [f64; 3])>,
+}
+
+/// `seconds` of curling, the markers at 100 Hz with a few hidden frames.
+pub fn session(seconds: f64, seed: u64) -> Session {
+    let model = Model::index_finger();
+    let n = (seconds * FINE_HZ) as usize;
+    let opts = CurlOptions { poses: n, cycles: seconds / 4.0, rate_hz: FINE_HZ, ..CurlOptions::default() };
+    let inputs = curl_inputs(&model, &opts);
+    // Glove noise small: least squares with noisy angles is biased (DESIGN
+    // §5), which is not what this tests.
+    let noise = Noise { angle_rad: 0.001, position_mm: 0.5 };
+    let t = simulate(&model, &Model::index_finger_truth(), &inputs, FINE_HZ, noise, seed);
+    let marker_frames = n / 10;
+    let hidden = |f: usize| (500..505).contains(&f) || (1200..1203).contains(&f) || f == 1700;
+    let tip = (0..marker_frames).map(|f| (!hidden(f)).then(|| t.measured[10 * f]).map(|y| [y.x, y.y, y.z])).collect();
+    let start = (TRUE_OFFSET * FINE_HZ) as usize;
+    let glove = (0..)
+        .map(|j| start + 20 * j)
+        .take_while(|&i| i + 500 < n)
+        .map(|i| {
+            let q = t.pose(i);
+            ((i - start) as f64 / FINE_HZ, [q[1], q[2], q[3]])
+        })
+        .collect();
+    Session { marker_frames, tip, glove }
+}
+
+/// Another marker: the wrist, still, and the MCP, moving a little.
+fn other(f: usize) -> [[f64; 3]; 2] {
+    let s = f as f64 * 0.01;
+    [[-80.0, 10.0, 5.0], [-20.0 + s.sin(), 0.0, 2.0]]
+}
+
+/// The session as a C3D in metres through c3dio's writer; frame 1700 is
+/// stored as zeros without the residual flag, frame 501 as NaN.
+pub fn write_c3d(s: &Session, path: &Path) {
+    use c3dio::prelude::*;
+    let mut c3d = C3d::new();
+    for g in ["POINT", "ANALOG", "FORCE_PLATFORM", "TRIAL", "EVENT", "EVENT_CONTEXT", "MANUFACTURER", "SEG"] {
+        c3d.parameters.insert_group(g, String::new());
+    }
+    c3d.points.labels = vec!["WRIST".into(), "FINGERTIP".into(), "MCP".into()];
+    c3d.points.descriptions = vec![String::new(); 3];
+    c3d.points.units = ['m', ' ', ' ', ' '];
+    c3d.points.frame_rate = 100.0;
+    c3d.points.scale_factor = 1.0;
+    c3d.points.first_frame = 1;
+    c3d.points.last_frame = s.marker_frames as u16;
+    for (f, tip) in s.tip.iter().enumerate() {
+        let [w, m] = other(f);
+        let point = |p: [f64; 3]| MarkerPoint::new(p[0] as f32 / 1000.0, p[1] as f32 / 1000.0, p[2] as f32 / 1000.0);
+        let tip = match tip {
+            Some(p) => point(*p),
+            None if f == 1700 => MarkerPoint::new(0.0, 0.0, 0.0),
+            None if f == 501 => MarkerPoint::new(f32::NAN, f32::NAN, f32::NAN),
+            None => MarkerPoint { residual: -1.0, ..MarkerPoint::new(0.0, 0.0, 0.0) },
+        };
+        c3d.points.points.push_row(vec![point(w), tip, point(m)]);
+    }
+    c3d.write_path(path.to_path_buf()).unwrap();
+}
+
+/// The session as OpenSim's TRC, mm, hidden frames as empty cells.
+pub fn trc_text(s: &Session) -> String {
+    let n = s.marker_frames;
+    let mut out = format!("PathFileType\t4\t(X/Y/Z)\ttrial.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n100.0\t100.0\t{n}\t3\tmm\t100.0\t1\t{n}\n");
+    out.push_str("Frame#\tTime\tWRIST\t\t\tFINGERTIP\t\t\tMCP\t\t\n\t\tX1\tY1\tZ1\tX2\tY2\tZ2\tX3\tY3\tZ3\n\n");
+    for (f, tip) in s.tip.iter().enumerate() {
+        let [w, m] = other(f);
+        let cell = |p: Option<[f64; 3]>| p.map_or("\t\t".to_string(), |p| format!("{}\t{}\t{}", p[0], p[1], p[2]));
+        out.push_str(&format!(
+            "{}\t{}\t{}\t{}\t{}\n",
+            f + 1,
+            f as f64 / 100.0,
+            cell(Some(w)),
+            cell(*tip),
+            cell(Some(m))
+        ));
+    }
+    out
+}
+
+/// The session as a Qualisys TSV export with Frame/Time columns, hidden frames as zeros.
+pub fn qualisys_text(s: &Session) -> String {
+    let n = s.marker_frames;
+    let mut out = format!("NO_OF_FRAMES\t{n}\nNO_OF_CAMERAS\t8\nNO_OF_MARKERS\t3\nFREQUENCY\t100\nNO_OF_ANALOG\t0\nANALOG_FREQUENCY\t0\nDESCRIPTION\t--\nTIME_STAMP\t2024-01-01, 10:00:00\nDATA_INCLUDED\t3D\nEVENT\tstart\t1\t0.000\nMARKER_NAMES\tWRIST\tFINGERTIP\tMCP\nTRAJECTORY_TYPES\tMeasured\tMeasured\tMeasured\n");
+    out.push_str(
+        "Frame\tTime\tWRIST X\tWRIST Y\tWRIST Z\tFINGERTIP X\tFINGERTIP Y\tFINGERTIP Z\tMCP X\tMCP Y\tMCP Z\n",
+    );
+    for (f, tip) in s.tip.iter().enumerate() {
+        let [w, m] = other(f);
+        let cell = |p: [f64; 3]| format!("{:.3}\t{:.3}\t{:.3}", p[0], p[1], p[2]);
+        let t = tip.map_or("0.000\t0.000\t0.000".to_string(), cell);
+        out.push_str(&format!("{}\t{:.3}\t{}\t{}\t{}\n", f + 1, f as f64 / 100.0, cell(w), t, cell(m)));
+    }
+    out
+}
+
+/// The glove log: radians named as the model's inputs, or degrees under other names.
+pub fn glove_text(s: &Session, degrees: bool) -> String {
+    let mut out = if degrees {
+        "time,MCP (deg),PIP (deg),DIP (deg)\n".to_string()
+    } else {
+        "t,theta2,theta3,theta4\n".to_string()
+    };
+    let k = if degrees { 180.0 / std::f64::consts::PI } else { 1.0 };
+    for (t, q) in &s.glove {
+        out.push_str(&format!("{t},{},{},{}\n", q[0] * k, q[1] * k, q[2] * k));
+    }
+    out
+}
+
+pub fn tmp() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Calibrates an import; prints and returns (offset error ms, largest |error|/se).
+fn check_round_trip(imported: &Imported, what: &str) -> (f64, f64) {
+    let r = &imported.report;
+    let offset_error_ms = (r.offset_s - TRUE_OFFSET).abs() * 1000.0;
+    let model = Model::index_finger();
+    let mut cal = Calibration::new(model.clone(), imported.trial.clone(), Options::default()).unwrap();
+    cal.solve();
+    let truth = Model::index_finger_truth();
+    let se = &cal.statistics().std_errors;
+    let mut worst: f64 = 0.0;
+    for &j in cal.identified() {
+        let z = (cal.parameters()[j] - truth[j]).abs() / se[j].expect("a standard error");
+        worst = worst.max(z);
+    }
+    eprintln!(
+        "{what}: offset {:.5} s (error {offset_error_ms:.3} ms), confidence {:?}, kept {} of {}, largest parameter error {worst:.2} se, rms {:.3} mm",
+        r.offset_s, r.confidence, r.frames_kept, r.marker_frames, cal.fit().rms_mm
+    );
+    assert!(offset_error_ms < 5.0, "{what}: offset {} s", r.offset_s);
+    assert!(worst < 3.0, "{what}: a parameter is {worst} standard errors off");
+    (offset_error_ms, worst)
+}
+
+#[test]
+fn c3d_round_trip_finds_the_offset_and_the_truth() {
+    let s = session(24.0, 7);
+    let dir = tmp();
+    let markers = dir.path().join("trial.c3d");
+    write_c3d(&s, &markers);
+    let glove = write(dir.path(), "glove.csv", &glove_text(&s, false));
+    let imported = import(&markers, &glove, &Model::index_finger(), &ImportOptions::new("FINGERTIP")).unwrap();
+    let r = &imported.report;
+    assert_eq!((r.marker_format.as_str(), r.marker_units.as_str(), r.marker_rate_hz), ("C3D", "m", 100.0));
+    assert_eq!(r.dropped_marker_gap, 9, "5 + 3 hidden frames and one zero frame");
+    assert_eq!(r.gap_count, 3);
+    assert!((r.glove_rate_hz - 50.0).abs() < 1e-6);
+    check_round_trip(&imported, "C3D");
+    let csv = imported.trial.to_csv(&r.provenance());
+    assert!(
+        csv.starts_with("# fingercal import: markers ") && csv.contains("\n# offset: ") && csv.contains("\n# frames: ")
+    );
+}
+
+#[test]
+fn trc_round_trip_finds_the_offset_and_the_truth() {
+    let s = session(24.0, 8);
+    let dir = tmp();
+    let markers = write(dir.path(), "trial.trc", &trc_text(&s));
+    let glove = write(dir.path(), "glove.csv", &glove_text(&s, false));
+    let imported = import(&markers, &glove, &Model::index_finger(), &ImportOptions::new("fingertip")).unwrap();
+    assert_eq!(imported.report.marker_format, "TRC");
+    assert_eq!(imported.report.dropped_marker_gap, 9);
+    check_round_trip(&imported, "TRC");
+}
+
+#[test]
+fn qualisys_round_trip_with_a_mapped_glove_in_degrees() {
+    let s = session(24.0, 9);
+    let dir = tmp();
+    let markers = write(dir.path(), "trial.tsv", &qualisys_text(&s));
+    let glove = write(dir.path(), "glove.csv", &glove_text(&s, true));
+    let mut opts = ImportOptions::new("FINGERTIP");
+    opts.glove.map = fingercal::io::lab::parse_map("theta2=MCP,theta3=PIP,theta4=DIP").unwrap();
+    let imported = import(&markers, &glove, &Model::index_finger(), &opts).unwrap();
+    assert_eq!(imported.report.marker_format, "Qualisys TSV");
+    assert!(imported.report.glove_degrees, "the header says deg");
+    check_round_trip(&imported, "Qualisys TSV");
+}
+
+#[test]
+fn a_given_offset_is_used_and_the_drift_reported() {
+    let s = session(24.0, 10);
+    let dir = tmp();
+    let markers = write(dir.path(), "trial.trc", &trc_text(&s));
+    let glove = write(dir.path(), "glove.csv", &glove_text(&s, false));
+    let mut opts = ImportOptions::new("FINGERTIP");
+    opts.offset = Some(TRUE_OFFSET);
+    let imported = import(&markers, &glove, &Model::index_finger(), &opts).unwrap();
+    let r = &imported.report;
+    assert!(r.offset_given && r.offset_s == TRUE_OFFSET && r.confidence.is_none());
+    let drift = r.drift.as_ref().expect("a drift estimate");
+    assert_eq!(drift.windows.len(), 4);
+    assert!(drift.slope_s_per_s.abs() < 1e-3, "no drift was simulated: {}", drift.slope_s_per_s);
+    assert!(r.dropped_outside > 0, "the glove starts later and stops earlier");
+}
+
+/// The error of importing these bytes (marker file `m.*`, glove `g.csv`).
+fn import_error(markers: &[u8], marker_name: &str, glove: &str, opts: &ImportOptions) -> String {
+    let r = import_bytes((markers, marker_name), (glove.as_bytes(), "g.csv"), &Model::index_finger(), opts);
+    r.err().expect("an error").to_string()
+}
+
+fn c3d_bytes(s: &Session) -> Vec<u8> {
+    let dir = tmp();
+    let p = dir.path().join("m.c3d");
+    write_c3d(s, &p);
+    std::fs::read(p).unwrap()
+}
+
+#[test]
+fn bad_c3d_files_are_refused_whole() {
+    let s = session(6.0, 1);
+    let bytes = c3d_bytes(&s);
+    let glove = glove_text(&s, false);
+    let opts = ImportOptions::new("FINGERTIP");
+    for cut in [10, 600, bytes.len() / 2, bytes.len() - 7] {
+        let e = import_error(&bytes[..cut], "m.c3d", &glove, &opts);
+        assert!(e.starts_with("m.c3d: not a readable C3D file"), "cut at {cut}: {e}");
+    }
+    let mut corrupt = bytes.clone();
+    corrupt[512 + 3] = 0x99; // the processor type
+    let e = import_error(&corrupt, "m.c3d", &glove, &opts);
+    assert!(e.contains("unknown processor type"), "{e}");
+    let e = import_error(&bytes, "m.c3d", &glove, &ImportOptions::new("TIP"));
+    assert_eq!(e, "m.c3d: no marker `TIP`; the markers present are: WRIST, FINGERTIP, MCP");
+}
+
+/// The byte offset of POINT:FRAMES's value (a float, as c3dio writes it).
+fn frames_value_at(bytes: &[u8]) -> usize {
+    let at = bytes.windows(6).position(|w| w == b"FRAMES").expect("POINT:FRAMES");
+    assert_eq!(bytes[at + 8] as i8, 4, "a float");
+    at + 10 + bytes[at + 9] as usize
+}
+
+#[test]
+fn a_c3d_of_ten_million_frames_is_refused_by_the_limits() {
+    let s = session(6.0, 1);
+    let mut bytes = c3d_bytes(&s);
+    let at = frames_value_at(&bytes);
+    bytes[at..at + 4].copy_from_slice(&1e7f32.to_le_bytes());
+    let e = import_error(&bytes, "m.c3d", &glove_text(&s, false), &ImportOptions::new("FINGERTIP"));
+    assert_eq!(e, "m.c3d: the file claims 10000000 frames; the limit is 1000000 (MAX_FRAMES)");
+    // A file as long as 10^7 real frames would be is refused by its size, before it is read.
+    let dir = tmp();
+    let big = dir.path().join("big.c3d");
+    std::fs::File::create(&big).unwrap().set_len(10_000_000 * 16 * 3).unwrap();
+    let glove = write(dir.path(), "g.csv", &glove_text(&s, false));
+    let e = import(&big, &glove, &Model::index_finger(), &ImportOptions::new("FINGERTIP")).unwrap_err().to_string();
+    assert!(e.ends_with("bytes (MAX_LAB_BYTES)"), "{e}");
+}
+
+#[test]
+fn bad_glove_logs_and_pairs_are_refused_with_the_place() {
+    let s = session(6.0, 2);
+    let trc = trc_text(&s);
+    let opts = ImportOptions::new("FINGERTIP");
+    let e = import_error(trc.as_bytes(), "m.trc", "theta2,theta3,theta4\n0.1,0.2,0.3\n", &opts);
+    assert!(e.starts_with("g.csv:1:1: no time column"), "{e}");
+    let e = import_error(
+        trc.as_bytes(),
+        "m.trc",
+        "t,theta2,theta3,theta4\n0,0.1,0.2,0.3\n0.02,0.1,0.2,0.3\n0.01,0.1,0.2,0.3\n",
+        &opts,
+    );
+    assert!(e.starts_with("g.csv:4:1: time runs backwards"), "{e}");
+    let e = import_error(trc.as_bytes(), "m.trc", "t,theta2,theta3\n0,0.1,0.2\n0.02,0.1,0.2\n", &opts);
+    assert!(e.starts_with("g.csv:1:1: missing glove column `theta4`"), "{e}");
+    let far = ImportOptions { offset: Some(1000.0), ..opts.clone() };
+    let e = import_error(trc.as_bytes(), "m.trc", &glove_text(&s, false), &far);
+    assert!(e.starts_with("the recordings do not overlap"), "{e}");
+    // The fingertip hidden in every frame.
+    let hidden = Session { tip: vec![None; s.marker_frames], ..session(6.0, 2) };
+    let e = import_error(trc_text(&hidden).as_bytes(), "m.trc", &glove_text(&s, false), &opts);
+    assert!(e.starts_with("m.trc: marker `FINGERTIP` has no position in any of its 600 frames"), "{e}");
+}
+
+fn fingercal(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_fingercal")).args(args).output().unwrap()
+}
+
+#[test]
+fn the_cli_imports_and_calibrates_the_pair_in_one_step() {
+    let s = session(12.0, 3);
+    let dir = tmp();
+    let markers = dir.path().join("trial.c3d");
+    write_c3d(&s, &markers);
+    let glove = write(dir.path(), "glove.csv", &glove_text(&s, false));
+    let (m, g) = (markers.to_str().unwrap(), glove.to_str().unwrap());
+    let trial = dir.path().join("trial.csv");
+    let out = fingercal(&[
+        "import",
+        "--markers",
+        m,
+        "--marker",
+        "FINGERTIP",
+        "--glove",
+        g,
+        "-o",
+        trial.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in
+        ["offset_s", "confidence", "marker_rate_hz", "glove_rate_hz", "frames_kept", "dropped_outside", "gap_count"]
+    {
+        assert!(report.get(key).is_some(), "no {key} in {report}");
+    }
+    assert!((report["offset_s"].as_f64().unwrap() - TRUE_OFFSET).abs() < 0.005);
+    let text = std::fs::read_to_string(&trial).unwrap();
+    assert!(text.starts_with("# fingercal import: markers"), "{}", &text[..200]);
+    let out = fingercal(&["calibrate", "--markers", m, "--marker", "FINGERTIP", "--glove", g, "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out =
+        fingercal(&["analyze", "--markers", m, "--marker", "FINGERTIP", "--glove", g, "--offset", "0.37", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = fingercal(&["import", "--markers", m, "--marker", "NOPE", "--glove", g, "-o", trial.to_str().unwrap()]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no marker `NOPE`; the markers present are: WRIST, FINGERTIP, MCP"), "{err}");
+    assert_eq!(std::fs::read_to_string(&trial).unwrap(), text, "a failed import leaves the old file");
+}
