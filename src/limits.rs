@@ -37,6 +37,10 @@ pub const MAX_LAB_BYTES: u64 = 128 << 20;
 /// hours at 100 Hz. A file claiming more is refused before its data are read.
 pub const MAX_FRAMES: usize = 1_000_000;
 
+/// Longest span of a marker recording or glove log, s: MAX_FRAMES at 50 Hz.
+/// The offset search's speed signals have a sample every 10 ms of it.
+pub const MAX_RECORDING_S: f64 = 20_000.0;
+
 /// The limits as (name, value, what) rows, for `--help` and the README.
 pub fn table() -> Vec<(&'static str, String, &'static str)> {
     vec![
@@ -45,6 +49,7 @@ pub fn table() -> Vec<(&'static str, String, &'static str)> {
         ("MAX_POSES", MAX_POSES.to_string(), "poses in a trial"),
         ("MAX_LAB_BYTES", format!("{} MiB", MAX_LAB_BYTES >> 20), "size of a marker file or glove log"),
         ("MAX_FRAMES", MAX_FRAMES.to_string(), "frames of a marker file or rows of a glove log"),
+        ("MAX_RECORDING_S", format!("{MAX_RECORDING_S} s"), "time a marker recording or glove log spans"),
         ("MAX_PARAMETERS", MAX_PARAMETERS.to_string(), "parameters in a model"),
         ("MAX_LINKS", MAX_LINKS.to_string(), "links in a model"),
         ("MAX_COLUMNS", MAX_COLUMNS.to_string(), "columns in a trial's header"),

@@ -164,7 +164,9 @@ fn mutated_c3d_files_never_panic() {
     write_c3d(&session(2.0, 5), &path);
     let valid = std::fs::read(&path).unwrap();
     let mut d = Draw(0x9e37_79b9_7f4a_7c15);
-    let (cases, mut ok, mut backstop) = (3000, 0, 0);
+    // FINGERCAL_FUZZ_CASES=30000 for a longer run.
+    let cases: usize = std::env::var("FINGERCAL_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(3000);
+    let (mut ok, mut backstop) = (0, 0);
     for _ in 0..cases {
         let bytes = mutate_c3d(&valid, &mut d);
         let result = std::panic::catch_unwind(|| read_markers(&bytes, "f.c3d", "FINGERTIP"));

@@ -303,6 +303,8 @@ fn bad_glove_logs_and_pairs_are_refused_with_the_place() {
     let far = ImportOptions { offset: Some(1000.0), ..opts.clone() };
     let e = import_error(trc.as_bytes(), "m.trc", &glove_text(&s, false), &far);
     assert!(e.starts_with("the recordings do not overlap"), "{e}");
+    let e = import_error(trc.as_bytes(), "m.trc", "t,theta2,theta3,theta4\n0,0.1,0.2,0.3\n1e9,0.1,0.2,0.3\n", &opts);
+    assert!(e.starts_with("g.csv: the recording spans 1000000000 s; the limit is 20000 s (MAX_RECORDING_S)"), "{e}");
     // The fingertip hidden in every frame.
     let hidden = Session { tip: vec![None; s.marker_frames], ..session(6.0, 2) };
     let e = import_error(trc_text(&hidden).as_bytes(), "m.trc", &glove_text(&s, false), &opts);

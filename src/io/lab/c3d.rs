@@ -182,6 +182,10 @@ fn check_sizes(bytes: &[u8], words: Words, params: &Parameters) -> Result<usize>
     if markers * header_frames > room {
         return Err(corrupt(format!("{markers} markers x {header_frames} frames is more than the file holds")));
     }
+    // c3dio reads each event's time from the header (18 at most there).
+    if let Some(events) = params.first("EVENT", "USED").filter(|n| !(0.0..=18.0).contains(n)) {
+        return Err(corrupt(format!("EVENT:USED is {events}; the header holds 0 to 18 events")));
+    }
     let used = params.first("ANALOG", "USED").unwrap_or(0.0).max(0.0) as usize;
     let per_channel = words.u16(bytes, 18) as usize;
     if used > 0 && (used * per_channel != analog_per_frame || claimed * analog_per_frame > room) {
@@ -285,7 +289,9 @@ fn parameter_data(b: &[u8], at: usize, words: Words) -> Result<Vec<f64>> {
     };
     let dims = b[at + 1] as usize;
     check_span(b, at + 2, dims)?;
-    let count = b[at + 2..at + 2 + dims].iter().try_fold(1usize, |n, &d| n.checked_mul(d as usize));
+    // c3dio drops zero dimensions, and reads one value when none is left.
+    let count =
+        b[at + 2..at + 2 + dims].iter().filter(|&&d| d != 0).try_fold(1usize, |n, &d| n.checked_mul(d as usize));
     let count = count.filter(|n| n.checked_mul(size).is_some_and(|bytes| bytes < b.len()));
     let count = count.ok_or_else(|| corrupt(format!("a parameter at byte {} is larger than the section", 512 + at)))?;
     let data = at + 2 + dims;

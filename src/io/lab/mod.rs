@@ -20,7 +20,7 @@ pub use track::MarkerTrack;
 
 use crate::error::{Error, Result};
 use crate::kinematics::Model;
-use crate::limits::MAX_LAB_BYTES;
+use crate::limits::{MAX_LAB_BYTES, MAX_RECORDING_S};
 use crate::trial::Trial;
 
 /// Interpolation never spans a longer gap between two glove samples, s.
@@ -131,6 +131,8 @@ pub fn import_bytes(
         return Err(Error::new(msg).in_file(markers.1));
     }
     let log = read_glove(glove.0, glove.1, model, &opts.glove)?;
+    check_span(&track.times, markers.1)?;
+    check_span(&log.times, glove.1)?;
     let pair = Pair { track: &track, glove: &log, model, max_gap: opts.max_gap_s };
     let found = match opts.offset {
         Some(a) => Found::given(a),
@@ -160,6 +162,19 @@ pub fn import_bytes(
     let mut trial = trial_of(&track, &r, model);
     trial.name = short_name(markers.1);
     Ok(Imported { trial, report })
+}
+
+/// At least two frames, spanning at most MAX_RECORDING_S.
+fn check_span(times: &[f64], name: &str) -> Result<()> {
+    let span = match times {
+        [first, .., last] => last - first,
+        _ => return Err(Error::new(format!("{} frame(s); at least two are needed", times.len())).in_file(name)),
+    };
+    if span > MAX_RECORDING_S {
+        let msg = format!("the recording spans {span} s; the limit is {MAX_RECORDING_S} s (MAX_RECORDING_S)");
+        return Err(Error::new(msg).in_file(name));
+    }
+    Ok(())
 }
 
 fn short_name(name: &str) -> String {
@@ -213,26 +228,26 @@ impl Pair<'_> {
     /// Coarse offsets from the speed cross-correlation, each refined on a
     /// finer grid and then by the calibrated RMS; the lowest RMS wins.
     fn estimate(&self) -> Result<Found> {
-        let coarse_m = align::marker_speed(self.track, COARSE_STEP, self.max_gap);
-        let coarse_g = align::glove_speed(self.glove, COARSE_STEP, self.max_gap);
-        let shorter = coarse_m.v.len().min(coarse_g.v.len());
-        let min_pairs = (shorter / 4).max(10);
+        // The coarse grid coarsens past 1000 s so the correlation stays
+        // within about 10^4 x 2 10^4 products.
+        let span = (self.track.times[self.track.times.len() - 1] - self.track.times[0])
+            .max(self.glove.times[self.glove.len() - 1] - self.glove.times[0]);
+        let h1 = (span / 10_000.0).max(COARSE_STEP);
+        let (coarse_m, coarse_g) = self.speeds(h1);
         let lags = -(coarse_g.v.len() as i64)..=coarse_m.v.len() as i64;
-        let curve = align::correlations(&coarse_m, &coarse_g, lags, min_pairs);
-        let peaks = align::peaks(&curve, PEAK_SEPARATION);
+        let curve = align::correlations(&coarse_m, &coarse_g, lags, min_pairs(&coarse_m, &coarse_g));
+        let peaks = align::peaks(&curve, PEAK_SEPARATION.max(3.0 * h1));
         let Some(&peak) = peaks.first() else {
             return Err(Error::new(
                 "cannot estimate the clock offset: the recordings overlap too little or do not move; give --offset",
             ));
         };
-        let fine_m = align::marker_speed(self.track, FINE_STEP, self.max_gap);
-        let fine_g = align::glove_speed(self.glove, FINE_STEP, self.max_gap);
+        let mid = (h1 > COARSE_STEP).then(|| self.speeds(COARSE_STEP));
+        let fine = self.speeds(FINE_STEP);
         let mut tried: Vec<(f64, f64)> = Vec::new();
         for &(c, _) in peaks.iter().take(CANDIDATES) {
-            let lag0 = ((c - (fine_m.t0 - fine_g.t0)) / FINE_STEP).round() as i64;
-            let span = (PEAK_SEPARATION / 2.0 / FINE_STEP) as i64;
-            let fine = align::correlations(&fine_m, &fine_g, lag0 - span..=lag0 + span, min_pairs * 10);
-            let centre = fine.iter().max_by(|a, b| a.1.total_cmp(&b.1)).map_or(c, |p| p.0);
+            let c = mid.as_ref().map_or(c, |(m, g)| refine(m, g, c, 2.0 * h1));
+            let centre = refine(&fine.0, &fine.1, c, PEAK_SEPARATION / 2.0);
             // The speed peak can sit tens of ms off (the joints lag each
             // other), so the RMS searches the whole peak.
             let rms = |o: f64| calibrated_rms(self.track, self.glove, self.model, Offset::constant(o), self.max_gap);
@@ -265,6 +280,11 @@ impl Pair<'_> {
             confidence: Some(confidence),
             warnings,
         })
+    }
+
+    /// Both speed signals on a grid of step h.
+    fn speeds(&self, h: f64) -> (align::Signal, align::Signal) {
+        (align::marker_speed(self.track, h, self.max_gap), align::glove_speed(self.glove, h, self.max_gap))
     }
 
     /// The offset in windows along the recording at the parameters calibrated
@@ -326,6 +346,20 @@ impl Pair<'_> {
             warnings: f.warnings.clone(),
         }
     }
+}
+
+/// The pairs a correlation needs: a quarter of the shorter signal.
+fn min_pairs(m: &align::Signal, g: &align::Signal) -> usize {
+    (m.v.len().min(g.v.len()) / 4).max(10)
+}
+
+/// The offset of the highest correlation within `half_width` of `around`
+/// (`around` itself when none has enough pairs).
+fn refine(m: &align::Signal, g: &align::Signal, around: f64, half_width: f64) -> f64 {
+    let lag0 = ((around - (m.t0 - g.t0)) / m.h).round() as i64;
+    let span = (half_width / m.h).ceil() as i64;
+    let curve = align::correlations(m, g, lag0 - span..=lag0 + span, min_pairs(m, g));
+    curve.iter().max_by(|a, b| a.1.total_cmp(&b.1)).map_or(around, |p| p.0)
 }
 
 /// Least-squares line y = a + b x through the points.
