@@ -13,6 +13,13 @@ use fingercal::{Result, Trial};
 use super::options::{load_model, positive, write_output};
 use super::output::out;
 
+fn finite(s: &str) -> std::result::Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("`{s}` is not a finite number of seconds")),
+    }
+}
+
 /// The two recordings and how to align them.
 #[derive(Args, Clone)]
 pub struct LabArgs {
@@ -26,7 +33,7 @@ pub struct LabArgs {
     #[arg(long, value_name = "GLOVE.csv", requires = "markers")]
     pub glove: Option<PathBuf>,
     /// Clock offset, s: marker time = glove time + S (default: estimated).
-    #[arg(long, value_name = "S", allow_hyphen_values = true, requires = "markers")]
+    #[arg(long, value_name = "S", allow_hyphen_values = true, value_parser = finite, requires = "markers")]
     pub offset: Option<f64>,
     /// Glove columns of the model's inputs: theta2=MCP,theta3=PIP,...
     #[arg(long, value_name = "INPUT=COLUMN,...", requires = "markers")]

@@ -114,6 +114,29 @@ proptest! {
         }
     }
 
+    /// A generated TRC of one marker in metres reads back in mm, its empty cells as gaps.
+    #[test]
+    fn generated_trc_files_read_back(rows in proptest::collection::vec(
+        proptest::option::of((-1.0f64..1.0, -1.0f64..1.0, 0.001f64..1.0)), 2..40), rate in 10.0f64..500.0) {
+        let n = rows.len();
+        let mut text = format!("PathFileType\t4\t(X/Y/Z)\tp.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n{rate}\t{rate}\t{n}\t1\tm\n");
+        text.push_str("Frame#\tTime\tTip\t\t\n\t\tX1\tY1\tZ1\n");
+        for (i, r) in rows.iter().enumerate() {
+            let cells = r.map_or("\t\t".to_string(), |(x, y, z)| format!("{x}\t{y}\t{z}"));
+            text.push_str(&format!("{}\t{}\t{cells}\n", i + 1, i as f64 / rate));
+        }
+        let track = read_markers(text.as_bytes(), "p.trc", "tip").map_err(|e| TestCaseError::fail(e.to_string()))?;
+        prop_assert_eq!(track.rate_hz, rate);
+        prop_assert_eq!(track.positions.len(), n);
+        for (p, r) in track.positions.iter().zip(&rows) {
+            match (p, r) {
+                (Some(p), Some((x, y, z))) => prop_assert!((p - nalgebra::Vector3::new(*x, *y, *z) * 1000.0).norm() < 1e-9),
+                (None, None) => {}
+                _ => prop_assert!(false, "{:?} read as {:?}", r, p),
+            }
+        }
+    }
+
     /// Arbitrary bytes as a TRC, TSV or glove log never panic.
     #[test]
     fn arbitrary_bytes_never_panic(head in 0usize..3, tail in proptest::collection::vec(any::<u8>(), 0..300)) {

@@ -232,7 +232,7 @@ fn a_given_offset_is_used_and_the_drift_reported() {
 /// The error of importing these bytes (marker file `m.*`, glove `g.csv`).
 fn import_error(markers: &[u8], marker_name: &str, glove: &str, opts: &ImportOptions) -> String {
     let r = import_bytes((markers, marker_name), (glove.as_bytes(), "g.csv"), &Model::index_finger(), opts);
-    r.err().expect("an error").to_string()
+    r.expect_err("an error").to_string()
 }
 
 fn c3d_bytes(s: &Session) -> Vec<u8> {

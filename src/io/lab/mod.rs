@@ -208,6 +208,9 @@ impl Found {
     }
 }
 
+/// The windows' (centre, offset) and the line a + b t through them.
+type DriftLine = (Vec<(f64, f64)>, f64, f64);
+
 /// Both recordings, for the search.
 struct Pair<'a> {
     track: &'a MarkerTrack,
@@ -290,7 +293,7 @@ impl Pair<'_> {
     /// The offset in windows along the recording at the parameters calibrated
     /// at `offset`, and the line a + b t through them; `None` when the
     /// windows would be too short.
-    fn drift(&self, offset: f64) -> Option<(Vec<(f64, f64)>, f64, f64)> {
+    fn drift(&self, offset: f64) -> Option<DriftLine> {
         const WINDOWS: usize = 4;
         let r = resample(self.track, self.glove, Offset::constant(offset), self.max_gap);
         if r.frames.len() < WINDOWS * 200 {
