@@ -25,6 +25,12 @@ pub struct Session {
 
 /// `seconds` of curling, the markers at 100 Hz with a few hidden frames.
 pub fn session(seconds: f64, seed: u64) -> Session {
+    drifting_session(seconds, seed, 0.0)
+}
+
+/// As `session`, the glove's clock running `drift` (s/s) fast: its sample j
+/// (glove time 0.02 j) is taken at marker time 0.37 + 0.02 j / (1 + drift).
+pub fn drifting_session(seconds: f64, seed: u64, drift: f64) -> Session {
     let model = Model::index_finger();
     let n = (seconds * FINE_HZ) as usize;
     let opts = CurlOptions { poses: n, cycles: seconds / 4.0, rate_hz: FINE_HZ, ..CurlOptions::default() };
@@ -36,13 +42,12 @@ pub fn session(seconds: f64, seed: u64) -> Session {
     let marker_frames = n / 10;
     let hidden = |f: usize| (500..505).contains(&f) || (1200..1203).contains(&f) || f == 1700;
     let tip = (0..marker_frames).map(|f| (!hidden(f)).then(|| t.measured[10 * f]).map(|y| [y.x, y.y, y.z])).collect();
-    let start = (TRUE_OFFSET * FINE_HZ) as usize;
     let glove = (0..)
-        .map(|j| start + 20 * j)
-        .take_while(|&i| i + 500 < n)
-        .map(|i| {
+        .map(|j| (j, ((TRUE_OFFSET + 0.02 * j as f64 / (1.0 + drift)) * FINE_HZ).round() as usize))
+        .take_while(|&(_, i)| i + 500 < n)
+        .map(|(j, i)| {
             let q = t.pose(i);
-            ((i - start) as f64 / FINE_HZ, [q[1], q[2], q[3]])
+            (0.02 * j as f64, [q[1], q[2], q[3]])
         })
         .collect();
     Session { marker_frames, tip, glove }
@@ -227,6 +232,30 @@ fn a_given_offset_is_used_and_the_drift_reported() {
     assert_eq!(drift.windows.len(), 4);
     assert!(drift.slope_s_per_s.abs() < 1e-3, "no drift was simulated: {}", drift.slope_s_per_s);
     assert!(r.dropped_outside > 0, "the glove starts later and stops earlier");
+}
+
+#[test]
+fn a_drifting_glove_clock_is_seen_and_applied_with_drift() {
+    let s = drifting_session(24.0, 11, 1e-3);
+    let dir = tmp();
+    let markers = write(dir.path(), "trial.trc", &trc_text(&s));
+    let glove = write(dir.path(), "glove.csv", &glove_text(&s, false));
+    let model = Model::index_finger();
+    let plain = import(&markers, &glove, &model, &ImportOptions::new("FINGERTIP")).unwrap();
+    let slope = plain.report.drift.as_ref().expect("a drift estimate").slope_s_per_s;
+    // The glove counts 1 + 1e-3 s a second: the offset falls by 1e-3 s a second.
+    assert!((slope + 1e-3).abs() < 2e-4, "a 1000 ppm drift read as {slope}");
+    let opts = ImportOptions { drift: true, ..ImportOptions::new("FINGERTIP") };
+    let applied = import(&markers, &glove, &model, &opts).unwrap();
+    assert!(applied.report.drift.as_ref().unwrap().applied);
+    let rms = |i: &Imported| {
+        let mut cal = Calibration::new(model.clone(), i.trial.clone(), Options::default()).unwrap();
+        cal.solve();
+        cal.fit().rms_mm
+    };
+    let (without, with) = (rms(&plain), rms(&applied));
+    eprintln!("glove clock 1e-3 s/s fast, slope read as {slope:.3e}; rms {without:.3} mm without, {with:.3} mm with --drift");
+    assert!(with < without, "{with} vs {without}");
 }
 
 /// The error of importing these bytes (marker file `m.*`, glove `g.csv`).
