@@ -217,6 +217,33 @@ fn qualisys_round_trip_with_a_mapped_glove_in_degrees() {
     check_round_trip(&imported, "Qualisys TSV");
 }
 
+/// The session as a generic CSV export (`Time`, `FINGERTIP_X` ...), its first
+/// `skip` frames cut and its time restarted at 0: the glove then started first.
+fn generic_csv_text(s: &Session, skip: usize) -> String {
+    let mut out = "# units: mm\nFrame,Time,WRIST_X,WRIST_Y,WRIST_Z,FINGERTIP_X,FINGERTIP_Y,FINGERTIP_Z\n".to_string();
+    for (f, tip) in s.tip.iter().enumerate().skip(skip) {
+        let [w, _] = other(f);
+        let t = tip.map_or(",,".to_string(), |p| format!("{},{},{}", p[0], p[1], p[2]));
+        out.push_str(&format!("{},{},{},{},{},{t}\n", f - skip, (f - skip) as f64 / 100.0, w[0], w[1], w[2]));
+    }
+    out
+}
+
+#[test]
+fn a_generic_csv_whose_tracker_started_after_the_glove() {
+    let s = session(24.0, 12);
+    let dir = tmp();
+    let markers = write(dir.path(), "trial.csv", &generic_csv_text(&s, 100));
+    let glove = write(dir.path(), "glove.csv", &glove_text(&s, false));
+    let imported = import(&markers, &glove, &Model::index_finger(), &ImportOptions::new("fingertip")).unwrap();
+    let r = &imported.report;
+    assert_eq!((r.marker_format.as_str(), r.marker_rate_hz), ("CSV", 100.0));
+    // The markers now start 1 s later: marker time = glove time + 0.37 - 1.
+    let error_ms = (r.offset_s - (TRUE_OFFSET - 1.0)).abs() * 1000.0;
+    eprintln!("generic CSV: offset {:.5} s (error {error_ms:.3} ms)", r.offset_s);
+    assert!(error_ms < 5.0, "offset {}", r.offset_s);
+}
+
 #[test]
 fn a_given_offset_is_used_and_the_drift_reported() {
     let s = session(24.0, 10);

@@ -67,7 +67,8 @@ pub fn is_time_column(name: &str) -> bool {
     matches!(name.trim(), "t" | "time" | "time_s" | "time (s)" | "time[s]" | "timestamp" | "seconds")
 }
 
-/// The rate of a time axis: one over its median step.
+/// The rate of a time axis: one over its median step, a whole number of Hz
+/// when it is one but for the rounding of the times written.
 pub fn rate_of(times: &[f64]) -> Option<f64> {
     let mut steps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
     if steps.is_empty() {
@@ -75,5 +76,7 @@ pub fn rate_of(times: &[f64]) -> Option<f64> {
     }
     steps.sort_by(f64::total_cmp);
     let median = steps[steps.len() / 2];
-    (median > 0.0).then(|| 1.0 / median)
+    let rate = 1.0 / median;
+    let whole = rate.round();
+    (median > 0.0).then_some(if (rate - whole).abs() < 1e-6 * rate { whole } else { rate })
 }
