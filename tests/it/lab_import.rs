@@ -25,19 +25,23 @@ pub struct Session {
 
 /// `seconds` of curling, the markers at 100 Hz with a few hidden frames.
 pub fn session(seconds: f64, seed: u64) -> Session {
-    drifting_session(seconds, seed, 0.0)
+    drifting_session(seconds, seed, 0.0, GLOVE_NOISE_RAD)
 }
+
+/// The glove's noise of the round trips, rad: least squares with noisy
+/// angles is biased (DESIGN §5); at the paper's 0.035 rad the largest
+/// parameter error of these round trips is 4-6 standard errors with the
+/// offset found to 0.4 ms, which tests the estimator, not the import.
+const GLOVE_NOISE_RAD: f64 = 0.01;
 
 /// As `session`, the glove's clock running `drift` (s/s) fast: its sample j
 /// (glove time 0.02 j) is taken at marker time 0.37 + 0.02 j / (1 + drift).
-pub fn drifting_session(seconds: f64, seed: u64, drift: f64) -> Session {
+pub fn drifting_session(seconds: f64, seed: u64, drift: f64, glove_noise_rad: f64) -> Session {
     let model = Model::index_finger();
     let n = (seconds * FINE_HZ) as usize;
     let opts = CurlOptions { poses: n, cycles: seconds / 4.0, rate_hz: FINE_HZ, ..CurlOptions::default() };
     let inputs = curl_inputs(&model, &opts);
-    // Glove noise small: least squares with noisy angles is biased (DESIGN
-    // §5), which is not what this tests.
-    let noise = Noise { angle_rad: 0.001, position_mm: 0.5 };
+    let noise = Noise { angle_rad: glove_noise_rad, position_mm: 0.5 };
     let t = simulate(&model, &Model::index_finger_truth(), &inputs, FINE_HZ, noise, seed);
     let marker_frames = n / 10;
     let hidden = |f: usize| (500..505).contains(&f) || (1200..1203).contains(&f) || f == 1700;
@@ -245,6 +249,23 @@ fn a_generic_csv_whose_tracker_started_after_the_glove() {
 }
 
 #[test]
+fn the_offset_is_found_with_the_papers_glove_noise_in_every_format() {
+    let s = drifting_session(24.0, 13, 0.0, Noise::PAPER.angle_rad);
+    let dir = tmp();
+    let c3d = dir.path().join("trial.c3d");
+    write_c3d(&s, &c3d);
+    let trc = write(dir.path(), "trial.trc", &trc_text(&s));
+    let tsv = write(dir.path(), "trial.tsv", &qualisys_text(&s));
+    let glove = write(dir.path(), "glove.csv", &glove_text(&s, false));
+    for markers in [c3d, trc, tsv] {
+        let imported = import(&markers, &glove, &Model::index_finger(), &ImportOptions::new("FINGERTIP")).unwrap();
+        let error_ms = (imported.report.offset_s - TRUE_OFFSET).abs() * 1000.0;
+        eprintln!("{} at 0.035 rad: offset error {error_ms:.3} ms", imported.report.marker_format);
+        assert!(error_ms < 5.0, "{}: offset {}", markers.display(), imported.report.offset_s);
+    }
+}
+
+#[test]
 fn a_given_offset_is_used_and_the_drift_reported() {
     let s = session(24.0, 10);
     let dir = tmp();
@@ -263,7 +284,7 @@ fn a_given_offset_is_used_and_the_drift_reported() {
 
 #[test]
 fn a_drifting_glove_clock_is_seen_and_applied_with_drift() {
-    let s = drifting_session(24.0, 11, 1e-3);
+    let s = drifting_session(24.0, 11, 1e-3, GLOVE_NOISE_RAD);
     let dir = tmp();
     let markers = write(dir.path(), "trial.trc", &trc_text(&s));
     let glove = write(dir.path(), "glove.csv", &glove_text(&s, false));
@@ -281,7 +302,9 @@ fn a_drifting_glove_clock_is_seen_and_applied_with_drift() {
         cal.fit().rms_mm
     };
     let (without, with) = (rms(&plain), rms(&applied));
-    eprintln!("glove clock 1e-3 s/s fast, slope read as {slope:.3e}; rms {without:.3} mm without, {with:.3} mm with --drift");
+    eprintln!(
+        "glove clock 1e-3 s/s fast, slope read as {slope:.3e}; rms {without:.3} mm without, {with:.3} mm with --drift"
+    );
     assert!(with < without, "{with} vs {without}");
 }
 

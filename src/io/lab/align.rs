@@ -97,10 +97,63 @@ pub fn thinned(trial: &Trial) -> Trial {
     trial.subset(&(0..trial.len()).step_by(step).collect::<Vec<_>>())
 }
 
-/// The calibrated RMS (default options) of the trial at `offset`; NaN when
-/// too few frames are left to calibrate.
-pub fn calibrated_rms(track: &MarkerTrack, glove: &GloveLog, model: &Model, offset: Offset, max_gap: f64) -> f64 {
-    let trial = thinned(&trial_of(track, &resample(track, glove, offset, max_gap), model));
+/// The fingertip at marker time t, interpolated between two adjacent frames
+/// that both have it and lie at most `max_gap` apart.
+fn marker_at(track: &MarkerTrack, t: f64, max_gap: f64) -> Option<Vector3<f64>> {
+    let times = &track.times;
+    let i = times.partition_point(|&g| g <= t).clamp(1, times.len() - 1);
+    let (ta, tb) = (times[i - 1], times[i]);
+    let (a, b) = (track.positions[i - 1]?, track.positions[i]?);
+    (tb - ta <= max_gap && t >= ta - 1e-9 && t <= tb + 1e-9).then(|| a + (b - a) * ((t - ta) / (tb - ta)))
+}
+
+/// The trial of the glove's own samples with the fingertip interpolated at
+/// them, for the offset search: interpolating the glove instead would
+/// average its noise by an amount that depends on the offset, and pull the
+/// RMS minimum off the true offset by up to a quarter of a glove sample.
+pub fn trial_at_glove_samples(track: &MarkerTrack, glove: &GloveLog, model: &Model, offset: Offset) -> Trial {
+    let k = model.n_inputs();
+    let max_gap = 1.5 / track.rate_hz;
+    let mut trial = Trial {
+        name: track.label.clone(),
+        input_names: model.inputs().iter().map(|i| i.name.clone()).collect(),
+        inputs: Vec::new(),
+        measured: Vec::new(),
+        time: Vec::new(),
+    };
+    for (j, &tau) in glove.times.iter().enumerate() {
+        let t = tau + offset.a + offset.b * tau;
+        if let Some(y) = marker_at(track, t, max_gap) {
+            trial.inputs.extend_from_slice(&glove.values[j * k..(j + 1) * k]);
+            trial.measured.push(y);
+            trial.time.push(t);
+        }
+    }
+    trial
+}
+
+/// The track smoothed by the binomial filter C(8, k)/256 over frames that
+/// all have the marker (others become gaps): interpolating between noisy
+/// frames also averages their noise by an offset-dependent amount, and the
+/// filter leaves little noise to average. Symmetric, so it shifts nothing.
+pub fn smoothed(track: &MarkerTrack) -> MarkerTrack {
+    const W: [f64; 9] = [1.0, 8.0, 28.0, 56.0, 70.0, 56.0, 28.0, 8.0, 1.0];
+    let p = &track.positions;
+    let positions = (0..p.len())
+        .map(|f| {
+            if f < 4 || f + 4 >= p.len() {
+                return None;
+            }
+            (0..9).try_fold(Vector3::zeros(), |acc, k| p[f + k - 4].map(|y| acc + y * (W[k] / 256.0)))
+        })
+        .collect();
+    MarkerTrack { positions, ..track.clone() }
+}
+
+/// The calibrated RMS (default options) at `offset` of the glove's samples
+/// (`trial_at_glove_samples`, thinned); NaN when too few are left to calibrate.
+pub fn calibrated_rms(track: &MarkerTrack, glove: &GloveLog, model: &Model, offset: Offset) -> f64 {
+    let trial = thinned(&trial_at_glove_samples(track, glove, model, offset));
     match Calibration::new(model.clone(), trial, Options::default()) {
         Ok(mut cal) => {
             cal.solve();
@@ -149,12 +202,7 @@ pub struct Signal {
 pub fn marker_speed(track: &MarkerTrack, h: f64, max_gap: f64) -> Signal {
     let (t0, t1) = (track.times[0], track.times[track.times.len() - 1]);
     let n = ((t1 - t0) / h).floor() as usize + 1;
-    let at = |t: f64| -> Option<Vector3<f64>> {
-        let i = track.times.partition_point(|&g| g <= t).clamp(1, track.times.len() - 1);
-        let (ta, tb) = (track.times[i - 1], track.times[i]);
-        let (a, b) = (track.positions[i - 1]?, track.positions[i]?);
-        (tb - ta <= max_gap && t >= ta - 1e-9 && t <= tb + 1e-9).then(|| a + (b - a) * ((t - ta) / (tb - ta)))
-    };
+    let at = |t: f64| marker_at(track, t, max_gap);
     let v = (0..n)
         .map(|j| {
             let t = t0 + j as f64 * h;
@@ -255,18 +303,16 @@ pub fn check_overlap(track: &MarkerTrack, glove: &GloveLog, offset: Offset) -> R
     Ok(())
 }
 
-/// Fixed-parameter RMS of the frames in a window, by offset (for the drift estimate).
+/// Fixed-parameter RMS at `offset` of the glove samples whose marker time lies in `span`.
 pub fn fixed_rms(
     track: &MarkerTrack,
     glove: &GloveLog,
     model: &Model,
     params: &[f64],
     offset: f64,
-    max_gap: f64,
     span: (f64, f64),
 ) -> f64 {
-    let r = resample(track, glove, Offset::constant(offset), max_gap);
-    let trial = trial_of(track, &r, model);
+    let trial = trial_at_glove_samples(track, glove, model, Offset::constant(offset));
     let idx: Vec<usize> = (0..trial.len()).filter(|&p| trial.time[p] >= span.0 && trial.time[p] < span.1).collect();
     if idx.len() < 10 {
         return f64::NAN;

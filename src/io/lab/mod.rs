@@ -219,9 +219,11 @@ struct Pair<'a> {
     max_gap: f64,
 }
 
-/// The coarse grid step, s, and the fine one.
+/// The coarse grid step, s: speeds differenced over 10 ms would be the
+/// glove's noise (0.035 rad / 10 ms is more than a finger's joint speed).
 const COARSE_STEP: f64 = 0.1;
-const FINE_STEP: f64 = 0.01;
+/// The RMS search's reach each side of a correlation peak, s.
+const SEARCH_HALF_WIDTH: f64 = 0.25;
 /// Peaks of the correlation closer than this are one peak, s.
 const PEAK_SEPARATION: f64 = 0.3;
 /// Correlation peaks the RMS decides between (a repeated motion has several).
@@ -246,15 +248,15 @@ impl Pair<'_> {
             ));
         };
         let mid = (h1 > COARSE_STEP).then(|| self.speeds(COARSE_STEP));
-        let fine = self.speeds(FINE_STEP);
+        let smooth = align::smoothed(self.track);
         let mut tried: Vec<(f64, f64)> = Vec::new();
         for &(c, _) in peaks.iter().take(CANDIDATES) {
-            let c = mid.as_ref().map_or(c, |(m, g)| refine(m, g, c, 2.0 * h1));
-            let centre = refine(&fine.0, &fine.1, c, PEAK_SEPARATION / 2.0);
+            let centre = mid.as_ref().map_or(c, |(m, g)| refine(m, g, c, 2.0 * h1));
             // The speed peak can sit tens of ms off (the joints lag each
-            // other), so the RMS searches the whole peak.
-            let rms = |o: f64| calibrated_rms(self.track, self.glove, self.model, Offset::constant(o), self.max_gap);
-            tried.push(golden_min(centre - PEAK_SEPARATION / 2.0, centre + PEAK_SEPARATION / 2.0, 1e-4, rms));
+            // other), and a finer grid of speeds would be glove noise, so the
+            // RMS searches the whole peak.
+            let rms = |o: f64| calibrated_rms(&smooth, self.glove, self.model, Offset::constant(o));
+            tried.push(golden_min(centre - SEARCH_HALF_WIDTH, centre + SEARCH_HALF_WIDTH, 1e-4, rms));
         }
         tried.sort_by(|a, b| a.1.total_cmp(&b.1));
         let (offset, rms) = tried.first().copied().unwrap_or((peak.0, f64::NAN));
@@ -295,11 +297,11 @@ impl Pair<'_> {
     /// windows would be too short.
     fn drift(&self, offset: f64) -> Option<DriftLine> {
         const WINDOWS: usize = 4;
-        let r = resample(self.track, self.glove, Offset::constant(offset), self.max_gap);
-        if r.frames.len() < WINDOWS * 200 {
+        let smooth = align::smoothed(self.track);
+        let trial = align::trial_at_glove_samples(&smooth, self.glove, self.model, Offset::constant(offset));
+        if trial.len() < WINDOWS * 200 {
             return None;
         }
-        let trial = trial_of(self.track, &r, self.model);
         let thin = align::thinned(&trial);
         let mut cal = crate::calibration::Calibration::new(self.model.clone(), thin, Default::default()).ok()?;
         cal.solve();
@@ -309,7 +311,7 @@ impl Pair<'_> {
         let windows: Vec<(f64, f64)> = (0..WINDOWS)
             .map(|w| {
                 let span = (t0 + w as f64 * width, t0 + (w + 1) as f64 * width + 1e-9);
-                let f = |o: f64| align::fixed_rms(self.track, self.glove, self.model, &params, o, self.max_gap, span);
+                let f = |o: f64| align::fixed_rms(&smooth, self.glove, self.model, &params, o, span);
                 let (o, _) = golden_min(offset - 0.03, offset + 0.03, 1e-4, f);
                 (0.5 * (span.0 + span.1), o)
             })
