@@ -1,5 +1,5 @@
-//! The lab readers under hostile input: property tests of the TRC, TSV and
-//! CSV marker readers and the glove log reader (mutations never panic, every
+//! The lab readers under hostile input: property tests of the TRC, TSV,
+//! Vicon CSV and CSV marker readers and the glove log reader (mutations never panic, every
 //! error names the file and a line inside it, generated tables read back),
 //! and a seeded loop of byte mutations of a valid C3D (no panic escapes).
 
@@ -8,7 +8,7 @@ use fingercal::kinematics::Model;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
 
-use crate::lab_import::{glove_text, qualisys_text, session, trc_text, write_c3d};
+use crate::lab_import::{glove_text, qualisys_text, session, trc_text, vicon_text, write_c3d};
 
 /// The error names the file and a line of it.
 fn named_inside(e: &fingercal::Error, name: &str, bytes: &[u8]) -> Result<(), TestCaseError> {
@@ -65,10 +65,16 @@ fn mutate(text: &str, edits: &[(usize, u8, u8)]) -> Vec<u8> {
     b
 }
 
-fn texts() -> [(String, &'static str); 4] {
+fn texts() -> [(String, &'static str); 5] {
     let s = session(1.0, 4);
     let csv = "time,FINGERTIP X,FINGERTIP Y,FINGERTIP Z\n0,1,2,3\n0.01,1.5,2,3\n0.02,,,\n0.03,2,2,3\n".to_string();
-    [(trc_text(&s), "m.trc"), (qualisys_text(&s), "m.tsv"), (csv, "m.csv"), (glove_text(&s, false), "g.csv")]
+    [
+        (trc_text(&s), "m.trc"),
+        (qualisys_text(&s), "m.tsv"),
+        (vicon_text(&s), "v.csv"),
+        (csv, "m.csv"),
+        (glove_text(&s, false), "g.csv"),
+    ]
 }
 
 fn run_mutations(cases: u32) {

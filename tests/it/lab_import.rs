@@ -233,6 +233,31 @@ fn generic_csv_text(s: &Session, skip: usize) -> String {
     out
 }
 
+/// The session as a Vicon Nexus CSV (Trajectories section), hidden frames empty.
+pub fn vicon_text(s: &Session) -> String {
+    let mut out =
+        "Trajectories\n100\n,,Sub:WRIST,,,Sub:FINGERTIP,,\nFrame,Sub Frame,X,Y,Z,X,Y,Z\n,,mm,mm,mm,mm,mm,mm\n"
+            .to_string();
+    for (f, tip) in s.tip.iter().enumerate() {
+        let [w, _] = other(f);
+        let t = tip.map_or(",,".to_string(), |p| format!("{},{},{}", p[0], p[1], p[2]));
+        out.push_str(&format!("{},0,{},{},{},{t}\n", f + 1, w[0], w[1], w[2]));
+    }
+    out + "\nModel Outputs\n100\n"
+}
+
+#[test]
+fn a_vicon_csv_round_trip() {
+    let s = session(24.0, 14);
+    let dir = tmp();
+    let markers = write(dir.path(), "trial.csv", &vicon_text(&s));
+    let glove = write(dir.path(), "glove.csv", &glove_text(&s, false));
+    let imported = import(&markers, &glove, &Model::index_finger(), &ImportOptions::new("FINGERTIP")).unwrap();
+    assert_eq!((imported.report.marker_format.as_str(), imported.report.marker_frames), ("Vicon CSV", 2400));
+    assert_eq!(imported.report.dropped_marker_gap, 9);
+    check_round_trip(&imported, "Vicon CSV");
+}
+
 #[test]
 fn a_generic_csv_whose_tracker_started_after_the_glove() {
     let s = session(24.0, 12);

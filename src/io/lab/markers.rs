@@ -22,6 +22,7 @@ fn read_text(bytes: &[u8], label: &str) -> Result<MarkerTrack> {
     match first.trim() {
         "PathFileType" => read_trc(text, label),
         "NO_OF_FRAMES" => read_qualisys(text, label),
+        t if t.eq_ignore_ascii_case("trajectories") => read_vicon(text, label),
         _ => read_table(text, label),
     }
 }
@@ -82,6 +83,34 @@ fn read_qualisys(text: &str, label: &str) -> Result<MarkerTrack> {
     };
     let track = Columns { time, xyz: first + 3 * m, scale: 1.0, rate, delimiter: '\t' }.read(rows)?;
     Ok(MarkerTrack { label: labels[m].clone(), units: "mm".into(), format: "Qualisys TSV", ..track })
+}
+
+/// Vicon Nexus CSV: `Trajectories`, the rate, the marker names (`Subject:NAME`
+/// above each X column), `Frame,Sub Frame,X,Y,Z,...`, the units row, then
+/// the frames until the next section (a line that does not start with a number).
+fn read_vicon(text: &str, label: &str) -> Result<MarkerTrack> {
+    let lines = lines_of(text);
+    if lines.len() < 6 {
+        return Err(Error::new("a Vicon CSV needs 5 header lines and data").at(lines.len().max(1), Some(1)));
+    }
+    let rate = cells(lines[1].1, ',').first().and_then(|v| v.parse::<f64>().ok()).filter(|r| r.is_finite() && *r > 0.0);
+    let rate = rate.ok_or_else(|| Error::new("the second line is not the rate in Hz").at(lines[1].0, Some(1)))?;
+    let names = cells(lines[2].1, ',');
+    let columns: Vec<(usize, String)> = names
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| !n.is_empty())
+        .map(|(k, n)| (k, n.rsplit(':').next().unwrap_or(n).trim().to_string()))
+        .collect();
+    let labels: Vec<String> = columns.iter().map(|(_, n)| n.clone()).collect();
+    let m = pick_label(&labels, label).map_err(|e| e.at(lines[2].0, Some(1)))?;
+    let units = cells(lines[4].1, ',').get(columns[m].0).map_or("mm", |u| u).to_string();
+    let scale = unit_scale(&units).map_err(|e| e.at(lines[4].0, Some(1)))?;
+    let data = &lines[5..];
+    let end = data.iter().position(|(_, l)| cells(l, ',').first().is_none_or(|c| c.parse::<f64>().is_err()));
+    let rows = &data[..end.unwrap_or(data.len())];
+    let track = Columns { time: None, xyz: columns[m].0, scale, rate, delimiter: ',' }.read(rows)?;
+    Ok(MarkerTrack { label: labels[m].clone(), units, format: "Vicon CSV", ..track })
 }
 
 /// NO_OF_FRAMES within MAX_FRAMES, before the data are read.

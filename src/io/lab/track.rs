@@ -16,7 +16,7 @@ pub struct MarkerTrack {
     pub positions: Vec<Option<Vector3<f64>>>,
     /// The units the file gave (or what was assumed).
     pub units: String,
-    /// `C3D`, `TRC`, `Qualisys TSV` or `CSV`.
+    /// `C3D`, `TRC`, `Qualisys TSV`, `Vicon CSV` or `CSV`.
     pub format: &'static str,
 }
 
