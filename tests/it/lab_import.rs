@@ -362,6 +362,9 @@ fn bad_c3d_files_are_refused_whole() {
     assert!(e.contains("unknown processor type"), "{e}");
     let e = import_error(&bytes, "m.c3d", &glove, &ImportOptions::new("TIP"));
     assert_eq!(e, "m.c3d: no marker `TIP`; the markers present are: WRIST, FINGERTIP, MCP");
+    let hidden = c3d_bytes(&Session { tip: vec![None; s.marker_frames], ..session(6.0, 1) });
+    let e = import_error(&hidden, "m.c3d", &glove, &opts);
+    assert_eq!(e, "m.c3d: marker `FINGERTIP` has no position in any of its 600 frames");
 }
 
 /// The byte offset of POINT:FRAMES's value (a float, as c3dio writes it).
