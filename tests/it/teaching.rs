@@ -131,6 +131,15 @@ fn a_link_state_sets_trial_method_scaling_iterations_lesson_and_sigma() {
     assert!(s.lesson_step.is_some() && s.explorer.selected.is_some());
     s.apply_url_state_complete("trial=trial1&iter=1");
     assert_eq!((s.lesson_step, s.explorer.selected), (None, None));
+    // The estimator: written only for errors in variables, and a whole link
+    // without it goes back to least squares.
+    s.apply_url_state("estimator=eiv&iter=2");
+    assert_eq!(s.cal.options().estimator.name(), "eiv");
+    assert_eq!(s.cal.iterations(), 2);
+    assert!(s.url_state().to_hash().contains("estimator=eiv&iter=2"), "{}", s.url_state().to_hash());
+    s.apply_url_state_complete("trial=trial1&iter=1");
+    assert_eq!(s.cal.options().estimator.name(), "ls");
+    assert!(!s.url_state().to_hash().contains("estimator"));
 }
 
 #[test]

@@ -1,10 +1,10 @@
 //! A shareable starting point, as the page's hash holds it and
 //! `fingercal render --state` takes it:
-//! `trial=trial2&method=gn&scaling=column&iter=3&lesson=4&sv=12`.
+//! `trial=trial2&method=gn&scaling=column&estimator=eiv&iter=3&lesson=4&sv=12`.
 //! Unknown keys are ignored; a bad value is reported and its default kept.
 
 use super::{AppState, SvSet};
-use crate::calibration::{Method, Scaling};
+use crate::calibration::{Estimator, Method, Scaling};
 use crate::names::expected;
 use crate::samples::SAMPLES;
 
@@ -17,6 +17,8 @@ pub struct UrlState {
     pub trial: Option<String>,
     pub method: Option<Method>,
     pub scaling: Option<Scaling>,
+    /// Written only for errors in variables: a link without it is least squares.
+    pub estimator: Option<Estimator>,
     pub iter: Option<usize>,
     /// A lesson step, 1-based.
     pub lesson: Option<usize>,
@@ -56,6 +58,10 @@ impl UrlState {
                     Ok(k) => s.scaling = Some(k),
                     Err(_) => fail(&format!("use {}", expected::<Scaling>())),
                 },
+                "estimator" => match value.parse() {
+                    Ok(e) => s.estimator = Some(e),
+                    Err(_) => fail(&format!("use {}", expected::<Estimator>())),
+                },
                 "iter" => match value.parse::<usize>() {
                     Ok(n) if n <= MAX_URL_ITERATIONS => s.iter = Some(n),
                     _ => fail(&format!("use a whole number from 0 to {MAX_URL_ITERATIONS}")),
@@ -92,6 +98,9 @@ impl UrlState {
         if let Some(s) = self.scaling {
             parts.push(format!("scaling={}", s.name()));
         }
+        if let Some(e) = self.estimator {
+            parts.push(format!("estimator={}", e.name()));
+        }
         if let Some(n) = self.iter {
             parts.push(format!("iter={n}"));
         }
@@ -123,6 +132,7 @@ impl AppState {
             trial: sample.map(str::to_string),
             method: Some(options.method),
             scaling: Some(options.scaling),
+            estimator: (options.estimator != Estimator::LeastSquares).then_some(options.estimator),
             iter: sample.map(|_| self.cal.iterations()),
             lesson: self.lesson_step.map(|s| s + 1),
             sv: self.explorer.selected.filter(|_| sample.is_some()).map(|(set, k)| (set, k + 1)),
@@ -163,6 +173,9 @@ impl AppState {
         let mut options = *self.cal.options();
         options.method = url.method.unwrap_or(options.method);
         options.scaling = url.scaling.unwrap_or(options.scaling);
+        // A whole link without an estimator is least squares (it is written only for EIV).
+        let absent = if complete { Estimator::LeastSquares } else { options.estimator };
+        options.estimator = url.estimator.unwrap_or(absent);
         self.set_options(options);
         if let Some(n) = url.iter {
             self.reset();
@@ -205,6 +218,10 @@ mod tests {
         assert_eq!((s.iter, s.lesson, s.sv), (Some(3), Some(4), Some((SvSet::Planar, 12))));
         assert_eq!(s.to_hash(), "trial=trial2&method=gn&scaling=column&iter=3&lesson=4&sv=12");
         assert_eq!(UrlState::parse(&s.to_hash()).0, s);
+        let (e, bad) = UrlState::parse("trial=trial1&estimator=eiv&iter=2");
+        assert!(bad.is_empty() && e.estimator == Some(Estimator::ErrorsInVariables), "{bad:?}");
+        assert_eq!(e.to_hash(), "trial=trial1&estimator=eiv&iter=2");
+        assert!(UrlState::parse("estimator=ml").1[0].contains("ls or eiv"));
     }
 
     #[test]

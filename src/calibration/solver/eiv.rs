@@ -91,6 +91,7 @@ impl Calibration {
         let mut anchor = q.to_vec();
         let mut gain_d = vec![0.0; m * noisy.len() * l];
         let data = d.as_mut_slice();
+        let mut block = vec![Vector3::zeros(); l];
         for p in 0..m {
             let j = &jq[p * k * 3..(p + 1) * k * 3];
             let col = |i: usize| Vector3::new(j[3 * i], j[3 * i + 1], j[3 * i + 2]);
@@ -106,20 +107,21 @@ impl Calibration {
                 }
                 continue;
             };
+            // The pose's 3 x L block of D, gathered once from its L columns.
+            for (c, b) in block.iter_mut().enumerate() {
+                *b = Vector3::from_column_slice(&data[c * rows + 3 * p..c * rows + 3 * p + 3]);
+            }
             for (a, &i) in noisy.iter().enumerate() {
                 // K_p's row i: σ_i² J_i^T C⁻¹.
                 let gain = white.solve(&col(i)) * noise.input_rad[i].powi(2);
                 anchor[p * k + i] += gain.dot(&et);
                 let row = &mut gain_d[(p * noisy.len() + a) * l..(p * noisy.len() + a + 1) * l];
-                for (c, g) in row.iter_mut().enumerate() {
-                    let dp = &data[c * rows + 3 * p..c * rows + 3 * p + 3];
-                    *g = gain.x * dp[0] + gain.y * dp[1] + gain.z * dp[2];
+                for (g, b) in row.iter_mut().zip(block.iter()) {
+                    *g = gain.dot(b);
                 }
             }
-            for c in 0..l {
-                let dp = &mut data[c * rows + 3 * p..c * rows + 3 * p + 3];
-                let w = white.apply(&Vector3::new(dp[0], dp[1], dp[2]));
-                dp.copy_from_slice(w.as_slice());
+            for (c, b) in block.iter().enumerate() {
+                data[c * rows + 3 * p..c * rows + 3 * p + 3].copy_from_slice(white.apply(b).as_slice());
             }
             e.rows_mut(3 * p, 3).copy_from(&white.apply(&et));
         }
@@ -128,18 +130,20 @@ impl Calibration {
 
     /// The q^ after an unscaled step `dphi`.
     pub(super) fn eiv_moved_inputs(&self, lin: &EivLinear, dphi: &[f64]) -> Vec<f64> {
-        let (l, n) = (dphi.len(), lin.noisy.len());
+        let (l, n) = (dphi.len().max(1), lin.noisy.len());
         let k = self.model.n_inputs();
         let mut q_hat = lin.anchor.clone();
-        for (r, row) in lin.gain_d.chunks_exact(l.max(1)).enumerate() {
-            let (p, a) = (r / n, r % n);
-            q_hat[p * k + lin.noisy[a]] -= row.iter().zip(dphi).map(|(g, x)| g * x).sum::<f64>();
+        if n == 0 {
+            return q_hat;
+        }
+        for (pose, rows) in q_hat.chunks_exact_mut(k).zip(lin.gain_d.chunks_exact(n * l)) {
+            for (&i, row) in lin.noisy.iter().zip(rows.chunks_exact(l)) {
+                pose[i] -= row.iter().zip(dphi).map(|(g, x)| g * x).sum::<f64>();
+            }
         }
         q_hat
     }
 
-    /// The fit at parameters `params` and inputs `q_hat`, whose endpoints are
-    /// `pass`'s: errors at q^ and the EIV pose cost (see `Fit::pose_cost`).
     /// (sin, cos) of q^ from the measured inputs' (`trig`) and the small
     /// corrections d = q^ - q: sin(q + d) = sin q cos d + cos q sin d, with
     /// the series of d to d^9 (an error below 3e-19 for |d| <= 0.1 rad; larger
@@ -166,6 +170,8 @@ impl Calibration {
             .collect()
     }
 
+    /// The fit at parameters `params` and inputs `q_hat`, whose endpoints are
+    /// `pass`'s: errors at q^ and the EIV pose cost (see `Fit::pose_cost`).
     /// A try needs only the cost: `rms_mm` is that of these errors, and the
     /// VAF is left out (the accepted try's fit is `reported_fit`).
     pub(super) fn eiv_fit(&self, noise: &NoiseModel, q_hat: &[f64], pass: &Forward) -> Fit {
