@@ -75,7 +75,7 @@ impl SidePanels {
             loader: TrialLoader { tx: tx.clone() },
             simulate: SimulatePanel,
             select: SelectPanel,
-            solver: SolverControls,
+            solver: SolverControls::default(),
             fit: FitSummary,
             check: FitCheck::new(tx.clone()),
             reduction: ReductionLog,

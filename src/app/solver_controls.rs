@@ -6,12 +6,16 @@ use super::session::AppState;
 use crate::calibration::{Estimator, Method, NoiseModel, Scaling};
 
 #[derive(Default)]
-pub struct SolverControls;
+pub struct SolverControls {
+    /// A noise model being typed or dragged: applied (and the solver
+    /// restarted) once no field has the focus, not at every keystroke.
+    pending_noise: Option<NoiseModel>,
+}
 
 impl Panel for SolverControls {
     fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
         buttons(ui, state);
-        options(ui, state);
+        options(ui, state, &mut self.pending_noise);
     }
 }
 
@@ -57,7 +61,7 @@ fn buttons(ui: &mut egui::Ui, state: &mut AppState) {
 }
 
 /// Method, damping, scaling, estimator, then the noise model.
-fn options(ui: &mut egui::Ui, state: &mut AppState) {
+fn options(ui: &mut egui::Ui, state: &mut AppState, pending: &mut Option<NoiseModel>) {
     let mut options = *state.cal.options();
     let mut toggled = None;
     egui::Grid::new("solver_options").num_columns(2).show(ui, |ui| {
@@ -106,33 +110,45 @@ fn options(ui: &mut egui::Ui, state: &mut AppState) {
         ui.end_row();
     });
     state.set_options(options);
-    noise_model(ui, state, toggled);
+    noise_model(ui, state, toggled, pending);
 }
 
 /// The noise model: σ of each glove input and of the tracker. Errors in
 /// variables always has one (the paper's until edited); least squares may
 /// take one for its outlier test and χ²/dof (`toggled`: its checkbox was
 /// just switched).
-fn noise_model(ui: &mut egui::Ui, state: &mut AppState, toggled: Option<bool>) {
+fn noise_model(ui: &mut egui::Ui, state: &mut AppState, toggled: Option<bool>, pending: &mut Option<NoiseModel>) {
     let mut given = state.cal.given_noise_model().cloned();
     if let Some(on) = toggled {
         given = on.then(|| NoiseModel::paper(state.model()));
+        *pending = None;
     }
-    if let Some(mut noise) = given.clone().or_else(|| state.cal.noise_model().cloned()) {
+    let shown = pending.clone().or_else(|| given.clone()).or_else(|| state.cal.noise_model().cloned());
+    if let Some(mut noise) = shown {
         let names: Vec<String> = state.model().inputs().iter().map(|i| i.name.clone()).collect();
+        let mut editing = false;
         egui::Grid::new("noise_model").num_columns(4).show(ui, |ui| {
             for (k, (name, sigma)) in names.iter().zip(noise.input_rad.iter_mut()).enumerate() {
                 ui.label(format!("σ {name}"));
-                ui.add(egui::DragValue::new(sigma).range(0.0..=0.5).speed(0.001).max_decimals(4).suffix(" rad"))
+                let r = ui
+                    .add(egui::DragValue::new(sigma).range(0.0..=0.5).speed(0.001).max_decimals(4).suffix(" rad"))
                     .on_hover_text("0: the input is taken as exact");
+                editing |= r.has_focus() || r.dragged();
+                state.layout.record(format!("noise_{name}"), r.rect);
                 if k % 2 == 1 {
                     ui.end_row();
                 }
             }
             ui.label("σ tracker");
-            ui.add(egui::DragValue::new(&mut noise.position_mm).range(0.01..=50.0).speed(0.01).suffix(" mm"));
+            let r = ui.add(egui::DragValue::new(&mut noise.position_mm).range(0.01..=50.0).speed(0.01).suffix(" mm"));
+            editing |= r.has_focus() || r.dragged();
             ui.end_row();
         });
+        if editing {
+            *pending = Some(noise);
+            return;
+        }
+        *pending = None;
         if Some(&noise) != state.cal.noise_model() {
             given = Some(noise);
         }

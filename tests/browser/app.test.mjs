@@ -338,6 +338,22 @@ test('errors in variables: the estimator switch, both fits side by side and Mont
   const bad = await page.evaluate(() => { try { window.fingercal.set_options_json('{"input_noise":-1}'); return null; } catch (e) { return String(e); } });
   assert.match(bad, /finite number >= 0/);
   assert.equal((await report()).iterations, eiv.iterations);
+  // Type a σ as a user does: click theta4's field, type over it, Enter.
+  await frames(3);
+  const field = (await layout()).noise_theta4;
+  assert.ok(field, `the noise model shows theta4: ${JSON.stringify(Object.keys(await layout()))} ${(await report()).estimator}`);
+  await page.mouse.click(...centre(field));
+  await frames(2);
+  await page.keyboard.press('Control+A');
+  await page.keyboard.type('0.02');
+  await frames(2);
+  await renderedStats(page, 'browser-eiv-typing.png');
+  await page.keyboard.press('Enter');
+  await until('the typed σ', () => JSON.parse(window.fingercal.report_json()).input_noise_rad.theta4 === 0.02);
+  assert.equal(await api('run'), 'converged');
+  const typed = await report();
+  console.log(`browser EIV, theta4 σ typed as 0.02 rad: χ²/dof ${typed.chi2_per_dof.toFixed(3)} (0.035 rad: ${eiv.chi2_per_dof.toFixed(3)})`);
+  assert.ok(typed.chi2_per_dof > eiv.chi2_per_dof, "a σ below the data's noise raises χ²/dof");
 
   for (const [w, h] of [[768, 1024], [1024, 600], [1280, 800], [1920, 1080]]) {
     await page.setViewportSize({ width: w, height: h });

@@ -443,6 +443,7 @@ fn snapshot_errors_in_variables_beside_least_squares() {
     let s = &h.state().state;
     assert!(s.cal.chi2_per_dof().is_some_and(|c| (0.9..1.1).contains(&c)));
     assert!(s.layout.get("corrected_angles").is_some(), "the selected pose's corrected angles are shown");
+    assert!(s.layout.get("noise_theta4").is_some(), "the noise model's fields are drawn");
     let other = s.other_estimator();
     assert_eq!(other.estimator, fingercal::calibration::Estimator::LeastSquares);
     let d2 = s.model().parameter_index("d2").unwrap();
