@@ -36,12 +36,12 @@ impl Panel for FitSummary {
                  no variance",
             );
             ui.end_row();
-            if let Some(chi2) = cal.chi2_per_dof() {
+            if let Some(chi2) = stats.chi2_per_dof {
                 ui.label("χ²/dof");
                 let text = egui::RichText::new(format!("{chi2:.3}")).strong();
-                let text =
-                    if cal.noise_model_warning().is_some() { text.color(ui.visuals().warn_fg_color) } else { text };
-                ui.label(text).on_hover_text(cal.noise_model_warning().unwrap_or_else(|| {
+                let warning = cal.noise_model_warning();
+                let text = if warning.is_some() { text.color(ui.visuals().warn_fg_color) } else { text };
+                ui.label(text).on_hover_text(warning.unwrap_or_else(|| {
                     "the weighted cost over its degrees of freedom: about 1 when the noise model is right".into()
                 }));
                 ui.end_row();

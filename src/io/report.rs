@@ -211,7 +211,7 @@ impl Report {
                 .noise_model()
                 .map(|n| cal.trial().input_names.iter().cloned().zip(n.input_rad.iter().copied()).collect()),
             position_noise_mm: cal.noise_model().map(|n| n.position_mm),
-            chi2_per_dof: cal.chi2_per_dof().and_then(finite),
+            chi2_per_dof: stats.chi2_per_dof.and_then(finite),
             std_errors: stats.std_errors_kind.name().into(),
             tolerances: Tolerances {
                 cost_tolerance: options.cost_tolerance,

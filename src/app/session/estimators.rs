@@ -35,7 +35,7 @@ impl OtherEstimator {
             parameters: other.parameters().to_vec(),
             std_errors: other.statistics().std_errors.clone(),
             rms_mm: other.fit().rms_mm,
-            chi2_per_dof: other.chi2_per_dof(),
+            chi2_per_dof: other.statistics().chi2_per_dof,
             converged: other.converged(),
             key,
         }

@@ -164,7 +164,8 @@ impl Calibration {
                 }
                 let d2 = d * d;
                 let sin_d = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))));
-                let cos_d = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0))));
+                let cos_d =
+                    1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0))));
                 (s * cos_d + c * sin_d, c * cos_d - s * sin_d)
             })
             .collect()
@@ -260,7 +261,8 @@ impl Calibration {
     /// A warning when χ²/dof is far from 1 (`CHI2_PER_DOF_PLAUSIBLE`): the
     /// noise model is wrong, and so are the EIV weights and standard errors.
     pub fn noise_model_warning(&self) -> Option<String> {
-        let chi2 = self.chi2_per_dof()?;
+        // From the statistics, cached per state: the app asks every frame.
+        let chi2 = self.statistics().chi2_per_dof?;
         let (lo, hi) = CHI2_PER_DOF_PLAUSIBLE;
         let which = if chi2 > hi {
             "too small: the errors are larger than it allows (or the model misses something)"
