@@ -145,7 +145,8 @@ fn lab_import(c: &mut Criterion, model: &Model) {
     group.sample_size(10);
     group.bench_function("import_c3d_60000_frames_and_glove_log", |b| {
         b.iter(|| {
-            let r = fingercal::io::lab::import_bytes((&markers, "lab.c3d"), (glove.as_bytes(), "glove.csv"), model, &opts);
+            let r =
+                fingercal::io::lab::import_bytes((&markers, "lab.c3d"), (glove.as_bytes(), "glove.csv"), model, &opts);
             black_box(r.unwrap().report.offset_s)
         })
     });
