@@ -95,6 +95,12 @@ pub fn run() -> Result<String, JsValue> {
     })
 }
 
+/// Simulates a trial (`{"poses": 100000, ...}`, see `AppState::simulate_json`) and loads it.
+#[wasm_bindgen]
+pub fn simulate_json(json: String) -> Result<(), JsValue> {
+    with_app(|a| a.state.simulate_json(&json))?.map_err(|e| JsValue::from_str(&e))
+}
+
 /// Animates the run in the app, one step per frame, as the Run button does.
 #[wasm_bindgen]
 pub fn run_animated() -> Result<(), JsValue> {

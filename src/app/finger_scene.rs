@@ -8,7 +8,7 @@ use nalgebra::Vector3;
 use super::finger_view::FingerView;
 use super::palette::{self, COMPARE, CORRECTED, ERROR, EXCLUDED, GHOST, MEASURED, OUTLIER, PREDICTED, SELECTED, TEST};
 use super::session::{AppState, SvSet};
-use crate::calibration::{Fit, PoseSet};
+use crate::calibration::PoseSet;
 use crate::kinematics::{Frame, Joint, Link};
 use crate::render::{Scene, Segment, Sphere};
 
@@ -51,12 +51,13 @@ impl FingerView {
         let scale = self.shape_scale();
         // The explorer's predicted trace is the scene's alone: the labels
         // need only the displaced parameters.
+        let drawn = trace_poses(state.trial().len());
         let explored = explored_parameters(state).map(|(set, parameters)| {
-            let trace = Fit::new(state.model(), &parameters, state.trial()).predicted.iter().map(Self::v).collect();
+            let trace = state.model().endpoints(&parameters, &inputs_at(state, &drawn)).iter().map(Self::v).collect();
             Explored { set, parameters, trace }
         });
-        let (measured, predicted) = self.traces(&mut scene, state, explored.as_ref(), scale);
-        pose_markers(&mut scene, state, &measured, scale);
+        self.traces(&mut scene, state, explored.as_ref(), &drawn, scale);
+        pose_markers(&mut scene, state, scale);
         let p = selected_pose(state);
         let params = explored.as_ref().map_or(state.cal.parameters(), |e| &e.parameters[..]);
         let frames = state.model().frames(params, state.trial().pose(p));
@@ -68,11 +69,14 @@ impl FingerView {
             corrected_linkage(&mut scene, state, p, scale);
         }
         // Measured LED, predicted endpoint and the error between them.
-        let endpoint = explored.as_ref().and_then(|e| e.trace.get(p)).or(predicted.get(p));
-        if let (Some(y), Some(x)) = (measured.get(p), endpoint) {
-            scene.spheres.push(Sphere { center: *y, radius: 2.6 * scale, color: MEASURED });
-            scene.spheres.push(Sphere { center: *x, radius: 2.6 * scale, color: PREDICTED });
-            scene.segments.push(Segment { a: *y, b: *x, radius: 0.7 * scale, color: ERROR });
+        let endpoint = match &explored {
+            Some(e) => Some(Self::v(&state.model().endpoint(&e.parameters, state.trial().pose(p)))),
+            None => state.cal.fit().predicted.get(p).map(Self::v),
+        };
+        if let (Some(y), Some(x)) = (state.trial().measured.get(p).map(Self::v), endpoint) {
+            scene.spheres.push(Sphere { center: y, radius: 2.6 * scale, color: MEASURED });
+            scene.spheres.push(Sphere { center: x, radius: 2.6 * scale, color: PREDICTED });
+            scene.segments.push(Segment { a: y, b: x, radius: 0.7 * scale, color: ERROR });
         }
         let (arrows, gain) = self.jacobian_arrows(state);
         for a in &arrows {
@@ -94,39 +98,31 @@ impl FingerView {
         linkage(state, &frames, self.shape_scale()).labels
     }
 
-    /// The measured and predicted traces over the trial (returned, for the
-    /// markers drawn on them), and the explorer's, initial and compared ones.
-    fn traces(
-        &self,
-        scene: &mut Scene,
-        state: &AppState,
-        explored: Option<&Explored>,
-        scale: f32,
-    ) -> (Vec<Vector3<f32>>, Vec<Vector3<f32>>) {
+    /// The measured and predicted traces through the `drawn` poses, and the
+    /// explorer's, initial and compared ones.
+    fn traces(&self, scene: &mut Scene, state: &AppState, explored: Option<&Explored>, drawn: &[usize], scale: f32) {
         let trial = state.trial();
-        let measured: Vec<Vector3<f32>> = trial.measured.iter().map(Self::v).collect();
-        scene.polyline(&measured, 0.45 * scale, MEASURED, false);
+        let at = |points: &[Vector3<f64>]| -> Vec<Vector3<f32>> {
+            drawn.iter().filter_map(|&q| points.get(q)).map(Self::v).collect()
+        };
+        scene.polyline(&at(&trial.measured), 0.45 * scale, MEASURED, false);
         // A planar singular vector moves about the initial estimate.
         let about = match explored {
             Some(Explored { set: SvSet::Planar, .. }) => state.cal.initial_fit(),
             _ => state.cal.fit(),
         };
-        let predicted: Vec<Vector3<f32>> = about.predicted.iter().map(Self::v).collect();
-        scene.polyline(&predicted, 0.45 * scale, PREDICTED, true);
+        scene.polyline(&at(&about.predicted), 0.45 * scale, PREDICTED, true);
         if let Some(e) = explored {
             scene.polyline(&e.trace, 0.3 * scale, GHOST, false);
         }
         if self.show_initial_trace {
-            let initial: Vec<Vector3<f32>> = state.cal.initial_fit().predicted.iter().map(Self::v).collect();
-            scene.polyline(&initial, 0.3 * scale, INITIAL, true);
+            scene.polyline(&at(&state.cal.initial_fit().predicted), 0.3 * scale, INITIAL, true);
         }
         // The compared trial's parameters on this trial's motion.
         if let Some(c) = &state.compare {
-            let other: Vec<Vector3<f32>> =
-                Fit::new(state.model(), c.cal.parameters(), trial).predicted.iter().map(Self::v).collect();
-            scene.polyline(&other, 0.4 * scale, COMPARE, true);
+            let other = state.model().endpoints(c.cal.parameters(), &inputs_at(state, drawn));
+            scene.polyline(&other.iter().map(Self::v).collect::<Vec<_>>(), 0.4 * scale, COMPARE, true);
         }
-        (measured, predicted)
     }
 
     /// Each frame's axes (`show_frames`) and the tracker's (`show_tracker_frame`).
@@ -204,28 +200,82 @@ fn selected_pose(state: &AppState) -> usize {
     state.pose.min(state.trial().len().saturating_sub(1))
 }
 
+/// Most points of a drawn 3D trace: a longer trial is drawn through every
+/// k-th pose (at 100 000 poses, 4000 points show the same curve).
+pub const MAX_TRACE_POINTS: usize = 4000;
+/// Most poses of each kind (outlier, excluded, held out) the 3D view marks:
+/// hundreds of spheres would hide the trace they mark.
+pub const MARKER_BUDGET: usize = 150;
+
+/// The poses a trace of an n-pose trial is drawn through: all, or every
+/// k-th and the last.
+pub fn trace_poses(n: usize) -> Vec<usize> {
+    let step = n.div_ceil(MAX_TRACE_POINTS).max(1);
+    let mut poses: Vec<usize> = (0..n).step_by(step).collect();
+    if n > 0 && poses.last() != Some(&(n - 1)) {
+        poses.push(n - 1);
+    }
+    poses
+}
+
+/// The glove inputs of `poses`, one row after another.
+fn inputs_at(state: &AppState, poses: &[usize]) -> Vec<f64> {
+    poses.iter().flat_map(|&q| state.trial().pose(q).iter().copied()).collect()
+}
+
+/// The poses of one kind the 3D view marks: at most `MARKER_BUDGET`, evenly
+/// spread over all of them, and how many there are.
+pub struct Marked {
+    pub poses: Vec<usize>,
+    pub total: usize,
+}
+
+impl Marked {
+    fn of(all: Vec<usize>) -> Marked {
+        let total = all.len();
+        let poses = if total <= MARKER_BUDGET {
+            all
+        } else {
+            (0..MARKER_BUDGET).map(|k| all[k * total / MARKER_BUDGET]).collect()
+        };
+        Marked { poses, total }
+    }
+}
+
+/// The outlying, excluded and held-out poses to mark, in that order.
+pub fn marked_poses(state: &AppState) -> [Marked; 3] {
+    let res = state.cal.residuals();
+    let n = res.sets.len();
+    let of = |keep: &dyn Fn(usize) -> bool| Marked::of((0..n).filter(|&q| keep(q)).collect());
+    [
+        of(&|q| res.outlier[q]),
+        of(&|q| !res.outlier[q] && res.sets[q] == PoseSet::Excluded),
+        of(&|q| !res.outlier[q] && res.sets[q] == PoseSet::Test),
+    ]
+}
+
 /// A pose selection, as rings of larger spheres on the measured trace; then
-/// held-out, excluded and outlying poses on it.
-fn pose_markers(scene: &mut Scene, state: &AppState, measured: &[Vector3<f32>], scale: f32) {
+/// outlying, excluded and held-out poses on it (within the marker budget).
+fn pose_markers(scene: &mut Scene, state: &AppState, scale: f32) {
+    let measured = &state.trial().measured;
     if let Some(sel) = state.pose_selection() {
         for &q in &sel.poses {
             if let Some(y) = measured.get(q) {
-                scene.spheres.push(Sphere { center: *y, radius: 3.0 * scale, color: SELECTED });
+                scene.spheres.push(Sphere { center: FingerView::v(y), radius: 3.0 * scale, color: SELECTED });
             }
         }
     }
-    let res = state.cal.residuals();
-    for (q, y) in measured.iter().enumerate() {
-        let (radius, color) = match (res.sets[q], res.outlier[q]) {
-            (_, true) => (2.2, OUTLIER),
-            (PoseSet::Excluded, false) => (1.6, EXCLUDED),
-            (PoseSet::Test, false) => (1.3, TEST),
-            (PoseSet::Train, false) => continue,
-        };
-        scene.spheres.push(Sphere { center: *y, radius: radius * scale, color });
-        if res.outlier[q] {
-            let x = FingerView::v(&state.cal.fit().predicted[q]);
-            scene.segments.push(Segment { a: *y, b: x, radius: 0.35 * scale, color: OUTLIER });
+    let [outliers, excluded, test] = marked_poses(state);
+    for (marked, radius, color) in [(&outliers, 2.2, OUTLIER), (&excluded, 1.6, EXCLUDED), (&test, 1.3, TEST)] {
+        for &q in &marked.poses {
+            let Some(y) = measured.get(q).map(FingerView::v) else { continue };
+            scene.spheres.push(Sphere { center: y, radius: radius * scale, color });
+        }
+    }
+    for &q in &outliers.poses {
+        if let (Some(y), Some(x)) = (measured.get(q), state.cal.fit().predicted.get(q)) {
+            let (a, b) = (FingerView::v(y), FingerView::v(x));
+            scene.segments.push(Segment { a, b, radius: 0.35 * scale, color: OUTLIER });
         }
     }
 }

@@ -5,10 +5,10 @@ use std::sync::Arc;
 
 use nalgebra::Vector3;
 
+use super::finger_scene::{marked_poses, MAX_TRACE_POINTS};
 use super::palette::{self, COMPARE, CORRECTED, ERROR, EXCLUDED, GHOST, MEASURED, OUTLIER, PREDICTED, SELECTED, TEST};
 use super::panel::Panel;
 use super::session::AppState;
-use crate::calibration::PoseSet;
 use crate::render::{FingerViewCallback, OrbitCamera};
 
 pub struct FingerView {
@@ -217,27 +217,30 @@ impl FingerView {
 fn legend(ui: &egui::Ui, state: &AppState, rect: egui::Rect) {
     let painter = ui.painter_at(rect);
     let mut y = rect.top() + 8.0;
-    let mut legend = vec![("measured", MEASURED), ("predicted", PREDICTED), ("error", ERROR)];
-    let res = state.cal.residuals();
-    if res.outlier.contains(&true) {
-        legend.push(("outlier", OUTLIER));
-    }
-    if res.sets.contains(&PoseSet::Test) {
-        legend.push(("held out (test)", TEST));
-    }
-    if res.sets.contains(&PoseSet::Excluded) {
-        legend.push(("excluded", EXCLUDED));
+    let n = state.trial().len();
+    let step = n.div_ceil(MAX_TRACE_POINTS).max(1);
+    let measured = if step > 1 { format!("measured (1 pose in {step} of {n} drawn)") } else { "measured".into() };
+    let mut legend: Vec<(String, [f32; 4])> =
+        vec![(measured, MEASURED), ("predicted".into(), PREDICTED), ("error".into(), ERROR)];
+    // Past the marker budget, the label says how many of them are drawn.
+    let [outliers, excluded, test] = marked_poses(state);
+    for (marked, name, color) in [(outliers, "outlier", OUTLIER), (test, "held out (test)", TEST), (excluded, "excluded", EXCLUDED)] {
+        match marked.total {
+            0 => {}
+            t if t > marked.poses.len() => legend.push((format!("{name}: {} of {t} drawn", marked.poses.len()), color)),
+            _ => legend.push((name.into(), color)),
+        }
     }
     if state.compare.is_some() {
-        legend.push(("compared trial's fit", COMPARE));
+        legend.push(("compared trial's fit".into(), COMPARE));
     }
     if state.pose_selection().is_some() {
-        legend.push(("selected poses", SELECTED));
+        legend.push(("selected poses".into(), SELECTED));
     }
     if state.explorer.selected.is_some() {
-        legend.push(("moved along v_k (ghost)", GHOST));
+        legend.push(("moved along v_k (ghost)".into(), GHOST));
     } else if state.cal.corrected_inputs().is_some() {
-        legend.push(("at the corrected angles (EIV)", CORRECTED));
+        legend.push(("at the corrected angles (EIV)".into(), CORRECTED));
     }
     for (label, c) in legend {
         let color = palette::color32(c);

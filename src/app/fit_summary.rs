@@ -53,7 +53,9 @@ impl Panel for FitSummary {
             ui.label("Status");
             ui.strong(match cal.stop_reason() {
                 Some(r) => format!("stopped: {}", r.describe()),
-                None if state.running => "running".into(),
+                None if state.running => {
+                    format!("running: iteration {} of at most {}", cal.iterations() + 1, cal.options().max_iterations)
+                }
                 None => "ready".into(),
             });
             ui.end_row();

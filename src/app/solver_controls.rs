@@ -28,10 +28,14 @@ fn buttons(ui: &mut egui::Ui, state: &mut AppState) {
         if state.layout.named("step", step).clicked() {
             state.step();
         }
-        let run_label = if state.running { "Running…" } else { "Run" };
-        let run = ui.add_enabled(idle, egui::Button::new(run_label)).on_hover_text("R");
+        // A run takes one iteration a frame; while it runs the button stops it.
+        let run_label = if state.running { "Stop" } else { "Run" };
+        let run = ui.add_enabled(idle || state.running, egui::Button::new(run_label)).on_hover_text("R");
         if state.layout.named("run", run).clicked() {
-            state.running = true;
+            state.running = !state.running;
+        }
+        if state.running {
+            ui.spinner();
         }
         let reset = ui.button("Reset").on_hover_text("Backspace");
         if state.layout.named("reset", reset).clicked() {

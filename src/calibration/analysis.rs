@@ -27,7 +27,7 @@ pub struct Spectrum {
 
 impl Spectrum {
     pub fn of(d: DMatrix<f64>) -> Spectrum {
-        let ls = LeastSquares::new(d, None);
+        let ls = LeastSquares::spectrum_of(d);
         Spectrum {
             condition_number: ls.condition_number(),
             rank: ls.rank,

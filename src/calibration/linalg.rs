@@ -64,6 +64,21 @@ impl LeastSquares {
         LeastSquares { singular_values, v, utb, rank, tolerance }
     }
 
+    /// The spectrum of `a` (no right-hand side): from the normal equations
+    /// when `a` is tall (at least `NORMAL_EQUATIONS_MIN_ROWS`) and
+    /// well-conditioned, where one SIMD pass over it is several times
+    /// cheaper than QR; by QR otherwise, so a rank-deficient D keeps its
+    /// exact zeros. The two agree to about eps κ² (1e-8 at κ = 1e4).
+    pub fn spectrum_of(a: DMatrix<f64>) -> LeastSquares {
+        if a.nrows() >= NORMAL_EQUATIONS_MIN_ROWS {
+            let (n, g) = normal_equations(&a, &DVector::zeros(a.nrows()));
+            if let Some(ls) = LeastSquares::from_normal(n, &g, a.nrows()) {
+                return ls;
+            }
+        }
+        LeastSquares::new(a, None)
+    }
+
     /// The same decomposition from the normal equations N = A^TA, g = A^Tb of
     /// an A with `rows` rows, by the eigenvalues of N (σ_i² and V). It forms
     /// no A: one pass over A builds N and g, where QR takes one per column.
@@ -124,6 +139,10 @@ impl LeastSquares {
         out
     }
 }
+
+/// Rows from which `spectrum_of` tries the normal equations (2000 poses):
+/// the sample trials and Monte Carlo's 500 poses keep QR's digits.
+pub const NORMAL_EQUATIONS_MIN_ROWS: usize = 6000;
 
 /// The largest κ at which `LeastSquares::from_normal` answers: its step is
 /// then good to about eps κ² = 2e-8 of itself, far inside the convergence

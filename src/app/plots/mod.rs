@@ -3,6 +3,7 @@
 
 mod conditioning;
 mod convergence;
+mod lod;
 mod spectrum;
 mod time_series;
 
@@ -166,9 +167,9 @@ pub struct PlotGrid {
 impl Default for PlotGrid {
     fn default() -> Self {
         PlotGrid {
-            joint: JointAnglePlot,
-            endpoint: EndpointPlot,
-            errors: ErrorPlot,
+            joint: JointAnglePlot::default(),
+            endpoint: EndpointPlot::default(),
+            errors: ErrorPlot::default(),
             singular: SingularValuePlot::default(),
             conditioning: ConditioningPlot,
             convergence: ConvergencePlot::default(),

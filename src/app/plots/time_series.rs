@@ -3,6 +3,7 @@
 
 use egui_plot::{Line, LineStyle, MarkerShape, PlotPoints, Points, VLine};
 
+use super::lod::{min_max_columns, visible_range, LodCache, LodKey};
 use super::{base_plot, LegendIfRoom, YAxis};
 use crate::app::palette::{color32, EXCLUDED, OUTLIER, SELECTED, TEST};
 use crate::app::panel::Panel;
@@ -14,17 +15,48 @@ const Y: egui::Color32 = egui::Color32::from_rgb(80, 190, 90);
 const Z: egui::Color32 = egui::Color32::from_rgb(80, 130, 235);
 const XYZ: [egui::Color32; 3] = [X, Y, Z];
 
+/// The poses' times, the visible range and the plot's width: what reduces a
+/// curve to its level of detail (`lod`).
+struct Reducer<'a> {
+    t: &'a [f64],
+    range: (f64, f64),
+    columns: usize,
+}
+
+impl Reducer<'_> {
+    /// A curve over every pose.
+    fn all(&self, y: impl Fn(usize) -> f64) -> Vec<[f64; 2]> {
+        // Only the poses near the visible range are looked at.
+        let (a, b) = (self.t.partition_point(|&x| x < self.range.0), self.t.partition_point(|&x| x <= self.range.1));
+        let n = self.t.len();
+        let ends = [0, a.saturating_sub(1)].into_iter().chain(a..b).chain([b.min(n.saturating_sub(1)), n.saturating_sub(1)]);
+        let mut poses: Vec<usize> = ends.filter(|&p| p < n).collect();
+        poses.dedup();
+        min_max_columns(poses.into_iter(), self.t, y, self.range, self.columns)
+    }
+    /// Markers at the poses `keep` picks.
+    fn marked(&self, keep: impl Fn(usize) -> bool, y: impl Fn(usize) -> f64) -> Vec<[f64; 2]> {
+        min_max_columns((0..self.t.len()).filter(|&p| keep(p)), self.t, y, self.range, self.columns)
+    }
+}
+
 /// A plot against the trial's time with the current pose marked; a click
-/// selects the pose nearest in time.
+/// selects the pose nearest in time. `build` makes the curves (at their level
+/// of detail, kept in `lod` while the data, range and width stay), `draw`
+/// draws them.
+#[allow(clippy::too_many_arguments)]
 fn time_plot(
     ui: &mut egui::Ui,
     id: &'static str,
     y_label: &str,
     state: &mut AppState,
     legend: bool,
-    body: impl FnOnce(&mut egui_plot::PlotUi<'_>, &AppState),
+    lod: &mut LodCache,
+    build: impl FnOnce(&AppState, &Reducer<'_>) -> Vec<Vec<[f64; 2]>>,
+    draw: impl FnOnce(&mut egui_plot::PlotUi<'_>, &AppState, &[Vec<[f64; 2]>]),
 ) {
     let height = ui.available_height();
+    let columns = ui.available_width().max(1.0).round() as usize;
     let t_now = state.trial().time.get(state.pose).copied().unwrap_or(0.0);
     let marker = ui.visuals().warn_fg_color;
     let mut plot = base_plot(id, height, YAxis::Linear).x_axis_label("t (s)").y_axis_label(y_label.to_string());
@@ -32,9 +64,17 @@ fn time_plot(
         plot = plot.legend_if_room(ui);
     }
     let shown = plot.show(ui, |p| {
-        body(p, state);
+        let state: &AppState = state;
+        let t = &state.trial().time;
+        let span = (t.first().copied().unwrap_or(0.0), t.last().copied().unwrap_or(0.0));
+        let b = p.plot_bounds();
+        let range = visible_range((b.min()[0], b.max()[0]), span, !lod.drawn);
+        let key = LodKey { data: (state.cal.revision(), state.trial_revision), range, columns };
+        let curves = lod.get(key, || build(state, &Reducer { t, range, columns }));
+        draw(p, state, curves);
         p.vline(VLine::new("", t_now).color(marker));
     });
+    lod.drawn = true;
     state.layout.record(id, shown.response.rect);
     if shown.response.clicked() {
         if let Some(at) = shown.response.interact_pointer_pos() {
@@ -46,45 +86,55 @@ fn time_plot(
     }
 }
 
-/// The pose whose time is nearest `t`.
+/// The pose whose time is nearest `t` (times increase).
 fn nearest_in_time(time: &[f64], t: f64) -> Option<usize> {
-    (0..time.len()).min_by(|&a, &b| (time[a] - t).abs().total_cmp(&(time[b] - t).abs()))
+    let i = time.partition_point(|&x| x < t);
+    [i.checked_sub(1), (i < time.len()).then_some(i)]
+        .into_iter()
+        .flatten()
+        .min_by(|&a, &b| (time[a] - t).abs().total_cmp(&(time[b] - t).abs()))
 }
 
-/// Markers at the held-out, excluded and outlying poses of one curve:
-/// `value(p)` is the curve's value at pose p.
-fn pose_markers(p: &mut egui_plot::PlotUi<'_>, state: &AppState, value: impl Fn(usize) -> f64) {
+/// Markers at the held-out, excluded and outlying poses of one curve
+/// (`value(p)`: the curve at pose p), as three point sets.
+fn pose_markers(state: &AppState, r: &Reducer<'_>, value: impl Fn(usize) -> f64 + Copy) -> [Vec<[f64; 2]>; 3] {
     let res = state.cal.residuals();
-    let t = &state.trial().time;
-    let pick = |keep: &dyn Fn(usize) -> bool| -> PlotPoints<'static> {
-        (0..t.len()).filter(|&q| keep(q)).map(|q| [t[q], value(q)]).collect()
-    };
-    let test = pick(&|q| res.sets[q] == PoseSet::Test && !res.outlier[q]);
-    let excluded = pick(&|q| res.sets[q] == PoseSet::Excluded);
-    let outliers = pick(&|q| res.outlier[q]);
-    p.points(Points::new("held out", test).color(color32(TEST)).radius(1.8));
-    p.points(Points::new("excluded", excluded).color(color32(EXCLUDED)).shape(MarkerShape::Cross).radius(3.0));
-    p.points(Points::new("outliers", outliers).color(color32(OUTLIER)).filled(false).radius(3.5));
+    [
+        r.marked(|q| res.sets[q] == PoseSet::Test && !res.outlier[q], value),
+        r.marked(|q| res.sets[q] == PoseSet::Excluded, value),
+        r.marked(|q| res.outlier[q], value),
+    ]
 }
 
-/// (t, f(pose)) for every pose of the trial.
-fn against_time(state: &AppState, f: impl Fn(usize) -> f64) -> PlotPoints<'static> {
-    let t = &state.trial().time;
-    (0..t.len()).map(|i| [t[i], f(i)]).collect()
+fn draw_markers(p: &mut egui_plot::PlotUi<'_>, sets: &[Vec<[f64; 2]>]) {
+    let points = |v: &Vec<[f64; 2]>| v.iter().copied().collect::<PlotPoints<'static>>();
+    p.points(Points::new("held out", points(&sets[0])).color(color32(TEST)).radius(1.8));
+    p.points(
+        Points::new("excluded", points(&sets[1])).color(color32(EXCLUDED)).shape(MarkerShape::Cross).radius(3.0),
+    );
+    p.points(Points::new("outliers", points(&sets[2])).color(color32(OUTLIER)).filled(false).radius(3.5));
+}
+
+fn line(v: &[[f64; 2]]) -> PlotPoints<'static> {
+    v.iter().copied().collect()
 }
 
 /// Fig. 8: joint angles against time.
-pub struct JointAnglePlot;
+#[derive(Default)]
+pub struct JointAnglePlot {
+    lod: LodCache,
+}
 impl Panel for JointAnglePlot {
     fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
-        time_plot(ui, "joint_angles", "deg", state, true, |p, state| {
+        let build = |state: &AppState, r: &Reducer<'_>| {
+            let trial = state.trial();
+            (0..trial.input_names.len()).map(|k| r.all(|i| trial.pose(i)[k].to_degrees())).collect()
+        };
+        time_plot(ui, "joint_angles", "deg", state, true, &mut self.lod, build, |p, state, curves| {
             for (k, name) in state.trial().input_names.iter().enumerate() {
                 let color = if k == 0 { egui::Color32::GRAY } else { XYZ[(k - 1) % 3] };
-                p.line(
-                    Line::new(name.clone(), against_time(state, |i| state.trial().pose(i)[k].to_degrees()))
-                        .color(color),
-                );
-                // The selected poses, on every joint's curve.
+                p.line(Line::new(name.clone(), line(&curves[k])).color(color));
+                // The selected poses (a few), on every joint's curve.
                 if let Some(sel) = state.pose_selection() {
                     let t = &state.trial().time;
                     let pts: PlotPoints =
@@ -97,35 +147,57 @@ impl Panel for JointAnglePlot {
 }
 
 /// Fig. 9: measured (solid) and predicted (dashed) endpoint coordinates.
-pub struct EndpointPlot;
+#[derive(Default)]
+pub struct EndpointPlot {
+    lod: LodCache,
+}
 impl Panel for EndpointPlot {
     fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
-        time_plot(ui, "endpoint", "mm from mean", state, false, |p, state| {
+        let build = |state: &AppState, r: &Reducer<'_>| {
             let trial = state.trial();
             let n = trial.len().max(1) as f64;
-            for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
+            let mut curves = Vec::new();
+            for k in 0..3 {
                 let mean = trial.measured.iter().map(|y| y[k]).sum::<f64>() / n;
-                let meas = against_time(state, |i| trial.measured[i][k] - mean);
-                let pred = against_time(state, |i| state.cal.fit().predicted[i][k] - mean);
-                p.line(Line::new(format!("{axis} measured"), meas).color(XYZ[k]));
-                p.line(Line::new(format!("{axis} predicted"), pred).color(XYZ[k]).style(LineStyle::dashed_loose()));
-                pose_markers(p, state, |q| trial.measured[q][k] - mean);
+                curves.push(r.all(|i| trial.measured[i][k] - mean));
+                curves.push(r.all(|i| state.cal.fit().predicted[i][k] - mean));
+                curves.extend(pose_markers(state, r, |q| trial.measured[q][k] - mean));
+            }
+            curves
+        };
+        time_plot(ui, "endpoint", "mm from mean", state, false, &mut self.lod, build, |p, _, curves| {
+            for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
+                let c = &curves[5 * k..5 * k + 5];
+                p.line(Line::new(format!("{axis} measured"), line(&c[0])).color(XYZ[k]));
+                p.line(Line::new(format!("{axis} predicted"), line(&c[1])).color(XYZ[k]).style(LineStyle::dashed_loose()));
+                draw_markers(p, &c[2..]);
             }
         });
     }
 }
 
 /// Fig. 10: endpoint errors with the initial estimate (faint) and now.
-pub struct ErrorPlot;
+#[derive(Default)]
+pub struct ErrorPlot {
+    lod: LodCache,
+}
 impl Panel for ErrorPlot {
     fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
-        time_plot(ui, "errors", "error (mm)", state, false, |p, state| {
+        let build = |state: &AppState, r: &Reducer<'_>| {
+            let mut curves = Vec::new();
+            for k in 0..3 {
+                curves.push(r.all(|i| state.cal.initial_fit().errors[i][k]));
+                curves.push(r.all(|i| state.cal.fit().errors[i][k]));
+                curves.extend(pose_markers(state, r, |q| state.cal.fit().errors[q][k]));
+            }
+            curves
+        };
+        time_plot(ui, "errors", "error (mm)", state, false, &mut self.lod, build, |p, _, curves| {
             for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
-                let init = against_time(state, |i| state.cal.initial_fit().errors[i][k]);
-                let now = against_time(state, |i| state.cal.fit().errors[i][k]);
-                p.line(Line::new(format!("{axis} initial"), init).color(XYZ[k].gamma_multiply(0.35)));
-                p.line(Line::new(format!("{axis} current"), now).color(XYZ[k]));
-                pose_markers(p, state, |q| state.cal.fit().errors[q][k]);
+                let c = &curves[5 * k..5 * k + 5];
+                p.line(Line::new(format!("{axis} initial"), line(&c[0])).color(XYZ[k].gamma_multiply(0.35)));
+                p.line(Line::new(format!("{axis} current"), line(&c[1])).color(XYZ[k]));
+                draw_markers(p, &c[2..]);
             }
         });
     }

@@ -2,7 +2,7 @@
 //! options and Monte Carlo settings read from JSON. Each call reads or
 //! commands the session; nothing here is drawn.
 
-use super::AppState;
+use super::{AppState, SimulatedMotion};
 use crate::calibration::{Calibration, Holdout, HoldoutBy, NoiseModel};
 use crate::io::{Report, SelectionFile};
 
@@ -171,6 +171,53 @@ impl AppState {
         Ok(())
     }
 
+    /// Simulates a trial as the simulate panel does (the JS API): `{"poses":
+    /// 100000, "cycles": 200, "rate_hz": 25, "motion": "curl" | "abduction" |
+    /// "random", "abduction": 0.15, "noise_angle": 0.035, "noise_pos": 0.5,
+    /// "outliers": 0.006, "seed": 1}`, every key optional (the panel's value).
+    pub fn simulate_json(&mut self, json: &str) -> Result<(), String> {
+        let value: serde_json::Value = serde_json::from_str(json).map_err(|e| format!("simulate JSON: {e}"))?;
+        let obj = value.as_object().ok_or("simulate JSON: expected an object such as {\"poses\": 1000}")?;
+        let mut s = self.simulate.clone();
+        let num = |k: &str, v: &serde_json::Value| {
+            v.as_f64().filter(|x| x.is_finite() && *x >= 0.0).ok_or(format!("simulate JSON: `{k}` must be a number >= 0"))
+        };
+        for (k, v) in obj {
+            match k.as_str() {
+                "poses" => {
+                    let n = v.as_u64().filter(|&n| (10..=crate::limits::MAX_POSES as u64).contains(&n));
+                    let msg = format!("simulate JSON: `poses` must be a whole number in 10-{}", crate::limits::MAX_POSES);
+                    s.poses = n.ok_or(msg)? as usize;
+                }
+                "cycles" => s.cycles = num(k, v)?,
+                "rate_hz" => s.rate_hz = num(k, v)?.max(1e-3),
+                "abduction" => s.abduction = num(k, v)?,
+                "noise_angle" => s.noise.angle_rad = num(k, v)?,
+                "noise_pos" => s.noise.position_mm = num(k, v)?,
+                "outliers" => s.outliers = num(k, v)?.min(0.5),
+                "seed" => s.seed = v.as_u64().ok_or("simulate JSON: `seed` must be a whole number >= 0")?,
+                "motion" => {
+                    s.motion = match v.as_str() {
+                        Some("curl") => SimulatedMotion::Curl,
+                        Some("abduction") => SimulatedMotion::CurlWithAbduction,
+                        Some("random") => SimulatedMotion::Random,
+                        _ => return Err("simulate JSON: `motion` must be curl, abduction or random".into()),
+                    }
+                }
+                other => {
+                    return Err(format!(
+                        "simulate JSON: unknown key `{other}` (poses, cycles, rate_hz, motion, abduction, \
+                         noise_angle, noise_pos, outliers, seed)"
+                    ))
+                }
+            }
+        }
+        self.simulate = s;
+        self.error = None;
+        self.simulate();
+        self.error.clone().map_or(Ok(()), Err)
+    }
+
     /// Starts a Monte Carlo run (the JS API): `{"trials": 200, "poses": 500,
     /// "init_error": 0.8, "noise_angle": 0.035, "noise_pos": 0.5, "seed": 1,
     /// "estimator": "eiv"}`,
@@ -279,3 +326,4 @@ impl NoiseEdit {
         Ok(Some(noise))
     }
 }
+

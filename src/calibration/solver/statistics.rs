@@ -75,7 +75,7 @@ impl Calibration {
         Self::weigh_rows(&mut d, Some(&mut e), &weights);
         let ScaledJacobian { dh, t } = ScaledJacobian::of(d, self.options.scaling, &self.identified, &self.extremal);
         let scores = (self.options.std_errors == StdErrors::Sandwich).then(|| pose_scores(&dh, &e));
-        let ls = LeastSquares::new(dh, None);
+        let ls = LeastSquares::spectrum_of(dh);
         let m = self.fit_poses();
         let Uncertainty { std_errors, correlation, note } = self.uncertainty(&ls, &t, &weights, m, scores);
         Statistics {
