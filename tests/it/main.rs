@@ -13,6 +13,7 @@ mod jacobian;
 mod judging;
 mod lab_fuzz;
 mod lab_import;
+mod lab_view;
 mod noisy_angles;
 mod paper;
 mod parsers_prop;

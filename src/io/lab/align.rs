@@ -29,10 +29,25 @@ impl Offset {
     }
 }
 
+/// What became of one marker frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FrameFate {
+    Kept,
+    /// The marker was hidden.
+    MarkerGap,
+    /// The glove has a longer gap than the limit there.
+    GloveGap,
+    /// Outside the glove log (after the offset).
+    Outside,
+}
+
 /// The marker frames kept, with the glove's angles there, and why the others went.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Resampled {
     pub frames: Vec<usize>,
+    /// Each marker frame's fate, in frame order.
+    pub fates: Vec<FrameFate>,
     pub inputs: Vec<f64>,
     pub dropped_marker_gap: usize,
     pub dropped_glove_gap: usize,
@@ -65,13 +80,24 @@ pub fn resample(track: &MarkerTrack, glove: &GloveLog, offset: Offset, max_gap: 
     for (f, (&t, p)) in track.times.iter().zip(&track.positions).enumerate() {
         if p.is_none() {
             r.dropped_marker_gap += 1;
+            r.fates.push(FrameFate::MarkerGap);
             continue;
         }
-        match glove_at(glove, offset.glove_time(t), max_gap, &mut r.inputs) {
-            Ok(()) => r.frames.push(f),
-            Err(true) => r.dropped_outside += 1,
-            Err(false) => r.dropped_glove_gap += 1,
-        }
+        let fate = match glove_at(glove, offset.glove_time(t), max_gap, &mut r.inputs) {
+            Ok(()) => {
+                r.frames.push(f);
+                FrameFate::Kept
+            }
+            Err(true) => {
+                r.dropped_outside += 1;
+                FrameFate::Outside
+            }
+            Err(false) => {
+                r.dropped_glove_gap += 1;
+                FrameFate::GloveGap
+            }
+        };
+        r.fates.push(fate);
     }
     r
 }

@@ -8,7 +8,7 @@ use std::collections::HashMap;
 
 use nalgebra::Vector3;
 
-use super::track::{pick_label, unit_scale, MarkerTrack};
+use super::track::{unit_scale, MarkerTrack, Pick};
 use crate::error::{Error, Result};
 use crate::limits::MAX_FRAMES;
 
@@ -23,7 +23,7 @@ fn corrupt(what: impl std::fmt::Display) -> Error {
 }
 
 /// Reads marker `label` of a C3D file, in mm.
-pub fn read_c3d(bytes: &[u8], label: &str) -> Result<MarkerTrack> {
+pub fn read_c3d(bytes: &[u8], pick: &Pick<'_>) -> Result<MarkerTrack> {
     let expected = check(bytes)?;
     let c3d = parse_guarded(bytes)?;
     let points = &c3d.points;
@@ -31,7 +31,7 @@ pub fn read_c3d(bytes: &[u8], label: &str) -> Result<MarkerTrack> {
         return Err(corrupt(format!("it holds {} of the {expected} frames it claims (truncated?)", points.rows())));
     }
     let labels: Vec<String> = points.labels.iter().map(|l| l.trim().to_string()).collect();
-    let column = pick_label(&labels, label)?;
+    let column = pick.index(&labels)?;
     let rate = points.frame_rate as f64;
     if !(rate.is_finite() && rate > 0.0) {
         return Err(corrupt(format!("the point rate is {rate} Hz")));

@@ -6,17 +6,71 @@ use nalgebra::Vector3;
 
 use super::c3d::{is_c3d, read_c3d};
 use super::text::{cells, lines_of, number_or_gap, text_of};
-use super::track::{pick_label, unit_scale, MarkerTrack};
+use std::cell::RefCell;
+
+use super::track::{unit_scale, MarkerTrack, Pick};
 use crate::error::{Error, Result};
 use crate::limits::MAX_FRAMES;
 
 /// Reads marker `label` from a marker file of any of the formats; errors name the file.
 pub fn read_markers(bytes: &[u8], name: &str, label: &str) -> Result<MarkerTrack> {
-    let track = if is_c3d(bytes) { read_c3d(bytes, label) } else { read_text(bytes, label) };
-    track.map_err(|e| e.in_file(name))
+    read_picked(bytes, &Pick::Label(label)).map_err(|e| e.in_file(name))
 }
 
-fn read_text(bytes: &[u8], label: &str) -> Result<MarkerTrack> {
+/// The marker labels of a marker file of any of the formats, in file order.
+pub fn marker_labels(bytes: &[u8], name: &str) -> Result<Vec<String>> {
+    let sink = RefCell::new(None);
+    let read = read_picked(bytes, &Pick::List(&sink));
+    match (sink.into_inner(), read) {
+        (Some(labels), _) => Ok(labels),
+        (None, Err(e)) => Err(e.in_file(name)),
+        (None, Ok(track)) => Ok(vec![track.label]),
+    }
+}
+
+/// What a lab file looks like it is, by its first bytes and header.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LabFile {
+    Markers,
+    Glove,
+}
+
+/// A marker file (C3D, TRC, Qualisys TSV, Vicon CSV, or a table with
+/// `LABEL X` columns), a glove log (a time column and no x, y, z or marker
+/// columns), or neither (our trial CSV has x, y and z).
+pub fn lab_file_kind(bytes: &[u8]) -> Option<LabFile> {
+    if is_c3d(bytes) {
+        return Some(LabFile::Markers);
+    }
+    let text = text_of(bytes).ok()?;
+    let header = text.lines().map(str::trim).find(|l| !l.is_empty() && !l.starts_with('#'))?;
+    let first = header.split(['\t', ',']).next().unwrap_or("").trim();
+    if ["PathFileType", "NO_OF_FRAMES"].contains(&first) || first.eq_ignore_ascii_case("trajectories") {
+        return Some(LabFile::Markers);
+    }
+    let delimiter = if header.contains('\t') { '\t' } else { ',' };
+    let names: Vec<String> = cells(header, delimiter).iter().map(|c| c.to_ascii_lowercase()).collect();
+    if !names.iter().any(|n| super::text::is_time_column(n)) {
+        return None;
+    }
+    if names.iter().filter(|n| marker_axis(n).is_some()).count() >= 3 {
+        Some(LabFile::Markers)
+    } else if ["x", "y", "z"].iter().any(|a| names.iter().any(|n| n == a)) {
+        None
+    } else {
+        Some(LabFile::Glove)
+    }
+}
+
+fn read_picked(bytes: &[u8], pick: &Pick<'_>) -> Result<MarkerTrack> {
+    if is_c3d(bytes) {
+        read_c3d(bytes, pick)
+    } else {
+        read_text(bytes, pick)
+    }
+}
+
+fn read_text(bytes: &[u8], label: &Pick<'_>) -> Result<MarkerTrack> {
     let text = text_of(bytes)?;
     let first = text.trim_start().split(['\t', ',', '\n']).next().unwrap_or("");
     match first.trim() {
@@ -28,7 +82,7 @@ fn read_text(bytes: &[u8], label: &str) -> Result<MarkerTrack> {
 }
 
 /// TRC: three header lines, marker names, X1/Y1/Z1 names, then the frames.
-fn read_trc(text: &str, label: &str) -> Result<MarkerTrack> {
+fn read_trc(text: &str, label: &Pick<'_>) -> Result<MarkerTrack> {
     let lines = lines_of(text);
     if lines.len() < 6 {
         return Err(Error::new("a TRC file needs 5 header lines and data").at(lines.len().max(1), Some(1)));
@@ -42,7 +96,7 @@ fn read_trc(text: &str, label: &str) -> Result<MarkerTrack> {
     let scale = unit_scale(&units).map_err(|e| e.at(lines[2].0, Some(1)))?;
     let names = cells(lines[3].1, '\t');
     let labels: Vec<String> = names.iter().skip(2).step_by(3).map(|s| s.to_string()).collect();
-    let m = pick_label(&labels, label).map_err(|e| e.at(lines[3].0, Some(1)))?;
+    let m = label.index(&labels).map_err(|e| e.at(lines[3].0, Some(1)))?;
     let rows = &lines[5..];
     let track = Columns { time: Some(1), xyz: 2 + 3 * m, scale, rate, delimiter: '\t' }.read(rows)?;
     Ok(MarkerTrack { label: labels[m].clone(), units, format: "TRC", ..track })
@@ -50,7 +104,7 @@ fn read_trc(text: &str, label: &str) -> Result<MarkerTrack> {
 
 /// Qualisys: `KEY<TAB>value` lines, then the data (with or without a
 /// Frame/Time header line), X/Y/Z per marker in MARKER_NAMES order, mm.
-fn read_qualisys(text: &str, label: &str) -> Result<MarkerTrack> {
+fn read_qualisys(text: &str, label: &Pick<'_>) -> Result<MarkerTrack> {
     let lines = lines_of(text);
     let mut rate = None;
     let mut labels = Vec::new();
@@ -70,7 +124,7 @@ fn read_qualisys(text: &str, label: &str) -> Result<MarkerTrack> {
         }
     }
     let rate = rate.ok_or_else(|| Error::new("the TSV header has no FREQUENCY > 0").at(1, Some(1)))?;
-    let m = pick_label(&labels, label)?;
+    let m = label.index(&labels)?;
     let mut rows = &lines[start..];
     let (time, first) = match rows.first().map(|(_, r)| cells(r, '\t')) {
         // A header line: Frame, Time, then NAME X/Y/Z.
@@ -88,7 +142,7 @@ fn read_qualisys(text: &str, label: &str) -> Result<MarkerTrack> {
 /// Vicon Nexus CSV: `Trajectories`, the rate, the marker names (`Subject:NAME`
 /// above each X column), `Frame,Sub Frame,X,Y,Z,...`, the units row, then
 /// the frames until the next section (a line that does not start with a number).
-fn read_vicon(text: &str, label: &str) -> Result<MarkerTrack> {
+fn read_vicon(text: &str, label: &Pick<'_>) -> Result<MarkerTrack> {
     let lines = lines_of(text);
     if lines.len() < 6 {
         return Err(Error::new("a Vicon CSV needs 5 header lines and data").at(lines.len().max(1), Some(1)));
@@ -103,7 +157,7 @@ fn read_vicon(text: &str, label: &str) -> Result<MarkerTrack> {
         .map(|(k, n)| (k, n.rsplit(':').next().unwrap_or(n).trim().to_string()))
         .collect();
     let labels: Vec<String> = columns.iter().map(|(_, n)| n.clone()).collect();
-    let m = pick_label(&labels, label).map_err(|e| e.at(lines[2].0, Some(1)))?;
+    let m = label.index(&labels).map_err(|e| e.at(lines[2].0, Some(1)))?;
     let units = cells(lines[4].1, ',').get(columns[m].0).map_or("mm", |u| u).to_string();
     let scale = unit_scale(&units).map_err(|e| e.at(lines[4].0, Some(1)))?;
     let data = &lines[5..];
@@ -126,28 +180,32 @@ fn check_count(value: Option<&str>, line: usize) -> Result<()> {
 /// A generic table: a header row with a time column (`time`, `t`, `time (s)`)
 /// and `LABEL X`, `LABEL Y`, `LABEL Z` (or `LABEL_X`, `LABEL.X`, `LABEL:X`),
 /// comma- or tab-separated, mm unless a `# units: m` comment says otherwise.
-fn read_table(text: &str, label: &str) -> Result<MarkerTrack> {
+fn read_table(text: &str, pick: &Pick<'_>) -> Result<MarkerTrack> {
     let lines = lines_of(text);
     let (line, header) =
         *lines.first().ok_or_else(|| Error::new("empty file: expected a header row").at(1, Some(1)))?;
     let delimiter = if header.contains('\t') { '\t' } else { ',' };
-    let names: Vec<String> = cells(header, delimiter).iter().map(|s| s.to_ascii_lowercase()).collect();
+    let original: Vec<&str> = cells(header, delimiter);
+    let names: Vec<String> = original.iter().map(|s| s.to_ascii_lowercase()).collect();
     let time = names.iter().position(|n| super::text::is_time_column(n));
     let time =
         time.ok_or_else(|| Error::new(format!("no time column (found: {})", names.join(", "))).at(line, Some(1)))?;
-    let want = label.trim().to_ascii_lowercase();
+    // The labels as the header spells them, each once.
+    let mut labels: Vec<String> = Vec::new();
+    for (k, n) in names.iter().enumerate() {
+        if let Some((l, _)) = marker_axis(n) {
+            let spelled = original[k][..l.len()].to_string();
+            if !labels.iter().any(|x| x.eq_ignore_ascii_case(&spelled)) {
+                labels.push(spelled);
+            }
+        }
+    }
+    let label = labels[pick.index(&labels).map_err(|e| e.at(line, Some(1)))?].clone();
+    let want = label.to_ascii_lowercase();
     let axis = |a: char| names.iter().position(|n| marker_axis(n) == Some((want.as_str(), a)));
     let xyz = match (axis('x'), axis('y'), axis('z')) {
         (Some(x), Some(y), Some(z)) if y == x + 1 && z == x + 2 => x,
-        _ => {
-            let mut labels: Vec<String> =
-                names.iter().filter_map(|n| marker_axis(n)).map(|(l, _)| l.to_string()).collect();
-            labels.dedup();
-            return Err(pick_label(&labels, label)
-                .err()
-                .unwrap_or_else(|| Error::new(format!("marker `{label}` needs adjacent X, Y and Z columns")))
-                .at(line, Some(1)));
-        }
+        _ => return Err(Error::new(format!("marker `{label}` needs adjacent X, Y and Z columns")).at(line, Some(1))),
     };
     let units = text
         .lines()
@@ -158,12 +216,7 @@ fn read_table(text: &str, label: &str) -> Result<MarkerTrack> {
     let mut track = Columns { time: Some(time), xyz, scale, rate: 0.0, delimiter }.read(rows)?;
     track.rate_hz =
         super::text::rate_of(&track.times).ok_or_else(|| Error::new("fewer than two frames").at(line, Some(1)))?;
-    Ok(MarkerTrack {
-        label: label.trim().to_string(),
-        units: units.unwrap_or_else(|| "mm".into()),
-        format: "CSV",
-        ..track
-    })
+    Ok(MarkerTrack { label, units: units.unwrap_or_else(|| "mm".into()), format: "CSV", ..track })
 }
 
 /// `fingertip x` -> ("fingertip", 'x'); also `_x`, `.x`, `:x`.

@@ -5,6 +5,7 @@
 
 mod align;
 mod c3d;
+mod curves;
 mod glove;
 mod markers;
 mod text;
@@ -12,10 +13,11 @@ mod track;
 
 use serde::Serialize;
 
-pub use align::{calibrated_rms, golden_min, resample, trial_of, Offset, Resampled};
+pub use align::{calibrated_rms, golden_min, resample, trial_of, FrameFate, Offset, Resampled, Signal};
 pub use c3d::PANIC_MESSAGE as C3D_PANIC_MESSAGE;
 pub use glove::{parse_map, read_glove, GloveLog, GloveOptions};
-pub use markers::read_markers;
+pub use curves::{OffsetCost, SpeedTraces};
+pub use markers::{lab_file_kind, marker_labels, read_markers, LabFile};
 pub use track::MarkerTrack;
 
 use crate::error::{Error, Result};
@@ -102,6 +104,11 @@ pub struct Drift {
 pub struct Imported {
     pub trial: Trial,
     pub report: AlignmentReport,
+    /// Both recordings as read, for the alignment view (`curves.rs`).
+    pub track: MarkerTrack,
+    pub glove: GloveLog,
+    /// Each marker frame's fate.
+    pub fates: Vec<FrameFate>,
 }
 
 /// Reads a marker file and a glove log (within MAX_LAB_BYTES) and imports them.
@@ -161,7 +168,7 @@ pub fn import_bytes(
     report.frames(&track, &r);
     let mut trial = trial_of(&track, &r, model);
     trial.name = short_name(markers.1);
-    Ok(Imported { trial, report })
+    Ok(Imported { trial, report, fates: r.fates, track, glove: log })
 }
 
 /// At least two frames, spanning at most MAX_RECORDING_S.

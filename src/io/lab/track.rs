@@ -20,6 +20,27 @@ pub struct MarkerTrack {
     pub format: &'static str,
 }
 
+/// Which marker a reader takes: the one labelled so, or none, only noting
+/// the labels the file has (`marker_labels`): the reader then stops there,
+/// by an error that `marker_labels` discards.
+pub enum Pick<'a> {
+    Label(&'a str),
+    List(&'a std::cell::RefCell<Option<Vec<String>>>),
+}
+
+impl Pick<'_> {
+    /// The index of the picked label among `labels`.
+    pub fn index(&self, labels: &[String]) -> Result<usize> {
+        match self {
+            Pick::Label(label) => pick_label(labels, label),
+            Pick::List(sink) => {
+                *sink.borrow_mut() = Some(labels.to_vec());
+                Err(Error::new("labels listed"))
+            }
+        }
+    }
+}
+
 /// The index of `label` among `labels` (case-insensitive), or an error listing them.
 pub fn pick_label(labels: &[String], label: &str) -> Result<usize> {
     labels.iter().position(|l| l.eq_ignore_ascii_case(label.trim())).ok_or_else(|| {
