@@ -7,7 +7,8 @@
 //! `selection_json()`, `load_model_json(text)`, `start_montecarlo(json)`,
 //! `cancel_montecarlo()`, `montecarlo_json()` and `time_montecarlo_json(n)`,
 //! and for teaching `analysis_json()`, `select_singular_value(set, k)` and
-//! `explorer_json()`.
+//! `explorer_json()`, and for lab recordings `add_lab_file(name, bytes)`,
+//! `lab_json()`, `trial_csv()` and `simulate_json(json)`.
 
 use std::cell::RefCell;
 
@@ -93,6 +94,31 @@ pub fn run() -> Result<String, JsValue> {
         a.state.run_to_end();
         a.state.cal.stop_reason().map_or("not stopped", |r| r.describe()).to_string()
     })
+}
+
+/// A lab recording (a marker file or a glove log, told apart by its
+/// contents) for the alignment view; once both are given they are imported.
+#[wasm_bindgen]
+pub fn add_lab_file(name: String, bytes: Vec<u8>) -> Result<(), JsValue> {
+    with_app(|a| match crate::io::lab::lab_file_kind(&bytes) {
+        Some(kind) => {
+            a.state.add_lab_file(kind, &name, bytes);
+            a.state.lab.error.clone().map_or(Ok(()), |e| Err(JsValue::from_str(&e)))
+        }
+        None => Err(JsValue::from_str(&format!("{name}: neither a marker file nor a glove log"))),
+    })?
+}
+
+/// The alignment view's state: files, labels, report, cost curve, error.
+#[wasm_bindgen]
+pub fn lab_json() -> Result<String, JsValue> {
+    with_app(|a| a.state.lab_json())
+}
+
+/// The loaded trial as our CSV (DESIGN §4.1).
+#[wasm_bindgen]
+pub fn trial_csv() -> Result<String, JsValue> {
+    with_app(|a| a.state.trial().to_csv(""))
 }
 
 /// Simulates a trial (`{"poses": 100000, ...}`, see `AppState::simulate_json`) and loads it.

@@ -101,6 +101,9 @@ impl Driver {
             deliver(state, picked);
         }
         state.refresh_compare();
+        if state.advance_lab_cost() {
+            ctx.request_repaint();
+        }
         platform::take_dropped(ctx, &self.tx);
         self.shortcuts(ctx, state);
         if state.running {
@@ -168,17 +171,31 @@ impl Driver {
 /// A picked or dropped file goes where it was picked for: *Open trial…* and
 /// drops take a trial or a model, *Open model JSON…* only a model.
 fn deliver(state: &mut AppState, (purpose, name, bytes): Picked) {
-    match (bytes, purpose) {
-        (Ok(bytes), PickFor::Trial) => {
+    let bytes = match bytes {
+        Ok(bytes) => bytes,
+        Err(e) => {
+            state.error = Some(e);
+            return;
+        }
+    };
+    // A marker file or glove log, dropped or opened, goes to the alignment view.
+    let lab = matches!(purpose, PickFor::Trial | PickFor::Lab).then(|| crate::io::lab::lab_file_kind(&bytes)).flatten();
+    match (purpose, lab) {
+        (_, Some(kind)) => state.add_lab_file(kind, &name, bytes),
+        (PickFor::Lab, None) => {
+            state.error = Some(format!(
+                "{name}: neither a marker file (C3D, TRC, TSV or CSV with X/Y/Z columns) nor a glove log (a time column and one column per input)"
+            ));
+        }
+        (PickFor::Trial, None) => {
             let _ = state.load_file(&bytes, &name);
         }
-        (Ok(bytes), PickFor::Model) => {
+        (PickFor::Model, _) => {
             let _ = state.load_model(&bytes, &name);
         }
-        (Ok(bytes), PickFor::Compare) => {
+        (PickFor::Compare, _) => {
             let _ = state.compare_with(&bytes, &name, &name);
         }
-        (Err(e), _) => state.error = Some(e),
     }
 }
 

@@ -12,6 +12,7 @@ mod fonts;
 #[cfg(not(target_arch = "wasm32"))]
 mod headless;
 mod help;
+mod lab_window;
 mod layout;
 mod lesson;
 mod menu;
@@ -124,6 +125,7 @@ pub struct FingercalApp {
     timeline: Timeline,
     compare_window: CompareWindow,
     montecarlo: montecarlo_panel::MonteCarloPanel,
+    lab_window: lab_window::LabWindow,
     explorer: explorer::ExplorerPanel,
     side: SidePanels,
     pub dark: bool,
@@ -155,6 +157,7 @@ impl FingercalApp {
         tolerate_slow_frames(&cc.egui_ctx);
         let driver = Driver::default();
         let side = SidePanels::new(driver.tx.clone());
+        let lab_window = lab_window::LabWindow::new(driver.tx.clone());
         FingercalApp {
             state: AppState::new(),
             view: FingerView::new(has_renderer),
@@ -164,6 +167,7 @@ impl FingercalApp {
             timeline: Timeline,
             compare_window: CompareWindow,
             montecarlo: montecarlo_panel::MonteCarloPanel,
+            lab_window,
             explorer: explorer::ExplorerPanel::default(),
             side,
             dark: true,
@@ -240,6 +244,7 @@ impl FingercalApp {
         self.lesson_outlines(&ctx);
         self.show_compare_window(&ctx);
         self.show_montecarlo_window(&ctx);
+        self.show_lab_window(&ctx);
         self.frame_time_overlay(&ctx);
         self.end_frame(&ctx, iterations);
     }
@@ -301,6 +306,25 @@ impl FingercalApp {
             self.state.layout.record("montecarlo_window", r.response.rect);
         }
         self.state.montecarlo.open = open;
+    }
+
+    fn show_lab_window(&mut self, ctx: &egui::Context) {
+        if !self.state.lab.open {
+            return;
+        }
+        let mut open = true;
+        let shown = egui::Window::new("From the lab: markers and glove aligned")
+            .id(egui::Id::unique("lab_window"))
+            .open(&mut open)
+            .default_pos([ctx.content_rect().left() + 440.0, 40.0])
+            .default_width(520.0)
+            .default_height(ctx.content_rect().height() - 60.0)
+            .vscroll(true)
+            .show(ctx, |ui| self.lab_window.ui(ui, &mut self.state));
+        if let Some(r) = shown {
+            self.state.layout.record("lab_window", r.response.rect);
+        }
+        self.state.lab.open = open;
     }
 
     fn frame_time_overlay(&self, ctx: &egui::Context) {

@@ -12,6 +12,8 @@ pub enum PickFor {
     Compare,
     /// Another chain (*Open model JSON…*).
     Model,
+    /// A lab's marker file and glove log (*Open lab recordings…*; several at once).
+    Lab,
 }
 
 impl PickFor {
@@ -20,6 +22,7 @@ impl PickFor {
         match self {
             PickFor::Trial | PickFor::Compare => ("trial", &["csv", "json"]),
             PickFor::Model => ("model", &["json"]),
+            PickFor::Lab => ("marker file or glove log", &["c3d", "trc", "tsv", "csv", "txt"]),
         }
     }
 }
@@ -34,6 +37,7 @@ pub type Picked = (PickFor, String, Result<Vec<u8>, String>);
 fn read_picked(path: &std::path::Path, purpose: PickFor) -> Picked {
     let bytes = match purpose {
         PickFor::Model => crate::error::read_file(path, crate::limits::MAX_MODEL_BYTES, "MAX_MODEL_BYTES"),
+        PickFor::Lab => crate::error::read_file(path, crate::limits::MAX_LAB_BYTES, "MAX_LAB_BYTES"),
         PickFor::Trial | PickFor::Compare => {
             crate::error::read_file(path, crate::limits::MAX_TRIAL_BYTES, "MAX_TRIAL_BYTES")
         }
@@ -46,18 +50,22 @@ pub fn pick_file(tx: Sender<Picked>, ctx: egui::Context, purpose: PickFor) {
     let (name, endings) = purpose.filter();
     #[cfg(not(target_arch = "wasm32"))]
     std::thread::spawn(move || {
-        if let Some(path) = rfd::FileDialog::new().add_filter(name, endings).pick_file() {
+        let dialog = rfd::FileDialog::new().add_filter(name, endings);
+        let paths = if purpose == PickFor::Lab { dialog.pick_files() } else { dialog.pick_file().map(|p| vec![p]) };
+        for path in paths.unwrap_or_default() {
             let _ = tx.send(read_picked(&path, purpose));
-            ctx.request_repaint();
         }
+        ctx.request_repaint();
     });
     #[cfg(target_arch = "wasm32")]
     wasm_bindgen_futures::spawn_local(async move {
-        if let Some(file) = rfd::AsyncFileDialog::new().add_filter(name, endings).pick_file().await {
+        let dialog = rfd::AsyncFileDialog::new().add_filter(name, endings);
+        let files = if purpose == PickFor::Lab { dialog.pick_files().await } else { dialog.pick_file().await.map(|f| vec![f]) };
+        for file in files.unwrap_or_default() {
             let bytes = file.read().await;
             let _ = tx.send((purpose, file.file_name(), Ok(bytes)));
-            ctx.request_repaint();
         }
+        ctx.request_repaint();
     });
 }
 

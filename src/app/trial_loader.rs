@@ -35,8 +35,12 @@ impl Panel for TrialLoader {
             if state.layout.named("open_trial", open).clicked() {
                 platform::pick_file(self.tx.clone(), ui.ctx().clone(), PickFor::Trial);
             }
-            ui.weak("or drop a trial or a model JSON");
+            let lab = ui.toggle_value(&mut state.lab.open, "From the lab…");
+            state.layout.named("lab_open_window", lab).on_hover_text(
+                "a marker file (C3D, TRC, TSV, CSV) and a glove log on their own clocks, aligned into one trial",
+            );
         });
+        ui.weak("or drop a trial, a model JSON, or a marker file and its glove log together");
         if let Some(err) = state.error.clone() {
             egui::Frame::new()
                 .fill(ui.visuals().error_fg_color.gamma_multiply(0.15))

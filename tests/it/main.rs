@@ -27,6 +27,8 @@ mod structure;
 #[cfg(feature = "app")]
 mod app_bad_files;
 #[cfg(feature = "app")]
+mod app_lab;
+#[cfg(feature = "app")]
 mod app_state;
 #[cfg(feature = "app")]
 mod snapshots;

@@ -475,3 +475,40 @@ fn snapshot_monte_carlo_of_both_estimators() {
     assert!(bias(ls) < -0.3 && bias(eiv).abs() < 0.3, "d2 bias: ls {} eiv {}", bias(ls), bias(eiv));
     h.snapshot("22_monte_carlo_both_estimators");
 }
+
+/// The alignment view after a TRC file and a glove log 0.37 s late were
+/// dropped: both speeds before and after the offset, the cost curve with
+/// its minimum at the offset, and the kept and dropped frames.
+#[test]
+fn snapshot_lab_alignment_view() {
+    let mut h = app_at((1280, 1000), true);
+    let sess = crate::lab_import::session(24.0, 7);
+    let s = &mut h.state_mut().state;
+    s.add_lab_file(fingercal::io::lab::LabFile::Markers, "trial.trc", crate::lab_import::trc_text(&sess).into_bytes());
+    s.add_lab_file(fingercal::io::lab::LabFile::Glove, "glove.csv", crate::lab_import::glove_text(&sess, false).into_bytes());
+    while s.advance_lab_cost() {}
+    h.run_steps(4);
+    let layout = &h.state().state.layout;
+    for name in ["lab_window", "lab_speed_before", "lab_speed_after", "lab_cost_plot", "lab_frames", "lab_report"] {
+        assert!(layout.get(name).is_some(), "{name} is drawn");
+    }
+    h.snapshot("23_lab_alignment");
+}
+
+/// A 100 000-pose trial: the plots drawn through each pixel column's min and
+/// max, the 3D traces through 1 pose in 25, and at most 150 of its outliers
+/// marked, the legend saying how many.
+#[test]
+fn snapshot_a_hundred_thousand_poses() {
+    let mut h = app();
+    let s = &mut h.state_mut().state;
+    s.simulate_json(r#"{"poses": 100000, "cycles": 200, "outliers": 0.006, "seed": 3}"#).unwrap();
+    s.step();
+    s.step();
+    h.run_steps(4);
+    let s = &h.state().state;
+    assert_eq!(s.trial().len(), 100_000);
+    let outliers = s.cal.residuals().outlier.iter().filter(|&&o| o).count();
+    assert!(outliers > 150, "{outliers} outliers, more than the marker budget");
+    h.snapshot("24_hundred_thousand_poses");
+}

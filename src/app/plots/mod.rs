@@ -3,7 +3,7 @@
 
 mod conditioning;
 mod convergence;
-mod lod;
+pub(crate) mod lod;
 mod spectrum;
 mod time_series;
 

@@ -160,7 +160,7 @@ impl AppState {
         }
     }
 
-    fn install(&mut self, cal: Calibration, label: String, truth: Option<Vec<f64>>) {
+    pub(super) fn install(&mut self, cal: Calibration, label: String, truth: Option<Vec<f64>>) {
         // The noise model set stays, while it fits the new model's inputs.
         let mut cal = cal;
         if let Some(noise) = self.cal.given_noise_model().filter(|n| n.check(cal.model()).is_ok()).cloned() {

@@ -11,6 +11,7 @@ mod derived;
 mod estimators;
 mod explorer;
 mod ghost;
+mod lab;
 mod lesson;
 mod loading;
 mod montecarlo;
@@ -25,6 +26,7 @@ pub use derived::Derived;
 pub use estimators::OtherEstimator;
 pub use explorer::{signed_column, Explorer, SingularVector, SvSet, TraceMotion};
 pub use ghost::Ghost;
+pub use lab::LabImport;
 pub use lesson::{Lesson, LessonAction};
 pub use loading::{SimulateSettings, SimulatedMotion};
 pub use montecarlo::{MonteCarloSettings, MonteCarloState};
@@ -62,6 +64,8 @@ pub struct AppState {
     selection: Option<PoseSelection>,
     /// The Monte Carlo window: its settings, a run in progress, the last result.
     pub montecarlo: MonteCarloState,
+    /// A lab's two recordings and their alignment (the alignment view).
+    pub lab: LabImport,
     /// The singular-vector explorer's selection and animation.
     pub explorer: Explorer,
     /// The kept run, if any.
@@ -113,6 +117,7 @@ impl AppState {
             select_criterion: Criterion::O1,
             selection: None,
             montecarlo: Default::default(),
+            lab: LabImport::default(),
             explorer: Explorer::default(),
             truth: Trial::truth_of(sample.text, &Model::index_finger()).map(|t| (0, t)),
             ghost: None,

@@ -1,0 +1,202 @@
+//! A lab's two recordings in the app (DESIGN §4.11): the files as they
+//! arrive (dropped together or one at a time, or opened), the import's
+//! settings, and what the import found, for the alignment view. The trial
+//! the import makes is then calibrated as any other; a failed import
+//! changes nothing.
+
+use super::AppState;
+use crate::app::platform::now_ms;
+use crate::calibration::Calibration;
+use crate::io::lab::{self, import_bytes, ImportOptions, Imported, LabFile, OffsetCost, SpeedTraces};
+
+/// Offsets of the cost curve, over the offset found ± `COST_HALF_WIDTH`.
+const COST_POINTS: usize = 41;
+const COST_HALF_WIDTH: f64 = 0.25;
+/// Time the cost curve may take of a frame, ms (one point is a few ms).
+const COST_BUDGET_MS: f64 = 12.0;
+
+/// One recording as it arrived.
+#[derive(Debug, Clone)]
+pub struct LabRecording {
+    pub name: String,
+    pub bytes: Vec<u8>,
+}
+
+/// The alignment view's state.
+pub struct LabImport {
+    pub open: bool,
+    pub markers: Option<LabRecording>,
+    pub glove: Option<LabRecording>,
+    /// The marker file's labels, and the one imported.
+    pub labels: Vec<String>,
+    pub marker: String,
+    /// `theta2=MCP,...` as `--map` takes it.
+    pub map: String,
+    pub degrees: bool,
+    /// A given offset, s (`--offset`); `None`: estimated.
+    pub offset: Option<f64>,
+    pub max_gap_ms: f64,
+    pub drift: bool,
+    pub imported: Option<Imported>,
+    pub speeds: Option<SpeedTraces>,
+    pub cost: Option<OffsetCost>,
+    pub error: Option<String>,
+    /// Changes with every import (the view keys its reduced traces on it).
+    pub revision: u64,
+    /// How long the last import took, ms.
+    pub import_ms: f64,
+}
+
+impl Default for LabImport {
+    fn default() -> Self {
+        LabImport {
+            open: false,
+            markers: None,
+            glove: None,
+            labels: Vec::new(),
+            marker: String::new(),
+            map: String::new(),
+            degrees: false,
+            offset: None,
+            max_gap_ms: lab::DEFAULT_MAX_GAP_S * 1e3,
+            drift: false,
+            imported: None,
+            speeds: None,
+            cost: None,
+            error: None,
+            revision: 0,
+            import_ms: 0.0,
+        }
+    }
+}
+
+/// The label most likely the fingertip's: one naming a tip, else the first.
+fn guess_marker(labels: &[String]) -> String {
+    let tip = labels.iter().find(|l| {
+        let l = l.to_ascii_lowercase();
+        l.contains("tip") || l.contains("finger")
+    });
+    tip.or(labels.first()).cloned().unwrap_or_default()
+}
+
+impl LabImport {
+    fn options(&self) -> Result<ImportOptions, String> {
+        let mut opts = ImportOptions::new(&self.marker);
+        opts.glove.map = if self.map.trim().is_empty() {
+            Vec::new()
+        } else {
+            lab::parse_map(&self.map).map_err(|e| format!("glove columns: {e}"))?
+        };
+        opts.glove.degrees = self.degrees;
+        opts.offset = self.offset;
+        opts.max_gap_s = self.max_gap_ms / 1e3;
+        opts.drift = self.drift;
+        Ok(opts)
+    }
+}
+
+impl AppState {
+    /// A marker file or a glove log arrives: it is kept, and once both are
+    /// here they are imported. A marker file that cannot be read is refused
+    /// and the one before stays.
+    pub fn add_lab_file(&mut self, kind: LabFile, name: &str, bytes: Vec<u8>) {
+        let lab = &mut self.lab;
+        lab.open = true;
+        match kind {
+            LabFile::Markers => match lab::marker_labels(&bytes, name) {
+                Ok(labels) => {
+                    if !labels.iter().any(|l| l.eq_ignore_ascii_case(&lab.marker)) {
+                        lab.marker = guess_marker(&labels);
+                    }
+                    lab.labels = labels;
+                    lab.markers = Some(LabRecording { name: name.into(), bytes });
+                    lab.error = None;
+                }
+                Err(e) => {
+                    lab.error = Some(e.to_string());
+                    self.error = Some(e.to_string());
+                    return;
+                }
+            },
+            LabFile::Glove => lab.glove = Some(LabRecording { name: name.into(), bytes }),
+        }
+        if self.lab.markers.is_some() && self.lab.glove.is_some() {
+            let _ = self.import_lab();
+        }
+    }
+
+    /// Imports the two recordings with the view's settings and loads the
+    /// trial; on error nothing changes and the message is kept.
+    pub fn import_lab(&mut self) -> Result<(), String> {
+        let start = now_ms();
+        let (Some(m), Some(g)) = (&self.lab.markers, &self.lab.glove) else {
+            return Err("the import needs a marker file and a glove log".into());
+        };
+        let label = format!("{} + {}", short(&m.name), short(&g.name));
+        let result = self.lab.options().and_then(|opts| {
+            import_bytes((&m.bytes, &m.name), (&g.bytes, &g.name), self.model(), &opts).map_err(|e| e.to_string())
+        });
+        let imported = result.and_then(|imported| {
+            let mut model = self.model().clone();
+            model.set_identified(self.cal.identified());
+            let initial = self.cal.initial_parameters().to_vec();
+            let cal = Calibration::with_initial(model, imported.trial.clone(), *self.cal.options(), initial)
+                .map_err(|e| e.to_string())?;
+            Ok((imported, cal))
+        });
+        let (imported, cal) = match imported {
+            Ok(x) => x,
+            Err(e) => {
+                self.lab.error = Some(e.clone());
+                self.error = Some(e.clone());
+                return Err(e);
+            }
+        };
+        self.install(cal, label, None);
+        let lab = &mut self.lab;
+        lab.speeds = Some(imported.speed_traces());
+        lab.cost = Some(OffsetCost::new(&imported, COST_POINTS, COST_HALF_WIDTH));
+        lab.imported = Some(imported);
+        lab.error = None;
+        lab.revision += 1;
+        lab.import_ms = now_ms() - start;
+        Ok(())
+    }
+
+    /// Computes cost-curve points within a frame's budget; true while some are left.
+    pub fn advance_lab_cost(&mut self) -> bool {
+        let (Some(cost), Some(imported)) = (self.lab.cost.as_mut(), self.lab.imported.as_ref()) else {
+            return false;
+        };
+        let start = now_ms();
+        while !cost.done() && now_ms() - start < COST_BUDGET_MS {
+            cost.step(imported, self.cal.model());
+        }
+        !cost.done()
+    }
+
+    /// The alignment view's state as JSON (the JS API): the files, the
+    /// labels, the report, the cost curve so far, and any error.
+    pub fn lab_json(&self) -> String {
+        let lab = &self.lab;
+        let name = |r: &Option<LabRecording>| r.as_ref().map(|r| r.name.clone());
+        let cost = lab.cost.as_ref();
+        serde_json::json!({
+            "open": lab.open,
+            "markers": name(&lab.markers),
+            "glove": name(&lab.glove),
+            "labels": lab.labels,
+            "marker": lab.marker,
+            "report": lab.imported.as_ref().map(|i| &i.report),
+            "cost": cost.map(|c| c.points()),
+            "cost_done": cost.is_some_and(|c| c.done()),
+            "import_ms": lab.import_ms,
+            "error": lab.error,
+        })
+        .to_string()
+    }
+}
+
+fn short(name: &str) -> String {
+    std::path::Path::new(name).file_name().map_or_else(|| name.to_string(), |s| s.to_string_lossy().into_owned())
+}
