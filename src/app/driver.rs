@@ -13,6 +13,25 @@ use super::session::AppState;
 /// Frames kept for the step-frame statistics.
 const FRAME_RING: usize = 1000;
 
+/// From this many poses a run spreads each iteration over three frames
+/// (`RunPhase`): at 100 000 poses the step, the statistics and the derived
+/// spectra each take tens of ms in the browser, and together would block
+/// the page for 200 ms and more.
+pub const PHASED_RUN_POSES: usize = 10_000;
+
+/// Where a run of a big trial is in its iteration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+enum RunPhase {
+    /// The step and the new D, after the layout (which drew the last
+    /// iteration's, cached).
+    #[default]
+    Step,
+    /// The layout computes the new statistics and residuals; the spectra wait.
+    Statistics,
+    /// The spectra and Fig. 7 are brought up to date before the layout.
+    Derived,
+}
+
 /// Frame times, for the debug overlay and the JS API (`frame_stats_json`).
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct FrameStats {
@@ -34,6 +53,9 @@ pub struct FrameStats {
     pub frames_cpu_ms: VecDeque<f64>,
     /// Whether an animated run is in progress.
     pub running: bool,
+    /// `ui` time of every frame of an animated run (the last 1000), with
+    /// whatever part of an iteration it did.
+    pub run_frames_ms: VecDeque<f64>,
 }
 
 fn push_capped(v: &mut VecDeque<f64>, x: f64) {
@@ -73,12 +95,21 @@ pub struct Driver {
     stepped: bool,
     previous_stepped: bool,
     frame_start_ms: f64,
+    phase: RunPhase,
 }
 
 impl Default for Driver {
     fn default() -> Self {
         let (tx, rx) = channel();
-        Driver { tx, rx, stats: FrameStats::default(), stepped: false, previous_stepped: false, frame_start_ms: 0.0 }
+        Driver {
+            tx,
+            rx,
+            stats: FrameStats::default(),
+            stepped: false,
+            previous_stepped: false,
+            frame_start_ms: 0.0,
+            phase: RunPhase::default(),
+        }
     }
 }
 
@@ -107,12 +138,46 @@ impl Driver {
         platform::take_dropped(ctx, &self.tx);
         self.shortcuts(ctx, state);
         if state.running {
-            if state.step() {
-                self.stepped = true;
-            } else {
-                state.running = false;
+            if state.trial().len() < PHASED_RUN_POSES {
+                if state.step() {
+                    self.stepped = true;
+                } else {
+                    state.running = false;
+                }
+            } else if self.phase == RunPhase::Derived {
+                state.derived_held = false;
+                state.refresh_derived();
             }
             ctx.request_repaint();
+        }
+        if !state.running {
+            self.phase = RunPhase::Step;
+            state.derived_held = false;
+        }
+    }
+
+    /// After the layout: a big trial's run takes its step here, so that the
+    /// frame's layout drew cached data and the next frames bring the rest up
+    /// to date.
+    pub fn after_layout(&mut self, state: &mut AppState) {
+        if !state.running || state.trial().len() < PHASED_RUN_POSES {
+            return;
+        }
+        match self.phase {
+            RunPhase::Step => {
+                state.derived_held = true;
+                if state.step() {
+                    // The new D, which the statistics need, while this frame is light.
+                    let _ = state.cal.jacobian();
+                    self.stepped = true;
+                    self.phase = RunPhase::Statistics;
+                } else {
+                    state.running = false;
+                    state.derived_held = false;
+                }
+            }
+            RunPhase::Statistics => self.phase = RunPhase::Derived,
+            RunPhase::Derived => self.phase = RunPhase::Step,
         }
     }
 
@@ -156,6 +221,9 @@ impl Driver {
         self.stats.running = state.running;
         self.previous_stepped = std::mem::take(&mut self.stepped);
         push_capped(&mut self.stats.frames_ms, ui_ms);
+        if state.running || self.previous_stepped {
+            push_capped(&mut self.stats.run_frames_ms, ui_ms);
+        }
         if self.previous_stepped {
             push_capped(&mut self.stats.step_frames_ms, ui_ms);
         }

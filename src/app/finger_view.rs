@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use nalgebra::Vector3;
 
-use super::finger_scene::{marked_poses, MAX_TRACE_POINTS};
+use super::level_of_detail::{marked_poses, MAX_TRACE_POINTS};
 use super::palette::{self, COMPARE, CORRECTED, ERROR, EXCLUDED, GHOST, MEASURED, OUTLIER, PREDICTED, SELECTED, TEST};
 use super::panel::Panel;
 use super::session::AppState;
@@ -224,7 +224,9 @@ fn legend(ui: &egui::Ui, state: &AppState, rect: egui::Rect) {
         vec![(measured, MEASURED), ("predicted".into(), PREDICTED), ("error".into(), ERROR)];
     // Past the marker budget, the label says how many of them are drawn.
     let [outliers, excluded, test] = marked_poses(state);
-    for (marked, name, color) in [(outliers, "outlier", OUTLIER), (test, "held out (test)", TEST), (excluded, "excluded", EXCLUDED)] {
+    for (marked, name, color) in
+        [(outliers, "outlier", OUTLIER), (test, "held out (test)", TEST), (excluded, "excluded", EXCLUDED)]
+    {
         match marked.total {
             0 => {}
             t if t > marked.poses.len() => legend.push((format!("{name}: {} of {t} drawn", marked.poses.len()), color)),

@@ -118,7 +118,9 @@ fn files(ui: &mut egui::Ui, state: &mut AppState, tx: &std::sync::mpsc::Sender<P
         ui.strong(lab.markers.as_ref().map_or("drop or open one (C3D, TRC, TSV, CSV)", |m| m.name.as_str()));
         ui.end_row();
         ui.label("Glove log:");
-        ui.strong(lab.glove.as_ref().map_or("drop or open one (CSV: time and one column per input)", |g| g.name.as_str()));
+        ui.strong(
+            lab.glove.as_ref().map_or("drop or open one (CSV: time and one column per input)", |g| g.name.as_str()),
+        );
         ui.end_row();
     });
     let open = ui.button("Open lab recordings…");
@@ -235,7 +237,8 @@ fn speed_plots(ui: &mut egui::Ui, state: &mut AppState, d: &Drawn) {
         ui.label(format!("Speeds, each scaled to its largest, {title}"));
         let shown = small_plot(id, "t (s), marker clock").show(ui, |p| {
             p.line(Line::new("fingertip speed", points(&d.speeds[0])).color(color32(MEASURED)));
-            let label = if k == 0 { "joint-angle speed".to_string() } else { format!("joint-angle speed, +{offset:.3} s") };
+            let label =
+                if k == 0 { "joint-angle speed".to_string() } else { format!("joint-angle speed, +{offset:.3} s") };
             p.line(Line::new(label, points(&d.speeds[1 + k])).color(color32(PREDICTED)));
         });
         state.layout.record(id, shown.response.rect);
@@ -246,11 +249,8 @@ fn speed_plots(ui: &mut egui::Ui, state: &mut AppState, d: &Drawn) {
 fn cost_plot(ui: &mut egui::Ui, state: &mut AppState) {
     let Some(cost) = &state.lab.cost else { return };
     let pts = cost.points();
-    let progress = if cost.done() {
-        String::new()
-    } else {
-        format!(" (computing: {} of {})", pts.len(), cost.offsets.len())
-    };
+    let progress =
+        if cost.done() { String::new() } else { format!(" (computing: {} of {})", pts.len(), cost.offsets.len()) };
     ui.label(format!("Calibrated RMS against the offset{progress}"));
     let offset = state.lab.imported.as_ref().map_or(0.0, |i| i.report.offset_s);
     let shown = small_plot("lab_cost", "offset (s)").y_axis_label("RMS (mm)").show(ui, |p| {

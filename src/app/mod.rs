@@ -15,6 +15,7 @@ mod help;
 mod lab_window;
 mod layout;
 mod lesson;
+mod level_of_detail;
 mod menu;
 mod montecarlo_panel;
 mod palette;
@@ -360,6 +361,7 @@ impl FingercalApp {
             }
         }
         self.sync_hash();
+        self.driver.after_layout(&mut self.state);
         self.driver.end_frame(&self.state);
     }
 }

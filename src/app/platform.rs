@@ -60,7 +60,8 @@ pub fn pick_file(tx: Sender<Picked>, ctx: egui::Context, purpose: PickFor) {
     #[cfg(target_arch = "wasm32")]
     wasm_bindgen_futures::spawn_local(async move {
         let dialog = rfd::AsyncFileDialog::new().add_filter(name, endings);
-        let files = if purpose == PickFor::Lab { dialog.pick_files().await } else { dialog.pick_file().await.map(|f| vec![f]) };
+        let files =
+            if purpose == PickFor::Lab { dialog.pick_files().await } else { dialog.pick_file().await.map(|f| vec![f]) };
         for file in files.unwrap_or_default() {
             let bytes = file.read().await;
             let _ = tx.send((purpose, file.file_name(), Ok(bytes)));

@@ -40,7 +40,7 @@ impl Panel for TrialLoader {
                 "a marker file (C3D, TRC, TSV, CSV) and a glove log on their own clocks, aligned into one trial",
             );
         });
-        ui.weak("or drop a trial, a model JSON, or a marker file and its glove log together");
+        ui.weak("or drop a trial, a model, or a lab's two recordings");
         if let Some(err) = state.error.clone() {
             egui::Frame::new()
                 .fill(ui.visuals().error_fg_color.gamma_multiply(0.15))

@@ -741,3 +741,146 @@ test('the app draws through WebGPU when the browser has an adapter', async () =>
     await gpu.close();
   }
 });
+
+// From the lab: a marker CSV (metres, the fingertip among other markers, a
+// few hidden frames) at 100 Hz and a glove log at 50 Hz starting 0.37 s
+// later on its own clock, made here from a simulated trial; dropped on the
+// canvas together, then opened with *Open lab recordings…*; the alignment
+// view used at four sizes; then the trial calibrates.
+function labFiles(trialCsv) {
+  const lines = trialCsv.split('\n').filter((l) => l && !l.startsWith('#'));
+  const header = lines[0].split(',');
+  const inputs = header.slice(1, -3);
+  const rows = lines.slice(1).map((l) => l.split(',').map(Number));
+  let markers = '# units: m\nTime,WRIST X,WRIST Y,WRIST Z,FINGERTIP X,FINGERTIP Y,FINGERTIP Z\n';
+  rows.forEach((r, f) => {
+    const hidden = (f >= 500 && f < 505) || f === 1200;
+    const tip = hidden ? ',,' : r.slice(-3).map((v) => (v / 1000).toFixed(7)).join(',');
+    markers += `${r[0].toFixed(4)},0.01,0.02,0.03,${tip}\n`;
+  });
+  let glove = `time,${inputs.join(',')}\n`;
+  rows.forEach((r, f) => {
+    if (f % 2 === 0 && r[0] >= 0.37) glove += `${(r[0] - 0.37).toFixed(4)},${r.slice(1, 1 + inputs.length).join(',')}\n`;
+  });
+  return { markers, glove };
+}
+
+test('lab recordings: dropped or opened, aligned, shown and calibrated', async () => {
+  const { page, errors, api, frames, until, layout, centre, report } = await openApp();
+  await frames(3);
+  await api('simulate_json', '{"poses": 2400, "rate_hz": 100, "cycles": 6, "noise_angle": 0.01, "seed": 7}');
+  const { markers, glove } = labFiles(await api('trial_csv'));
+  await page.evaluate(({ markers, glove }) => {
+    const dt = new DataTransfer();
+    dt.items.add(new File([markers], 'session.csv', { type: 'text/csv' }));
+    dt.items.add(new File([glove], 'glove.csv', { type: 'text/csv' }));
+    const canvas = document.getElementById('fingercal_canvas');
+    for (const type of ['dragenter', 'dragover', 'drop']) {
+      canvas.dispatchEvent(new DragEvent(type, { dataTransfer: dt, bubbles: true, cancelable: true }));
+    }
+  }, { markers, glove });
+  await until('the import', () => JSON.parse(window.fingercal.lab_json()).report !== null);
+  await until('the cost curve', () => JSON.parse(window.fingercal.lab_json()).cost_done);
+  let lab = JSON.parse(await api('lab_json'));
+  const r = lab.report;
+  console.log(`lab drop: offset ${r.offset_s.toFixed(4)} s (confidence ${r.confidence?.toFixed(2)}), kept ${r.frames_kept} of ${r.marker_frames}, import ${lab.import_ms.toFixed(0)} ms`);
+  assert.equal(lab.error, null);
+  assert.deepEqual(lab.labels, ['WRIST', 'FINGERTIP']);
+  assert.equal(r.marker_units, 'm');
+  assert.ok(Math.abs(r.offset_s - 0.37) < 0.005, `offset ${r.offset_s}`);
+  assert.equal(r.dropped_marker_gap, 6);
+  assert.equal((await report()).poses, r.frames_kept);
+  const best = lab.cost.reduce((a, b) => (b[1] < a[1] ? b : a));
+  assert.ok(Math.abs(best[0] - 0.37) <= 0.013, `cost minimum at ${best[0]}`);
+
+  // Open lab recordings… : the browser's file chooser, both files at once.
+  const [chooser] = await Promise.all([
+    page.waitForEvent('filechooser', { timeout: 10_000 }),
+    page.mouse.click(...centre((await layout()).lab_open)),
+  ]);
+  assert.ok(chooser.isMultiple());
+  await chooser.setFiles([
+    { name: 'opened.csv', mimeType: 'text/csv', buffer: Buffer.from(markers) },
+    { name: 'glove2.csv', mimeType: 'text/csv', buffer: Buffer.from(glove) },
+  ]);
+  // rfd's page dialog then asks for its Ok, as a user would click it.
+  await page.getByRole('button', { name: 'Ok' }).click();
+  await until('the opened pair', () => JSON.parse(window.fingercal.lab_json()).trial === 'opened.csv + glove2.csv')
+    .catch(async (e) => { throw new Error(`${e.message}; lab: ${(await api('lab_json')).slice(0, 300)}`); });
+
+  // The view at four sizes: drag the cost curve, scroll the window, look.
+  for (const [w, h] of [[768, 1024], [1024, 600], [1280, 800], [1920, 1080]]) {
+    await page.setViewportSize({ width: w, height: h });
+    await frames(4);
+    const l = await layout();
+    assert.ok(l.lab_window && l.lab_window.w > 200, `the window at ${w}x${h}`);
+    await page.mouse.move(...centre(l.lab_window));
+    await page.mouse.wheel(0, 300);
+    await frames(3);
+    const c = (await layout()).lab_cost_plot;
+    if (c && c.y + c.h < h) {
+      await page.mouse.move(...centre(c));
+      await page.mouse.down();
+      await page.mouse.move(c.x + c.w * 0.3, c.y + c.h * 0.5, { steps: 5 });
+      await page.mouse.up();
+      await page.mouse.dblclick(...centre(c));
+    }
+    await frames(3);
+    const st = await renderedStats(page, `browser-lab-${w}x${h}.png`);
+    assert.ok(st.variance > 100 && st.distinctColors > 50, `blank page at ${w}x${h}? ${JSON.stringify(st)}`);
+  }
+  // A file that is neither is refused by name; the trial stays.
+  const bad = await page.evaluate(() => { try { window.fingercal.add_lab_file('notes.txt', new TextEncoder().encode('hello')); return null; } catch (e) { return String(e); } });
+  assert.match(bad, /notes\.txt/);
+  assert.equal(await api('run'), 'converged');
+  const fit = await report();
+  assert.ok(fit.rms_mm < 2, `rms ${fit.rms_mm}`);
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+// A 100 000-pose trial: hover frames cost about what they do at 500 poses
+// (the plots draw each pixel column's min and max, the 3D view a decimated
+// trace and at most 150 outliers), and an animated run spreads each
+// iteration over three frames.
+test('a 100 000-pose trial stays smooth', async () => {
+  const { page, errors, api, frames } = await openApp();
+  await frames(3);
+  const hover = async () => {
+    await api('reset_frame_stats');
+    for (let i = 0; i < 30; i++) {
+      await page.mouse.move(600 + 5 * i, 400 + (i % 3));
+      await frames(1);
+    }
+    return JSON.parse(await api('frame_stats_json'));
+  };
+  const median = (values) => { const v = [...values].sort((a, b) => a - b); return v[Math.floor((v.length - 1) / 2)]; };
+  const small = await hover();
+  const t0 = Date.now();
+  await api('simulate_json', '{"poses": 100000, "cycles": 200, "outliers": 0.006, "seed": 3}');
+  const loadMs = Date.now() - t0;
+  assert.equal(JSON.parse(await api('report_json')).poses, 100000);
+  await frames(3);
+  const big = await hover();
+  const ratio = median(big.frames_ms) / median(small.frames_ms);
+  console.log(`hover frames (ui ms): 500 poses median ${median(small.frames_ms).toFixed(2)}, 100 000 poses median ${median(big.frames_ms).toFixed(2)} (${ratio.toFixed(2)}x); whole-frame CPU ${median(small.frames_cpu_ms).toFixed(1)} vs ${median(big.frames_cpu_ms).toFixed(1)} ms; simulated and loaded in ${loadMs} ms`);
+  assert.ok(ratio <= 3, `a hover frame at 100 000 poses takes ${ratio.toFixed(2)}x one at 500`);
+  await api('reset_frame_stats');
+  const t1 = Date.now();
+  await api('run_animated');
+  await page.waitForFunction(() => !JSON.parse(window.fingercal.frame_stats_json()).running, null, { timeout: 300_000, polling: 200 });
+  const run = JSON.parse(await api('frame_stats_json'));
+  const v = [...run.run_frames_ms].sort((a, b) => a - b);
+  const fit = JSON.parse(await api('report_json'));
+  console.log(`animated run of 100 000 poses: ${fit.iterations} iterations in ${Date.now() - t1} ms over ${v.length} frames; ui per frame median ${median(v).toFixed(1)} ms, max ${v.at(-1).toFixed(1)} ms; frames ${run.run_frames_ms.map((x) => Math.round(x)).join(" ")}`);
+  assert.equal(fit.converged, true);
+  assert.ok(v.length >= 3 * fit.iterations, `${v.length} frames for ${fit.iterations} iterations`);
+  // The limit is on our own work in a frame; SwiftShader's drawing of the
+  // canvas comes on top of it (hundreds of ms a frame on a 2-core machine).
+  // Measured on the 2-core development machine: max 84-90 ms; the bound
+  // leaves room for a loaded CI machine.
+  assert.ok(median(v) <= 100 && v.at(-1) <= 150, `run frames: median ${median(v)} ms, max ${v.at(-1)} ms`);
+  await renderedStats(page, 'browser-100k.png');
+  assert.deepEqual(errors, []);
+  await page.close();
+});

@@ -2,9 +2,7 @@
 //! marker file, which of the two files is which, each frame's fate, both
 //! speed traces and the offset's cost curve.
 
-use fingercal::io::lab::{
-    import_bytes, lab_file_kind, marker_labels, FrameFate, ImportOptions, LabFile, OffsetCost,
-};
+use fingercal::io::lab::{import_bytes, lab_file_kind, marker_labels, FrameFate, ImportOptions, LabFile, OffsetCost};
 use fingercal::kinematics::Model;
 
 use crate::lab_import::{glove_text, qualisys_text, session, trc_text, vicon_text, write_c3d, TRUE_OFFSET};
@@ -87,7 +85,10 @@ fn the_view_gets_each_frames_fate_the_speeds_and_a_cost_curve_with_its_minimum_a
     let points = cost.points();
     assert_eq!(points.len(), 21);
     let best = points.iter().min_by(|a, b| a[1].total_cmp(&b[1])).unwrap();
-    println!("cost curve minimum at {:.3} s, {:.3} mm; ends {:.3} / {:.3} mm", best[0], best[1], points[0][1], points[20][1]);
+    println!(
+        "cost curve minimum at {:.3} s, {:.3} mm; ends {:.3} / {:.3} mm",
+        best[0], best[1], points[0][1], points[20][1]
+    );
     assert!((best[0] - TRUE_OFFSET).abs() <= 0.02 + 1e-9, "{best:?}");
     assert!(points[0][1] > 2.0 * best[1] && points[20][1] > 2.0 * best[1]);
 }

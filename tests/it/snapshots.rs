@@ -485,7 +485,11 @@ fn snapshot_lab_alignment_view() {
     let sess = crate::lab_import::session(24.0, 7);
     let s = &mut h.state_mut().state;
     s.add_lab_file(fingercal::io::lab::LabFile::Markers, "trial.trc", crate::lab_import::trc_text(&sess).into_bytes());
-    s.add_lab_file(fingercal::io::lab::LabFile::Glove, "glove.csv", crate::lab_import::glove_text(&sess, false).into_bytes());
+    s.add_lab_file(
+        fingercal::io::lab::LabFile::Glove,
+        "glove.csv",
+        crate::lab_import::glove_text(&sess, false).into_bytes(),
+    );
     while s.advance_lab_cost() {}
     h.run_steps(4);
     let layout = &h.state().state.layout;

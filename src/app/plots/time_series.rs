@@ -29,7 +29,8 @@ impl Reducer<'_> {
         // Only the poses near the visible range are looked at.
         let (a, b) = (self.t.partition_point(|&x| x < self.range.0), self.t.partition_point(|&x| x <= self.range.1));
         let n = self.t.len();
-        let ends = [0, a.saturating_sub(1)].into_iter().chain(a..b).chain([b.min(n.saturating_sub(1)), n.saturating_sub(1)]);
+        let ends =
+            [0, a.saturating_sub(1)].into_iter().chain(a..b).chain([b.min(n.saturating_sub(1)), n.saturating_sub(1)]);
         let mut poses: Vec<usize> = ends.filter(|&p| p < n).collect();
         poses.dedup();
         min_max_columns(poses.into_iter(), self.t, y, self.range, self.columns)
@@ -109,9 +110,7 @@ fn pose_markers(state: &AppState, r: &Reducer<'_>, value: impl Fn(usize) -> f64 
 fn draw_markers(p: &mut egui_plot::PlotUi<'_>, sets: &[Vec<[f64; 2]>]) {
     let points = |v: &Vec<[f64; 2]>| v.iter().copied().collect::<PlotPoints<'static>>();
     p.points(Points::new("held out", points(&sets[0])).color(color32(TEST)).radius(1.8));
-    p.points(
-        Points::new("excluded", points(&sets[1])).color(color32(EXCLUDED)).shape(MarkerShape::Cross).radius(3.0),
-    );
+    p.points(Points::new("excluded", points(&sets[1])).color(color32(EXCLUDED)).shape(MarkerShape::Cross).radius(3.0));
     p.points(Points::new("outliers", points(&sets[2])).color(color32(OUTLIER)).filled(false).radius(3.5));
 }
 
@@ -169,7 +168,9 @@ impl Panel for EndpointPlot {
             for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
                 let c = &curves[5 * k..5 * k + 5];
                 p.line(Line::new(format!("{axis} measured"), line(&c[0])).color(XYZ[k]));
-                p.line(Line::new(format!("{axis} predicted"), line(&c[1])).color(XYZ[k]).style(LineStyle::dashed_loose()));
+                p.line(
+                    Line::new(format!("{axis} predicted"), line(&c[1])).color(XYZ[k]).style(LineStyle::dashed_loose()),
+                );
                 draw_markers(p, &c[2..]);
             }
         });

@@ -180,13 +180,16 @@ impl AppState {
         let obj = value.as_object().ok_or("simulate JSON: expected an object such as {\"poses\": 1000}")?;
         let mut s = self.simulate.clone();
         let num = |k: &str, v: &serde_json::Value| {
-            v.as_f64().filter(|x| x.is_finite() && *x >= 0.0).ok_or(format!("simulate JSON: `{k}` must be a number >= 0"))
+            v.as_f64()
+                .filter(|x| x.is_finite() && *x >= 0.0)
+                .ok_or(format!("simulate JSON: `{k}` must be a number >= 0"))
         };
         for (k, v) in obj {
             match k.as_str() {
                 "poses" => {
                     let n = v.as_u64().filter(|&n| (10..=crate::limits::MAX_POSES as u64).contains(&n));
-                    let msg = format!("simulate JSON: `poses` must be a whole number in 10-{}", crate::limits::MAX_POSES);
+                    let msg =
+                        format!("simulate JSON: `poses` must be a whole number in 10-{}", crate::limits::MAX_POSES);
                     s.poses = n.ok_or(msg)? as usize;
                 }
                 "cycles" => s.cycles = num(k, v)?,
@@ -326,4 +329,3 @@ impl NoiseEdit {
         Ok(Some(noise))
     }
 }
-

@@ -47,6 +47,10 @@ pub struct AppState {
     pub playing: bool,
     /// Run to convergence, one step per frame so the learner sees it happen.
     pub running: bool,
+    /// Set by a run of a big trial in the frames between its iteration and
+    /// the frame that brings the spectra and Fig. 7 up to date: they show
+    /// the previous iteration's until then (the driver's `RunPhase`).
+    pub derived_held: bool,
     pub simulate: SimulateSettings,
     /// Poses the view advances per frame while playing.
     pub play_speed: usize,
@@ -107,6 +111,7 @@ impl AppState {
             pose: 0,
             playing: false,
             running: false,
+            derived_held: false,
             simulate: SimulateSettings::default(),
             play_speed: 1,
             reduction_rule: ReductionRule::default(),
@@ -144,10 +149,17 @@ impl AppState {
     pub fn derived(&self) -> Ref<'_, Derived> {
         // While another `Ref` is alive the state is borrowed, so the
         // calibration cannot have changed since that `Ref` brought it up to date.
+        if !self.derived_held {
+            self.refresh_derived();
+        }
+        self.derived.borrow()
+    }
+
+    /// Brings the derived data up to date (also while held).
+    pub fn refresh_derived(&self) {
         if let Ok(mut d) = self.derived.try_borrow_mut() {
             d.update(&self.cal);
         }
-        self.derived.borrow()
     }
 
     /// The true values of the shown trial's parameters, when it was simulated.

@@ -51,8 +51,7 @@ impl OffsetCost {
     pub fn new(imported: &Imported, points: usize, half_width: f64) -> OffsetCost {
         let points = points.max(2);
         let a = imported.report.offset_s;
-        let offsets =
-            (0..points).map(|k| a - half_width + 2.0 * half_width * k as f64 / (points - 1) as f64).collect();
+        let offsets = (0..points).map(|k| a - half_width + 2.0 * half_width * k as f64 / (points - 1) as f64).collect();
         OffsetCost { smooth: smoothed(&imported.track), offsets, rms: vec![None; points], next: 0 }
     }
 

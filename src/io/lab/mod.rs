@@ -15,8 +15,8 @@ use serde::Serialize;
 
 pub use align::{calibrated_rms, golden_min, resample, trial_of, FrameFate, Offset, Resampled, Signal};
 pub use c3d::PANIC_MESSAGE as C3D_PANIC_MESSAGE;
-pub use glove::{parse_map, read_glove, GloveLog, GloveOptions};
 pub use curves::{OffsetCost, SpeedTraces};
+pub use glove::{parse_map, read_glove, GloveLog, GloveOptions};
 pub use markers::{lab_file_kind, marker_labels, read_markers, LabFile};
 pub use track::MarkerTrack;
 
