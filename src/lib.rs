@@ -13,6 +13,7 @@ pub mod io;
 pub mod kinematics;
 pub mod limits;
 pub mod names;
+pub mod paper;
 pub mod samples;
 pub mod sim;
 mod simd;

@@ -121,6 +121,18 @@ pub fn trial_csv() -> Result<String, JsValue> {
     with_app(|a| a.state.trial().to_csv(""))
 }
 
+/// The lesson: `{step, steps, state, now, identified, stop_reason}`.
+#[wasm_bindgen]
+pub fn lesson_json() -> Result<String, JsValue> {
+    with_app(|a| a.state.lesson_json())
+}
+
+/// Opens lesson step k (1-based) in its declared state; 0 closes the lesson.
+#[wasm_bindgen]
+pub fn open_lesson(k: u32) -> Result<(), JsValue> {
+    with_app(|a| a.state.open_lesson(k as usize))?.map_err(|e| JsValue::from_str(&e))
+}
+
 /// Simulates a trial (`{"poses": 100000, ...}`, see `AppState::simulate_json`) and loads it.
 #[wasm_bindgen]
 pub fn simulate_json(json: String) -> Result<(), JsValue> {

@@ -114,14 +114,25 @@ impl FingercalApp {
         self.state.layout.record("lesson", r.response.rect);
         ui.add_space(4.0);
         match input {
-            Some(LessonInput::Goto(k)) => {
-                self.state.lesson_step = Some(k);
-                self.state.lesson_focus = true;
-            }
+            Some(LessonInput::Goto(k)) => self.state.open_lesson_step(k),
             Some(LessonInput::Try(a)) => self.perform(a),
             Some(LessonInput::Close) => self.state.lesson_step = None,
             None => {}
         }
+    }
+
+    /// A lesson step opened since the last frame: the views' own switches
+    /// go back to their defaults, as the step's state did.
+    pub(super) fn reset_views_for_lesson(&mut self) {
+        if self.lesson_seen == self.state.lesson_opened {
+            return;
+        }
+        self.lesson_seen = self.state.lesson_opened;
+        self.view.show_frames = false;
+        self.view.show_tracker_frame = false;
+        self.view.show_initial_trace = false;
+        self.view.needs_fit = true;
+        self.side.parameters.both_estimators = false;
     }
 
     /// An outline round each view the open lesson step names, over the
@@ -155,11 +166,17 @@ impl FingercalApp {
                 o.scaling = if action == A::ScalingNone { Scaling::None } else { Scaling::Extremal };
                 state.set_options(o);
             }
+            // One more iteration each press (a switch of method starts over;
+            // a converged run starts again from the initial estimate).
             A::GnStep => {
                 let mut o = *state.cal.options();
-                o.method = Method::GaussNewton;
-                state.set_options(o);
-                state.reset();
+                if o.method != Method::GaussNewton {
+                    o.method = Method::GaussNewton;
+                    state.set_options(o);
+                }
+                if state.cal.stop_reason().is_some() {
+                    state.reset();
+                }
                 state.step();
             }
             A::Run => state.running = true,

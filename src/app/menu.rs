@@ -71,8 +71,11 @@ impl FingercalApp {
             self.state.layout.record("view_menu", view_menu.response.rect);
             let r = ui.selectable_label(self.state.lesson_step.is_some(), "Lesson");
             if self.state.layout.named("lesson_open", r).clicked() {
-                self.state.lesson_step = if self.state.lesson_step.is_some() { None } else { Some(0) };
-                self.state.lesson_focus = true;
+                if self.state.lesson_step.is_some() {
+                    self.state.lesson_step = None;
+                } else {
+                    self.state.open_lesson_step(0);
+                }
             }
             if ui.button("Help").clicked() {
                 self.help.open = !self.help.open;

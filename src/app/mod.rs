@@ -42,7 +42,7 @@ pub use layout::{Layout, NamedRect};
 pub use panel::Panel;
 pub use platform::now_ms;
 pub use session::{
-    AppState, CompareTrial, Derived, Explorer, Ghost, LessonAction, MonteCarloSettings, MonteCarloState,
+    AppState, CompareTrial, Derived, Explorer, Ghost, Lesson, LessonAction, MonteCarloSettings, MonteCarloState,
     SimulateSettings, SimulatedMotion, SingularVector, SvSet, UrlState,
 };
 
@@ -138,6 +138,8 @@ pub struct FingercalApp {
     settings: Option<settings::Settings>,
     /// The page hash last seen or written (the browser).
     hash: Option<String>,
+    /// `AppState::lesson_opened` when the views last followed a lesson step.
+    lesson_seen: u64,
 }
 
 impl FingercalApp {
@@ -177,6 +179,7 @@ impl FingercalApp {
             backend,
             settings: None,
             hash: None,
+            lesson_seen: 0,
         }
     }
 
@@ -225,6 +228,7 @@ impl FingercalApp {
     pub fn frame(&mut self, ui: &mut egui::Ui, cpu_ms: Option<f64>) {
         let ctx = ui.ctx().clone();
         self.driver.begin_frame(&ctx, &mut self.state, cpu_ms);
+        self.reset_views_for_lesson();
         let iterations = self.state.cal.iterations();
         egui::Panel::top("menu").show(ui, |ui| self.menu(ui));
         self.side_panel(ui);

@@ -13,6 +13,27 @@ pub struct ParameterTable {
     pub both_estimators: bool,
 }
 
+/// The table's header: the fixed columns, then those shown only sometimes.
+fn header_row(ui: &mut egui::Ui, truth: bool, ghost: Option<&str>, paper: bool) {
+    for h in ["name", "unit", "id", "initial", "current", "change", "std err"] {
+        ui.strong(h);
+    }
+    if truth {
+        ui.strong("vs truth").on_hover_text("current − the value the trial was simulated with (hover a value for it)");
+    }
+    if let Some(label) = ghost {
+        ui.strong("ghost").on_hover_text(format!("the kept run: {label}"));
+    }
+    if paper {
+        ui.weak("paper").on_hover_text(
+            "Table 4: the paper's calibrated values of its real trial; ours are fitted to the loaded trial, \
+             and the samples are simulated from Table 4's finger with the paper's noise (section 3.6), \
+             so they land near these, within their standard errors and the noise's bias",
+        );
+    }
+    ui.end_row();
+}
+
 fn fmt_value(v: f64, unit: &str) -> String {
     if unit == "mm" {
         format!("{v:.3}")
@@ -88,19 +109,13 @@ impl Panel for ParameterTable {
         let mut identified: Vec<bool> =
             (0..model.n_parameters()).map(|j| state.cal.identified().contains(&j)).collect();
         let (mut changed, mut dragging) = (false, false);
-        let columns = 7 + usize::from(truth.is_some()) + usize::from(ghost.is_some());
+        // Table 4's values beside ours, for the paper's finger only.
+        let paper = state
+            .is_the_papers_finger()
+            .then(|| model.parameters().iter().map(|p| crate::paper::table_4(&p.name)).collect::<Vec<_>>());
+        let columns = 7 + usize::from(truth.is_some()) + usize::from(ghost.is_some()) + usize::from(paper.is_some());
         let table = egui::Grid::new("parameters").num_columns(columns).striped(true).show(ui, |ui| {
-            for h in ["name", "unit", "id", "initial", "current", "change", "std err"] {
-                ui.strong(h);
-            }
-            if truth.is_some() {
-                ui.strong("vs truth")
-                    .on_hover_text("current − the value the trial was simulated with (hover a value for it)");
-            }
-            if let Some((label, _)) = &ghost {
-                ui.strong("ghost").on_hover_text(format!("the kept run: {label}"));
-            }
-            ui.end_row();
+            header_row(ui, truth.is_some(), ghost.as_ref().map(|g| g.0.as_str()), paper.is_some());
             for (j, p) in model.parameters().iter().enumerate() {
                 // A click on the name draws its Jacobian column in the finger view.
                 let picked = state.jacobian_parameter == Some(j);
@@ -129,6 +144,9 @@ impl Panel for ParameterTable {
                 }
                 if let Some((_, g)) = &ghost {
                     ui.monospace(fmt_value(g[j], &p.unit));
+                }
+                if let Some(paper) = &paper {
+                    ui.weak(paper[j].map_or(String::new(), |v| fmt_value(v, &p.unit)));
                 }
                 ui.end_row();
             }

@@ -141,33 +141,60 @@ impl Panel for ReductionLog {
         });
         let Some((r, shown)) = state.reduction_walk() else { return };
         ui.weak(format!("rule: {}", r.rule.describe()));
-        egui::Grid::new("reduction").num_columns(3).striped(true).show(ui, |ui| {
-            ui.strong("params");
-            ui.strong("eliminated");
-            ui.strong("κ (unscaled)");
-            ui.end_row();
-            ui.label(r.start.len().to_string());
-            ui.label("");
-            ui.label(kappa(r.start_spectrum.condition_number));
-            ui.end_row();
-            for s in r.steps.iter().take(shown) {
-                ui.label(s.parameters_left.to_string());
-                ui.label(&s.removed).on_hover_text(&s.why);
-                ui.label(kappa(s.condition_number));
-                ui.end_row();
-            }
-            if shown > r.steps.len() {
-                ui.label(r.remaining.len().to_string());
-                ui.label("extremal scaling");
-                ui.label(egui::RichText::new(kappa(r.scaled_condition_number)).strong())
-                    .on_hover_text("κ of the scaled D (extremal factors), not the unscaled one");
-                ui.end_row();
-            }
-        });
+        table(ui, state.is_the_papers_finger(), r, shown);
         for n in &r.notes {
             ui.colored_label(ui.visuals().warn_fg_color, n);
         }
         let frame = egui::Frame::group(ui.style()).show(ui, |ui| explain(ui, state, r, shown));
         state.layout.record("reduction_step", frame.response.rect);
+    }
+}
+
+/// Table 3 as far as the walk has gone, with the paper's κ beside ours when
+/// the model is the paper's finger.
+fn table(ui: &mut egui::Ui, paper: bool, r: &Reduction, shown: usize) {
+    // Table 3's own κ, faint, row by row (the paper's finger only).
+    let paper_kappa = |ui: &mut egui::Ui, row: usize| {
+        if paper {
+            let k = crate::paper::TABLE_3
+                .get(row)
+                .map_or(String::new(), |r| r.2.map_or("∞".into(), |k| format!("{k:.3e}")));
+            ui.weak(k);
+        }
+    };
+    egui::Grid::new("reduction").num_columns(if paper { 4 } else { 3 }).striped(true).show(ui, |ui| {
+        ui.strong("params");
+        ui.strong("eliminated");
+        ui.strong("κ (unscaled)");
+        if paper {
+            ui.weak("paper");
+        }
+        ui.end_row();
+        ui.label(r.start.len().to_string());
+        ui.label("");
+        ui.label(kappa(r.start_spectrum.condition_number));
+        paper_kappa(ui, 0);
+        ui.end_row();
+        for (k, s) in r.steps.iter().take(shown).enumerate() {
+            ui.label(s.parameters_left.to_string());
+            ui.label(&s.removed).on_hover_text(&s.why);
+            ui.label(kappa(s.condition_number));
+            paper_kappa(ui, k + 1);
+            ui.end_row();
+        }
+        if shown > r.steps.len() {
+            ui.label(r.remaining.len().to_string());
+            ui.label("extremal scaling");
+            ui.label(egui::RichText::new(kappa(r.scaled_condition_number)).strong())
+                .on_hover_text("κ of the scaled D (extremal factors), not the unscaled one");
+            paper_kappa(ui, r.steps.len() + 1);
+            ui.end_row();
+        }
+    });
+    if paper {
+        ui.weak(
+            "paper: Table 3, from its own simulated poses (Table 2 too). Its 5.00e17 and 2.20e16 divide by a \
+             rounding error: D is rank deficient there, as shown here. Its real trial reached 61.9 (section 3.4).",
+        );
     }
 }

@@ -268,17 +268,7 @@ impl Model {
     pub fn index_finger_truth() -> Vec<f64> {
         let m = Model::index_finger();
         let mut v = m.nominal();
-        for (name, value) in [
-            ("theta0", 1.3458),
-            ("alpha1", -1.5418),
-            ("s0", -2397.4),
-            ("s1", -171.94),
-            ("a1", -30.584),
-            ("d2", 39.079),
-            ("d3", 43.534),
-            ("d4", 11.179),
-            ("b", 0.077685),
-        ] {
+        for (name, value) in crate::paper::TABLE_4 {
             if let Some(j) = m.parameter_index(name) {
                 v[j] = value;
             }

@@ -584,6 +584,10 @@ test('a link state, the singular-vector explorer and the lesson', async () => {
   assert.equal(reduced.iterations, 0, 'step 5 removes a parameter, which starts the solve over');
   assert.equal(Object.values(reduced.parameters).filter((p) => p.identified).length, 11, 'm goes first: 12 -> 11');
   assert.ok((await layout()).reduction_step, 'the row is explained');
+  // Opening the lesson started a fresh app: the explorer, open before, is not.
+  assert.equal(JSON.parse(await api('explorer_json')).selected, null);
+  await api('select_singular_value', 'identified', 1);
+  await frames(3);
   // Drag, scroll and type in the views at three sizes: the finger view and
   // the explorer keep their size, and nothing is cut off.
   for (const [w, h] of [[1024, 600], [1280, 800], [1920, 1080]]) {
@@ -611,6 +615,13 @@ test('a link state, the singular-vector explorer and the lesson', async () => {
   }
   // Finish the reduction the lesson started (rank deficient until then).
   const sideScroll = async (dy) => { await page.mouse.move(150, 500); await page.mouse.wheel(0, dy); await frames(4); };
+  // Into sight first: the lesson sits above the panels and pushes them down.
+  for (let i = 0; i < 10; i++) {
+    const r = (await layout()).reduce_all;
+    const h = page.viewportSize().height;
+    if (r && r.y > 60 && r.y + r.h < h - 10) break;
+    await sideScroll(r && r.y < 60 ? -200 : 200);
+  }
   await page.mouse.click(...centre((await layout()).reduce_all));
   await frames(3);
   assert.equal(Object.values((await report()).parameters).filter((p) => p.identified).length, 9);
@@ -711,7 +722,9 @@ test('the wasm bundle stays within its size budget', () => {
   const wasm = fs.readFileSync(path.join(dist, 'fingercal_bg.wasm'));
   const gz = zlib.gzipSync(wasm, { level: 9 }).length;
   console.log(`bundle: ${(wasm.length / 1e6).toFixed(2)} MB raw, ${(gz / 1e6).toFixed(2)} MB gzipped`);
-  assert.ok(gz <= 2.4e6, `${(gz / 1e6).toFixed(2)} MB gzipped is over 2.4 MB (built without wasm-opt? \`cargo xtask test\` runs it)`);
+  // 2.33 MB when the budget was set; 2.48 MB once the alignment view brought
+  // the lab readers (C3D through c3dio, TRC, TSV/CSV, glove logs) into the app.
+  assert.ok(gz <= 2.6e6, `${(gz / 1e6).toFixed(2)} MB gzipped is over 2.6 MB (built without wasm-opt? \`cargo xtask test\` runs it)`);
 });
 
 // WebGPU where the browser offers it: SwiftShader's Vulkan gives headless
@@ -881,6 +894,69 @@ test('a 100 000-pose trial stays smooth', async () => {
   // leaves room for a loaded CI machine.
   assert.ok(median(v) <= 100 && v.at(-1) <= 150, `run frames: median ${median(v)} ms, max ${v.at(-1)} ms`);
   await renderedStats(page, 'browser-100k.png');
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+// The lesson as a teacher walks it: every step in order, pressing each Try
+// it once; then the steps in a random order by link; then Back through them
+// all. Each step opens in the state it declares, the same however it was
+// reached, and no step after the reduction ends rank deficient.
+test('the lesson: each step in its own state, however it is reached', async () => {
+  const { page, errors, api, frames, until, layout, centre } = await openApp('#trial=trial2&method=gn&iter=3');
+  await frames(3);
+  const lesson = async () => JSON.parse(await api('lesson_json'));
+  const fingerprint = (l) => ({ now: l.now, identified: l.identified, stop: l.stop_reason });
+  const steps = (await lesson()).steps;
+  assert.equal(steps, 10);
+  await page.mouse.click(...centre((await layout()).lesson_open));
+  await until('step 1', () => JSON.parse(window.fingercal.lesson_json()).step === 1);
+  const opened = {};
+  for (let k = 1; k <= steps; k++) {
+    await frames(2);
+    const l = await lesson();
+    assert.equal(l.step, k);
+    assert.match(l.now, new RegExp(`lesson=${k}$`));
+    assert.ok(l.now.startsWith(l.state), `step ${k} opened in ${l.now}, declared ${l.state}`);
+    opened[k] = fingerprint(l);
+    const before = (await lesson()).now;
+    await page.mouse.click(...centre((await layout()).lesson_try));
+    await frames(3);
+    await until(`step ${k}'s Try it`, () => !JSON.parse(window.fingercal.frame_stats_json()).running);
+    const after = await lesson();
+    console.log(`lesson step ${k}: ${before} -> Try it -> ${after.now} (${after.identified.length} identified, ${after.stop_reason ?? 'not stopped'})`);
+    if (k > 5) assert.ok(!/rank deficient/.test(after.stop_reason ?? ''), `step ${k}: ${after.stop_reason}`);
+    if (k === 7) {
+      // Take one Gauss-Newton step: one more iteration each press.
+      await page.mouse.click(...centre((await layout()).lesson_try));
+      await frames(3);
+      assert.equal(JSON.parse(await api('report_json')).iterations, 2, 'the second press takes the second iteration');
+    }
+    if (k < steps) {
+      await page.mouse.click(...centre((await layout()).lesson_next));
+      await until(`step ${k + 1}`, (n) => JSON.parse(window.fingercal.lesson_json()).step === n, k + 1);
+    }
+  }
+  for (const k of [7, 3, 10, 1, 5, 9, 2, 8, 4, 6]) {
+    await page.evaluate((k) => { location.hash = `lesson=${k}`; }, k);
+    await page.mouse.move(700 + k, 300);
+    await until(`step ${k} by link`, (n) => JSON.parse(window.fingercal.lesson_json()).step === n, k);
+    await frames(2);
+    assert.deepEqual(fingerprint(await lesson()), opened[k], `step ${k} by link`);
+    // A click inside the step, which the next step must not inherit.
+    await page.mouse.click(...centre((await layout()).lesson_try));
+    await frames(2);
+  }
+  await api('open_lesson', 10);
+  for (let k = steps; k >= 1; k--) {
+    await frames(2);
+    assert.deepEqual(fingerprint(await lesson()), opened[k], `step ${k} by Back`);
+    if (k > 1) {
+      await page.mouse.click(...centre((await layout()).lesson_back));
+      await until(`back to ${k - 1}`, (n) => JSON.parse(window.fingercal.lesson_json()).step === n, k - 1);
+    }
+  }
+  await renderedStats(page, 'browser-lesson-walk.png');
   assert.deepEqual(errors, []);
   await page.close();
 });

@@ -305,3 +305,37 @@ fn the_explorers_spectrum_is_the_scaled_d_of_every_pose() {
         assert_eq!(got.rank, want.rank);
     }
 }
+
+/// Issue 17: a step opens in the state its `state:` line declares, whatever
+/// the page held before and however it is reached; a half-done reduction
+/// from step 5 does not follow the student into step 6 and after.
+#[test]
+fn a_lesson_step_opens_in_its_own_state_whatever_came_before() {
+    let fresh = |k: usize| {
+        let mut s = AppState::new();
+        s.open_lesson_step(k);
+        (s.url_state().to_hash(), s.cal.identified().to_vec(), s.cal.iterations())
+    };
+    let steps = fingercal::app::Lesson::builtin().steps.len();
+    for k in 0..steps {
+        let mut s = AppState::new();
+        // A page that held another trial, a half-reduced model, another
+        // method and an open explorer.
+        s.apply_url_state("trial=trial2&method=gn&scaling=column&iter=3&sv=10");
+        s.open_lesson_step(4);
+        s.reduction_forward();
+        assert_eq!(s.cal.identified().len(), 11);
+        s.open_lesson_step(k);
+        let declared = &fingercal::app::Lesson::builtin().steps[k].state;
+        let hash = s.url_state().to_hash();
+        assert_eq!(hash, format!("{declared}&lesson={}", k + 1), "step {}", k + 1);
+        assert_eq!((hash.clone(), s.cal.identified().to_vec(), s.cal.iterations()), fresh(k), "step {}", k + 1);
+        assert_eq!(s.cal.identified().len(), 9, "step {}: the reduction does not leak", k + 1);
+        assert!(s.reduction_walk().is_none() && s.explorer.selected.is_none() && s.compare.is_none());
+        // By link: the same.
+        let mut by_link = AppState::new();
+        by_link.apply_url_state("trial=trial2&iter=2");
+        by_link.apply_url_state_complete(&format!("lesson={}", k + 1));
+        assert_eq!(by_link.url_state().to_hash(), hash, "step {} by link", k + 1);
+    }
+}

@@ -43,6 +43,32 @@ fn scalings_plot(ui: &mut egui::Ui, state: &mut AppState, height: f32) {
     state.layout.record("singular_values_by_scaling", shown.response.rect);
 }
 
+/// Table 2's own values: its unscaled 12 and scaled 9.
+type PaperSeries = [(&'static str, Vec<[f64; 2]>, egui::Color32); 2];
+
+fn paper_series() -> PaperSeries {
+    [
+        ("paper, Table 2, unscaled", spectrum_points(&crate::paper::TABLE_2_UNSCALED), egui::Color32::GRAY),
+        (
+            "paper, Table 2, scaled",
+            spectrum_points(&crate::paper::TABLE_2_SCALED),
+            egui::Color32::from_rgb(90, 170, 240),
+        ),
+    ]
+}
+
+/// Table 2's values as faint crosses: from the paper's simulated poses, not ours.
+fn draw_paper(p: &mut egui_plot::PlotUi<'_>, paper: &PaperSeries) {
+    for (name, pts, color) in paper {
+        p.points(
+            Points::new(*name, PlotPoints::from(pts.clone()))
+                .shape(MarkerShape::Cross)
+                .radius(4.0)
+                .color(color.gamma_multiply(0.5)),
+        );
+    }
+}
+
 /// The plotted points of a spectrum: numerically zero values (round-off,
 /// different on every machine) on the floor of the axis.
 pub fn spectrum_points(sv: &[f64]) -> Vec<[f64; 2]> {
@@ -83,6 +109,7 @@ impl Panel for SingularValuePlot {
             ("identified, unscaled", &unscaled_pts, egui::Color32::from_rgb(235, 160, 60), None),
             (scaled.as_str(), &scaled_pts, egui::Color32::from_rgb(90, 170, 240), Some(SvSet::Identified)),
         ];
+        let paper = state.is_the_papers_finger().then(paper_series);
         let selected = state.explorer.selected;
         let shown = base_plot("singular_values", height, YAxis::Log10)
             .legend_if_room(ui)
@@ -96,6 +123,9 @@ impl Panel for SingularValuePlot {
                 for (name, pts, color, _) in &series {
                     p.line(Line::new("", PlotPoints::from((*pts).clone())).color(color.gamma_multiply(0.6)));
                     p.points(Points::new(*name, PlotPoints::from((*pts).clone())).color(*color).radius(3.0));
+                }
+                if let Some(paper) = &paper {
+                    draw_paper(p, paper);
                 }
                 // The explorer's sigma_k, ringed.
                 if let Some((set, k)) = selected {

@@ -171,6 +171,35 @@ impl AppState {
         Ok(())
     }
 
+    /// The lesson (the JS API): the open step (1-based; null when closed),
+    /// how many there are, the state the step declares, and the app's state
+    /// now as a link, with the identified parameters and why the solver
+    /// stopped.
+    pub fn lesson_json(&self) -> String {
+        let steps = &super::Lesson::builtin().steps;
+        let names = self.model().parameter_names(self.cal.identified());
+        serde_json::json!({
+            "step": self.lesson_step.map(|k| k + 1),
+            "steps": steps.len(),
+            "state": self.lesson_step.and_then(|k| steps.get(k)).map(|s| s.state.clone()),
+            "now": self.url_state().to_hash(),
+            "identified": names,
+            "stop_reason": self.cal.stop_reason().map(|r| r.describe()),
+        })
+        .to_string()
+    }
+
+    /// Opens lesson step k, 1-based, in its declared state (the JS API); 0 closes the lesson.
+    pub fn open_lesson(&mut self, k: usize) -> Result<(), String> {
+        let n = super::Lesson::builtin().steps.len();
+        match k {
+            0 => self.lesson_step = None,
+            k if k <= n => self.open_lesson_step(k - 1),
+            k => return Err(format!("the lesson has steps 1 to {n}, not {k}")),
+        }
+        Ok(())
+    }
+
     /// Simulates a trial as the simulate panel does (the JS API): `{"poses":
     /// 100000, "cycles": 200, "rate_hz": 25, "motion": "curl" | "abduction" |
     /// "random", "abduction": 0.15, "noise_angle": 0.035, "noise_pos": 0.5,

@@ -56,6 +56,8 @@ pub struct LessonStep {
     /// Layout names of the views to bring into sight and outline.
     pub views: Vec<String>,
     pub action: Option<(LessonAction, String)>,
+    /// The state the step opens in, in the link format (`trial=trial1&iter=0`).
+    pub state: String,
     /// Paragraphs; `**bold**` marks strong text.
     pub paragraphs: Vec<String>,
 }
@@ -96,6 +98,7 @@ impl Lesson {
                     title: title.trim().to_string(),
                     views: Vec::new(),
                     action: None,
+                    state: String::new(),
                     paragraphs: Vec::new(),
                 });
                 settings = true;
@@ -105,6 +108,17 @@ impl Lesson {
             if settings {
                 if let Some(v) = t.strip_prefix("views:") {
                     step.views = v.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
+                    continue;
+                }
+                if let Some(v) = t.strip_prefix("state:") {
+                    let (_, bad) = super::UrlState::parse(v);
+                    if let Some(b) = bad.first() {
+                        return Err(at(format!("state: {b}")));
+                    }
+                    if super::UrlState::pairs(v).any(|(k, _)| k == "lesson") {
+                        return Err(at("state: a step's state cannot open another step (`lesson=`)".into()));
+                    }
+                    step.state = v.trim().to_string();
                     continue;
                 }
                 if let Some(v) = t.strip_prefix("try:") {
@@ -157,6 +171,10 @@ mod tests {
             assert!(text.contains("section") || text.contains("Fig.") || text.contains("Table"), "{}", s.title);
         }
         assert_eq!(lesson.steps[3].action.as_ref().map(|a| a.0), Some(LessonAction::ExploreNull));
+        // Every step declares where it starts, on a sample a link can load.
+        for s in &lesson.steps {
+            assert!(s.state.contains("trial=trial1"), "{}: state `{}`", s.title, s.state);
+        }
     }
 
     #[test]
@@ -168,5 +186,8 @@ mod tests {
         assert_eq!(l.steps[0].views, ["a", "b"]);
         assert_eq!(l.steps[0].paragraphs, ["One.", "**Two** three."]);
         assert_eq!(l.steps[1].paragraphs, ["x"]);
+        let e = Lesson::parse("## A\nstate: method=newton\ntext\n").unwrap_err();
+        assert!(e.starts_with("lesson.md, line 2: state: `method=newton`"), "{e}");
+        assert!(Lesson::parse("## A\nstate: lesson=2\ntext\n").unwrap_err().contains("another step"));
     }
 }

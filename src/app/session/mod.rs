@@ -87,6 +87,9 @@ pub struct AppState {
     pub lesson_step: Option<usize>,
     /// Set when a lesson step opens: its side-panel views are scrolled into sight once.
     pub lesson_focus: bool,
+    /// Counts the lesson steps opened: the app resets its views' own
+    /// switches (frames shown, ...) when it changes.
+    pub lesson_opened: u64,
     /// The built-in sample loaded (file stem), with the trial revision it
     /// was loaded at: a later load of anything else makes it stale.
     sample: Option<(u64, &'static str)>,
@@ -130,6 +133,7 @@ impl AppState {
             scrub: (0, Options::default(), Vec::new(), 0),
             lesson_step: None,
             lesson_focus: false,
+            lesson_opened: 0,
             sample: Some((0, stem(sample.file))),
             reduction: None,
             other_estimator: RefCell::new(None),
@@ -160,6 +164,13 @@ impl AppState {
         if let Ok(mut d) = self.derived.try_borrow_mut() {
             d.update(&self.cal);
         }
+    }
+
+    /// Whether the model is the paper's finger: its tables (`crate::paper`)
+    /// are then shown, faint, beside ours.
+    pub fn is_the_papers_finger(&self) -> bool {
+        static NAME: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+        self.model().name() == NAME.get_or_init(|| Model::index_finger().name().to_string())
     }
 
     /// The true values of the shown trial's parameters, when it was simulated.

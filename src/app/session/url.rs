@@ -122,6 +122,23 @@ pub fn stem(file: &str) -> &str {
 }
 
 impl AppState {
+    /// Opens lesson step k (0-based) in the state its `state:` line declares,
+    /// from a fresh app: what the page held before, and what the student did
+    /// in another step, is gone, so a step is the same however it is reached
+    /// (Next, Back, the menu or a link). The student's own clicks inside the
+    /// step stay until another step opens.
+    pub fn open_lesson_step(&mut self, k: usize) {
+        let Some(step) = super::Lesson::builtin().steps.get(k) else { return };
+        let layout = std::mem::take(&mut self.layout);
+        let opened = self.lesson_opened + 1;
+        *self = AppState::new();
+        self.layout = layout;
+        self.lesson_opened = opened;
+        self.apply_url(&step.state, true);
+        self.lesson_step = Some(k);
+        self.lesson_focus = true;
+    }
+
     /// The state a link reproduces (the page's hash).
     pub fn url_state(&self) -> UrlState {
         let options = self.cal.options();
@@ -163,6 +180,15 @@ impl AppState {
                 self.explorer.selected = None;
             }
         }
+        // A lesson step first opens in its own state; the link's other keys apply on top.
+        let steps = super::Lesson::builtin().steps.len();
+        match url.lesson {
+            Some(step) if (1..=steps).contains(&step) => self.open_lesson_step(step - 1),
+            Some(step) => {
+                bad.push(format!("`lesson={step}` in the link: the lesson has steps 1 to {steps}; the default is kept"))
+            }
+            None => {}
+        }
         if let Some(wanted) = &url.trial {
             if let Some(k) = SAMPLES.iter().position(|s| stem(s.file) == wanted) {
                 if self.sample_stem() != Some(stem(SAMPLES[k].file)) {
@@ -174,23 +200,12 @@ impl AppState {
         options.method = url.method.unwrap_or(options.method);
         options.scaling = url.scaling.unwrap_or(options.scaling);
         // A whole link without an estimator is least squares (it is written only for EIV).
-        let absent = if complete { Estimator::LeastSquares } else { options.estimator };
+        let absent = if complete && url.lesson.is_none() { Estimator::LeastSquares } else { options.estimator };
         options.estimator = url.estimator.unwrap_or(absent);
         self.set_options(options);
         if let Some(n) = url.iter {
             self.reset();
             self.cal.run(n);
-        }
-        if let Some(step) = url.lesson {
-            match super::Lesson::builtin().steps.len() {
-                n if step <= n => {
-                    self.lesson_step = Some(step - 1);
-                    self.lesson_focus = true;
-                }
-                n => {
-                    bad.push(format!("`lesson={step}` in the link: the lesson has steps 1 to {n}; the default is kept"))
-                }
-            }
         }
         if let Some((set, k)) = url.sv {
             if let Err(e) = self.select_singular_value(set, k) {
