@@ -616,11 +616,12 @@ test('a link state, the singular-vector explorer and the lesson', async () => {
   // Finish the reduction the lesson started (rank deficient until then).
   const sideScroll = async (dy) => { await page.mouse.move(150, 500); await page.mouse.wheel(0, dy); await frames(4); };
   // Into sight first: the lesson sits above the panels and pushes them down.
-  for (let i = 0; i < 10; i++) {
-    const r = (await layout()).reduce_all;
-    const h = page.viewportSize().height;
-    if (r && r.y > 60 && r.y + r.h < h - 10) break;
-    await sideScroll(r && r.y < 60 ? -200 : 200);
+  for (let i = 0; i < 20; i++) {
+    const l = await layout();
+    const top = l.lesson ? l.lesson.y + l.lesson.h + 8 : 60;
+    const r = l.reduce_all;
+    if (r && r.y > top && r.y + r.h < page.viewportSize().height - 10) break;
+    await sideScroll(r && r.y <= top ? -150 : 150);
   }
   await page.mouse.click(...centre((await layout()).reduce_all));
   await frames(3);
