@@ -31,8 +31,8 @@ impl HelpWindow {
         ui.separator();
         ui.heading("Finger view");
         ui.label("Drag to rotate, right-drag or shift-drag to pan, scroll to zoom, double-click to reset.");
-        ui.label("Bones and joints are the current estimate at the current pose. Green: measured LED; orange: predicted endpoint; red: their error.");
-        ui.label("Traces: measured (solid green), predicted (dashed orange), initial estimate (grey, optional).");
+        ui.label("Bones and joints are the current estimate at the current pose. Blue: measured LED; orange: predicted endpoint; pink: their error (colours chosen to stay apart with red-green colour blindness).");
+        ui.label("Traces: measured (solid blue), predicted (dashed orange), initial estimate (grey, optional).");
         ui.separator();
         ui.label("Open a CSV or JSON trial with File > Open or by dropping it on the window.");
     }

@@ -18,7 +18,7 @@ mod lesson;
 mod level_of_detail;
 mod menu;
 mod montecarlo_panel;
-mod palette;
+pub mod palette;
 mod panel;
 mod parameter_table;
 mod platform;

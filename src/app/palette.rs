@@ -1,18 +1,34 @@
 //! Colours that mean the same in every view: the measured and predicted
 //! fingertip and the error between them, which poses are held out, which are
 //! outliers, which are excluded, and the compared trial.
+//!
+//! The series stay apart for a reader with deuteranopia or protanopia: blue,
+//! orange and pink for measured, predicted and error, bluish green and dark
+//! blue for outliers and held-out poses, and vermillion, yellow and sky blue
+//! for x, y and z (mostly Okabe and Ito's palette). The old green measured and
+//! orange predicted were close for a protanope, the old magenta outliers and
+//! cyan held-out poses closer still for a deuteranope, and the plots' red x
+//! and green y one colour for both. `tests/it/colour_vision.rs` checks it on
+//! a simulated screenshot.
 
 /// The tracker's fingertip points.
-pub const MEASURED: [f32; 4] = [0.30, 0.80, 0.35, 1.0];
+pub const MEASURED: [f32; 4] = [0.23, 0.44, 1.00, 1.0];
 /// The model's fingertip.
-pub const PREDICTED: [f32; 4] = [0.98, 0.60, 0.15, 1.0];
+pub const PREDICTED: [f32; 4] = [0.90, 0.62, 0.00, 1.0];
 /// The error between them.
-pub const ERROR: [f32; 4] = [0.90, 0.15, 0.15, 1.0];
+pub const ERROR: [f32; 4] = [1.00, 0.56, 0.82, 1.0];
 
 /// Held-out (test) poses.
-pub const TEST: [f32; 4] = [0.20, 0.78, 0.95, 1.0];
+pub const TEST: [f32; 4] = [0.00, 0.45, 0.70, 1.0];
 /// Poses whose error exceeds the outlier threshold.
-pub const OUTLIER: [f32; 4] = [0.95, 0.25, 0.85, 1.0];
+pub const OUTLIER: [f32; 4] = [0.00, 0.62, 0.45, 1.0];
+
+/// The x, y and z coordinates in the plots against time (Figs. 9 and 10).
+pub const AXES: [[f32; 4]; 3] = [[0.84, 0.37, 0.00, 1.0], [0.94, 0.89, 0.26, 1.0], [0.34, 0.71, 0.91, 1.0]];
+
+/// The series a reader must tell apart, with their names (the colour-vision test).
+pub const SERIES: [(&str, [f32; 4]); 5] =
+    [("measured", MEASURED), ("predicted", PREDICTED), ("error", ERROR), ("outlier", OUTLIER), ("held out", TEST)];
 /// Poses excluded from the fit by hand.
 pub const EXCLUDED: [f32; 4] = [0.50, 0.50, 0.52, 1.0];
 /// Poses of a pose selection (experiment design).

@@ -339,7 +339,8 @@ fn import_error(markers: &[u8], marker_name: &str, glove: &str, opts: &ImportOpt
     r.expect_err("an error").to_string()
 }
 
-fn c3d_bytes(s: &Session) -> Vec<u8> {
+/// The session as C3D bytes.
+pub fn c3d_bytes(s: &Session) -> Vec<u8> {
     let dir = tmp();
     let p = dir.path().join("m.c3d");
     write_c3d(s, &p);

@@ -5,19 +5,12 @@
 use fingercal::io::lab::{import_bytes, lab_file_kind, marker_labels, FrameFate, ImportOptions, LabFile, OffsetCost};
 use fingercal::kinematics::Model;
 
-use crate::lab_import::{glove_text, qualisys_text, session, trc_text, vicon_text, write_c3d, TRUE_OFFSET};
-
-fn c3d(s: &crate::lab_import::Session) -> Vec<u8> {
-    let dir = crate::lab_import::tmp();
-    let path = dir.path().join("t.c3d");
-    write_c3d(s, &path);
-    std::fs::read(path).unwrap()
-}
+use crate::lab_import::{c3d_bytes, glove_text, qualisys_text, session, trc_text, vicon_text, TRUE_OFFSET};
 
 #[test]
 fn every_marker_format_lists_its_labels_and_is_told_from_a_glove_log() {
     let s = session(6.0, 3);
-    let c3d = c3d(&s);
+    let c3d = c3d_bytes(&s);
     let files: Vec<(&str, Vec<u8>)> = vec![
         ("c3d", c3d),
         ("trc", trc_text(&s).into_bytes()),

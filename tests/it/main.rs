@@ -9,6 +9,8 @@ mod common;
 
 mod bad_input;
 mod cli;
+#[cfg(feature = "app")]
+mod colour_vision;
 mod jacobian;
 mod judging;
 mod lab_fuzz;

@@ -203,7 +203,7 @@ impl Panel for PlotGrid {
                 cell(ui, "Singular values (Table 2); zeros on the floor", &mut self.singular, state);
                 cell(ui, "Conditioning vs poses (Fig. 7)", &mut self.conditioning, state);
                 let title =
-                    if state.cal.holdout().is_some() { "Convergence: train, test (cyan)" } else { "Convergence" };
+                    if state.cal.holdout().is_some() { "Convergence: train, test (dark blue)" } else { "Convergence" };
                 cell(ui, title, &mut self.convergence, state);
             });
         });

@@ -5,15 +5,17 @@ use egui_plot::{Line, LineStyle, MarkerShape, PlotPoints, Points, VLine};
 
 use super::lod::{min_max_columns, visible_range, LodCache, LodKey};
 use super::{base_plot, LegendIfRoom, YAxis};
-use crate::app::palette::{color32, EXCLUDED, OUTLIER, SELECTED, TEST};
+use crate::app::palette::{color32, AXES, EXCLUDED, OUTLIER, SELECTED, TEST};
 use crate::app::panel::Panel;
 use crate::app::session::AppState;
 use crate::calibration::PoseSet;
 
-const X: egui::Color32 = egui::Color32::from_rgb(230, 80, 70);
-const Y: egui::Color32 = egui::Color32::from_rgb(80, 190, 90);
-const Z: egui::Color32 = egui::Color32::from_rgb(80, 130, 235);
-const XYZ: [egui::Color32; 3] = [X, Y, Z];
+/// x, y and z (and the joints after the base), from the shared palette.
+const XYZ: [egui::Color32; 3] = [
+    egui::Color32::from_rgb((AXES[0][0] * 255.0) as u8, (AXES[0][1] * 255.0) as u8, (AXES[0][2] * 255.0) as u8),
+    egui::Color32::from_rgb((AXES[1][0] * 255.0) as u8, (AXES[1][1] * 255.0) as u8, (AXES[1][2] * 255.0) as u8),
+    egui::Color32::from_rgb((AXES[2][0] * 255.0) as u8, (AXES[2][1] * 255.0) as u8, (AXES[2][2] * 255.0) as u8),
+];
 
 /// The poses' times, the visible range and the plot's width: what reduces a
 /// curve to its level of detail (`lod`).
