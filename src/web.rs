@@ -100,13 +100,7 @@ pub fn run() -> Result<String, JsValue> {
 /// contents) for the alignment view; once both are given they are imported.
 #[wasm_bindgen]
 pub fn add_lab_file(name: String, bytes: Vec<u8>) -> Result<(), JsValue> {
-    with_app(|a| match crate::io::lab::lab_file_kind(&bytes) {
-        Some(kind) => {
-            a.state.add_lab_file(kind, &name, bytes);
-            a.state.lab.error.clone().map_or(Ok(()), |e| Err(JsValue::from_str(&e)))
-        }
-        None => Err(JsValue::from_str(&format!("{name}: neither a marker file nor a glove log"))),
-    })?
+    with_app(|a| a.state.add_lab_bytes(&name, bytes))?.map_err(|e| JsValue::from_str(&e))
 }
 
 /// The alignment view's state: files, labels, report, cost curve, error.

@@ -247,21 +247,21 @@ fn deliver(state: &mut AppState, (purpose, name, bytes): Picked) {
         }
     };
     // A marker file or glove log, dropped or opened, goes to the alignment view.
-    let lab = matches!(purpose, PickFor::Trial | PickFor::Lab).then(|| crate::io::lab::lab_file_kind(&bytes)).flatten();
-    match (purpose, lab) {
-        (_, Some(kind)) => state.add_lab_file(kind, &name, bytes),
-        (PickFor::Lab, None) => {
-            state.error = Some(format!(
-                "{name}: neither a marker file (C3D, TRC, TSV or CSV with X/Y/Z columns) nor a glove log (a time column and one column per input)"
-            ));
+    let lab = purpose == PickFor::Trial && crate::io::lab::lab_file_kind(&bytes).is_some();
+    match purpose {
+        PickFor::Lab => {
+            let _ = state.add_lab_bytes(&name, bytes);
         }
-        (PickFor::Trial, None) => {
+        PickFor::Trial if lab => {
+            let _ = state.add_lab_bytes(&name, bytes);
+        }
+        PickFor::Trial => {
             let _ = state.load_file(&bytes, &name);
         }
-        (PickFor::Model, _) => {
+        PickFor::Model => {
             let _ = state.load_model(&bytes, &name);
         }
-        (PickFor::Compare, _) => {
+        PickFor::Compare => {
             let _ = state.compare_with(&bytes, &name, &name);
         }
     }

@@ -6,7 +6,7 @@
 use nalgebra::Vector3;
 
 use super::finger_view::FingerView;
-use super::level_of_detail::{inputs_at, marked_poses, trace_poses};
+use super::level_of_detail::{inputs_at, trace_poses, Marked};
 use super::palette::{self, COMPARE, CORRECTED, ERROR, EXCLUDED, GHOST, MEASURED, OUTLIER, PREDICTED, SELECTED, TEST};
 use super::session::{AppState, SvSet};
 use crate::kinematics::{Frame, Joint, Link};
@@ -41,7 +41,8 @@ impl FingerView {
         (self.camera.distance / 400.0).clamp(0.2, 5.0)
     }
 
-    pub fn scene(&self, state: &AppState, dark: bool) -> Scene {
+    /// `marked`: the poses to mark (`level_of_detail::marked_poses`).
+    pub fn scene(&self, state: &AppState, dark: bool, marked: &[Marked; 3]) -> Scene {
         let mut scene = Scene {
             camera: self.camera,
             background: if dark { [0.09, 0.10, 0.12, 1.0] } else { [0.93, 0.94, 0.96, 1.0] },
@@ -57,7 +58,7 @@ impl FingerView {
             Explored { set, parameters, trace }
         });
         self.traces(&mut scene, state, explored.as_ref(), &drawn, scale);
-        pose_markers(&mut scene, state, scale);
+        pose_markers(&mut scene, state, marked, scale);
         let p = selected_pose(state);
         let params = explored.as_ref().map_or(state.cal.parameters(), |e| &e.parameters[..]);
         let frames = state.model().frames(params, state.trial().pose(p));
@@ -202,7 +203,7 @@ fn selected_pose(state: &AppState) -> usize {
 
 /// A pose selection, as rings of larger spheres on the measured trace; then
 /// outlying, excluded and held-out poses on it (within the marker budget).
-fn pose_markers(scene: &mut Scene, state: &AppState, scale: f32) {
+fn pose_markers(scene: &mut Scene, state: &AppState, marked: &[Marked; 3], scale: f32) {
     let measured = &state.trial().measured;
     if let Some(sel) = state.pose_selection() {
         for &q in &sel.poses {
@@ -211,8 +212,8 @@ fn pose_markers(scene: &mut Scene, state: &AppState, scale: f32) {
             }
         }
     }
-    let [outliers, excluded, test] = marked_poses(state);
-    for (marked, radius, color) in [(&outliers, 2.2, OUTLIER), (&excluded, 1.6, EXCLUDED), (&test, 1.3, TEST)] {
+    let [outliers, excluded, test] = marked;
+    for (marked, radius, color) in [(outliers, 2.2, OUTLIER), (excluded, 1.6, EXCLUDED), (test, 1.3, TEST)] {
         for &q in &marked.poses {
             let Some(y) = measured.get(q).map(FingerView::v) else { continue };
             scene.spheres.push(Sphere { center: y, radius: radius * scale, color });

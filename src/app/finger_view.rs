@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use nalgebra::Vector3;
 
-use super::level_of_detail::{marked_poses, MAX_TRACE_POINTS};
+use super::level_of_detail::{marked_poses, Marked, MAX_TRACE_POINTS};
 use super::palette::{self, COMPARE, CORRECTED, ERROR, EXCLUDED, GHOST, MEASURED, OUTLIER, PREDICTED, SELECTED, TEST};
 use super::panel::Panel;
 use super::session::AppState;
@@ -114,10 +114,12 @@ impl Panel for FingerView {
             ui.ctx().request_repaint();
         }
         let dark = ui.visuals().dark_mode;
+        // The poses marked in the view, found once for the scene and the legend.
+        let marked = marked_poses(state);
         if self.has_renderer {
             let ppp = ui.ctx().pixels_per_point();
             let size_px = [(rect.width() * ppp).round() as u32, (rect.height() * ppp).round() as u32];
-            let cb = FingerViewCallback { scene: Arc::new(self.scene(state, dark)), size_px };
+            let cb = FingerViewCallback { scene: Arc::new(self.scene(state, dark, &marked)), size_px };
             ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, cb));
         } else {
             ui.painter().rect_filled(rect, 0.0, ui.visuals().extreme_bg_color);
@@ -130,7 +132,7 @@ impl Panel for FingerView {
             );
         }
         self.labels(ui, state, rect);
-        legend(ui, state, rect);
+        legend(ui, state, rect, &marked);
     }
 }
 
@@ -214,7 +216,7 @@ impl FingerView {
 }
 
 /// The colour key of what is drawn, top left.
-fn legend(ui: &egui::Ui, state: &AppState, rect: egui::Rect) {
+fn legend(ui: &egui::Ui, state: &AppState, rect: egui::Rect, marked: &[Marked; 3]) {
     let painter = ui.painter_at(rect);
     let mut y = rect.top() + 8.0;
     let n = state.trial().len();
@@ -223,7 +225,7 @@ fn legend(ui: &egui::Ui, state: &AppState, rect: egui::Rect) {
     let mut legend: Vec<(String, [f32; 4])> =
         vec![(measured, MEASURED), ("predicted".into(), PREDICTED), ("error".into(), ERROR)];
     // Past the marker budget, the label says how many of them are drawn.
-    let [outliers, excluded, test] = marked_poses(state);
+    let [outliers, excluded, test] = marked;
     for (marked, name, color) in
         [(outliers, "outlier", OUTLIER), (test, "held out (test)", TEST), (excluded, "excluded", EXCLUDED)]
     {

@@ -68,7 +68,8 @@ fn fate_color(f: FrameFate) -> egui::Color32 {
 
 impl Drawn {
     fn of(lab: &LabImport) -> Option<Drawn> {
-        let (imported, speeds) = (lab.imported.as_ref()?, lab.speeds.as_ref()?);
+        let imported = lab.imported.as_ref()?;
+        let speeds = imported.speed_traces();
         let times = &imported.track.times;
         let span = (times.first().copied()?, times.last().copied()?);
         let width = (span.1 - span.0).max(1e-9) / COLUMNS as f64;
@@ -228,7 +229,7 @@ fn small_plot(id: &str, x_label: &str) -> Plot<'static> {
 /// The speeds on the marker clock: the glove's on its own clock first, then moved by the offset.
 fn speed_plots(ui: &mut egui::Ui, state: &mut AppState, d: &Drawn) {
     let points = |v: &Vec<[f64; 2]>| v.iter().copied().collect::<PlotPoints<'static>>();
-    let offset = state.lab.speeds.as_ref().map_or(0.0, |s| s.offset_s);
+    let offset = state.lab.imported.as_ref().map_or(0.0, |i| i.report.offset_s);
     for (k, (id, title)) in
         [("lab_speed_before", "before: glove on its own clock"), ("lab_speed_after", "after the offset")]
             .into_iter()

@@ -11,11 +11,7 @@ use crate::app::session::AppState;
 use crate::calibration::PoseSet;
 
 /// x, y and z (and the joints after the base), from the shared palette.
-const XYZ: [egui::Color32; 3] = [
-    egui::Color32::from_rgb((AXES[0][0] * 255.0) as u8, (AXES[0][1] * 255.0) as u8, (AXES[0][2] * 255.0) as u8),
-    egui::Color32::from_rgb((AXES[1][0] * 255.0) as u8, (AXES[1][1] * 255.0) as u8, (AXES[1][2] * 255.0) as u8),
-    egui::Color32::from_rgb((AXES[2][0] * 255.0) as u8, (AXES[2][1] * 255.0) as u8, (AXES[2][2] * 255.0) as u8),
-];
+const XYZ: [egui::Color32; 3] = [color32(AXES[0]), color32(AXES[1]), color32(AXES[2])];
 
 /// The poses' times, the visible range and the plot's width: what reduces a
 /// curve to its level of detail (`lod`).
@@ -30,12 +26,12 @@ impl Reducer<'_> {
     fn all(&self, y: impl Fn(usize) -> f64) -> Vec<[f64; 2]> {
         // Only the poses near the visible range are looked at.
         let (a, b) = (self.t.partition_point(|&x| x < self.range.0), self.t.partition_point(|&x| x <= self.range.1));
+        // The ends and the neighbours each side, in time order; a pose
+        // repeated next to itself changes no column's extremes.
         let n = self.t.len();
-        let ends =
-            [0, a.saturating_sub(1)].into_iter().chain(a..b).chain([b.min(n.saturating_sub(1)), n.saturating_sub(1)]);
-        let mut poses: Vec<usize> = ends.filter(|&p| p < n).collect();
-        poses.dedup();
-        min_max_columns(poses.into_iter(), self.t, y, self.range, self.columns)
+        let last = n.saturating_sub(1);
+        let poses = [0, a.saturating_sub(1)].into_iter().chain(a..b).chain([b.min(last), last]).filter(|&p| p < n);
+        min_max_columns(poses, self.t, y, self.range, self.columns)
     }
     /// Markers at the poses `keep` picks.
     fn marked(&self, keep: impl Fn(usize) -> bool, y: impl Fn(usize) -> f64) -> Vec<[f64; 2]> {

@@ -7,7 +7,7 @@
 use super::AppState;
 use crate::app::platform::now_ms;
 use crate::calibration::Calibration;
-use crate::io::lab::{self, import_bytes, ImportOptions, Imported, LabFile, OffsetCost, SpeedTraces};
+use crate::io::lab::{self, import_bytes, short_name, ImportOptions, Imported, LabFile, OffsetCost};
 
 /// Offsets of the cost curve, over the offset found ± `COST_HALF_WIDTH`.
 const COST_POINTS: usize = 41;
@@ -38,7 +38,6 @@ pub struct LabImport {
     pub max_gap_ms: f64,
     pub drift: bool,
     pub imported: Option<Imported>,
-    pub speeds: Option<SpeedTraces>,
     pub cost: Option<OffsetCost>,
     pub error: Option<String>,
     /// Changes with every import (the view keys its reduced traces on it).
@@ -61,7 +60,6 @@ impl Default for LabImport {
             max_gap_ms: lab::DEFAULT_MAX_GAP_S * 1e3,
             drift: false,
             imported: None,
-            speeds: None,
             cost: None,
             error: None,
             revision: 0,
@@ -125,6 +123,20 @@ impl AppState {
         }
     }
 
+    /// A file for the alignment view, told apart by its contents; one that
+    /// is neither a marker file nor a glove log is refused by name.
+    pub fn add_lab_bytes(&mut self, name: &str, bytes: Vec<u8>) -> Result<(), String> {
+        let Some(kind) = lab::lab_file_kind(&bytes) else {
+            let e = format!(
+                "{name}: neither a marker file (C3D, TRC, TSV or CSV with X/Y/Z columns) nor a glove log (a time column and one column per input)"
+            );
+            self.error = Some(e.clone());
+            return Err(e);
+        };
+        self.add_lab_file(kind, name, bytes);
+        self.lab.error.clone().map_or(Ok(()), Err)
+    }
+
     /// Imports the two recordings with the view's settings and loads the
     /// trial; on error nothing changes and the message is kept.
     pub fn import_lab(&mut self) -> Result<(), String> {
@@ -132,7 +144,7 @@ impl AppState {
         let (Some(m), Some(g)) = (&self.lab.markers, &self.lab.glove) else {
             return Err("the import needs a marker file and a glove log".into());
         };
-        let label = format!("{} + {}", short(&m.name), short(&g.name));
+        let label = format!("{} + {}", short_name(&m.name), short_name(&g.name));
         let result = self.lab.options().and_then(|opts| {
             import_bytes((&m.bytes, &m.name), (&g.bytes, &g.name), self.model(), &opts).map_err(|e| e.to_string())
         });
@@ -154,7 +166,6 @@ impl AppState {
         };
         self.install(cal, label, None);
         let lab = &mut self.lab;
-        lab.speeds = Some(imported.speed_traces());
         lab.cost = Some(OffsetCost::new(&imported, COST_POINTS, COST_HALF_WIDTH));
         lab.imported = Some(imported);
         lab.error = None;
@@ -196,8 +207,4 @@ impl AppState {
         })
         .to_string()
     }
-}
-
-fn short(name: &str) -> String {
-    std::path::Path::new(name).file_name().map_or_else(|| name.to_string(), |s| s.to_string_lossy().into_owned())
 }

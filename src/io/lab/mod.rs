@@ -184,7 +184,8 @@ fn check_span(times: &[f64], name: &str) -> Result<()> {
     Ok(())
 }
 
-fn short_name(name: &str) -> String {
+/// A path's file name (the whole name when it has none).
+pub fn short_name(name: &str) -> String {
     std::path::Path::new(name).file_name().map_or_else(|| name.to_string(), |s| s.to_string_lossy().into_owned())
 }
 
