@@ -49,6 +49,7 @@ pub async fn start(canvas_id: String) -> Result<(), JsValue> {
     let app = |cc: &eframe::CreationContext<'_>| -> Result<Box<dyn eframe::App>, _> {
         let mut app = FingercalApp::new(cc);
         app.remember_settings();
+        app.remember_exercises();
         Ok(Box::new(app))
     };
     runner.start(canvas, eframe::WebOptions::default(), Box::new(app)).await
@@ -125,6 +126,50 @@ pub fn lesson_json() -> Result<String, JsValue> {
 #[wasm_bindgen]
 pub fn open_lesson(k: u32) -> Result<(), JsValue> {
     with_app(|a| a.state.open_lesson(k as usize))?.map_err(|e| JsValue::from_str(&e))
+}
+
+/// The finger view's camera: `{yaw, pitch, distance, target}`.
+#[wasm_bindgen]
+pub fn camera_json() -> Result<String, JsValue> {
+    with_app(|a| a.camera_json())
+}
+
+/// The exercises, in order: `[{id, title, kind, options?}]`.
+#[wasm_bindgen]
+pub fn exercises_json() -> Result<String, JsValue> {
+    with_app(|a| a.state.exercises_json())
+}
+
+/// Opens an exercise by id in its starting state.
+#[wasm_bindgen]
+pub fn open_exercise(id: String) -> Result<(), JsValue> {
+    with_app(|a| a.state.open_exercise(&id))?.map_err(|e| JsValue::from_str(&e))
+}
+
+/// Answers an exercise (`answer_json`: parameter names, an option index, a
+/// number, pose indices, or for a control a state or null): `{correct, reveal, answer}`.
+#[wasm_bindgen]
+pub fn answer_exercise(id: String, answer_json: String) -> Result<String, JsValue> {
+    with_app(|a| a.state.answer_exercise(&id, &answer_json))?.map_err(|e| JsValue::from_str(&e))
+}
+
+/// The engine's right answer to an exercise in its starting state, in
+/// `answer_exercise`'s form (for tests and teachers); opens it.
+#[wasm_bindgen]
+pub fn solve_exercise(id: String) -> Result<String, JsValue> {
+    with_app(|a| a.state.solve_exercise(&id))?.map_err(|e| JsValue::from_str(&e))
+}
+
+/// The open exercise: `{id, number, revealed, hint_shown, correct, now, error}` or null.
+#[wasm_bindgen]
+pub fn exercise_json() -> Result<String, JsValue> {
+    with_app(|a| a.state.exercise_json())
+}
+
+/// The student's records, as the summary exports them: `{exercises, correct, records: [...]}`.
+#[wasm_bindgen]
+pub fn exercise_summary_json() -> Result<String, JsValue> {
+    with_app(|a| a.state.exercise_summary_json())
 }
 
 /// Simulates a trial (`{"poses": 100000, ...}`, see `AppState::simulate_json`) and loads it.

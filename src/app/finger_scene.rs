@@ -16,6 +16,7 @@ const INITIAL: [f32; 4] = [0.55, 0.55, 0.58, 1.0];
 const BONE: [f32; 4] = [0.86, 0.80, 0.70, 1.0];
 const JOINT: [f32; 4] = [0.45, 0.62, 0.90, 1.0];
 const AXIS_COLOR: [f32; 4] = [0.80, 0.75, 0.30, 1.0];
+const AXIS_COLOR_LIGHT: [f32; 4] = [0.52, 0.44, 0.05, 1.0];
 const AXIS: [[f32; 4]; 3] = [[0.90, 0.20, 0.20, 1.0], [0.20, 0.80, 0.25, 1.0], [0.25, 0.40, 0.95, 1.0]];
 
 /// The linkage at one pose: its shapes, and a label at the end of each
@@ -85,6 +86,9 @@ impl FingerView {
             let to = from + Self::v(&(a.motion_mm * gain));
             scene.segments.push(Segment { a: from, b: to, radius: 0.8 * scale, color: a.color });
             scene.spheres.push(Sphere { center: to, radius: 1.8 * scale, color: a.color });
+        }
+        if !dark {
+            darken_yellows(&mut scene);
         }
         scene
     }
@@ -160,7 +164,7 @@ impl FingerView {
         let cal = &state.cal;
         let wanted: Vec<usize> = match state.jacobian_parameter {
             Some(j) if cal.identified().contains(&j) => vec![j],
-            _ if self.show_jacobian => cal.identified().to_vec(),
+            _ if self.show_jacobian || state.jacobian_all => cal.identified().to_vec(),
             _ => return (Vec::new(), 1.0),
         };
         let p = selected_pose(state);
@@ -289,6 +293,18 @@ fn linkage(state: &AppState, frames: &[Frame], scale: f32) -> Linkage {
         }
     }
     out
+}
+
+/// On the light background the pale yellows (joint axes, frames' y axes)
+/// would all but vanish: they are drawn darker there.
+fn darken_yellows(scene: &mut Scene) {
+    for seg in &mut scene.segments {
+        if seg.color == AXIS_COLOR {
+            seg.color = AXIS_COLOR_LIGHT;
+        } else if seg.color == palette::AXES[1] {
+            seg.color = palette::AXES_Y_LIGHT;
+        }
+    }
 }
 
 /// One column of C_p as drawn: the fingertip's motion for a unit change.

@@ -137,9 +137,20 @@ impl Panel for FingerView {
 }
 
 impl FingerView {
-    /// A double-click fits the camera, a click picks a pose, a drag rotates
-    /// (pans with the right button or shift), the wheel zooms.
+    /// A double-click fits the camera, a click (a tap) picks a pose, a drag
+    /// (one finger) rotates, pans with the right button, shift or two
+    /// fingers; the wheel or a pinch zooms.
     fn handle_input(&mut self, ui: &egui::Ui, state: &mut AppState, rect: egui::Rect, response: &egui::Response) {
+        // Two fingers on a touch screen pan, and their pinch zooms; the
+        // first finger's emulated drag must not rotate meanwhile.
+        if let Some(touch) = ui.input(|i| i.multi_touch()).filter(|t| rect.contains(t.start_pos)) {
+            let d = touch.translation_delta;
+            self.camera.pan(d.x, d.y, rect.height());
+            if touch.zoom_delta > 0.0 && touch.zoom_delta.is_finite() {
+                self.camera.zoom(1.0 / touch.zoom_delta);
+            }
+            return;
+        }
         if response.double_clicked() {
             self.fit(state);
         } else if response.clicked() {
@@ -169,9 +180,27 @@ impl FingerView {
     fn labels(&self, ui: &egui::Ui, state: &mut AppState, rect: egui::Rect) {
         let painter = ui.painter_at(rect);
         let font = egui::FontId::proportional(12.0);
+        // The axis yellow, darker on a light background so that it reads.
+        let yellow = if ui.visuals().dark_mode {
+            egui::Color32::from_rgb(205, 190, 80)
+        } else {
+            egui::Color32::from_rgb(125, 105, 0)
+        };
+        // Labels that would overlap (the base and MCP axes meet near the
+        // base) are moved down until they do not.
+        let mut placed: Vec<egui::Rect> = Vec::new();
         for (at, text) in self.axis_labels(state) {
             if let Some(q) = self.project(rect, at) {
-                painter.text(q, egui::Align2::LEFT_BOTTOM, text, font.clone(), egui::Color32::from_rgb(205, 190, 80));
+                let galley = painter.layout_no_wrap(text, font.clone(), yellow);
+                let mut r = egui::Align2::LEFT_BOTTOM.anchor_size(q, galley.size());
+                for _ in 0..8 {
+                    match placed.iter().find(|p| p.expand(1.0).intersects(r)) {
+                        Some(p) => r = r.translate(egui::vec2(0.0, p.bottom() + 2.0 - r.top())),
+                        None => break,
+                    }
+                }
+                placed.push(r);
+                painter.galley(r.min, galley, yellow);
             }
         }
         let (arrows, gain) = self.jacobian_arrows(state);

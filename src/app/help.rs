@@ -31,6 +31,7 @@ impl HelpWindow {
         ui.separator();
         ui.heading("Finger view");
         ui.label("Drag to rotate, right-drag or shift-drag to pan, scroll to zoom, double-click to reset.");
+        ui.label("On a touch screen: one finger rotates, two fingers pan, a pinch zooms, a tap picks a pose; in the plots a drag pans and a pinch zooms.");
         ui.label("Bones and joints are the current estimate at the current pose. Blue: measured LED; orange: predicted endpoint; pink: their error (colours chosen to stay apart with red-green colour blindness).");
         ui.label("Traces: measured (solid blue), predicted (dashed orange), initial estimate (grey, optional).");
         ui.separator();

@@ -23,6 +23,22 @@ pub fn paragraph(ui: &mut egui::Ui, text: &str) {
     ui.label(job);
 }
 
+/// A framed box pinned at the top of the side panel, for the open lesson
+/// step or exercise: at most 45 % of the panel's height, scrolling inside.
+/// Returns its rectangle.
+pub fn pinned(ui: &mut egui::Ui, salt: &str, add: impl FnOnce(&mut egui::Ui)) -> egui::Rect {
+    let max_h = (ui.available_height() * 0.45).max(120.0);
+    let frame = egui::Frame::group(ui.style())
+        .fill(ui.visuals().faint_bg_color)
+        .stroke(egui::Stroke::new(1.5, ui.visuals().selection.bg_fill));
+    let r = frame.show(ui, |ui| {
+        ui.set_width(ui.available_width());
+        egui::ScrollArea::vertical().id_salt(salt).max_height(max_h).show(ui, add);
+    });
+    ui.add_space(4.0);
+    r.response.rect
+}
+
 /// The lesson window: the open step's text, *Try it*, Back and Next.
 pub struct LessonPanel;
 
@@ -81,6 +97,9 @@ impl LessonPanel {
 impl FingercalApp {
     /// The views the open lesson step names.
     pub(super) fn lesson_views(&self) -> Vec<String> {
+        if let Some(ex) = self.state.exercises.exercise() {
+            return ex.views.clone();
+        }
         self.state
             .lesson_step
             .and_then(|k| session::Lesson::builtin().steps.get(k))
@@ -98,21 +117,13 @@ impl FingercalApp {
             .steps
             .get(step)
             .map_or_else(Vec::new, |s| s.paragraphs.iter().map(|p| (p.clone(), self.state.lesson_live(p))).collect());
-        let max_h = (ui.available_height() * 0.45).max(120.0);
         let mut input = None;
-        let frame = egui::Frame::group(ui.style())
-            .fill(ui.visuals().faint_bg_color)
-            .stroke(egui::Stroke::new(1.5, ui.visuals().selection.bg_fill));
-        let r = frame.show(ui, |ui| {
-            ui.set_width(ui.available_width());
-            egui::ScrollArea::vertical().id_salt("lesson_scroll").max_height(max_h).show(ui, |ui| {
-                input = LessonPanel.ui(ui, lesson, step, &mut self.state.layout, &|p| {
-                    filled.iter().find(|(a, _)| a == p).map_or_else(|| p.to_string(), |(_, b)| b.clone())
-                });
+        let rect = pinned(ui, "lesson_scroll", |ui| {
+            input = LessonPanel.ui(ui, lesson, step, &mut self.state.layout, &|p| {
+                filled.iter().find(|(a, _)| a == p).map_or_else(|| p.to_string(), |(_, b)| b.clone())
             });
         });
-        self.state.layout.record("lesson", r.response.rect);
-        ui.add_space(4.0);
+        self.state.layout.record("lesson", rect);
         match input {
             Some(LessonInput::Goto(k)) => self.state.open_lesson_step(k),
             Some(LessonInput::Try(a)) => self.perform(a),
@@ -138,7 +149,7 @@ impl FingercalApp {
     /// An outline round each view the open lesson step names, over the
     /// panels but under any window.
     pub(super) fn lesson_outlines(&mut self, ctx: &egui::Context) {
-        if self.state.lesson_step.is_none() {
+        if self.state.lesson_step.is_none() && self.state.exercises.open.is_none() {
             return;
         }
         let accent = ctx.global_style().visuals.selection.bg_fill;

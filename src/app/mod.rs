@@ -3,6 +3,7 @@
 
 mod correlation_view;
 mod driver;
+mod exercise_panel;
 mod explorer;
 mod finger_scene;
 mod finger_view;
@@ -42,8 +43,9 @@ pub use layout::{Layout, NamedRect};
 pub use panel::Panel;
 pub use platform::now_ms;
 pub use session::{
-    AppState, CompareTrial, Derived, Explorer, Ghost, Lesson, LessonAction, MonteCarloSettings, MonteCarloState,
-    SimulateSettings, SimulatedMotion, SingularVector, SvSet, UrlState,
+    Answer, AnswerKind, AppState, Check, CompareTrial, Derived, Exercise, ExerciseProgress, ExerciseRecord,
+    ExerciseSet, Explorer, Ghost, Lesson, LessonAction, MonteCarloSettings, MonteCarloState, Outcome, SimulateSettings,
+    SimulatedMotion, SingularVector, SvSet, UrlState,
 };
 
 use correlation_view::CorrelationView;
@@ -140,6 +142,8 @@ pub struct FingercalApp {
     hash: Option<String>,
     /// `AppState::lesson_opened` when the views last followed a lesson step.
     lesson_seen: u64,
+    /// Exercise records are saved (a real session, not a test or a render).
+    persist_exercises: bool,
 }
 
 impl FingercalApp {
@@ -180,7 +184,30 @@ impl FingercalApp {
             settings: None,
             hash: None,
             lesson_seen: 0,
+            persist_exercises: false,
         }
+    }
+
+    /// The finger view's camera, `{yaw, pitch, distance, target}`, and where
+    /// 20 poses spread over the trial are drawn, `poses: [[p, x, y]]` in
+    /// page points (the JS API, for the touch test).
+    pub fn camera_json(&self) -> String {
+        let c = &self.view.camera;
+        let m = self.state.trial().len();
+        let poses: Vec<[f32; 3]> = match self.state.layout.get("finger_view") {
+            Some(r) => {
+                let rect = egui::Rect::from_min_size(egui::pos2(r.x, r.y), egui::vec2(r.w, r.h));
+                (0..20)
+                    .map(|k| k * m / 20)
+                    .filter_map(|p| self.view.screen_position(&self.state, rect, p).map(|q| [p as f32, q.x, q.y]))
+                    .filter(|[_, x, y]| rect.contains(egui::pos2(*x, *y)))
+                    .collect()
+            }
+            None => Vec::new(),
+        };
+        let target = [c.target.x, c.target.y, c.target.z];
+        serde_json::json!({"yaw": c.yaw, "pitch": c.pitch, "distance": c.distance, "target": target, "poses": poses})
+            .to_string()
     }
 
     /// The theme and UI zoom in force: {"dark", "zoom"} (the JS API).
@@ -229,10 +256,14 @@ impl FingercalApp {
         let ctx = ui.ctx().clone();
         self.driver.begin_frame(&ctx, &mut self.state, cpu_ms);
         self.reset_views_for_lesson();
+        self.teaching_keys(&ctx);
         let iterations = self.state.cal.iterations();
         egui::Panel::top("menu").show(ui, |ui| self.menu(ui));
         self.side_panel(ui);
-        egui::Panel::bottom("plots").resizable(true).default_size(340.0).show(ui, |ui| {
+        // A portrait screen gives the plots more of its height.
+        let screen = ctx.content_rect();
+        let plots_h = if screen.height() > screen.width() { 0.42 * screen.height() } else { 340.0 };
+        egui::Panel::bottom("plots").resizable(true).default_size(plots_h).show(ui, |ui| {
             self.plots.ui(ui, &mut self.state);
         });
         egui::CentralPanel::default().show(ui, |ui| {
@@ -250,17 +281,27 @@ impl FingercalApp {
         self.show_compare_window(&ctx);
         self.show_montecarlo_window(&ctx);
         self.show_lab_window(&ctx);
+        self.show_exercise_summary(&ctx);
         self.frame_time_overlay(&ctx);
         self.end_frame(&ctx, iterations);
+        self.save_exercise_records();
     }
 
     /// The side panel: the open lesson step above the data and calibration panels.
     fn side_panel(&mut self, ui: &mut egui::Ui) {
         let focus = self.lesson_views();
-        egui::Panel::left("side").resizable(true).default_size(430.0).show(ui, |ui| {
+        // 430 points, less on a narrow screen (also after a resize, a
+        // tablet turned to portrait), so that the views keep room.
+        let screen = ui.ctx().content_rect().width();
+        let width = (0.4 * screen).clamp(300.0, 430.0);
+        let max = (0.42 * screen).max(300.0);
+        let side = egui::Panel::left("side").resizable(true).default_size(width).max_size(max);
+        let shown = side.show(ui, |ui| {
             // The lesson sits above the panels it talks about, never over a view.
             if self.state.lesson_step.is_some() {
                 self.lesson_section(ui);
+            } else if self.state.exercises.open.is_some() {
+                self.exercise_section(ui);
             }
             // Both ways, so that wide content scrolls instead of widening the panel.
             egui::ScrollArea::both().id_salt("side_scroll").auto_shrink([false, true]).show(ui, |ui| {
@@ -271,6 +312,7 @@ impl FingercalApp {
                 }
             });
         });
+        self.state.layout.record("side_panel", shown.response.rect);
     }
 
     fn show_compare_window(&mut self, ctx: &egui::Context) {
@@ -425,6 +467,7 @@ pub fn run_native() -> eframe::Result {
         Box::new(|cc| {
             let mut app = FingercalApp::new(cc);
             app.remember_settings();
+            app.remember_exercises();
             Ok(Box::new(app))
         }),
     )

@@ -23,6 +23,8 @@ pub const TEST: [f32; 4] = [0.00, 0.45, 0.70, 1.0];
 /// Poses whose error exceeds the outlier threshold.
 pub const OUTLIER: [f32; 4] = [0.00, 0.62, 0.45, 1.0];
 
+/// The y coordinate on the light theme, where the yellow of `AXES` is too pale.
+pub const AXES_Y_LIGHT: [f32; 4] = [0.72, 0.60, 0.00, 1.0];
 /// The x, y and z coordinates in the plots against time (Figs. 9 and 10).
 pub const AXES: [[f32; 4]; 3] = [[0.84, 0.37, 0.00, 1.0], [0.94, 0.89, 0.26, 1.0], [0.34, 0.71, 0.91, 1.0]];
 

@@ -5,6 +5,9 @@
 use super::panel::Panel;
 use super::session::AppState;
 
+/// Below this width (points) the table is compact (`header_row`).
+const COMPACT_WIDTH: f32 = 480.0;
+
 /// Initial values being dragged: the solver restarts once, on release.
 #[derive(Default)]
 pub struct ParameterTable {
@@ -14,9 +17,14 @@ pub struct ParameterTable {
 }
 
 /// The table's header: the fixed columns, then those shown only sometimes.
-fn header_row(ui: &mut egui::Ui, truth: bool, ghost: Option<&str>, paper: bool) {
-    for h in ["name", "unit", "id", "initial", "current", "change", "std err"] {
-        ui.strong(h);
+/// A narrow panel leaves out the unit and change columns (the unit is on
+/// the name's hover), so that the standard errors stay in sight.
+/// Returns the std err header's rectangle.
+fn header_row(ui: &mut egui::Ui, compact: bool, truth: bool, ghost: Option<&str>, paper: bool) -> egui::Rect {
+    let all = ["name", "unit", "id", "initial", "current", "change", "std err"];
+    let mut std_err = egui::Rect::NOTHING;
+    for h in all.into_iter().filter(|h| !compact || !["unit", "change"].contains(h)) {
+        std_err = ui.strong(h).rect;
     }
     if truth {
         ui.strong("vs truth").on_hover_text("current − the value the trial was simulated with (hover a value for it)");
@@ -32,6 +40,7 @@ fn header_row(ui: &mut egui::Ui, truth: bool, ghost: Option<&str>, paper: bool) 
         );
     }
     ui.end_row();
+    std_err
 }
 
 fn fmt_value(v: f64, unit: &str) -> String {
@@ -113,17 +122,24 @@ impl Panel for ParameterTable {
         let paper = state
             .is_the_papers_finger()
             .then(|| model.parameters().iter().map(|p| crate::paper::table_4(&p.name)).collect::<Vec<_>>());
-        let columns = 7 + usize::from(truth.is_some()) + usize::from(ghost.is_some()) + usize::from(paper.is_some());
+        let compact = ui.available_width() < COMPACT_WIDTH;
+        let columns = if compact { 5 } else { 7 }
+            + usize::from(truth.is_some())
+            + usize::from(ghost.is_some())
+            + usize::from(paper.is_some());
         let table = egui::Grid::new("parameters").num_columns(columns).striped(true).show(ui, |ui| {
-            header_row(ui, truth.is_some(), ghost.as_ref().map(|g| g.0.as_str()), paper.is_some());
+            let std_err =
+                header_row(ui, compact, truth.is_some(), ghost.as_ref().map(|g| g.0.as_str()), paper.is_some());
+            state.layout.record("std_err_header", std_err);
             for (j, p) in model.parameters().iter().enumerate() {
                 // A click on the name draws its Jacobian column in the finger view.
                 let picked = state.jacobian_parameter == Some(j);
-                let r = ui.selectable_label(picked, &p.name).on_hover_text("show its column of C at the selected pose");
+                let hover = format!("{} ({}): show its column of C at the selected pose", p.name, p.unit);
+                let r = ui.selectable_label(picked, &p.name).on_hover_text(hover);
                 if r.clicked() {
                     state.jacobian_parameter = if picked { None } else { Some(j) };
                 }
-                ui.weak(&p.unit);
+                (!compact).then(|| ui.weak(&p.unit));
                 changed |= ui.checkbox(&mut identified[j], "").on_hover_text("identify").changed();
                 let speed = if p.unit == "mm" { 0.1 } else { 0.001 };
                 let r = ui.add(egui::DragValue::new(&mut initial[j]).speed(speed).max_decimals(5));
@@ -136,7 +152,7 @@ impl Panel for ParameterTable {
                 }
                 let v = state.cal.parameters()[j];
                 ui.monospace(fmt_value(v, &p.unit));
-                ui.monospace(fmt_value(v - state.cal.initial_parameters()[j], &p.unit));
+                (!compact).then(|| ui.monospace(fmt_value(v - state.cal.initial_parameters()[j], &p.unit)));
                 ui.monospace(stats.std_errors[j].map_or("-".to_string(), |e| format!("{e:.2e}")));
                 if let Some(t) = &truth {
                     ui.monospace(fmt_value(v - t[j], &p.unit))

@@ -1,7 +1,8 @@
-//! What the app remembers between sessions: the theme and the UI zoom. In
-//! the browser they live in localStorage, natively in
-//! `$XDG_CONFIG_HOME/fingercal/settings.json` (or `~/.config/...`). Tests and
-//! headless renders never read or write them.
+//! What the app remembers between sessions: the theme and the UI zoom, and
+//! the student's exercise records. In the browser they live in localStorage
+//! (`fingercal.settings`, `fingercal.exercises`), natively in
+//! `$XDG_CONFIG_HOME/fingercal/settings.json` and `exercises.json` (or
+//! `~/.config/...`). Tests and headless renders never read or write them.
 
 use serde::{Deserialize, Serialize};
 
@@ -36,50 +37,48 @@ impl Settings {
     }
 
     pub fn load() -> Option<Settings> {
-        read().map(|t| Settings::from_json(&t))
+        read("settings").map(|t| Settings::from_json(&t))
     }
 
     pub fn save(self) {
-        write(&self.to_json());
+        write("settings", &self.to_json());
     }
 }
 
 #[cfg(not(target_arch = "wasm32"))]
-fn path() -> Option<std::path::PathBuf> {
+fn path(name: &str) -> Option<std::path::PathBuf> {
     let base = std::env::var_os("XDG_CONFIG_HOME")
         .map(std::path::PathBuf::from)
         .or_else(|| std::env::var_os("HOME").map(|h| std::path::PathBuf::from(h).join(".config")))?;
-    Some(base.join("fingercal").join("settings.json"))
+    Some(base.join("fingercal").join(format!("{name}.json")))
+}
+
+/// The stored text of `name` (`settings`, `exercises`).
+#[cfg(not(target_arch = "wasm32"))]
+pub fn read(name: &str) -> Option<String> {
+    std::fs::read_to_string(path(name)?).ok()
 }
 
 #[cfg(not(target_arch = "wasm32"))]
-fn read() -> Option<String> {
-    std::fs::read_to_string(path()?).ok()
-}
-
-#[cfg(not(target_arch = "wasm32"))]
-fn write(text: &str) {
-    let Some(p) = path() else { return };
+pub fn write(name: &str, text: &str) {
+    let Some(p) = path(name) else { return };
     if let Some(dir) = p.parent() {
         let _ = std::fs::create_dir_all(dir);
     }
     if let Err(e) = std::fs::write(&p, text) {
-        log::warn!("cannot save settings to {}: {e}", p.display());
+        log::warn!("cannot save {name} to {}: {e}", p.display());
     }
 }
 
 #[cfg(target_arch = "wasm32")]
-const KEY: &str = "fingercal.settings";
-
-#[cfg(target_arch = "wasm32")]
-fn read() -> Option<String> {
-    web_sys::window()?.local_storage().ok()??.get_item(KEY).ok()?
+pub fn read(name: &str) -> Option<String> {
+    web_sys::window()?.local_storage().ok()??.get_item(&format!("fingercal.{name}")).ok()?
 }
 
 #[cfg(target_arch = "wasm32")]
-fn write(text: &str) {
+pub fn write(name: &str, text: &str) {
     if let Some(Ok(Some(s))) = web_sys::window().map(|w| w.local_storage()) {
-        let _ = s.set_item(KEY, text);
+        let _ = s.set_item(&format!("fingercal.{name}"), text);
     }
 }
 

@@ -33,7 +33,11 @@ mod app_lab;
 #[cfg(feature = "app")]
 mod app_state;
 #[cfg(feature = "app")]
+mod exercises;
+#[cfg(feature = "app")]
 mod snapshots;
+#[cfg(feature = "app")]
+mod snapshots_teaching;
 #[cfg(feature = "app")]
 mod teaching;
 

@@ -8,7 +8,7 @@ use fingercal::app::{harness, FingercalApp};
 const SIZE: (u32, u32) = (1280, 800);
 
 /// The app at `size` in the dark or light theme, three frames in.
-fn app_at(size: (u32, u32), dark: bool) -> egui_kittest::Harness<'static, FingercalApp> {
+pub(crate) fn app_at(size: (u32, u32), dark: bool) -> egui_kittest::Harness<'static, FingercalApp> {
     // A runtime directory for the GPU stack when the test run has none; set
     // once, since setting the environment races with every thread reading it.
     static RUNTIME_DIR: std::sync::Once = std::sync::Once::new();
@@ -121,7 +121,7 @@ fn trial_with_outliers() -> (String, Vec<usize>) {
     (trial.to_csv("tracker points displaced for the outlier snapshot"), moved)
 }
 
-fn click(h: &mut egui_kittest::Harness<'static, FingercalApp>, at: egui::Pos2) {
+pub(crate) fn click(h: &mut egui_kittest::Harness<'static, FingercalApp>, at: egui::Pos2) {
     h.hover_at(at);
     h.run_steps(1);
     h.drag_at(at);
@@ -137,7 +137,7 @@ fn open_fit_check(h: &mut egui_kittest::Harness<'static, FingercalApp>) {
     assert!(h.state().state.layout.get("worst_pose_0").is_some(), "the section opened");
 }
 
-fn converge(h: &mut egui_kittest::Harness<'static, FingercalApp>) {
+pub(crate) fn converge(h: &mut egui_kittest::Harness<'static, FingercalApp>) {
     h.state_mut().state.run_to_end();
     assert!(h.state().state.cal.converged(), "{:?}", h.state().state.cal.stop_reason());
     h.run_steps(3);
@@ -276,13 +276,13 @@ fn snapshot_plot_readout_and_pan_leave_the_layout_alone() {
     h.snapshot("12_plot_readout");
 }
 
-fn click_named(h: &mut egui_kittest::Harness<'static, FingercalApp>, name: &str) {
+pub(crate) fn click_named(h: &mut egui_kittest::Harness<'static, FingercalApp>, name: &str) {
     let r = h.state().state.layout.get(name).unwrap_or_else(|| panic!("{name} is not drawn"));
     click(h, egui::pos2(r.x + r.w / 2.0, r.y + r.h / 2.0));
 }
 
 /// Holds the explorer's swing at its peak, so that the shot is the same on every run.
-fn hold_at_peak(h: &mut egui_kittest::Harness<'static, FingercalApp>) {
+pub(crate) fn hold_at_peak(h: &mut egui_kittest::Harness<'static, FingercalApp>) {
     let e = &mut h.state_mut().state.explorer;
     e.paused = true;
     e.phase = std::f64::consts::FRAC_PI_2;
@@ -337,18 +337,23 @@ fn snapshot_light_theme_converged() {
     h.snapshot("15_light_theme");
 }
 
-#[test]
-fn snapshot_small_screen_1024x600() {
-    let mut h = app_at((1024, 600), true);
-    converge(&mut h);
-    // Nothing is cut off: the finger view and all six plots are on screen.
+/// Nothing is cut off: the finger view and all six plots are on a screen
+/// of `(w, h)` points, and none is too small to read.
+pub(crate) fn views_on_screen(h: &egui_kittest::Harness<'static, FingercalApp>, (w, ht): (f32, f32)) {
     let l = &h.state().state.layout;
     for name in ["finger_view", "joint_angles", "endpoint", "errors", "singular_values", "conditioning", "convergence"]
     {
         let r = l.get(name).unwrap_or_else(|| panic!("{name}"));
-        assert!(r.x >= 0.0 && r.y >= 0.0 && r.x + r.w <= 1024.5 && r.y + r.h <= 600.5, "{name}: {r:?}");
+        assert!(r.x >= 0.0 && r.y >= 0.0 && r.x + r.w <= w + 0.5 && r.y + r.h <= ht + 0.5, "{name}: {r:?}");
         assert!(r.w > 100.0 && r.h > 60.0, "{name} is too small: {r:?}");
     }
+}
+
+#[test]
+fn snapshot_small_screen_1024x600() {
+    let mut h = app_at((1024, 600), true);
+    converge(&mut h);
+    views_on_screen(&h, (1024.0, 600.0));
     h.snapshot("16_small_screen");
 }
 

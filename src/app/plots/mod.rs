@@ -184,31 +184,42 @@ impl Panel for PlotGrid {
         // grow frame by frame.
         let spacing = ui.spacing().item_spacing;
         let title_h = ui.text_style_height(&egui::TextStyle::Body);
-        let w = ((ui.available_width() - 2.0 * spacing.x) / 3.0).max(60.0);
-        let h = ((ui.available_height() - 2.0 * title_h - 3.0 * spacing.y) / 2.0).max(60.0);
-        let cell = |ui: &mut egui::Ui, title: &str, plot: &mut dyn Panel, state: &mut AppState| {
-            ui.vertical(|ui| {
-                ui.set_width(w);
-                ui.add(egui::Label::new(egui::RichText::new(title).strong()).truncate());
-                ui.allocate_ui(egui::vec2(w, h), |ui| plot.ui(ui, state));
-            });
-        };
+        // Three columns of two rows; two columns of three where the grid is
+        // narrow and tall enough for three rows (a portrait screen).
+        let narrow = ui.available_width() < NARROW_GRID && ui.available_height() >= TALL_GRID;
+        let columns = if narrow { 2 } else { 3 };
+        let rows = 6 / columns;
+        let w = ((ui.available_width() - (columns - 1) as f32 * spacing.x) / columns as f32).max(60.0);
+        let h = ((ui.available_height() - rows as f32 * (title_h + spacing.y) - spacing.y) / rows as f32).max(60.0);
+        let convergence =
+            if state.cal.holdout().is_some() { "Convergence: train, test (dark blue)" } else { "Convergence" };
+        let mut cells: [(&str, &mut dyn Panel); 6] = [
+            ("Joint angles (Fig. 8)", &mut self.joint),
+            ("Endpoint (Fig. 9): measured solid, predicted dashed", &mut self.endpoint),
+            ("Errors (Fig. 10): initial faint, now bright", &mut self.errors),
+            ("Singular values (Table 2); zeros on the floor", &mut self.singular),
+            ("Conditioning vs poses (Fig. 7)", &mut self.conditioning),
+            (convergence, &mut self.convergence),
+        ];
         egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| {
-            ui.horizontal(|ui| {
-                cell(ui, "Joint angles (Fig. 8)", &mut self.joint, state);
-                cell(ui, "Endpoint (Fig. 9): measured solid, predicted dashed", &mut self.endpoint, state);
-                cell(ui, "Errors (Fig. 10): initial faint, now bright", &mut self.errors, state);
-            });
-            ui.horizontal(|ui| {
-                cell(ui, "Singular values (Table 2); zeros on the floor", &mut self.singular, state);
-                cell(ui, "Conditioning vs poses (Fig. 7)", &mut self.conditioning, state);
-                let title =
-                    if state.cal.holdout().is_some() { "Convergence: train, test (dark blue)" } else { "Convergence" };
-                cell(ui, title, &mut self.convergence, state);
-            });
+            for row in cells.chunks_mut(columns) {
+                ui.horizontal(|ui| {
+                    for (title, plot) in row.iter_mut() {
+                        ui.vertical(|ui| {
+                            ui.set_width(w);
+                            ui.add(egui::Label::new(egui::RichText::new(*title).strong()).truncate());
+                            ui.allocate_ui(egui::vec2(w, h), |ui| plot.ui(ui, state));
+                        });
+                    }
+                });
+            }
         });
     }
 }
+
+/// Below this width and from this height (points) the plot grid has two columns.
+const NARROW_GRID: f32 = 600.0;
+const TALL_GRID: f32 = 400.0;
 
 #[cfg(test)]
 mod tests {

@@ -5,13 +5,17 @@ use egui_plot::{Line, LineStyle, MarkerShape, PlotPoints, Points, VLine};
 
 use super::lod::{min_max_columns, visible_range, LodCache, LodKey};
 use super::{base_plot, LegendIfRoom, YAxis};
-use crate::app::palette::{color32, AXES, EXCLUDED, OUTLIER, SELECTED, TEST};
+use crate::app::palette::{color32, AXES, AXES_Y_LIGHT, EXCLUDED, OUTLIER, SELECTED, TEST};
 use crate::app::panel::Panel;
 use crate::app::session::AppState;
 use crate::calibration::PoseSet;
 
 /// x, y and z (and the joints after the base), from the shared palette.
-const XYZ: [egui::Color32; 3] = [color32(AXES[0]), color32(AXES[1]), color32(AXES[2])];
+/// The x, y and z colours; the y yellow is darker on the light theme.
+fn xyz(ui: &egui::Ui) -> [egui::Color32; 3] {
+    let y = if ui.visuals().dark_mode { AXES[1] } else { AXES_Y_LIGHT };
+    [color32(AXES[0]), color32(y), color32(AXES[2])]
+}
 
 /// The poses' times, the visible range and the plot's width: what reduces a
 /// curve to its level of detail (`lod`).
@@ -127,9 +131,10 @@ impl Panel for JointAnglePlot {
             let trial = state.trial();
             (0..trial.input_names.len()).map(|k| r.all(|i| trial.pose(i)[k].to_degrees())).collect()
         };
+        let xyz = xyz(ui);
         time_plot(ui, "joint_angles", "deg", state, true, &mut self.lod, build, |p, state, curves| {
             for (k, name) in state.trial().input_names.iter().enumerate() {
-                let color = if k == 0 { egui::Color32::GRAY } else { XYZ[(k - 1) % 3] };
+                let color = if k == 0 { egui::Color32::GRAY } else { xyz[(k - 1) % 3] };
                 p.line(Line::new(name.clone(), line(&curves[k])).color(color));
                 // The selected poses (a few), on every joint's curve.
                 if let Some(sel) = state.pose_selection() {
@@ -162,12 +167,13 @@ impl Panel for EndpointPlot {
             }
             curves
         };
+        let xyz = xyz(ui);
         time_plot(ui, "endpoint", "mm from mean", state, false, &mut self.lod, build, |p, _, curves| {
             for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
                 let c = &curves[5 * k..5 * k + 5];
-                p.line(Line::new(format!("{axis} measured"), line(&c[0])).color(XYZ[k]));
+                p.line(Line::new(format!("{axis} measured"), line(&c[0])).color(xyz[k]));
                 p.line(
-                    Line::new(format!("{axis} predicted"), line(&c[1])).color(XYZ[k]).style(LineStyle::dashed_loose()),
+                    Line::new(format!("{axis} predicted"), line(&c[1])).color(xyz[k]).style(LineStyle::dashed_loose()),
                 );
                 draw_markers(p, &c[2..]);
             }
@@ -191,11 +197,12 @@ impl Panel for ErrorPlot {
             }
             curves
         };
+        let xyz = xyz(ui);
         time_plot(ui, "errors", "error (mm)", state, false, &mut self.lod, build, |p, _, curves| {
             for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
                 let c = &curves[5 * k..5 * k + 5];
-                p.line(Line::new(format!("{axis} initial"), line(&c[0])).color(XYZ[k].gamma_multiply(0.35)));
-                p.line(Line::new(format!("{axis} current"), line(&c[1])).color(XYZ[k]));
+                p.line(Line::new(format!("{axis} initial"), line(&c[0])).color(xyz[k].gamma_multiply(0.35)));
+                p.line(Line::new(format!("{axis} current"), line(&c[1])).color(xyz[k]));
                 draw_markers(p, &c[2..]);
             }
         });

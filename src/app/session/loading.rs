@@ -218,7 +218,11 @@ impl AppState {
         let Ok(cal) = self.keep_error(Calibration::with_initial(model, trial, *self.cal.options(), initial)) else {
             return;
         };
-        let label = format!("Simulated: {} poses, {}, seed {}", s.poses, s.motion.label(), s.seed);
+        let motion = match s.motion {
+            SimulatedMotion::CurlWithAbduction => format!("{} of {} rad", s.motion.label(), s.abduction),
+            _ => s.motion.label().to_string(),
+        };
+        let label = format!("Simulated: {} poses, {motion}, seed {}", s.poses, s.seed);
         self.install(cal, label, Some(s.truth.clone()));
         if !moved.is_empty() {
             self.trial_label.push_str(&format!(", {} outliers", moved.len()));

@@ -9,6 +9,10 @@ mod api;
 mod compare;
 mod derived;
 mod estimators;
+mod exercise_api;
+mod exercise_checks;
+mod exercise_progress;
+mod exercises;
 mod explorer;
 mod ghost;
 mod lab;
@@ -17,6 +21,7 @@ mod loading;
 mod montecarlo;
 mod reduction_walk;
 mod selection;
+mod setup;
 mod url;
 
 use std::cell::{Ref, RefCell};
@@ -24,6 +29,8 @@ use std::cell::{Ref, RefCell};
 pub use compare::CompareTrial;
 pub use derived::Derived;
 pub use estimators::OtherEstimator;
+pub use exercise_progress::{Answer, ExerciseProgress, ExerciseRecord, Outcome};
+pub use exercises::{AnswerKind, Check, Exercise, ExerciseSet};
 pub use explorer::{signed_column, Explorer, SingularVector, SvSet, TraceMotion};
 pub use ghost::Ghost;
 pub use lab::LabImport;
@@ -76,6 +83,8 @@ pub struct AppState {
     ghost: Option<Ghost>,
     /// The parameter whose Jacobian column the finger view draws (model index).
     pub jacobian_parameter: Option<usize>,
+    /// Every identified parameter's arrow is drawn (an exercise's `jacobian=all`).
+    pub jacobian_all: bool,
     /// The furthest iteration of this run: the iteration scrubber's range.
     /// Keyed to the problem and options, as the solver is deterministic
     /// given them.
@@ -90,6 +99,8 @@ pub struct AppState {
     /// Counts the lesson steps opened: the app resets its views' own
     /// switches (frames shown, ...) when it changes.
     pub lesson_opened: u64,
+    /// Exercise mode: the open exercise, the answer being written, the records.
+    pub exercises: ExerciseProgress,
     /// The built-in sample loaded (file stem), with the trial revision it
     /// was loaded at: a later load of anything else makes it stale.
     sample: Option<(u64, &'static str)>,
@@ -130,10 +141,12 @@ impl AppState {
             truth: Trial::truth_of(sample.text, &Model::index_finger()).map(|t| (0, t)),
             ghost: None,
             jacobian_parameter: None,
+            jacobian_all: false,
             scrub: (0, Options::default(), Vec::new(), 0),
             lesson_step: None,
             lesson_focus: false,
             lesson_opened: 0,
+            exercises: ExerciseProgress::default(),
             sample: Some((0, stem(sample.file))),
             reduction: None,
             other_estimator: RefCell::new(None),

@@ -2,7 +2,7 @@
 //! Back undoes a row, and the walk is dropped when the problem changes.
 
 use super::AppState;
-use crate::calibration::{model_reduction, Options, Reduction, Scaling, WELL_CONDITIONED};
+use crate::calibration::{Options, Reduction, Scaling};
 
 /// The Table 3 walk of the last *Reduce model*, valid for one problem.
 pub(super) struct ReductionWalk {
@@ -62,19 +62,6 @@ impl AppState {
 
     fn take_reduction(&mut self) -> Option<ReductionWalk> {
         self.reduction.take().filter(|r| r.problem_revision == self.cal.problem_revision())
-    }
-
-    fn compute_reduction(&self) -> Reduction {
-        let model = self.model();
-        let start = model.planar_parameters();
-        model_reduction(
-            model,
-            self.cal.initial_parameters(),
-            self.trial(),
-            &start,
-            WELL_CONDITIONED,
-            self.reduction_rule,
-        )
     }
 
     /// Identifies the start set less the first `shown` eliminations; past the

@@ -24,6 +24,8 @@ pub struct UrlState {
     pub lesson: Option<usize>,
     /// A singular value, 1-based: `sv=12` (planar set) or `sv=identified:3`.
     pub sv: Option<(SvSet, usize)>,
+    /// An exercise, 1-based.
+    pub exercise: Option<usize>,
 }
 
 impl UrlState {
@@ -70,6 +72,10 @@ impl UrlState {
                     Ok(n) if n >= 1 => s.lesson = Some(n),
                     _ => fail("use a step number from 1"),
                 },
+                "exercise" => match value.parse::<usize>() {
+                    Ok(n) if n >= 1 => s.exercise = Some(n),
+                    _ => fail("use an exercise number from 1"),
+                },
                 "sv" => {
                     let (set, k) = match value.split_once(':') {
                         Some((set, k)) => (SvSet::parse(set), k),
@@ -112,6 +118,9 @@ impl UrlState {
             Some((SvSet::Identified, k)) => parts.push(format!("sv=identified:{k}")),
             None => {}
         }
+        if let Some(e) = self.exercise {
+            parts.push(format!("exercise={e}"));
+        }
         parts.join("&")
     }
 }
@@ -130,9 +139,11 @@ impl AppState {
     pub fn open_lesson_step(&mut self, k: usize) {
         let Some(step) = super::Lesson::builtin().steps.get(k) else { return };
         let layout = std::mem::take(&mut self.layout);
+        let records = std::mem::take(&mut self.exercises.records);
         let opened = self.lesson_opened + 1;
         *self = AppState::new();
         self.layout = layout;
+        self.exercises.records = records;
         self.lesson_opened = opened;
         self.apply_url(&step.state, true);
         self.lesson_step = Some(k);
@@ -153,6 +164,7 @@ impl AppState {
             iter: sample.map(|_| self.cal.iterations()),
             lesson: self.lesson_step.map(|s| s + 1),
             sv: self.explorer.selected.filter(|_| sample.is_some()).map(|(set, k)| (set, k + 1)),
+            exercise: self.exercises.open.map(|k| k + 1),
         }
     }
 
@@ -179,6 +191,9 @@ impl AppState {
             if url.sv.is_none() {
                 self.explorer.selected = None;
             }
+            if url.exercise.is_none() {
+                self.exercises.open = None;
+            }
         }
         // A lesson step first opens in its own state; the link's other keys apply on top.
         let steps = super::Lesson::builtin().steps.len();
@@ -188,6 +203,18 @@ impl AppState {
                 bad.push(format!("`lesson={step}` in the link: the lesson has steps 1 to {steps}; the default is kept"))
             }
             None => {}
+        }
+        // So does an exercise, in its own starting state.
+        let exercises = super::ExerciseSet::builtin().exercises.len();
+        match url.exercise {
+            Some(k) if (1..=exercises).contains(&k) && self.exercises.open != Some(k - 1) => {
+                if let Err(e) = self.open_exercise_at(k - 1) {
+                    bad.push(e);
+                }
+            }
+            Some(k) if !(1..=exercises).contains(&k) => bad
+                .push(format!("`exercise={k}` in the link: there are exercises 1 to {exercises}; the default is kept")),
+            _ => {}
         }
         if let Some(wanted) = &url.trial {
             if let Some(k) = SAMPLES.iter().position(|s| stem(s.file) == wanted) {

@@ -1,0 +1,122 @@
+//! Every shipped exercise, answered right (with the engine's own answer,
+//! `solve_exercise`) and wrong, the way the JS API and the panel do.
+
+use fingercal::app::{AppState, ExerciseSet};
+
+fn json(s: &str) -> serde_json::Value {
+    serde_json::from_str(s).unwrap_or_else(|e| panic!("{e}: {s}"))
+}
+
+/// An answer of the exercise's kind that is not `right`.
+fn wrong_answer(kind: &str, right: &serde_json::Value, options: usize) -> String {
+    match kind {
+        "parameters" => {
+            let mut names: Vec<String> = serde_json::from_value(right.clone()).unwrap();
+            if names.iter().any(|n| n == "theta0") {
+                names.retain(|n| n != "theta0");
+            } else {
+                names.push("theta0".into());
+            }
+            serde_json::json!(names).to_string()
+        }
+        "option" => ((right.as_u64().unwrap() as usize + 1) % options).to_string(),
+        "number" => (right.as_f64().unwrap() * 3.0 + 10.0).to_string(),
+        // Five neighbouring poses see the finger in one shape.
+        "poses" => "[0, 1, 2, 3, 4]".into(),
+        // A control exercise opens in a state that fails.
+        "control" => "null".into(),
+        k => panic!("kind {k}"),
+    }
+}
+
+/// What the views show besides the link state.
+fn scene(s: &AppState) -> String {
+    format!(
+        "{:?} {} {:?} {:?} {} {} {} {} {:?} {:?} {:?}",
+        s.jacobian_parameter,
+        s.jacobian_all,
+        s.pose_selection().map(|p| p.poses.clone()),
+        s.explorer.selected,
+        s.cal.identified().len(),
+        s.cal.iterations(),
+        s.montecarlo.open,
+        s.trial_label,
+        s.compare.as_ref().map(|c| c.open),
+        s.reduction_walk().map(|w| w.1),
+        s.cal.options().scaling
+    )
+}
+
+#[test]
+fn every_exercise_accepts_the_engines_answer_and_refuses_another() {
+    let mut s = AppState::new();
+    let list = json(&s.exercises_json());
+    let list = list.as_array().unwrap();
+    assert!(list.len() >= 12, "{} exercises", list.len());
+    let mut table = Vec::new();
+    for e in list {
+        let id = e["id"].as_str().unwrap();
+        let kind = e["kind"].as_str().unwrap();
+        let options = e["options"].as_array().map_or(0, |o| o.len());
+        let right = json(&s.solve_exercise(id).unwrap_or_else(|err| panic!("{id}: {err}")));
+        assert!(!right.is_null(), "{id}: the engine has no answer");
+        let before = (json(&s.exercise_json())["now"].clone(), scene(&s));
+        let got = json(&s.answer_exercise(id, &right.to_string()).unwrap());
+        assert_eq!(got["correct"], true, "{id}: the engine's answer {right} was refused: {got}");
+        let reveal = got["reveal"].as_str().unwrap();
+        assert!(
+            !["{answer}", "{detail}", "{student}"].iter().any(|p| reveal.contains(p)) && reveal.len() > 80,
+            "{id}: {reveal}"
+        );
+        assert!(reveal.contains("section") || reveal.contains("Table") || reveal.contains("Fig."), "{id}: no citation");
+        let after = json(&s.exercise_json());
+        assert_eq!(after["revealed"], true, "{id}");
+        let ex = &ExerciseSet::builtin().exercises[ExerciseSet::builtin().position(id).unwrap()];
+        let now = (after["now"].clone(), scene(&s));
+        if ex.reveal_state.is_some() {
+            assert_ne!(before, now, "{id}: the reveal changed nothing");
+        } else {
+            assert!(s.montecarlo.result.is_some(), "{id}: no reveal_state and no Monte Carlo run to show");
+        }
+        s.open_exercise(id).unwrap();
+        let wrong = wrong_answer(kind, &right, options);
+        let got = json(&s.answer_exercise(id, &wrong).unwrap());
+        assert_eq!(got["correct"], false, "{id}: the wrong answer {wrong} was accepted (right: {right})");
+        assert_eq!(json(&s.exercise_json())["revealed"], false, "{id}: a wrong answer revealed");
+        table.push(format!("{id:<22} {kind:<10} right {right} wrong {wrong}: {}", got["answer"]));
+    }
+    println!("{}", table.join("\n"));
+    let summary = json(&s.exercise_summary_json());
+    assert_eq!(summary["correct"].as_u64(), Some(list.len() as u64), "{summary}");
+    assert!(summary["records"].as_array().unwrap().iter().all(|r| r["tries"] == 2 && r["tries_to_correct"] == 1));
+    let text = s.exercise_summary_text();
+    assert!(text.starts_with(&format!("fingercal exercises: {0} of {0} answered right", list.len())), "{text}");
+}
+
+#[test]
+fn bad_answers_and_ids_are_refused_with_a_reason() {
+    let mut s = AppState::new();
+    assert!(s.open_exercise("nope").unwrap_err().contains("no exercise `nope`"));
+    let e = s.answer_exercise("planar-zero-sv", "\"three\"").unwrap_err();
+    assert!(e.contains("wants a number"), "{e}");
+    let e = s.answer_exercise("planar-zero-sv", "{").unwrap_err();
+    assert!(e.contains("answer JSON"), "{e}");
+    let e = s.answer_exercise("scaling-fit", "7").unwrap_err();
+    assert!(e.contains("option index from 0 to"), "{e}");
+    assert_eq!(json(&s.exercise_summary_json())["records"][0]["tries"], 0);
+}
+
+#[test]
+fn an_exercise_opens_in_its_state_by_link_and_keeps_the_records() {
+    let mut s = AppState::new();
+    let k = ExerciseSet::builtin().position("kappa-bar").unwrap();
+    s.apply_url_state_complete("scaling=column&iter=4");
+    s.apply_url_state_complete(&format!("exercise={}", k + 1));
+    assert_eq!(s.cal.options().scaling.name(), "none", "the exercise's own state");
+    assert_eq!(s.cal.iterations(), 0);
+    let got = json(&s.answer_exercise("kappa-bar", "\"scaling=extremal\"").unwrap());
+    assert_eq!(got["correct"], true, "{got}");
+    s.open_lesson(3).unwrap();
+    assert!(s.exercises.open.is_none() && s.exercises.records["kappa-bar"].correct);
+    assert!(s.url_state().to_hash().contains("lesson=3") && !s.url_state().to_hash().contains("exercise"));
+}

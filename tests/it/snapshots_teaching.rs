@@ -1,0 +1,81 @@
+//! Screenshots of exercise mode and of the portrait layout, and the keys
+//! that drive the lesson and the exercises.
+
+use super::snapshots::{app_at, click_named, converge};
+use fingercal::app::ExerciseSet;
+
+#[test]
+fn snapshot_an_exercise_before_and_after_its_reveal() {
+    let mut h = app_at((1280, 800), true);
+    click_named(&mut h, "exercises_open");
+    assert_eq!(h.state().state.exercises.open, Some(0), "the menu opens the first exercise not yet right");
+    let k = ExerciseSet::builtin().position("arrow-d2").unwrap();
+    h.state_mut().state.open_exercise_at(k).unwrap();
+    h.run_steps(3);
+    assert!(h.state().state.jacobian_parameter.is_none(), "the arrow is hidden until the answer");
+    h.snapshot("30_exercise_question");
+    // The engine says which option is right; the student clicks it and presses Enter.
+    let right: usize = h.state_mut().state.solve_exercise("arrow-d2").unwrap().parse().unwrap();
+    h.run_steps(2);
+    click_named(&mut h, "exercise_hint");
+    click_named(&mut h, &format!("exercise_option_{right}"));
+    h.key_press(egui::Key::Enter);
+    h.run_steps(3);
+    let s = &h.state().state;
+    assert!(s.exercises.revealed && s.exercises.outcome.as_ref().and_then(|o| o.correct) == Some(true));
+    assert_eq!(s.jacobian_parameter, s.model().parameter_index("d2"), "the reveal draws d2's arrow");
+    let r = &s.exercises.records["arrow-d2"];
+    assert!(r.correct && r.hinted && r.tries == 1, "{r:?}");
+    h.snapshot("31_exercise_revealed");
+    // Right goes on to the next exercise, Escape closes.
+    h.key_press(egui::Key::ArrowRight);
+    h.run_steps(2);
+    assert_eq!(h.state().state.exercises.open, Some(k + 1));
+    h.key_press(egui::Key::Escape);
+    h.run_steps(2);
+    assert_eq!(h.state().state.exercises.open, None);
+}
+
+#[test]
+fn the_keys_walk_the_lesson() {
+    let mut h = app_at((1280, 800), true);
+    click_named(&mut h, "lesson_open");
+    h.key_press(egui::Key::ArrowRight);
+    h.run_steps(2);
+    h.key_press(egui::Key::ArrowRight);
+    h.run_steps(2);
+    assert_eq!(h.state().state.lesson_step, Some(2));
+    h.key_press(egui::Key::ArrowLeft);
+    h.run_steps(2);
+    assert_eq!(h.state().state.lesson_step, Some(1));
+    // Enter is the step's Try it (step 2 plays the trial).
+    h.key_press(egui::Key::Enter);
+    h.run_steps(2);
+    assert!(h.state().state.playing);
+    h.key_press(egui::Key::Escape);
+    h.run_steps(2);
+    assert_eq!(h.state().state.lesson_step, None);
+}
+
+#[test]
+fn snapshot_portrait_768x1024() {
+    let mut h = app_at((768, 1024), true);
+    converge(&mut h);
+    super::snapshots::views_on_screen(&h, (768.0, 1024.0));
+    let l = &h.state().state.layout;
+    let view = l.get("finger_view").unwrap();
+    assert!(view.w > 300.0 && view.h > 250.0, "the finger view keeps a usable size: {view:?}");
+    h.snapshot("32_portrait_768x1024");
+}
+
+#[test]
+fn snapshot_small_screen_explorer_and_table() {
+    let mut h = app_at((1024, 600), true);
+    converge(&mut h);
+    let l = &h.state().state.layout;
+    let (table, side) = (l.get("std_err_header").unwrap(), l.get("side_panel").unwrap());
+    assert!(table.x + table.w <= side.x + side.w - 4.0, "the table's std err column is cut: {table:?} in {side:?}");
+    click_named(&mut h, "sv_planar_10");
+    super::snapshots::hold_at_peak(&mut h);
+    h.snapshot("33_small_screen_explorer");
+}
