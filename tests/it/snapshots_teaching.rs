@@ -79,3 +79,18 @@ fn snapshot_small_screen_explorer_and_table() {
     super::snapshots::hold_at_peak(&mut h);
     h.snapshot("33_small_screen_explorer");
 }
+
+#[test]
+fn every_exercise_opens_with_its_views_drawn_and_outlined() {
+    let mut h = app_at((1280, 800), true);
+    for (k, e) in ExerciseSet::builtin().exercises.iter().enumerate() {
+        h.state_mut().state.open_exercise_at(k).unwrap_or_else(|err| panic!("{}: {err}", e.id));
+        h.run_steps(3);
+        let s = &h.state().state;
+        assert_eq!(s.error, None, "{}", e.id);
+        assert!(s.layout.get("exercise").is_some(), "{}: the question panel is drawn", e.id);
+        for v in &e.views {
+            assert!(s.layout.get(v).is_some(), "{}: its view `{v}` is not drawn", e.id);
+        }
+    }
+}

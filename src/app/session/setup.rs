@@ -18,8 +18,9 @@ const OWN_KEYS: [&str; 8] = ["sim", "identify", "rule", "reduce", "pose", "jacob
 pub struct Setup {
     url: String,
     pairs: Vec<(String, String)>,
-    /// `iter` is applied last, after the identified set and the reduction.
+    /// `iter` and `sv` are applied after the identified set and the reduction.
     iter: Option<usize>,
+    sv: Option<String>,
 }
 
 fn number(key: &str, value: &str) -> Result<f64, String> {
@@ -38,6 +39,13 @@ impl Setup {
         for (key, value) in UrlState::pairs(text) {
             match key {
                 "iter" => setup.iter = Some(count(key, value)?),
+                "sv" => {
+                    let (_, bad) = UrlState::parse(&format!("sv={value}"));
+                    if let Some(b) = bad.first() {
+                        return Err(b.clone());
+                    }
+                    setup.sv = Some(format!("sv={value}"));
+                }
                 k if URL_KEYS.contains(&k) => url.push(format!("{key}={value}")),
                 k if SIM_KEYS.contains(&k) || MC_KEYS.contains(&k) || k.starts_with("truth.") => {
                     if k != "mc_estimator" {
@@ -101,10 +109,11 @@ fn sample_index(value: &str) -> Result<usize, String> {
 
 impl AppState {
     /// Applies a setup on top of the current state, in the order of
-    /// `assets/exercises.md`: the trial or simulation, the identified set,
-    /// the rule and the reduction, the link's method, scaling and estimator,
-    /// the iterations, then the pose, arrow, comparison, selection and Monte
-    /// Carlo settings. The first error stops it and is returned.
+    /// `assets/exercises.md`: the simulation or the trial, the method,
+    /// scaling and estimator; the identified set, rule and reduction; the
+    /// iterations; the pose, arrow, comparison, window, selection and Monte
+    /// Carlo settings; the singular value. The first error stops it and is
+    /// returned.
     pub fn apply_setup(&mut self, text: &str) -> Result<(), String> {
         let setup = Setup::parse(text)?;
         if let Some(m) = setup.get("sim") {
@@ -123,6 +132,11 @@ impl AppState {
         }
         for (key, value) in &setup.pairs {
             self.apply_late_key(key, value)?;
+        }
+        if let Some(sv) = &setup.sv {
+            if let Some(b) = self.apply_url_state(sv).first() {
+                return Err(b.clone());
+            }
         }
         Ok(())
     }
