@@ -38,16 +38,15 @@ impl ExercisePanel {
         if !ex.manipulate.is_empty() {
             ui.label(egui::RichText::new(format!("You may change: {}.", ex.manipulate)).italics().small());
         }
-        let mut input = None;
-        if !state.exercises.revealed {
-            input = answer_ui(ui, state, ex);
-        }
-        input = input.or(self.buttons(ui, state, k, set.exercises.len()));
+        let input = if state.exercises.revealed { None } else { answer_ui(ui, state, ex) };
         feedback_ui(ui, state, ex);
         input
     }
 
-    fn buttons(&self, ui: &mut egui::Ui, state: &mut AppState, k: usize, n: usize) -> Option<ExerciseInput> {
+    /// Check, Hint, Reveal, then Back, Next, the summary and Close: below
+    /// the question, always in sight.
+    pub fn buttons(&self, ui: &mut egui::Ui, state: &mut AppState) -> Option<ExerciseInput> {
+        let (k, n) = (state.exercises.open?, ExerciseSet::builtin().exercises.len());
         let mut input = None;
         let can_check = state.draft_answer().is_some() && !state.exercises.revealed;
         let layout = &mut state.layout;
@@ -64,7 +63,6 @@ impl ExercisePanel {
                 input = Some(ExerciseInput::Reveal);
             }
         });
-        ui.separator();
         ui.horizontal_wrapped(|ui| {
             let named = |layout: &mut Layout, name: &str, r: egui::Response| layout.named(name, r).clicked();
             if named(layout, "exercise_back", ui.add_enabled(k > 0, egui::Button::new("< Back"))) {
@@ -186,8 +184,15 @@ impl FingercalApp {
     /// The open exercise, pinned at the top of the side panel as a lesson
     /// step is (at most 45 % of its height, scrolling inside).
     pub(super) fn exercise_section(&mut self, ui: &mut egui::Ui) {
-        let mut input = None;
-        let rect = pinned(ui, "exercise_scroll", |ui| input = ExercisePanel.ui(ui, &mut self.state));
+        let (mut input, mut buttons) = (None, None);
+        let rect = pinned(
+            ui,
+            "exercise_scroll",
+            &mut self.state,
+            |ui, state| input = ExercisePanel.ui(ui, state),
+            |ui, state| buttons = ExercisePanel.buttons(ui, state),
+        );
+        let input = input.or(buttons);
         self.state.layout.record("exercise", rect);
         if let Some(i) = input {
             self.exercise_input(i);

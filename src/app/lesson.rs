@@ -24,16 +24,25 @@ pub fn paragraph(ui: &mut egui::Ui, text: &str) {
 }
 
 /// A framed box pinned at the top of the side panel, for the open lesson
-/// step or exercise: at most 45 % of the panel's height, scrolling inside.
-/// Returns its rectangle.
-pub fn pinned(ui: &mut egui::Ui, salt: &str, add: impl FnOnce(&mut egui::Ui)) -> egui::Rect {
+/// step or exercise: its body scrolls inside at most 45 % of the panel's
+/// height, and its footer (the buttons) stays in sight below it. Both
+/// parts get `with`. Returns its rectangle.
+pub fn pinned<T>(
+    ui: &mut egui::Ui,
+    salt: &str,
+    with: &mut T,
+    body: impl FnOnce(&mut egui::Ui, &mut T),
+    footer: impl FnOnce(&mut egui::Ui, &mut T),
+) -> egui::Rect {
     let max_h = (ui.available_height() * 0.45).max(120.0);
     let frame = egui::Frame::group(ui.style())
         .fill(ui.visuals().faint_bg_color)
         .stroke(egui::Stroke::new(1.5, ui.visuals().selection.bg_fill));
     let r = frame.show(ui, |ui| {
         ui.set_width(ui.available_width());
-        egui::ScrollArea::vertical().id_salt(salt).max_height(max_h).show(ui, add);
+        egui::ScrollArea::vertical().id_salt(salt).max_height(max_h).show(ui, |ui| body(ui, with));
+        ui.separator();
+        footer(ui, with);
     });
     ui.add_space(4.0);
     r.response.rect
@@ -58,25 +67,29 @@ impl LessonPanel {
         ui: &mut egui::Ui,
         lesson: &Lesson,
         step: usize,
-        layout: &mut Layout,
         live: &dyn Fn(&str) -> String,
     ) -> Option<LessonInput> {
         let Some(s) = lesson.steps.get(step) else { return Some(LessonInput::Close) };
         let n = lesson.steps.len();
-        let mut input = None;
         ui.label(egui::RichText::new(format!("Lesson, step {} of {n}: {}", step + 1, s.title)).strong().size(16.0));
         ui.add_space(4.0);
         for p in &s.paragraphs {
             paragraph(ui, &live(p));
             ui.add_space(4.0);
         }
-        if let Some((action, label)) = &s.action {
+        None
+    }
+
+    /// *Try it*, Back, Next and Close, below the step's text and always in sight.
+    pub fn nav(&mut self, ui: &mut egui::Ui, lesson: &Lesson, step: usize, layout: &mut Layout) -> Option<LessonInput> {
+        let n = lesson.steps.len();
+        let mut input = None;
+        if let Some((action, label)) = lesson.steps.get(step).and_then(|s| s.action.as_ref()) {
             let r = ui.button(egui::RichText::new(format!("Try it: {label}")).strong());
             if layout.named("lesson_try", r).clicked() {
                 input = Some(LessonInput::Try(*action));
             }
         }
-        ui.separator();
         ui.horizontal(|ui| {
             let r = ui.add_enabled(step > 0, egui::Button::new("< Back"));
             if layout.named("lesson_back", r).clicked() {
@@ -117,12 +130,19 @@ impl FingercalApp {
             .steps
             .get(step)
             .map_or_else(Vec::new, |s| s.paragraphs.iter().map(|p| (p.clone(), self.state.lesson_live(p))).collect());
-        let mut input = None;
-        let rect = pinned(ui, "lesson_scroll", |ui| {
-            input = LessonPanel.ui(ui, lesson, step, &mut self.state.layout, &|p| {
-                filled.iter().find(|(a, _)| a == p).map_or_else(|| p.to_string(), |(_, b)| b.clone())
-            });
-        });
+        let (mut input, mut nav) = (None, None);
+        let rect = pinned(
+            ui,
+            "lesson_scroll",
+            &mut self.state.layout,
+            |ui, _| {
+                input = LessonPanel.ui(ui, lesson, step, &|p| {
+                    filled.iter().find(|(a, _)| a == p).map_or_else(|| p.to_string(), |(_, b)| b.clone())
+                });
+            },
+            |ui, layout| nav = LessonPanel.nav(ui, lesson, step, layout),
+        );
+        let input = input.or(nav);
         self.state.layout.record("lesson", rect);
         match input {
             Some(LessonInput::Goto(k)) => self.state.open_lesson_step(k),

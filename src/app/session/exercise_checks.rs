@@ -284,8 +284,17 @@ impl AppState {
             |v: &Vector3<f64>| if v.norm() > 0.0 { (column.dot(v) / (column.norm() * v.norm())).abs() } else { 0.0 };
         let (key, cos) =
             directions.iter().map(|(k, v)| (*k, cosine(v))).max_by(|a, b| a.1.total_cmp(&b.1)).ok_or("no direction")?;
+        let words = match key {
+            "z-1" => "the tracker's z axis",
+            "z0" => "the base axis z_0",
+            "z1" => "the MCP flexion axis z_1",
+            "link2" => "the proximal phalanx",
+            "tip_from_tracker" => "the line from the tracker to the tip",
+            "around_z-1" => "the circle about the tracker's z axis",
+            _ => "the circle about the MCP flexion axis",
+        };
         let detail = format!(
-            "At pose {p}, {name}'s column of C_p is {:.3} long per unit and lies along {key} (|cos| = {cos:.3}).",
+            "At pose {p}, {name}'s column of C_p is {:.3} mm long per unit and lies along {words} (|cos| = {cos:.3}).",
             column.norm()
         );
         found(Truth::Option(key.into()), detail)
