@@ -63,7 +63,7 @@ fn every_exercise_accepts_the_engines_answer_and_refuses_another() {
         let before = (json(&s.exercise_json())["now"].clone(), scene(&s));
         let got = json(&s.answer_exercise(id, &right.to_string()).unwrap());
         assert_eq!(got["correct"], true, "{id}: the engine's answer {right} was refused: {got}");
-        let reveal = got["reveal"].as_str().unwrap();
+        let reveal = got["reveal"].as_str().unwrap().to_string();
         assert!(
             !["{answer}", "{detail}", "{student}"].iter().any(|p| reveal.contains(p)) && reveal.len() > 80,
             "{id}: {reveal}"
@@ -83,7 +83,7 @@ fn every_exercise_accepts_the_engines_answer_and_refuses_another() {
         let got = json(&s.answer_exercise(id, &wrong).unwrap());
         assert_eq!(got["correct"], false, "{id}: the wrong answer {wrong} was accepted (right: {right})");
         assert_eq!(json(&s.exercise_json())["revealed"], false, "{id}: a wrong answer revealed");
-        table.push(format!("{id:<22} {kind:<10} right {right} wrong {wrong}: {}", got["answer"]));
+        table.push(format!("{id:<22} {kind:<10} right {right} wrong {wrong}: {}\n    {reveal}", got["answer"]));
     }
     println!("{}", table.join("\n"));
     let summary = json(&s.exercise_summary_json());

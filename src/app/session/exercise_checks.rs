@@ -10,8 +10,8 @@ use nalgebra::{DMatrix, Vector3};
 use super::exercises::{Check, SpectrumOf};
 use super::AppState;
 use crate::calibration::{
-    compare, criterion_of, cycle_length, even_subsample, jacobian_of, min_poses, model_reduction, scaled_jacobian,
-    select_for_trial, Calibration, Criterion, ScaledJacobian, Scaling, Spectrum, WELL_CONDITIONED,
+    compare, criterion_of, cycle_length, even_subsample, jacobian_of, min_poses, model_reduction, observability_index,
+    scaled_jacobian, select_for_trial, Calibration, Criterion, ScaledJacobian, Scaling, Spectrum, WELL_CONDITIONED,
 };
 use crate::sim::{curl_inputs, montecarlo, random_poses, simulate, CurlOptions, MonteCarloOptions};
 
@@ -306,18 +306,24 @@ impl AppState {
         let m = cal.trial().len();
         let columns: Vec<usize> = (0..d.ncols()).collect();
         let extremal: Vec<f64> = cal.identified().iter().map(|&j| cal.extremal_factors()[j]).collect();
-        let kappa = |n: usize| {
+        // κ and O1 of the scaled D of n evenly spread poses (a point of Fig. 7).
+        let measures = |n: usize| {
             let idx = even_subsample(m, n);
             let sub = DMatrix::from_fn(3 * idx.len(), d.ncols(), |r, c| d[(3 * idx[r / 3] + r % 3, c)]);
-            Spectrum::of(ScaledJacobian::of(sub, cal.options().scaling, &columns, &extremal).dh).condition_number
+            let s = Spectrum::of(ScaledJacobian::of(sub, cal.options().scaling, &columns, &extremal).dh);
+            (s.condition_number, observability_index(&s.singular_values, idx.len()))
         };
-        let k: Vec<Option<f64>> = counts.iter().map(|&n| kappa(n)).collect();
+        let both: Vec<(Option<f64>, Option<f64>)> = counts.iter().map(|&n| measures(n)).collect();
+        let k: Vec<Option<f64>> = both.iter().map(|b| b.0).collect();
         let shown: Vec<String> = counts
             .iter()
-            .zip(&k)
-            .map(|(n, x)| format!("{n} poses: {}", x.map_or("rank deficient".into(), |x| format!("{x:.3}"))))
+            .zip(&both)
+            .map(|(n, (x, o))| {
+                let kappa = x.map_or("rank deficient".into(), |x| format!("κ {x:.3}"));
+                format!("{n} poses: {kappa}, O1 {:.4}", o.unwrap_or(0.0))
+            })
             .collect();
-        let detail = format!("κ of the scaled D: {}.", shown.join(", "));
+        let detail = format!("The scaled D of {}.", shown.join("; "));
         let [Some(a), Some(b), Some(c)] = [k[0], k[1], k[2]] else {
             return found(Truth::Option("rank_deficient".into()), detail);
         };

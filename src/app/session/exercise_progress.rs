@@ -179,7 +179,7 @@ fn truth_text(ex: &Exercise, truth: &Truth) -> String {
 /// A label as the start of a sentence: an ordinary first word gets a
 /// capital; a symbol or a name such as κ, d2 or sigma_min stays as written.
 fn upper_first(s: &str) -> String {
-    let word = s.split_whitespace().next().unwrap_or("");
+    let word = s.split_whitespace().next().unwrap_or("").trim_end_matches([',', ':', ';', '.']);
     if !word.chars().all(|c| c.is_ascii_lowercase()) || word.starts_with("sigma") {
         return s.to_string();
     }
