@@ -30,7 +30,9 @@ test('exercises: each answered right and wrong, by the API and by the panel', as
     const right = await api('solve_exercise', e.id);
     await frames(3);
     const before = await views(page, layout);
+    const t1 = Date.now();
     const got = JSON.parse(await api('answer_exercise', e.id, right));
+    const checkMs = Date.now() - t1;
     assert.equal(got.correct, true, `${e.id}: the engine's answer ${right} was refused`);
     assert.match(got.reveal, /section|Table|Fig\./, `${e.id}: the reveal cites the paper`);
     await frames(3);
@@ -58,7 +60,7 @@ test('exercises: each answered right and wrong, by the API and by the panel', as
     const no = JSON.parse(await api('answer_exercise', e.id, wrong));
     assert.equal(no.correct, false, `${e.id}: the wrong answer ${wrong} was accepted`);
     assert.equal((await state()).revealed, false, `${e.id}: a wrong answer revealed`);
-    console.log(`exercise ${k + 1} ${e.id} (${e.kind}): right ${right}, wrong ${wrong}: ${got.answer} [${Date.now() - t0} ms]`);
+    console.log(`exercise ${k + 1} ${e.id} (${e.kind}): right ${right}, wrong ${wrong}: ${got.answer} [check ${checkMs} ms, all ${Date.now() - t0} ms]`);
   }
   // Kept in local storage, and still there after a reload.
   const stored = JSON.parse(await page.evaluate(() => localStorage.getItem('fingercal.exercises')));
