@@ -76,7 +76,8 @@ test('exercises: each answered right and wrong, by the API and by the panel', as
 
 // Answers three exercises with the mouse and the keyboard at one size: an
 // option clicked and checked, a number typed and entered, poses picked and
-// added; then the summary opens and Right and Escape move on and close.
+// added, parameters ticked; then the summary opens, Right and Escape move
+// on and close, and the lesson is walked with the same keys.
 async function walkPanel(size) {
   const app = await openApp();
   const { page, errors, api, frames, until, layout, centre } = app;
@@ -133,6 +134,14 @@ async function walkPanel(size) {
   await until('the next exercise', (n) => JSON.parse(window.fingercal.exercise_json())?.number === n + 1, n);
   await page.keyboard.press('Escape');
   await until('exercise mode closed', () => window.fingercal.exercise_json() === 'null');
+  // The lesson takes the same keys.
+  await click('lesson_open');
+  await page.keyboard.press('ArrowRight');
+  await until('lesson step 2 by the key', () => JSON.parse(window.fingercal.lesson_json()).step === 2);
+  await page.keyboard.press('ArrowLeft');
+  await until('lesson step 1 by the key', () => JSON.parse(window.fingercal.lesson_json()).step === 1);
+  await page.keyboard.press('Escape');
+  await until('the lesson closed', () => JSON.parse(window.fingercal.lesson_json()).step === null);
   await page.evaluate(() => localStorage.removeItem('fingercal.exercises'));
   assert.deepEqual(errors, []);
   await page.close();
@@ -181,7 +190,7 @@ test('touch: one finger rotates, two pan, a pinch zooms, a tap picks a pose', as
   await gesture([[cx - 30, cy], [cx + 30, cy]], [[cx - 120, cy], [cx + 120, cy]]);
   const c3 = await camera();
   assert.ok(c3.distance < 0.6 * c2.distance, `a pinch out zooms in: ${c2.distance} -> ${c3.distance}`);
-  // In a plot, a pinch zooms (the plot's pixels change) and a drag pans.
+  // In a plot, a pinch zooms (the plot's pixels change), and one or two fingers pan.
   const plot = (await layout()).errors;
   const clip = { x: plot.x, y: plot.y, width: plot.w, height: plot.h };
   const shot0 = await page.screenshot({ clip });
@@ -190,7 +199,10 @@ test('touch: one finger rotates, two pan, a pinch zooms, a tap picks a pose', as
   const shot1 = await page.screenshot({ clip });
   assert.ok(!shot0.equals(shot1), 'a pinch zooms the plot');
   await gesture([[px, py]], [[px + 50, py]]);
-  assert.ok(!shot1.equals(await page.screenshot({ clip })), 'a drag pans the plot');
+  const shot2 = await page.screenshot({ clip });
+  assert.ok(!shot1.equals(shot2), 'a drag pans the plot');
+  await gesture([[px - 20, py], [px + 20, py]], [[px - 60, py + 20], [px - 20, py + 20]]);
+  assert.ok(!shot2.equals(await page.screenshot({ clip })), 'two fingers pan the plot');
   await renderedStats(page, 'browser-touch-768x1024.png');
   assert.deepEqual(errors, []);
   await page.close();
