@@ -151,7 +151,9 @@ fn poses_ui(ui: &mut egui::Ui, state: &mut AppState) {
             state.exercises.draft.poses.clear();
         }
     });
-    ui.label(egui::RichText::new("Pick a pose on the 3D trace, in Fig. 8 or with the scrubber, then add it.").small());
+    let how =
+        "Click poses on the 3D trace or in Figs. 8-10 (a second click takes one out), or add the scrubber's pose.";
+    ui.label(egui::RichText::new(how).small());
 }
 
 fn feedback_ui(ui: &mut egui::Ui, state: &AppState, ex: &Exercise) {

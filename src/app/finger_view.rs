@@ -155,7 +155,7 @@ impl FingerView {
             self.fit(state);
         } else if response.clicked() {
             if let Some(p) = response.interact_pointer_pos().and_then(|at| self.pick(state, rect, at)) {
-                state.pose = p;
+                state.pick_pose(p);
             }
         } else if response.dragged() {
             let d = response.drag_delta();

@@ -94,3 +94,27 @@ fn every_exercise_opens_with_its_views_drawn_and_outlined() {
         }
     }
 }
+
+#[test]
+fn clicks_in_a_plot_pick_the_poses_of_a_poses_exercise() {
+    use super::snapshots::click;
+    let mut h = app_at((1280, 800), true);
+    let k = ExerciseSet::builtin().position("select-click").unwrap();
+    h.state_mut().state.open_exercise_at(k).unwrap();
+    h.run_steps(3);
+    let r = h.state().state.layout.get("joint_angles").unwrap();
+    let at = |f: f32| egui::pos2(r.x + f * r.w, r.y + r.h / 2.0);
+    for f in [0.25, 0.5, 0.75] {
+        click(&mut h, at(f));
+    }
+    let picked = h.state().state.exercises.draft.poses.clone();
+    assert_eq!(picked.len(), 3, "{picked:?}");
+    assert!(picked.windows(2).all(|w| w[0] < w[1]), "poses later in time: {picked:?}");
+    click(&mut h, at(0.5));
+    assert_eq!(h.state().state.exercises.draft.poses, vec![picked[0], picked[2]], "a second click takes one out");
+    // Outside exercise mode a click only selects the pose.
+    h.state_mut().state.exercises.open = None;
+    h.run_steps(2);
+    click(&mut h, at(0.6));
+    assert_eq!(h.state().state.exercises.draft.poses.len(), 2);
+}

@@ -83,7 +83,7 @@ fn time_plot(
         if let Some(at) = shown.response.interact_pointer_pos() {
             let t = shown.transform.value_from_position(at).x;
             if let Some(p) = nearest_in_time(&state.trial().time, t) {
-                state.pose = p;
+                state.pick_pose(p);
             }
         }
     }

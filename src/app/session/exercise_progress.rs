@@ -280,6 +280,23 @@ impl AppState {
         Outcome { correct: None, answer, reveal }
     }
 
+    /// A pose clicked in the 3D view or a plot: it becomes the selected
+    /// pose, and while a poses exercise waits for its answer it is added to
+    /// the draft (a second click takes it out again).
+    pub fn pick_pose(&mut self, p: usize) {
+        self.pose = p;
+        let picking = self.exercises.exercise().is_some_and(|e| e.kind == AnswerKind::Poses);
+        if picking && !self.exercises.revealed {
+            let draft = &mut self.exercises.draft.poses;
+            match draft.iter().position(|&q| q == p) {
+                Some(i) => {
+                    draft.remove(i);
+                }
+                None => draft.push(p),
+            }
+        }
+    }
+
     /// The draft answer of the panel, as an answer of the open exercise's kind.
     pub fn draft_answer(&self) -> Option<Answer> {
         let ex = self.exercises.exercise()?;
