@@ -32,14 +32,15 @@ mod tests {
     use super::*;
 
     /// Every character in the app's sources (its strings, that is: the code
-    /// is ASCII), the lesson and some file-name scripts has a glyph in both
+    /// is ASCII), the lesson, the exercises and some file-name scripts has a glyph in both
     /// families: a missing one would draw as a box.
     #[test]
     fn every_character_we_write_has_a_glyph() {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
         let mut text = String::from("Привет ÅÉÎØÜßçñ αβγδθλμσφω ΔΣΦ ±×÷−√≈≤≥∞ →←↑↓ …–—°²³µ");
-        let mut files = vec![root.join("assets/lesson.md")];
-        for dir in ["src/app", "src/calibration", "src/io", "src/kinematics", "src/sim", "src/render", "src"] {
+        let mut files = vec![root.join("assets/lesson.md"), root.join("assets/exercises.md")];
+        let dirs = ["src/app", "src/app/session", "src/app/plots", "src/calibration", "src/io", "src/kinematics"];
+        for dir in dirs.into_iter().chain(["src/sim", "src/render", "src"]) {
             for entry in std::fs::read_dir(root.join(dir)).unwrap() {
                 let path = entry.unwrap().path();
                 if path.extension().is_some_and(|e| e == "rs") {
