@@ -3,7 +3,7 @@
 //! lesson and the exercises. The state is `session::ExerciseProgress`.
 
 use super::layout::Layout;
-use super::lesson::{paragraph, pinned};
+use super::lesson::{paragraph, pinned, LessonInput};
 use super::session::{AnswerKind, AppState, Exercise, ExerciseSet};
 use super::{platform, FingercalApp};
 
@@ -296,17 +296,16 @@ impl FingercalApp {
                 self.exercise_input(i);
             }
         } else if let Some(k) = self.state.lesson_step {
-            let lesson = super::session::Lesson::builtin();
-            match key {
-                egui::Key::ArrowLeft if k > 0 => self.state.open_lesson_step(k - 1),
-                egui::Key::ArrowRight if k + 1 < lesson.steps.len() => self.state.open_lesson_step(k + 1),
-                egui::Key::Enter => {
-                    if let Some((action, _)) = lesson.steps.get(k).and_then(|s| s.action.as_ref()) {
-                        self.perform(*action);
-                    }
-                }
-                egui::Key::Escape => self.state.lesson_step = None,
-                _ => {}
+            let steps = &super::session::Lesson::builtin().steps;
+            let input = match key {
+                egui::Key::ArrowLeft if k > 0 => Some(LessonInput::Goto(k - 1)),
+                egui::Key::ArrowRight if k + 1 < steps.len() => Some(LessonInput::Goto(k + 1)),
+                egui::Key::Enter => steps.get(k).and_then(|s| s.action.as_ref()).map(|(a, _)| LessonInput::Try(*a)),
+                egui::Key::Escape => Some(LessonInput::Close),
+                _ => None,
+            };
+            if let Some(i) = input {
+                self.lesson_input(i);
             }
         }
     }

@@ -63,7 +63,9 @@ impl FingerView {
         let p = selected_pose(state);
         let params = explored.as_ref().map_or(state.cal.parameters(), |e| &e.parameters[..]);
         let frames = state.model().frames(params, state.trial().pose(p));
-        let linkage = linkage(state, &frames, scale);
+        // The pale axis yellow would all but vanish on the light background.
+        let axis_color = if dark { AXIS_COLOR } else { AXIS_COLOR_LIGHT };
+        let linkage = linkage(state, &frames, scale, axis_color);
         scene.segments.extend(linkage.segments);
         scene.spheres.extend(linkage.spheres);
         self.frame_axes(&mut scene, &frames, scale);
@@ -87,9 +89,6 @@ impl FingerView {
             scene.segments.push(Segment { a: from, b: to, radius: 0.8 * scale, color: a.color });
             scene.spheres.push(Sphere { center: to, radius: 1.8 * scale, color: a.color });
         }
-        if !dark {
-            darken_yellows(&mut scene);
-        }
         scene
     }
 
@@ -100,7 +99,7 @@ impl FingerView {
         let explored = explored_parameters(state);
         let params = explored.as_ref().map_or(state.cal.parameters(), |(_, q)| &q[..]);
         let frames = state.model().frames(params, state.trial().pose(selected_pose(state)));
-        linkage(state, &frames, self.shape_scale()).labels
+        linkage(state, &frames, self.shape_scale(), AXIS_COLOR).labels
     }
 
     /// The measured and predicted traces through the `drawn` poses, and the
@@ -254,14 +253,14 @@ fn corrected_linkage(scene: &mut Scene, state: &AppState, p: usize, scale: f32) 
 /// abduction) is thin, with its axis where it passes nearest the link's far
 /// end; the others are bones with a joint at their start, and the first
 /// joint's axis (the MCP's flexion axis) is drawn.
-fn linkage(state: &AppState, frames: &[Frame], scale: f32) -> Linkage {
+fn linkage(state: &AppState, frames: &[Frame], scale: f32, axis_color: [f32; 4]) -> Linkage {
     let model = state.model();
     let o: Vec<Vector3<f32>> = frames.iter().map(|f| FingerView::v(&f.origin)).collect();
     let axis = |f: &Frame, at: Vector3<f32>, len: f32| Segment {
         a: at - FingerView::v(&f.z()) * len,
         b: at + FingerView::v(&f.z()) * len,
         radius: 0.8 * scale,
-        color: AXIS_COLOR,
+        color: axis_color,
     };
     let optional_sensor = |input: &str| model.inputs().iter().any(|i| i.name == input && i.default.is_some());
     let mut out = Linkage::default();
@@ -293,18 +292,6 @@ fn linkage(state: &AppState, frames: &[Frame], scale: f32) -> Linkage {
         }
     }
     out
-}
-
-/// On the light background the pale yellows (joint axes, frames' y axes)
-/// would all but vanish: they are drawn darker there.
-fn darken_yellows(scene: &mut Scene) {
-    for seg in &mut scene.segments {
-        if seg.color == AXIS_COLOR {
-            seg.color = AXIS_COLOR_LIGHT;
-        } else if seg.color == palette::AXES[1] {
-            seg.color = palette::AXES_Y_LIGHT;
-        }
-    }
 }
 
 /// One column of C_p as drawn: the fingertip's motion for a unit change.

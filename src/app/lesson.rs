@@ -144,11 +144,17 @@ impl FingercalApp {
         );
         let input = input.or(nav);
         self.state.layout.record("lesson", rect);
+        if let Some(input) = input {
+            self.lesson_input(input);
+        }
+    }
+
+    /// What the lesson window or the keys asked for.
+    pub(super) fn lesson_input(&mut self, input: LessonInput) {
         match input {
-            Some(LessonInput::Goto(k)) => self.state.open_lesson_step(k),
-            Some(LessonInput::Try(a)) => self.perform(a),
-            Some(LessonInput::Close) => self.state.lesson_step = None,
-            None => {}
+            LessonInput::Goto(k) => self.state.open_lesson_step(k),
+            LessonInput::Try(a) => self.perform(a),
+            LessonInput::Close => self.state.lesson_step = None,
         }
     }
 

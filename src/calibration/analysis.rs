@@ -359,22 +359,28 @@ pub fn pose_counts(m: usize, columns: usize) -> Vec<usize> {
 /// applied to each sub-sample as the solver would: column norms of that D,
 /// or the `extremal` factors of its columns.
 pub fn conditioning_by_pose_count(d: &DMatrix<f64>, scaling: Scaling, extremal: &[f64]) -> Vec<PoseCountPoint> {
-    let m = d.nrows() / 3;
+    pose_counts(d.nrows() / 3, d.ncols()).into_iter().map(|n| pose_count_point(d, n, scaling, extremal)).collect()
+}
+
+/// One point of Fig. 7: kappa and O1 of the scaled D of `n` evenly spread
+/// poses of the unscaled D (3 rows a pose), scaled as `conditioning_by_pose_count` does.
+pub fn pose_count_point(d: &DMatrix<f64>, n: usize, scaling: Scaling, extremal: &[f64]) -> PoseCountPoint {
     let n_cols = d.ncols();
     let columns: Vec<usize> = (0..n_cols).collect();
-    pose_counts(m, n_cols)
-        .into_iter()
-        .map(|n| {
-            let idx = even_subsample(m, n);
-            let sub = DMatrix::from_fn(3 * n, n_cols, |r, c| d[(3 * idx[r / 3] + r % 3, c)]);
-            let s = Spectrum::of(ScaledJacobian::of(sub, scaling, &columns, extremal).dh);
-            PoseCountPoint {
-                poses: n,
-                condition_number: s.condition_number,
-                observability_index: observability_index(&s.singular_values, n),
-            }
-        })
-        .collect()
+    let idx = even_subsample(d.nrows() / 3, n);
+    let sub = DMatrix::from_fn(3 * idx.len(), n_cols, |r, c| d[(3 * idx[r / 3] + r % 3, c)]);
+    let s = Spectrum::of(ScaledJacobian::of(sub, scaling, &columns, extremal).dh);
+    PoseCountPoint {
+        poses: idx.len(),
+        condition_number: s.condition_number,
+        observability_index: observability_index(&s.singular_values, idx.len()),
+    }
+}
+
+/// The unscaled spectrum of the model's planar parameters (Table 2's left
+/// column for the finger) at `params`.
+pub fn planar_spectrum(model: &Model, params: &[f64], trial: &Trial) -> Spectrum {
+    Spectrum::of(jacobian_of(model, params, trial, &model.planar_parameters()))
 }
 
 /// Everything `fingercal analyze` reports (DESIGN §4).
@@ -395,7 +401,7 @@ pub struct Analysis {
 /// uses extremal scaling, as Table 3 and Fig. 7 do.
 pub fn analyze(model: &Model, params: &[f64], trial: &Trial, rule: ReductionRule) -> Analysis {
     let start = model.planar_parameters();
-    let full = Spectrum::of(jacobian_of(model, params, trial, &start));
+    let full = planar_spectrum(model, params, trial);
     let reduction = model_reduction(model, params, trial, &start, WELL_CONDITIONED, rule);
     let cols = &reduction.remaining;
     let extremal = extremal_scaling_of(model);

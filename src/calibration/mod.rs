@@ -14,8 +14,9 @@ mod scaling;
 mod solver;
 
 pub use analysis::{
-    analyze, conditioning_by_pose_count, even_subsample, model_reduction, null_participation, pose_counts, Analysis,
-    PoseCountPoint, Reduction, ReductionRule, ReductionStep, Spectrum, MAX_SUBSETS, WELL_CONDITIONED,
+    analyze, conditioning_by_pose_count, even_subsample, model_reduction, null_participation, planar_spectrum,
+    pose_count_point, pose_counts, Analysis, PoseCountPoint, Reduction, ReductionRule, ReductionStep, Spectrum,
+    MAX_SUBSETS, WELL_CONDITIONED,
 };
 pub use compare::{compare, CompareSide, Comparison, ParameterComparison, SIGNIFICANT_SE};
 pub use jacobian::{jacobian_of, scaled_jacobian, ScaledJacobian};
@@ -31,7 +32,9 @@ pub use pose_selection::{
 pub use pose_sets::{block_length, cycle_length, Holdout, HoldoutBy, PoseSet, MAX_HOLDOUT};
 pub use residuals::{OutlierRule, OutlierTest, Residuals, SetFit};
 pub use robust::{loss_scale, median, Loss, AUTO_SCALE_FACTOR, OUTLIER_FACTOR};
-pub use scaling::{extremal_scaling, extremal_scaling_of, scale_columns, scale_factors, Scaling, EXTREMAL_POSES};
+pub use scaling::{
+    extremal_scaling, extremal_scaling_of, largest_tip_motion, scale_columns, scale_factors, Scaling, EXTREMAL_POSES,
+};
 pub use solver::{
     check_problem, Calibration, Estimator, Fit, IterationRecord, Method, Options, Statistics, StdErrors, StopReason,
     CHI2_PER_DOF_PLAUSIBLE, COST_TOLERANCE, MAX_REJECTED_TRIES, PARAMETER_TOLERANCE, STD_ERRORS_NO_DOF,

@@ -43,6 +43,14 @@ crate::names::named!(Scaling, "scaling");
 /// `params`. One value per model parameter; a parameter with no effect on the
 /// endpoint in any pose gets 1.
 pub fn extremal_scaling(model: &Model, params: &[f64]) -> Vec<f64> {
+    let max_norm = largest_tip_motion(model, params);
+    max_norm.iter().map(|&n| if n > 0.0 && n.is_finite() { 1.0 / n } else { 1.0 }).collect()
+}
+
+/// `max_p ||column_j(C_p)||` over the `EXTREMAL_POSES` random poses of
+/// `extremal_scaling`, at `params`: the most a unit change of each parameter
+/// moves the endpoint (0 for a parameter that never moves it).
+pub fn largest_tip_motion(model: &Model, params: &[f64]) -> Vec<f64> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(EXTREMAL_SEED);
     let mut max_norm = vec![0.0f64; model.n_parameters()];
     let mut c = vec![Vector3::zeros(); model.n_parameters()];
@@ -57,7 +65,7 @@ pub fn extremal_scaling(model: &Model, params: &[f64]) -> Vec<f64> {
             *m = m.max(col.norm());
         }
     }
-    max_norm.iter().map(|&n| if n > 0.0 && n.is_finite() { 1.0 / n } else { 1.0 }).collect()
+    max_norm
 }
 
 /// `extremal_scaling` at the model's nominal values, computed once per model

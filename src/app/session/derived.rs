@@ -3,7 +3,7 @@
 //! calibration's revisions), so no panel can show a stale spectrum.
 
 use crate::calibration::{
-    conditioning_by_pose_count, jacobian_of, Calibration, Loss, PoseCountPoint, Scaling, Spectrum,
+    conditioning_by_pose_count, planar_spectrum, Calibration, Loss, PoseCountPoint, Scaling, Spectrum,
 };
 
 pub struct Derived {
@@ -33,7 +33,7 @@ pub struct Derived {
 impl Derived {
     pub fn of(cal: &Calibration) -> Derived {
         let planar_parameters = cal.model().planar_parameters();
-        let planar = Spectrum::of(jacobian_of(cal.model(), cal.initial_parameters(), cal.trial(), &planar_parameters));
+        let planar = planar_spectrum(cal.model(), cal.initial_parameters(), cal.trial());
         let AtParameters { current_unscaled, identified_scaled, scale_factors, by_pose_count } =
             Self::at_parameters(cal);
         Derived {

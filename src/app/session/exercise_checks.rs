@@ -9,11 +9,12 @@ use nalgebra::{DMatrix, Vector3};
 
 use super::exercises::{Check, SpectrumOf};
 use super::AppState;
+use super::MonteCarloSettings;
 use crate::calibration::{
-    compare, criterion_of, cycle_length, even_subsample, jacobian_of, min_poses, model_reduction, observability_index,
-    scaled_jacobian, select_for_trial, Calibration, Criterion, ScaledJacobian, Scaling, Spectrum, WELL_CONDITIONED,
+    compare, criterion_of, cycle_length, jacobian_of, largest_tip_motion, min_poses, planar_spectrum, pose_count_point,
+    scaled_jacobian, select_poses, Calibration, Criterion, Scaling, EXTREMAL_POSES,
 };
-use crate::sim::{curl_inputs, montecarlo, random_poses, simulate, CurlOptions, MonteCarloOptions};
+use crate::sim::{curl_inputs, montecarlo, simulate, CurlOptions};
 
 /// What a check found: the right answer, or its judgement of the student's.
 #[derive(Debug, Clone, PartialEq)]
@@ -32,8 +33,6 @@ pub struct Found {
     pub detail: String,
 }
 
-/// Random poses over the inputs' ranges for `never_moves_tip`.
-const CHECK_POSES: usize = 200;
 /// A column this small against the largest is zero.
 const ZERO_COLUMN: f64 = 1e-12;
 
@@ -106,19 +105,8 @@ impl AppState {
     }
 
     fn never_moves_tip(&self) -> Result<Found, String> {
-        let model = self.model();
-        let n = model.n_parameters();
-        let k = model.n_inputs();
-        let inputs = random_poses(model, CHECK_POSES, 0x6a61_636f);
-        let mut norms = vec![0.0f64; n];
-        let mut out = vec![Vector3::zeros(); n];
-        for p in 0..CHECK_POSES {
-            model.pose_jacobian(self.cal.parameters(), &inputs[p * k..(p + 1) * k], &mut out);
-            for j in 0..n {
-                norms[j] = norms[j].max(out[j].norm());
-            }
-        }
-        let what = format!("The largest tip motion per unit change over {CHECK_POSES} random poses");
+        let norms = largest_tip_motion(self.model(), self.cal.parameters());
+        let what = format!("The largest tip motion per unit change over {EXTREMAL_POSES} random poses");
         let (names, detail) = zero_names(self, &norms, &what);
         found(Truth::Parameters(names), detail)
     }
@@ -149,8 +137,7 @@ impl AppState {
         let model = self.model();
         let curl = CurlOptions { poses: s.poses.max(20), cycles: s.cycles, abduction: a, ..CurlOptions::default() };
         let trial = simulate(model, &s.truth, &curl_inputs(model, &curl), curl.rate_hz, s.noise, s.seed);
-        let planar =
-            Spectrum::of(jacobian_of(model, self.cal.initial_parameters(), &trial, &model.planar_parameters()));
+        let planar = planar_spectrum(model, self.cal.initial_parameters(), &trial);
         if planar.rank < planar.singular_values.len() {
             0.0
         } else {
@@ -302,18 +289,11 @@ impl AppState {
 
     fn conditioning_trend(&self, counts: [usize; 3]) -> Result<Found, String> {
         let cal = &self.cal;
-        let d = cal.jacobian();
-        let m = cal.trial().len();
-        let columns: Vec<usize> = (0..d.ncols()).collect();
         let extremal: Vec<f64> = cal.identified().iter().map(|&j| cal.extremal_factors()[j]).collect();
-        // κ and O1 of the scaled D of n evenly spread poses (a point of Fig. 7).
-        let measures = |n: usize| {
-            let idx = even_subsample(m, n);
-            let sub = DMatrix::from_fn(3 * idx.len(), d.ncols(), |r, c| d[(3 * idx[r / 3] + r % 3, c)]);
-            let s = Spectrum::of(ScaledJacobian::of(sub, cal.options().scaling, &columns, &extremal).dh);
-            (s.condition_number, observability_index(&s.singular_values, idx.len()))
-        };
-        let both: Vec<(Option<f64>, Option<f64>)> = counts.iter().map(|&n| measures(n)).collect();
+        let points: Vec<_> =
+            counts.iter().map(|&n| pose_count_point(cal.jacobian(), n, cal.options().scaling, &extremal)).collect();
+        let both: Vec<(Option<f64>, Option<f64>)> =
+            points.iter().map(|p| (p.condition_number, p.observability_index)).collect();
         let k: Vec<Option<f64>> = both.iter().map(|b| b.0).collect();
         let shown: Vec<String> = counts
             .iter()
@@ -342,18 +322,9 @@ impl AppState {
     /// The Monte Carlo of the window's settings with `poses` poses, on the
     /// identified set of the loaded model.
     fn montecarlo_at(&self, poses: usize) -> Result<crate::sim::MonteCarlo, String> {
-        let s = self.montecarlo.settings;
         let mut model = self.model().clone();
         model.set_identified(self.cal.identified());
-        let opts = MonteCarloOptions {
-            trials: s.trials,
-            init_error: s.init_error,
-            noise: s.noise,
-            poses,
-            seed: s.seed,
-            solver: crate::calibration::Options { estimator: s.estimator, ..*self.cal.options() },
-            fit_noise: None,
-        };
+        let opts = MonteCarloSettings { poses, ..self.montecarlo.settings }.options(*self.cal.options());
         opts.check(&model).map_err(|e| e.to_string())?;
         Ok(montecarlo(&model, &self.simulate.truth, &opts, &|| {}))
     }
@@ -390,19 +361,11 @@ impl AppState {
             return found(Truth::Judged(false), detail);
         }
         let (model, initial, scaling) = (cal.model(), cal.initial_parameters(), cal.options().scaling);
+        // One D for the student's poses and the random sets: select_for_trial's.
         let d = scaled_jacobian(model, initial, cal.trial(), cal.identified(), scaling).dh;
         let ours = criterion_of(&d, &list, Criterion::O1).unwrap_or(0.0);
-        let random = select_for_trial(
-            model,
-            initial,
-            cal.trial(),
-            cal.identified(),
-            scaling,
-            list.len(),
-            Criterion::O1,
-            super::selection::SELECTION_SEED,
-        )
-        .map_err(|e| e.to_string())?;
+        let random =
+            select_poses(&d, list.len(), Criterion::O1, super::selection::SELECTION_SEED).map_err(|e| e.to_string())?;
         let median = random.random_median.unwrap_or(f64::INFINITY);
         let best = random.value.unwrap_or(0.0);
         let detail = format!(
@@ -479,18 +442,5 @@ impl AppState {
             c.fit().rms_mm
         );
         found(Truth::Option(key.into()), detail)
-    }
-
-    /// Table 3's walk for the current trial and rule, from the planar set.
-    pub(super) fn compute_reduction(&self) -> crate::calibration::Reduction {
-        let model = self.model();
-        model_reduction(
-            model,
-            self.cal.initial_parameters(),
-            self.trial(),
-            &model.planar_parameters(),
-            WELL_CONDITIONED,
-            self.reduction_rule,
-        )
     }
 }

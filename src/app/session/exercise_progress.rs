@@ -137,7 +137,7 @@ impl Answer {
         match self {
             Answer::Parameters(p) if p.is_empty() => "none".into(),
             Answer::Parameters(p) => p.join(", "),
-            Answer::Option(k) => ex.options.iter().find(|(o, _)| o == k).map_or(k.clone(), |(_, l)| l.clone()),
+            Answer::Option(k) => ex.option_label(k).unwrap_or(k).to_string(),
             Answer::Number(x) => format!("{x}"),
             Answer::Poses(p) => format!("poses {}", p.iter().map(|p| p.to_string()).collect::<Vec<_>>().join(", ")),
             Answer::Control(Some(s)) => s.clone(),
@@ -169,7 +169,7 @@ fn truth_text(ex: &Exercise, truth: &Truth) -> String {
     match truth {
         Truth::Parameters(p) if p.is_empty() => "None".into(),
         Truth::Parameters(p) => p.join(", "),
-        Truth::Option(k) => ex.options.iter().find(|(o, _)| o == k).map_or(k.clone(), |(_, l)| upper_first(l)),
+        Truth::Option(k) => ex.option_label(k).map_or(k.clone(), upper_first),
         Truth::Number(x) => format!("{}", (x * 1e3).round() / 1e3),
         Truth::Judged(true) => "Your answer passes".into(),
         Truth::Judged(false) => "Your answer does not pass yet".into(),
@@ -192,13 +192,7 @@ impl AppState {
     /// as a lesson step does; the records stay. The lesson closes.
     pub fn open_exercise_at(&mut self, k: usize) -> Result<(), String> {
         let ex = ExerciseSet::builtin().exercises.get(k).ok_or(format!("no exercise {}", k + 1))?;
-        let layout = std::mem::take(&mut self.layout);
-        let progress = std::mem::take(&mut self.exercises);
-        let opened = self.lesson_opened + 1;
-        *self = AppState::new();
-        self.layout = layout;
-        self.lesson_opened = opened;
-        self.exercises = ExerciseProgress { records: progress.records, dirty: progress.dirty, ..Default::default() };
+        self.start_afresh();
         let result = self.apply_setup(&ex.state).map_err(|e| format!("exercise `{}`: state: {e}", ex.id));
         self.exercises.open = Some(k);
         self.lesson_focus = true;
@@ -323,34 +317,19 @@ impl AppState {
             (_, Truth::Option(k)) => serde_json::json!(ex.options.iter().position(|(o, _)| *o == k)),
             (_, Truth::Number(x)) => serde_json::json!(x),
             (Check::O1BeatsRandom, _) => {
-                let cal = &self.cal;
-                let k = crate::calibration::min_poses(cal.identified().len()).max(5);
-                let (model, initial, scaling) = (cal.model(), cal.initial_parameters(), cal.options().scaling);
-                let criterion = crate::calibration::Criterion::O1;
-                let seed = super::selection::SELECTION_SEED;
-                let s = crate::calibration::select_for_trial(
-                    model,
-                    initial,
-                    cal.trial(),
-                    cal.identified(),
-                    scaling,
-                    k,
-                    criterion,
-                    seed,
-                );
-                serde_json::json!(s.map_err(|e| e.to_string())?.poses)
+                let k = crate::calibration::min_poses(self.cal.identified().len()).max(5);
+                let s = self.selection_of(k, crate::calibration::Criterion::O1).map_err(|e| e.to_string())?;
+                serde_json::json!(s.poses)
             }
             (Check::IdentifiedFullRank, _) => {
                 let r = self.compute_reduction();
                 serde_json::json!(format!("identify={}", self.model().parameter_names(&r.remaining).join(",")))
             }
             (Check::KappaBelow(k), _) => {
-                let below = crate::calibration::Scaling::ALL.iter().rev().find(|&&s| {
-                    crate::calibration::Spectrum::of(self.cal.scaled_jacobian(s).dh)
-                        .condition_number
-                        .is_some_and(|x| x < *k)
-                });
-                serde_json::json!(below.map(|s| format!("scaling={}", s.name())))
+                // The last scaling (extremal first) whose κ passes, from the spectra the Table 2 cell shows.
+                let spectra = self.spectra_by_scaling();
+                let below = spectra.iter().rev().find(|(_, sp)| sp.condition_number.is_some_and(|x| x < *k));
+                serde_json::json!(below.map(|(s, _)| format!("scaling={}", s.name())))
             }
             _ => serde_json::Value::Null,
         };

@@ -24,22 +24,21 @@ pub enum AnswerKind {
 }
 
 impl AnswerKind {
-    const ALL: [(&'static str, AnswerKind); 5] = [
-        ("parameters", AnswerKind::Parameters),
-        ("option", AnswerKind::Option),
-        ("number", AnswerKind::Number),
-        ("poses", AnswerKind::Poses),
-        ("control", AnswerKind::Control),
-    ];
-
-    pub fn parse(s: &str) -> Option<AnswerKind> {
-        Self::ALL.iter().find(|(n, _)| *n == s).map(|(_, k)| *k)
-    }
+    pub const ALL: [AnswerKind; 5] =
+        [AnswerKind::Parameters, AnswerKind::Option, AnswerKind::Number, AnswerKind::Poses, AnswerKind::Control];
 
     pub fn name(self) -> &'static str {
-        Self::ALL.iter().find(|(_, k)| *k == self).map_or("", |(n, _)| n)
+        match self {
+            AnswerKind::Parameters => "parameters",
+            AnswerKind::Option => "option",
+            AnswerKind::Number => "number",
+            AnswerKind::Poses => "poses",
+            AnswerKind::Control => "control",
+        }
     }
 }
+
+crate::names::named!(AnswerKind, "answer kind");
 
 /// How near a number must be to the check's.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -261,6 +260,13 @@ pub struct Exercise {
     pub reveal: Vec<String>,
 }
 
+impl Exercise {
+    /// The label of the option with this key.
+    pub fn option_label(&self, key: &str) -> Option<&str> {
+        self.options.iter().find(|(k, _)| k == key).map(|(_, label)| label.as_str())
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ExerciseSet {
     pub exercises: Vec<Exercise>,
@@ -376,8 +382,9 @@ impl Draft {
             None => None,
         };
         let (line, kind) = need("kind")?;
-        let kind = AnswerKind::parse(&kind)
-            .ok_or_else(|| at(line, format!("kind `{kind}`: use {}", AnswerKind::ALL.map(|(n, _)| n).join(", "))))?;
+        let kind = kind
+            .parse::<AnswerKind>()
+            .map_err(|_| at(line, format!("kind `{kind}`: use {}", crate::names::expected::<AnswerKind>())))?;
         let (line, check) = need("check")?;
         let check = Check::parse(&check).map_err(|e| at(line, format!("check: {e}")))?;
         if check.kind() != kind {
@@ -397,9 +404,7 @@ impl Draft {
         if self.question.is_empty() || self.reveal.is_empty() {
             return Err(at(self.line, format!("exercise `{}` needs a question and a `reveal:`", self.title)));
         }
-        let views = one("views").map_or(Vec::new(), |(_, v)| {
-            v.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect()
-        });
+        let views = one("views").map_or(Vec::new(), |(_, v)| super::lesson::name_list(&v));
         Ok(Exercise {
             id,
             title: self.title.clone(),
@@ -458,7 +463,7 @@ mod tests {
     fn the_shipped_exercises_parse_and_cover_every_kind() {
         let set = ExerciseSet::parse(EXERCISES_MD).unwrap_or_else(|e| panic!("{e}"));
         assert!(set.exercises.len() >= 12, "{} exercises", set.exercises.len());
-        for kind in AnswerKind::ALL.map(|(_, k)| k) {
+        for kind in AnswerKind::ALL {
             assert!(set.exercises.iter().any(|e| e.kind == kind), "no exercise of kind {}", kind.name());
         }
     }

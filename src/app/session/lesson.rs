@@ -50,6 +50,11 @@ impl LessonAction {
     }
 }
 
+/// A `views:` line's comma-separated names (the lesson's and the exercises').
+pub(super) fn name_list(v: &str) -> Vec<String> {
+    v.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect()
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct LessonStep {
     pub title: String,
@@ -107,7 +112,7 @@ impl Lesson {
             let Some(step) = steps.last_mut() else { continue }; // the title and intro
             if settings {
                 if let Some(v) = t.strip_prefix("views:") {
-                    step.views = v.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
+                    step.views = name_list(v);
                     continue;
                 }
                 if let Some(v) = t.strip_prefix("state:") {

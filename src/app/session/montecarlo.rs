@@ -46,6 +46,22 @@ impl Default for MonteCarloSettings {
     }
 }
 
+impl MonteCarloSettings {
+    /// The engine's options for a run of these settings with the app's solver
+    /// options (the fits' estimator is these settings' own).
+    pub fn options(&self, solver: Options) -> MonteCarloOptions {
+        MonteCarloOptions {
+            trials: self.trials,
+            init_error: self.init_error,
+            noise: self.noise,
+            poses: self.poses,
+            seed: self.seed,
+            solver: Options { estimator: self.estimator, ..solver },
+            fit_noise: None,
+        }
+    }
+}
+
 enum Job {
     #[cfg(not(target_arch = "wasm32"))]
     Worker {
@@ -83,15 +99,7 @@ impl MonteCarloState {
     pub fn start(&mut self, model: &Model, truth: &[f64], solver: Options) {
         let s = self.settings;
         self.running_settings = Some(s);
-        let opts = MonteCarloOptions {
-            trials: s.trials,
-            init_error: s.init_error,
-            noise: s.noise,
-            poses: s.poses,
-            seed: s.seed,
-            solver: Options { estimator: s.estimator, ..solver },
-            fit_noise: None,
-        };
+        let opts = s.options(solver);
         let run = match MonteCarloRun::new(model, truth, opts) {
             Ok(r) => r,
             Err(e) => {

@@ -2,7 +2,7 @@
 //! Back undoes a row, and the walk is dropped when the problem changes.
 
 use super::AppState;
-use crate::calibration::{Options, Reduction, Scaling};
+use crate::calibration::{model_reduction, Options, Reduction, Scaling, WELL_CONDITIONED};
 
 /// The Table 3 walk of the last *Reduce model*, valid for one problem.
 pub(super) struct ReductionWalk {
@@ -62,6 +62,19 @@ impl AppState {
 
     fn take_reduction(&mut self) -> Option<ReductionWalk> {
         self.reduction.take().filter(|r| r.problem_revision == self.cal.problem_revision())
+    }
+
+    /// Table 3's walk for the current trial and rule, from the planar set.
+    pub(super) fn compute_reduction(&self) -> crate::calibration::Reduction {
+        let model = self.model();
+        model_reduction(
+            model,
+            self.cal.initial_parameters(),
+            self.trial(),
+            &model.planar_parameters(),
+            WELL_CONDITIONED,
+            self.reduction_rule,
+        )
     }
 
     /// Identifies the start set less the first `shown` eliminations; past the

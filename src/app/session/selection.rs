@@ -2,7 +2,7 @@
 //! the Fig. 7 curve of its criterion against K, and a fit on the selection.
 
 use super::AppState;
-use crate::calibration::{min_poses, pose_counts, select_for_trial, Scaling, Selection};
+use crate::calibration::{min_poses, pose_counts, select_for_trial, Criterion, Scaling, Selection};
 
 /// A pose selection and the Fig. 7 curve of its criterion against K, valid for one problem.
 pub struct PoseSelection {
@@ -26,18 +26,7 @@ impl AppState {
     pub fn select_poses(&mut self) {
         let cal = &self.cal;
         let scaling = cal.options().scaling;
-        let select = |k: usize| {
-            select_for_trial(
-                cal.model(),
-                cal.initial_parameters(),
-                cal.trial(),
-                cal.identified(),
-                scaling,
-                k,
-                self.select_criterion,
-                SELECTION_SEED,
-            )
-        };
+        let select = |k: usize| self.selection_of(k, self.select_criterion);
         let result = select(self.select_k).map(|selection| {
             let m = cal.trial().len();
             let k_min = min_poses(cal.identified().len());
@@ -51,6 +40,14 @@ impl AppState {
         if let Ok(selection) = self.keep_error(result) {
             self.selection = Some(selection);
         }
+    }
+
+    /// K poses of the loaded trial selected by `criterion` on the scaled D at
+    /// the initial estimate, against random sets of the app's seed.
+    pub(super) fn selection_of(&self, k: usize, criterion: Criterion) -> crate::Result<Selection> {
+        let cal = &self.cal;
+        let (model, initial, scaling) = (cal.model(), cal.initial_parameters(), cal.options().scaling);
+        select_for_trial(model, initial, cal.trial(), cal.identified(), scaling, k, criterion, SELECTION_SEED)
     }
 
     /// The last pose selection, while it still describes the current problem and scaling.

@@ -138,16 +138,25 @@ impl AppState {
     /// step stay until another step opens.
     pub fn open_lesson_step(&mut self, k: usize) {
         let Some(step) = super::Lesson::builtin().steps.get(k) else { return };
-        let layout = std::mem::take(&mut self.layout);
-        let records = std::mem::take(&mut self.exercises.records);
-        let opened = self.lesson_opened + 1;
-        *self = AppState::new();
-        self.layout = layout;
-        self.exercises.records = records;
-        self.lesson_opened = opened;
+        self.start_afresh();
         self.apply_url(&step.state, true);
         self.lesson_step = Some(k);
         self.lesson_focus = true;
+    }
+
+    /// A fresh app for a lesson step or an exercise to open in. What belongs
+    /// to the page and the student stays: the layout, the exercise records
+    /// (and whether they await saving); the views' own switches follow
+    /// `lesson_opened`.
+    pub(super) fn start_afresh(&mut self) {
+        let layout = std::mem::take(&mut self.layout);
+        let progress = std::mem::take(&mut self.exercises);
+        let opened = self.lesson_opened + 1;
+        *self = AppState::new();
+        self.layout = layout;
+        self.lesson_opened = opened;
+        self.exercises.records = progress.records;
+        self.exercises.dirty = progress.dirty;
     }
 
     /// The state a link reproduces (the page's hash).
