@@ -15,6 +15,7 @@ pub mod limits;
 pub mod names;
 pub mod paper;
 pub mod samples;
+pub mod settings;
 pub mod sim;
 mod simd;
 pub mod trial;

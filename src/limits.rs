@@ -41,6 +41,14 @@ pub const MAX_FRAMES: usize = 1_000_000;
 /// The offset search's speed signals have a sample every 10 ms of it.
 pub const MAX_RECORDING_S: f64 = 20_000.0;
 
+/// The smallest screenshot `fingercal render --size` takes, pixels (width, height).
+pub const MIN_RENDER_SIZE: [u32; 2] = [320, 240];
+/// The longest side of a screenshot, pixels.
+pub const MAX_RENDER_SIDE: u32 = 8192;
+
+/// Most iterations a link may ask for (the solver stops earlier anyway).
+pub const MAX_URL_ITERATIONS: usize = 1000;
+
 /// The limits as (name, value, what) rows, for `--help` and the README.
 pub fn table() -> Vec<(&'static str, String, &'static str)> {
     vec![
@@ -55,5 +63,7 @@ pub fn table() -> Vec<(&'static str, String, &'static str)> {
         ("MAX_COLUMNS", MAX_COLUMNS.to_string(), "columns in a trial's header"),
         ("MAX_MONTECARLO_POSES", MAX_MONTECARLO_POSES.to_string(), "trials x poses of one Monte Carlo run"),
         ("MAX_SCENE_INSTANCES", MAX_SCENE_INSTANCES.to_string(), "shapes the finger view draws in a frame"),
+        ("MAX_URL_ITERATIONS", MAX_URL_ITERATIONS.to_string(), "iterations a link's `iter=` may ask for"),
+        ("MAX_RENDER_SIDE", MAX_RENDER_SIDE.to_string(), "pixels on a side of a `render` screenshot (at least 320 x 240)"),
     ]
 }

@@ -9,6 +9,10 @@ pub trait Named: Copy + PartialEq + 'static {
     /// Every variant, in the order they are offered.
     fn all() -> &'static [Self];
     fn name(self) -> &'static str;
+    /// How the app's widgets show it (the name, unless the type has a label).
+    fn label(self) -> &'static str {
+        self.name()
+    }
 }
 
 /// The names a choice accepts: `"none, column or extremal"`.
@@ -32,9 +36,16 @@ pub fn parse<T: Named>(s: &str) -> Result<T, String> {
     T::all().iter().copied().find(|v| v.name() == s || v.name().replace('_', "-") == s).ok_or_else(|| unknown::<T>(s))
 }
 
-/// Implements `Named`, `Display` and `FromStr` from the enum's own `ALL` and `name`.
+/// Implements `Named`, `Display` and `FromStr` from the enum's own `ALL` and
+/// `name` (and its `label`, when the third argument says so).
 macro_rules! named {
+    ($t:ty, $what:literal, label) => {
+        $crate::names::named!(@impl $t, $what, |v: $t| <$t>::label(v));
+    };
     ($t:ty, $what:literal) => {
+        $crate::names::named!(@impl $t, $what, |v: $t| <$t>::name(v));
+    };
+    (@impl $t:ty, $what:literal, $label:expr) => {
         impl $crate::names::Named for $t {
             const WHAT: &'static str = $what;
             fn all() -> &'static [Self] {
@@ -42,6 +53,9 @@ macro_rules! named {
             }
             fn name(self) -> &'static str {
                 <$t>::name(self)
+            }
+            fn label(self) -> &'static str {
+                ($label)(self)
             }
         }
         impl std::fmt::Display for $t {

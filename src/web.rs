@@ -116,16 +116,47 @@ pub fn trial_csv() -> Result<String, JsValue> {
     with_app(|a| a.state.trial().to_csv(""))
 }
 
-/// The lesson: `{step, steps, state, now, identified, stop_reason}`.
+/// The lesson: `{step, steps, state, on_screen, now, identified, stop_reason}`.
 #[wasm_bindgen]
 pub fn lesson_json() -> Result<String, JsValue> {
-    with_app(|a| a.state.lesson_json())
+    with_app(|a| a.teaching.lesson_json(&a.state))
 }
 
-/// Opens lesson step k (1-based) in its declared state; 0 closes the lesson.
+/// Opens lesson step k (1-based) in its declared state on the teaching
+/// session; 0 closes the lesson and brings the user's session back.
 #[wasm_bindgen]
 pub fn open_lesson(k: u32) -> Result<(), JsValue> {
-    with_app(|a| a.state.open_lesson(k as usize))?.map_err(|e| JsValue::from_str(&e))
+    with_app(|a| a.teaching.open_lesson(&mut a.state, k as usize))?.map_err(|e| JsValue::from_str(&e))
+}
+
+/// Which session is on screen: `{open, on_screen: "user" | "teaching", users_work}`.
+#[wasm_bindgen]
+pub fn teaching_json() -> Result<String, JsValue> {
+    with_app(|a| a.teaching.teaching_json(&a.state))
+}
+
+/// The banner's click: the other session (the user's or the teaching one) on screen.
+#[wasm_bindgen]
+pub fn switch_session() -> Result<(), JsValue> {
+    with_app(|a| a.teaching.switch(&mut a.state))
+}
+
+/// The state on screen as a link (the page's hash).
+#[wasm_bindgen]
+pub fn url_state() -> Result<String, JsValue> {
+    with_app(|a| a.teaching.url_state(&a.state).to_hash())
+}
+
+/// Keeps the current run as the ghost (*Keep as ghost*).
+#[wasm_bindgen]
+pub fn keep_ghost() -> Result<(), JsValue> {
+    with_app(|a| a.state.keep_as_ghost())
+}
+
+/// The kept run: `{label, iterations, stop, parameters, rms}` or null.
+#[wasm_bindgen]
+pub fn ghost_json() -> Result<String, JsValue> {
+    with_app(|a| a.state.ghost_json())
 }
 
 /// The finger view's camera: `{yaw, pitch, distance, target}`.
@@ -137,39 +168,39 @@ pub fn camera_json() -> Result<String, JsValue> {
 /// The exercises, in order: `[{id, title, kind, options?}]`.
 #[wasm_bindgen]
 pub fn exercises_json() -> Result<String, JsValue> {
-    with_app(|a| a.state.exercises_json())
+    with_app(|_| crate::app::Teaching::exercises_json())
 }
 
 /// Opens an exercise by id in its starting state.
 #[wasm_bindgen]
 pub fn open_exercise(id: String) -> Result<(), JsValue> {
-    with_app(|a| a.state.open_exercise(&id))?.map_err(|e| JsValue::from_str(&e))
+    with_app(|a| a.teaching.open_exercise(&mut a.state, &id))?.map_err(|e| JsValue::from_str(&e))
 }
 
 /// Answers an exercise (`answer_json`: parameter names, an option index, a
 /// number, pose indices, or for a control a state or null): `{correct, reveal, answer}`.
 #[wasm_bindgen]
 pub fn answer_exercise(id: String, answer_json: String) -> Result<String, JsValue> {
-    with_app(|a| a.state.answer_exercise(&id, &answer_json))?.map_err(|e| JsValue::from_str(&e))
+    with_app(|a| a.teaching.answer_exercise(&mut a.state, &id, &answer_json))?.map_err(|e| JsValue::from_str(&e))
 }
 
 /// The engine's right answer to an exercise in its starting state, in
 /// `answer_exercise`'s form (for tests and teachers); opens it.
 #[wasm_bindgen]
 pub fn solve_exercise(id: String) -> Result<String, JsValue> {
-    with_app(|a| a.state.solve_exercise(&id))?.map_err(|e| JsValue::from_str(&e))
+    with_app(|a| a.teaching.solve_exercise(&mut a.state, &id))?.map_err(|e| JsValue::from_str(&e))
 }
 
 /// The open exercise: `{id, number, revealed, hint_shown, correct, now, error}` or null.
 #[wasm_bindgen]
 pub fn exercise_json() -> Result<String, JsValue> {
-    with_app(|a| a.state.exercise_json())
+    with_app(|a| a.teaching.exercise_json(&a.state))
 }
 
 /// The student's records, as the summary exports them: `{exercises, correct, records: [...]}`.
 #[wasm_bindgen]
 pub fn exercise_summary_json() -> Result<String, JsValue> {
-    with_app(|a| a.state.exercise_summary_json())
+    with_app(|a| a.teaching.exercise_summary_json())
 }
 
 /// Simulates a trial (`{"poses": 100000, ...}`, see `AppState::simulate_json`) and loads it.

@@ -11,6 +11,7 @@ use super::panel::Panel;
 use super::session::AppState;
 use crate::render::{FingerViewCallback, OrbitCamera};
 
+#[derive(Clone)]
 pub struct FingerView {
     pub camera: OrbitCamera,
     /// Set when the camera must be fitted again (F, double-click).

@@ -8,6 +8,8 @@ use super::palette::{color32, EXCLUDED, OUTLIER, TEST};
 use super::panel::Panel;
 use super::platform::{self, PickFor, Picked};
 use super::session::AppState;
+use super::widgets::{choice_combo, setting_drag};
+use crate::calibration::settings as S;
 use crate::calibration::{Holdout, HoldoutBy, Loss, OutlierRule, PoseSet, AUTO_SCALE_FACTOR, OUTLIER_FACTOR};
 use crate::samples::SAMPLES;
 
@@ -48,12 +50,8 @@ impl FitCheck {
         let mut options = *state.cal.options();
         egui::Grid::new("loss_options").num_columns(2).show(ui, |ui| {
             ui.label("Loss");
-            let combo = egui::ComboBox::from_id_salt("loss").selected_text(options.loss.label()).show_ui(ui, |ui| {
-                for l in Loss::ALL {
-                    ui.selectable_value(&mut options.loss, l, l.label());
-                }
-            });
-            state.layout.named("loss", combo.response).on_hover_text(
+            let combo = choice_combo(ui, "loss", &mut options.loss, &Loss::ALL, None);
+            state.layout.named("loss", combo).on_hover_text(
                 "on each pose's 3-D error norm, by iteratively reweighted least squares in the same steps",
             );
             ui.end_row();
@@ -72,7 +70,7 @@ impl FitCheck {
                         }
                         (false, given) => {
                             let mut k = given.or(now).unwrap_or(1.0);
-                            ui.add(egui::DragValue::new(&mut k).range(0.01..=1000.0).speed(0.05).suffix(" mm"));
+                            ui.add(setting_drag(&mut k, &S::LOSS_SCALE, 1000.0).speed(0.05).suffix(" mm"));
                             options.loss_scale = Some(k);
                         }
                     }
@@ -103,7 +101,7 @@ impl FitCheck {
             if rule == OutlierRule::Median {
                 ui.label("Outlier above");
                 ui.add(
-                    egui::DragValue::new(&mut options.outlier_factor).range(1.0..=50.0).speed(0.05).suffix(" x median"),
+                    setting_drag(&mut options.outlier_factor, &S::OUTLIER_FACTOR, 50.0).speed(0.05).suffix(" x median"),
                 )
                 .on_hover_text(format!(
                     "a pose is an outlier when its error exceeds this times the median (default {OUTLIER_FACTOR})"
@@ -125,23 +123,15 @@ impl FitCheck {
         ui.horizontal(|ui| {
             let r = ui.checkbox(&mut on, "Hold out");
             state.layout.named("holdout", r).on_hover_text("fit on the rest; the held-out poses test the fit");
-            ui.add_enabled(on, egui::Slider::new(&mut self.fraction, 0.05..=0.9).fixed_decimals(2));
+            ui.add_enabled(on, egui::Slider::new(&mut self.fraction, 0.05..=*S::HOLDOUT.widget_range(1.0).end()).fixed_decimals(2));
             ui.label("seed");
-            ui.add_enabled(on, egui::DragValue::new(&mut self.seed).range(0..=u32::MAX as u64));
+            ui.add_enabled(on, setting_drag(&mut self.seed, &S::HOLDOUT_SEED, u32::MAX as f64));
         });
         // Only while holding out: the default layout keeps its rows.
         if on {
             ui.horizontal(|ui| {
                 ui.label("test poses by");
-                egui::ComboBox::from_id_salt("holdout_by")
-                    .selected_text(self.by.name())
-                    .show_ui(ui, |ui| {
-                        for b in HoldoutBy::ALL {
-                            ui.selectable_value(&mut self.by, b, b.name());
-                        }
-                    })
-                    .response
-                    .on_hover_text(
+                choice_combo(ui, "holdout_by", &mut self.by, &HoldoutBy::ALL, None).on_hover_text(
                         "block: whole curl cycles held out, so a model error shows in the test RMS; random: single \
                      poses, each with near-copies among its training neighbours",
                     );

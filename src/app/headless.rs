@@ -81,7 +81,7 @@ pub fn render_state_screenshot(
         if let Some((bytes, name)) = trial {
             app.load_trial(bytes, name).map_err(crate::Error::new)?;
         }
-        let bad = app.state.apply_url_state(url_state);
+        let bad = app.teaching.apply_url_state(&mut app.state, url_state);
         if !bad.is_empty() {
             return Err(crate::Error::new(format!("--state: {}", bad.join("; "))));
         }

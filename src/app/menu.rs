@@ -1,5 +1,5 @@
 //! The menu bar: File (open, export), View (theme, zoom, what the finger
-//! view shows), Lesson, Exercises and Help.
+//! view shows), Lesson and Exercises (`classroom.rs`) and Help.
 
 use super::{platform, FingercalApp};
 
@@ -76,29 +76,5 @@ impl FingercalApp {
             ui.separator();
             ui.label(egui::RichText::new("fingercal — open-loop kinematic calibration of the index finger").weak());
         });
-    }
-
-    /// Lesson and Exercises: each opens its mode, or closes it when open.
-    fn teaching_menu(&mut self, ui: &mut egui::Ui) {
-        let r = ui.selectable_label(self.state.lesson_step.is_some(), "Lesson");
-        if self.state.layout.named("lesson_open", r).clicked() {
-            if self.state.lesson_step.is_some() {
-                self.state.lesson_step = None;
-            } else {
-                self.state.open_lesson_step(0);
-            }
-        }
-        let r = ui.selectable_label(self.state.exercises.open.is_some(), "Exercises");
-        if self.state.layout.named("exercises_open", r).clicked() {
-            if self.state.exercises.open.is_some() {
-                self.state.exercises.open = None;
-            } else {
-                // The first one not yet answered right.
-                let set = &super::session::ExerciseSet::builtin().exercises;
-                let records = &self.state.exercises.records;
-                let k = set.iter().position(|e| !records.get(&e.id).is_some_and(|r| r.correct)).unwrap_or(0);
-                self.exercise_input(super::exercise_panel::ExerciseInput::Goto(k));
-            }
-        }
     }
 }

@@ -1,9 +1,9 @@
 //! The visualiser: an eframe app that lays out the panels and nothing else.
 //! It owns one `AppState` (one `Calibration`); every panel reads it each frame.
 
+mod classroom;
 mod correlation_view;
 mod driver;
-mod exercise_panel;
 mod explorer;
 mod finger_scene;
 mod finger_view;
@@ -15,7 +15,6 @@ mod headless;
 mod help;
 mod lab_window;
 mod layout;
-mod lesson;
 mod level_of_detail;
 mod menu;
 mod montecarlo_panel;
@@ -30,8 +29,10 @@ mod session;
 mod settings;
 mod simulate_panel;
 mod solver_controls;
+mod teaching;
 mod timeline;
 mod trial_loader;
+mod widgets;
 
 pub use driver::{summary, Driver, FrameStats};
 pub use finger_scene::JacobianArrow;
@@ -43,9 +44,12 @@ pub use layout::{Layout, NamedRect};
 pub use panel::Panel;
 pub use platform::now_ms;
 pub use session::{
-    Answer, AnswerKind, AppState, Check, CompareTrial, Derived, Exercise, ExerciseProgress, ExerciseRecord,
-    ExerciseSet, Explorer, Ghost, Lesson, LessonAction, MonteCarloSettings, MonteCarloState, Outcome, SimulateSettings,
+    AppState, CompareTrial, Derived, Explorer, Ghost, MonteCarloSettings, MonteCarloState, SimulateSettings,
     SimulatedMotion, SingularVector, SvSet, UrlState,
+};
+pub use teaching::{
+    apply_setup, lesson_live, Answer, AnswerKind, Check, Exercise, ExerciseProgress, ExerciseRecord, ExerciseSet,
+    Lesson, LessonAction, Outcome, Teaching,
 };
 
 use correlation_view::CorrelationView;
@@ -119,8 +123,74 @@ impl Panel for SidePanels {
     }
 }
 
+/// The app's windows over the views, each holding one panel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum AppWindow {
+    Compare,
+    MonteCarlo,
+    Lab,
+}
+
+impl AppWindow {
+    /// Its layout name.
+    fn name(self) -> &'static str {
+        match self {
+            AppWindow::Compare => "compare_window",
+            AppWindow::MonteCarlo => "montecarlo_window",
+            AppWindow::Lab => "lab_window",
+        }
+    }
+
+    fn title(self, state: &AppState) -> String {
+        match self {
+            AppWindow::Compare => format!("Compare with {}", state.compare.as_ref().map_or("", |c| c.label.as_str())),
+            AppWindow::MonteCarlo => "Monte Carlo (section 3.6)".into(),
+            AppWindow::Lab => "From the lab: markers and glove aligned".into(),
+        }
+    }
+
+    fn is_open(self, state: &AppState) -> bool {
+        match self {
+            AppWindow::Compare => state.compare.as_ref().is_some_and(|c| c.open),
+            AppWindow::MonteCarlo => state.montecarlo.open,
+            AppWindow::Lab => state.lab.open,
+        }
+    }
+
+    fn set_open(self, state: &mut AppState, open: bool) {
+        match self {
+            AppWindow::Compare => {
+                if let Some(c) = state.compare.as_mut() {
+                    c.open = open;
+                }
+            }
+            AppWindow::MonteCarlo => state.montecarlo.open = open,
+            AppWindow::Lab => state.lab.open = open,
+        }
+    }
+
+    /// Where it first opens: the comparison at the right, the others beside the side panel.
+    fn position(self, screen: egui::Rect) -> [f32; 2] {
+        match self {
+            AppWindow::Compare => [screen.right() - 470.0, 40.0],
+            _ => [screen.left() + 440.0, 40.0],
+        }
+    }
+
+    fn width(self) -> f32 {
+        match self {
+            AppWindow::Compare => 440.0,
+            AppWindow::MonteCarlo => 460.0,
+            AppWindow::Lab => 520.0,
+        }
+    }
+}
+
 pub struct FingercalApp {
+    /// The session on screen: the user's, or the teaching wing's while a
+    /// lesson step or an exercise shows (the other one is parked in `teaching`).
     pub state: AppState,
+    pub teaching: Teaching,
     pub view: FingerView,
     pub help: HelpWindow,
     pub driver: Driver,
@@ -140,8 +210,11 @@ pub struct FingercalApp {
     settings: Option<settings::Settings>,
     /// The page hash last seen or written (the browser).
     hash: Option<String>,
-    /// `AppState::lesson_opened` when the views last followed a lesson step.
-    lesson_seen: u64,
+    /// `Teaching::opened` and which session was on screen when the views
+    /// last followed the teaching wing.
+    teaching_seen: (u64, bool),
+    /// The user's view switches while the teaching session is on screen.
+    users_views: Option<classroom::UsersViews>,
     /// Exercise records are saved (a real session, not a test or a render).
     persist_exercises: bool,
 }
@@ -167,6 +240,7 @@ impl FingercalApp {
         let lab_window = lab_window::LabWindow::new(driver.tx.clone());
         FingercalApp {
             state: AppState::new(),
+            teaching: Teaching::default(),
             view: FingerView::new(has_renderer),
             help: HelpWindow { open: false },
             driver,
@@ -183,7 +257,8 @@ impl FingercalApp {
             backend,
             settings: None,
             hash: None,
-            lesson_seen: 0,
+            teaching_seen: (0, false),
+            users_views: None,
             persist_exercises: false,
         }
     }
@@ -231,9 +306,9 @@ impl FingercalApp {
         let Some(h) = platform::location_hash() else { return };
         if self.hash.as_deref() != Some(h.as_str()) && !h.is_empty() {
             // Opened or edited by the user: what the link leaves out is closed.
-            self.state.apply_url_state_complete(&h);
+            self.teaching.apply_url_state_complete(&mut self.state, &h);
         }
-        let now = self.state.url_state().to_hash();
+        let now = self.teaching.url_state(&self.state).to_hash();
         if now != h {
             platform::replace_hash(&now);
         }
@@ -255,7 +330,7 @@ impl FingercalApp {
     pub fn frame(&mut self, ui: &mut egui::Ui, cpu_ms: Option<f64>) {
         let ctx = ui.ctx().clone();
         self.driver.begin_frame(&ctx, &mut self.state, cpu_ms);
-        self.reset_views_for_lesson();
+        self.follow_teaching();
         self.teaching_keys(&ctx);
         let iterations = self.state.cal.iterations();
         egui::Panel::top("menu").show(ui, |ui| self.menu(ui));
@@ -278,13 +353,13 @@ impl FingercalApp {
         });
         self.help.show(&ctx);
         self.lesson_outlines(&ctx);
-        self.show_compare_window(&ctx);
-        self.show_montecarlo_window(&ctx);
-        self.show_lab_window(&ctx);
+        for w in [AppWindow::Compare, AppWindow::MonteCarlo, AppWindow::Lab] {
+            self.show_window(&ctx, w);
+        }
         self.show_exercise_summary(&ctx);
         self.frame_time_overlay(&ctx);
         self.end_frame(&ctx, iterations);
-        self.save_exercise_records();
+        self.teaching_end_frame();
     }
 
     /// The side panel: the open lesson step above the data and calibration panels.
@@ -298,16 +373,12 @@ impl FingercalApp {
         let side = egui::Panel::left("side").resizable(true).default_size(width).max_size(max);
         let shown = side.show(ui, |ui| {
             // The lesson sits above the panels it talks about, never over a view.
-            if self.state.lesson_step.is_some() {
-                self.lesson_section(ui);
-            } else if self.state.exercises.open.is_some() {
-                self.exercise_section(ui);
-            }
+            self.teaching_section(ui);
             // Both ways, so that wide content scrolls instead of widening the panel.
             egui::ScrollArea::both().id_salt("side_scroll").auto_shrink([false, true]).show(ui, |ui| {
                 self.side.ui(ui, &mut self.state);
                 // A lesson step brings the side panel's views it names into sight.
-                if std::mem::take(&mut self.state.lesson_focus) {
+                if std::mem::take(&mut self.teaching.focus) {
                     scroll_to_first_hidden(ui, &self.state.layout, &focus);
                 }
             });
@@ -315,63 +386,32 @@ impl FingercalApp {
         self.state.layout.record("side_panel", shown.response.rect);
     }
 
-    fn show_compare_window(&mut self, ctx: &egui::Context) {
-        let mut open = self.state.compare.as_ref().is_some_and(|c| c.open);
+    /// One of the app's windows, if it is open: the panel inside, its
+    /// rectangle recorded, its close button honoured.
+    fn show_window(&mut self, ctx: &egui::Context, w: AppWindow) {
+        let mut open = w.is_open(&self.state);
         if !open {
             return;
         }
-        let title = format!("Compare with {}", self.state.compare.as_ref().map_or("", |c| c.label.as_str()));
-        let shown = egui::Window::new(title)
-            .id(egui::Id::unique("compare_window"))
+        let screen = ctx.content_rect();
+        let window = egui::Window::new(w.title(&self.state))
+            .id(egui::Id::unique(w.name()))
             .open(&mut open)
-            .default_pos([ctx.content_rect().right() - 470.0, 40.0])
-            .default_width(440.0)
-            .resizable(false)
-            .show(ctx, |ui| self.compare_window.ui(ui, &mut self.state));
+            .default_pos(w.position(screen))
+            .default_width(w.width());
+        let window = match w {
+            AppWindow::Compare => window.resizable(false),
+            _ => window.default_height(screen.height() - 60.0).vscroll(true),
+        };
+        let shown = window.show(ctx, |ui| match w {
+            AppWindow::Compare => self.compare_window.ui(ui, &mut self.state),
+            AppWindow::MonteCarlo => self.montecarlo.ui(ui, &mut self.state),
+            AppWindow::Lab => self.lab_window.ui(ui, &mut self.state),
+        });
         if let Some(r) = shown {
-            self.state.layout.record("compare_window", r.response.rect);
+            self.state.layout.record(w.name(), r.response.rect);
         }
-        if let Some(c) = self.state.compare.as_mut() {
-            c.open = open;
-        }
-    }
-
-    fn show_montecarlo_window(&mut self, ctx: &egui::Context) {
-        if !self.state.montecarlo.open {
-            return;
-        }
-        let mut open = true;
-        let shown = egui::Window::new("Monte Carlo (section 3.6)")
-            .id(egui::Id::unique("montecarlo_window"))
-            .open(&mut open)
-            .default_pos([ctx.content_rect().left() + 440.0, 40.0])
-            .default_width(460.0)
-            .default_height(ctx.content_rect().height() - 60.0)
-            .vscroll(true)
-            .show(ctx, |ui| self.montecarlo.ui(ui, &mut self.state));
-        if let Some(r) = shown {
-            self.state.layout.record("montecarlo_window", r.response.rect);
-        }
-        self.state.montecarlo.open = open;
-    }
-
-    fn show_lab_window(&mut self, ctx: &egui::Context) {
-        if !self.state.lab.open {
-            return;
-        }
-        let mut open = true;
-        let shown = egui::Window::new("From the lab: markers and glove aligned")
-            .id(egui::Id::unique("lab_window"))
-            .open(&mut open)
-            .default_pos([ctx.content_rect().left() + 440.0, 40.0])
-            .default_width(520.0)
-            .default_height(ctx.content_rect().height() - 60.0)
-            .vscroll(true)
-            .show(ctx, |ui| self.lab_window.ui(ui, &mut self.state));
-        if let Some(r) = shown {
-            self.state.layout.record("lab_window", r.response.rect);
-        }
-        self.state.lab.open = open;
+        w.set_open(&mut self.state, open);
     }
 
     fn frame_time_overlay(&self, ctx: &egui::Context) {

@@ -6,7 +6,9 @@ use egui_plot::{Bar, BarChart, Plot};
 
 use super::panel::Panel;
 use super::session::{AppState, MonteCarloSettings};
+use super::widgets::{choice_combo, setting_drag};
 use crate::calibration::Estimator;
+use crate::sim::settings as T;
 use crate::sim::MonteCarlo;
 
 /// The Monte Carlo window's contents.
@@ -60,28 +62,23 @@ fn settings(ui: &mut egui::Ui, state: &mut AppState) {
     ui.add_enabled_ui(!running, |ui| {
         egui::Grid::new("mc_settings").num_columns(4).show(ui, |ui| {
             ui.label("Trials");
-            ui.add(egui::DragValue::new(&mut s.trials).range(1..=100_000));
+            ui.add(setting_drag(&mut s.trials, &T::TRIALS, 100_000.0));
             ui.label("Poses");
-            ui.add(egui::DragValue::new(&mut s.poses).range(4..=100_000));
+            ui.add(setting_drag(&mut s.poses, &T::POSES, 100_000.0));
             ui.end_row();
             ui.label("Initial error");
-            ui.add(egui::DragValue::new(&mut s.init_error).range(0.0..=0.95).speed(0.01));
+            ui.add(setting_drag(&mut s.init_error, &T::INIT_ERROR, 1.0).speed(0.01));
             ui.label("Seed");
             ui.add(egui::DragValue::new(&mut s.seed));
             ui.end_row();
             ui.label("Glove noise (rad)");
-            ui.add(egui::DragValue::new(&mut s.noise.angle_rad).range(0.0..=0.5).speed(0.001));
+            ui.add(setting_drag(&mut s.noise.angle_rad, &T::NOISE_ANGLE, 0.5).speed(0.001));
             ui.label("Tracker noise (mm)");
-            ui.add(egui::DragValue::new(&mut s.noise.position_mm).range(0.0..=20.0).speed(0.01));
+            ui.add(setting_drag(&mut s.noise.position_mm, &T::NOISE_POS, 20.0).speed(0.01));
             ui.end_row();
             ui.label("Estimator");
-            let combo =
-                egui::ComboBox::from_id_salt("mc_estimator").selected_text(s.estimator.label()).show_ui(ui, |ui| {
-                    for e in Estimator::ALL {
-                        ui.selectable_value(&mut s.estimator, e, e.label());
-                    }
-                });
-            combo.response.on_hover_text(
+            let combo = choice_combo(ui, "mc_estimator", &mut s.estimator, &Estimator::ALL, None);
+            combo.on_hover_text(
                 "errors in variables fits with the simulated noise as its noise model; run each estimator once \
                  to see them side by side",
             );

@@ -130,14 +130,8 @@ impl Panel for ReductionLog {
                     state.reduce_model();
                 }
             }
-            egui::ComboBox::from_id_salt("reduction_rule").selected_text(state.reduction_rule.name()).show_ui(
-                ui,
-                |ui| {
-                    for r in ReductionRule::ALL {
-                        ui.selectable_value(&mut state.reduction_rule, r, r.name()).on_hover_text(r.describe());
-                    }
-                },
-            );
+            let describe: fn(ReductionRule) -> &'static str = ReductionRule::describe;
+            super::widgets::choice_combo(ui, "reduction_rule", &mut state.reduction_rule, &ReductionRule::ALL, Some(describe));
         });
         let Some((r, shown)) = state.reduction_walk() else { return };
         ui.weak(format!("rule: {}", r.rule.describe()));

@@ -19,11 +19,7 @@ impl Panel for SelectPanel {
                 .on_hover_text(format!("at least {} for {l} parameters (3K >= L)", min_poses(l)));
             ui.end_row();
             ui.label("Criterion");
-            egui::ComboBox::from_id_salt("criterion").selected_text(state.select_criterion.label()).show_ui(ui, |ui| {
-                for c in Criterion::ALL {
-                    ui.selectable_value(&mut state.select_criterion, c, c.label());
-                }
-            });
+            super::widgets::choice_combo(ui, "criterion", &mut state.select_criterion, &Criterion::ALL, None);
             ui.end_row();
         });
         ui.horizontal(|ui| {

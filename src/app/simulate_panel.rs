@@ -3,7 +3,9 @@
 
 use super::panel::Panel;
 use super::session::{AppState, SimulatedMotion};
+use super::widgets::setting_drag;
 use crate::kinematics::Model;
+use crate::sim::settings as T;
 
 #[derive(Default)]
 pub struct SimulatePanel;
@@ -13,18 +15,14 @@ impl Panel for SimulatePanel {
         let s = &mut state.simulate;
         egui::Grid::new("simulate").num_columns(2).show(ui, |ui| {
             ui.label("Motion");
-            egui::ComboBox::from_id_salt("motion").selected_text(s.motion.label()).show_ui(ui, |ui| {
-                for m in SimulatedMotion::ALL {
-                    ui.selectable_value(&mut s.motion, m, m.label());
-                }
-            });
+            super::widgets::choice_combo(ui, "motion", &mut s.motion, &SimulatedMotion::ALL, None);
             ui.end_row();
             ui.label("Poses");
-            ui.add(egui::DragValue::new(&mut s.poses).range(10..=crate::limits::MAX_POSES));
+            ui.add(setting_drag(&mut s.poses, &T::POSES, 0.0));
             ui.end_row();
             if s.motion != SimulatedMotion::Random {
                 ui.label("Cycles");
-                ui.add(egui::DragValue::new(&mut s.cycles).range(0.5..=200.0).speed(0.1));
+                ui.add(setting_drag(&mut s.cycles, &T::CYCLES, 200.0).speed(0.1));
                 ui.end_row();
                 ui.label("Coupled DIP");
                 ui.checkbox(&mut s.coupled_dip, "DIP = 2/3 PIP");
@@ -32,28 +30,28 @@ impl Panel for SimulatePanel {
             }
             if s.motion == SimulatedMotion::CurlWithAbduction {
                 ui.label("Abduction (rad)");
-                ui.add(egui::DragValue::new(&mut s.abduction).range(0.0..=0.35).speed(0.005))
+                ui.add(setting_drag(&mut s.abduction, &T::ABDUCTION, 0.35).speed(0.005))
                     .on_hover_text("side-to-side swing of the MCP as the base sensor reads it: m becomes identifiable");
                 ui.end_row();
             }
             ui.label("Rate (Hz)");
-            ui.add(egui::DragValue::new(&mut s.rate_hz).range(1.0..=1000.0).speed(0.5));
+            ui.add(setting_drag(&mut s.rate_hz, &T::RATE, 1000.0).speed(0.5));
             ui.end_row();
             ui.label("Glove noise (rad)");
-            ui.add(egui::DragValue::new(&mut s.noise.angle_rad).range(0.0..=0.5).speed(0.001));
+            ui.add(setting_drag(&mut s.noise.angle_rad, &T::NOISE_ANGLE, 0.5).speed(0.001));
             ui.end_row();
             ui.label("Tracker noise (mm)");
-            ui.add(egui::DragValue::new(&mut s.noise.position_mm).range(0.0..=20.0).speed(0.01));
+            ui.add(setting_drag(&mut s.noise.position_mm, &T::NOISE_POS, 20.0).speed(0.01));
             ui.end_row();
             ui.label("Tracker outliers");
-            ui.add(egui::DragValue::new(&mut s.outliers).range(0.0..=0.5).speed(0.005).fixed_decimals(3))
+            ui.add(setting_drag(&mut s.outliers, &T::OUTLIERS, 0.5).speed(0.005).fixed_decimals(3))
                 .on_hover_text("fraction of tracker points displaced by 20-60 mm");
             ui.end_row();
             ui.label("Seed");
             ui.add(egui::DragValue::new(&mut s.seed));
             ui.end_row();
             ui.label("Initial error (fraction)");
-            ui.add(egui::DragValue::new(&mut s.init_error).range(0.0..=0.9).speed(0.01))
+            ui.add(setting_drag(&mut s.init_error, &T::SIM_INIT_ERROR, 1.0).speed(0.01))
                 .on_hover_text("added to the initial values of the parameter table, which are kept");
             ui.end_row();
         });

@@ -3,6 +3,8 @@
 
 use super::panel::Panel;
 use super::session::AppState;
+use super::widgets::{choice_combo, setting_drag};
+use crate::calibration::settings as S;
 use crate::calibration::{Estimator, Method, NoiseModel, Scaling};
 
 #[derive(Default)]
@@ -70,34 +72,21 @@ fn options(ui: &mut egui::Ui, state: &mut AppState, pending: &mut Option<NoiseMo
     let mut toggled = None;
     egui::Grid::new("solver_options").num_columns(2).show(ui, |ui| {
         ui.label("Method");
-        egui::ComboBox::from_id_salt("method").selected_text(options.method.label()).show_ui(ui, |ui| {
-            for m in [Method::GaussNewton, Method::LevenbergMarquardt] {
-                ui.selectable_value(&mut options.method, m, m.label());
-            }
-        });
+        choice_combo(ui, "method", &mut options.method, &Method::ALL, None);
         ui.end_row();
         if options.method == Method::LevenbergMarquardt {
             ui.label("Damping");
-            ui.add(egui::DragValue::new(&mut options.damping).range(0.0..=1e3).speed(1e-4).max_decimals(6))
+            ui.add(setting_drag(&mut options.damping, &S::DAMPING, 1e3).speed(1e-4).max_decimals(6))
                 .on_hover_text("initial lambda as a fraction of sigma_1 squared");
             ui.end_row();
         }
         ui.label("Scaling");
-        egui::ComboBox::from_id_salt("scaling").selected_text(options.scaling.name()).show_ui(ui, |ui| {
-            for s in Scaling::ALL {
-                ui.selectable_value(&mut options.scaling, s, s.name());
-            }
-        });
+        choice_combo(ui, "scaling", &mut options.scaling, &Scaling::ALL, None);
         ui.end_row();
         ui.label("Estimator");
         ui.horizontal(|ui| {
-            let combo =
-                egui::ComboBox::from_id_salt("estimator").selected_text(options.estimator.label()).show_ui(ui, |ui| {
-                    for e in Estimator::ALL {
-                        ui.selectable_value(&mut options.estimator, e, e.label());
-                    }
-                });
-            state.layout.named("estimator", combo.response).on_hover_text(
+            let combo = choice_combo(ui, "estimator", &mut options.estimator, &Estimator::ALL, None);
+            state.layout.named("estimator", combo).on_hover_text(
                 "least squares takes the glove angles as exact (the paper's method); errors in variables \
                      estimates each pose's true angles too, weighed by the noise model (section 3.6's noise)",
             );
@@ -135,7 +124,7 @@ fn noise_model(ui: &mut egui::Ui, state: &mut AppState, toggled: Option<bool>, p
             for (k, (name, sigma)) in names.iter().zip(noise.input_rad.iter_mut()).enumerate() {
                 ui.label(format!("σ {name}"));
                 let r = ui
-                    .add(egui::DragValue::new(sigma).range(0.0..=0.5).speed(0.001).max_decimals(4).suffix(" rad"))
+                    .add(setting_drag(sigma, &S::INPUT_NOISE, 0.5).speed(0.001).max_decimals(4).suffix(" rad"))
                     .on_hover_text("0: the input is taken as exact");
                 editing |= r.has_focus() || r.dragged();
                 state.layout.record(format!("noise_{name}"), r.rect);
@@ -144,7 +133,7 @@ fn noise_model(ui: &mut egui::Ui, state: &mut AppState, toggled: Option<bool>, p
                 }
             }
             ui.label("σ tracker");
-            let r = ui.add(egui::DragValue::new(&mut noise.position_mm).range(0.01..=50.0).speed(0.01).suffix(" mm"));
+            let r = ui.add(setting_drag(&mut noise.position_mm, &S::POSITION_NOISE, 50.0).speed(0.01).suffix(" mm"));
             editing |= r.has_focus() || r.dragged();
             ui.end_row();
         });

@@ -23,7 +23,7 @@ pub use jacobian::{jacobian_of, scaled_jacobian, ScaledJacobian};
 pub use linalg::{condition_number, LeastSquares};
 pub use measures::{observability, observability_index, rms_error, vaf, Observability, VAF_UNDEFINED};
 pub use noise_model::{
-    chi2_3_quantile_upper, chi2_3_survival, outlier_threshold_squared, NoiseModel, OUTLIER_FALSE_ALARM,
+    chi2_3_quantile_upper, chi2_3_survival, outlier_threshold_squared, InputNoise, Noise, NoiseModel, OUTLIER_FALSE_ALARM,
     PAPER_INPUT_NOISE_RAD, PAPER_POSITION_NOISE_MM,
 };
 pub use pose_selection::{
@@ -40,3 +40,12 @@ pub use solver::{
     CHI2_PER_DOF_PLAUSIBLE, COST_TOLERANCE, MAX_REJECTED_TRIES, PARAMETER_TOLERANCE, STD_ERRORS_NO_DOF,
     STD_ERRORS_RANK_DEFICIENT,
 };
+
+/// The calibration's settings tables (`crate::settings`), each next to its
+/// engine type: the solver's options, the noise model, the hold-out and the outliers.
+pub mod settings {
+    pub use super::noise_model::{INPUT_NOISE, NOISE_SETTINGS, POSITION_NOISE};
+    pub use super::pose_sets::{HOLDOUT, HOLDOUT_BY, HOLDOUT_SEED, HOLDOUT_SETTINGS};
+    pub use super::residuals::{OUTLIER_FACTOR_SETTING as OUTLIER_FACTOR, OUTLIER_RULE, OUTLIER_SETTINGS};
+    pub use super::solver::settings::*;
+}

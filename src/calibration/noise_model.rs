@@ -9,12 +9,77 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::kinematics::Model;
 
+use crate::settings::{above, at_least, DefaultValue as D, Setting};
+
+/// Measurement noise as one σ for every glove input and one for each
+/// tracker coordinate: what a simulation adds, and the uniform noise model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Noise {
+    /// On each measured glove angle, rad (UDHM: 0.035).
+    pub angle_rad: f64,
+    /// On each tracker coordinate, mm (OPTOTRAK: 0.5).
+    pub position_mm: f64,
+}
+
+impl Noise {
+    /// The paper's noise (section 3.6): the UDHM glove's 0.035 rad, the OPTOTRAK's 0.5 mm.
+    pub const PAPER: Noise = Noise { angle_rad: 0.035, position_mm: 0.5 };
+    pub const NONE: Noise = Noise { angle_rad: 0.0, position_mm: 0.0 };
+}
+
 /// The paper's glove noise (UDHM, section 3.6), rad.
-pub const PAPER_INPUT_NOISE_RAD: f64 = 0.035;
+pub const PAPER_INPUT_NOISE_RAD: f64 = Noise::PAPER.angle_rad;
 /// The paper's tracker noise (OPTOTRAK, section 3.6), mm.
-pub const PAPER_POSITION_NOISE_MM: f64 = 0.5;
+pub const PAPER_POSITION_NOISE_MM: f64 = Noise::PAPER.position_mm;
+
+/// The noise model's settings: a fit's `--input-noise` and `--position-noise`.
+pub static NOISE_SETTINGS: [&Setting; 2] = [&INPUT_NOISE, &POSITION_NOISE];
+
+pub static INPUT_NOISE: Setting = Setting {
+    key: "input_noise",
+    flag: "input-noise",
+    default: D::Number(PAPER_INPUT_NOISE_RAD),
+    range: at_least(0.0),
+    unit: "rad",
+    help: "Glove noise, rad: one σ for every glove input, or a list (theta2=0.035,theta3=0.02; inputs not named \
+           are exact). With eiv and neither noise given: the paper's 0.035 on each glove input.",
+};
+pub static POSITION_NOISE: Setting = Setting {
+    key: "position_noise",
+    flag: "position-noise",
+    default: D::Number(PAPER_POSITION_NOISE_MM),
+    range: above(0.0),
+    unit: "mm",
+    help: "Tracker noise on each coordinate, mm. With eiv and neither noise given: the paper's 0.5.",
+};
 /// The family-wise false-alarm rate of the noise-model outlier test.
 pub const OUTLIER_FALSE_ALARM: f64 = 0.01;
+
+/// What a user gives as the glove's noise: one σ for every glove input,
+/// or a σ for each named input.
+#[derive(Debug, Clone, PartialEq)]
+pub enum InputNoise {
+    Every(f64),
+    Named(Vec<(String, f64)>),
+}
+
+impl InputNoise {
+    /// `0.035`, or `theta2=0.035,theta3=0.02`: each σ in `INPUT_NOISE`'s range.
+    pub fn parse(spec: &str) -> std::result::Result<InputNoise, String> {
+        if !spec.contains('=') {
+            return INPUT_NOISE.parse(spec).map(InputNoise::Every);
+        }
+        let mut list = Vec::new();
+        for item in spec.split(',') {
+            let Some((name, value)) = item.split_once('=') else {
+                return Err(format!("`input_noise`: `{item}` is not NAME=RAD (e.g. theta2=0.035)"));
+            };
+            let sigma = INPUT_NOISE.parse(value).map_err(|e| format!("the σ of {}: {e}", name.trim()))?;
+            list.push((name.trim().to_string(), sigma));
+        }
+        Ok(InputNoise::Named(list))
+    }
+}
 
 /// Standard deviations of the measurement noise.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -26,6 +91,29 @@ pub struct NoiseModel {
 }
 
 impl NoiseModel {
+    /// The noise model a fit uses, decided here only: the one given (an
+    /// input σ or a tracker σ, the other half the paper's), or the paper's
+    /// for errors in variables given neither; none for least squares given
+    /// neither.
+    pub fn for_fit(
+        model: &Model,
+        errors_in_variables: bool,
+        input: Option<InputNoise>,
+        position_mm: Option<f64>,
+    ) -> Result<Option<NoiseModel>> {
+        if input.is_none() && position_mm.is_none() && !errors_in_variables {
+            return Ok(None);
+        }
+        let position = position_mm.unwrap_or(PAPER_POSITION_NOISE_MM);
+        let noise = match input {
+            None => NoiseModel::uniform(model, PAPER_INPUT_NOISE_RAD, position),
+            Some(InputNoise::Every(rad)) => NoiseModel::uniform(model, rad, position),
+            Some(InputNoise::Named(list)) => NoiseModel::named(model, &list, position)?,
+        };
+        noise.check(model)?;
+        Ok(Some(noise))
+    }
+
     /// The paper's noise: 0.035 rad and 0.5 mm.
     pub fn paper(model: &Model) -> NoiseModel {
         NoiseModel::uniform(model, PAPER_INPUT_NOISE_RAD, PAPER_POSITION_NOISE_MM)

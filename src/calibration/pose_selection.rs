@@ -75,7 +75,7 @@ impl Criterion {
     }
 }
 
-crate::names::named!(Criterion, "criterion");
+crate::names::named!(Criterion, "criterion", label);
 
 /// What `select` finds.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -5,6 +5,36 @@ use rand::SeedableRng;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+use crate::settings::{names, DefaultValue as D, Range, Setting};
+
+/// The hold-out settings: the fraction, how it is drawn, and its seed.
+pub static HOLDOUT_SETTINGS: [&Setting; 3] = [&HOLDOUT, &HOLDOUT_BY, &HOLDOUT_SEED];
+
+pub static HOLDOUT: Setting = Setting {
+    key: "holdout",
+    flag: "holdout",
+    default: D::Unset,
+    range: Range::Number { min: 0.0, min_open: true, max: MAX_HOLDOUT, max_open: false },
+    unit: "",
+    help: "Hold out this fraction of the poses (seeded), fit on the rest and report the test RMS.",
+};
+pub static HOLDOUT_SEED: Setting = Setting {
+    key: "seed",
+    flag: "seed",
+    default: D::Count(1),
+    range: Range::Count { min: 0, max: u64::MAX },
+    unit: "",
+    help: "Seed of the hold-out draw.",
+};
+pub static HOLDOUT_BY: Setting = Setting {
+    key: "holdout_by",
+    flag: "holdout-by",
+    default: D::Name("block"),
+    range: Range::Choice(names::<HoldoutBy>),
+    unit: "",
+    help: "block: contiguous runs of at least one curl cycle (a model error shows); random: single poses, \
+           each with near-copies among its training neighbours.",
+};
 
 /// The largest fraction of a trial that may be held out.
 pub const MAX_HOLDOUT: f64 = 0.9;
@@ -70,11 +100,7 @@ pub struct Holdout {
 impl Holdout {
     /// Checks the fraction: in (0, `MAX_HOLDOUT`]. By blocks.
     pub fn new(fraction: f64, seed: u64) -> Result<Holdout> {
-        if !(fraction > 0.0 && fraction <= MAX_HOLDOUT) {
-            return Err(Error::new(format!(
-                "the hold-out fraction must lie in (0, {MAX_HOLDOUT}], e.g. 0.3; got {fraction}"
-            )));
-        }
+        HOLDOUT.check(fraction).map_err(Error::new)?;
         Ok(Holdout { fraction, seed, by: HoldoutBy::Block })
     }
 

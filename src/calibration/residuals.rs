@@ -6,7 +6,28 @@ use serde::{Deserialize, Serialize};
 
 use super::measures::{rms_error, vaf};
 use super::pose_sets::PoseSet;
-use super::robust::median;
+use super::robust::{median, OUTLIER_FACTOR};
+use crate::settings::{above, names, DefaultValue as D, Range, Setting};
+
+/// The outlier settings: the median rule's factor and the rule.
+pub static OUTLIER_SETTINGS: [&Setting; 2] = [&OUTLIER_FACTOR_SETTING, &OUTLIER_RULE];
+
+pub static OUTLIER_FACTOR_SETTING: Setting = Setting {
+    key: "outlier_factor",
+    flag: "outlier-factor",
+    default: D::Number(OUTLIER_FACTOR),
+    range: above(0.0),
+    unit: "",
+    help: "Outliers: poses whose error norm exceeds this times the median pose error norm.",
+};
+pub static OUTLIER_RULE: Setting = Setting {
+    key: "outlier_rule",
+    flag: "outlier-rule",
+    default: D::Unset,
+    range: Range::Choice(names::<OutlierRule>),
+    unit: "",
+    help: "Outlier rule (default: noise-model when there is a noise model, else median).",
+};
 
 /// The errors and measurements of the poses that `keep` selects.
 fn subset_pair(
@@ -62,7 +83,7 @@ impl OutlierRule {
     }
 }
 
-crate::names::named!(OutlierRule, "outlier rule");
+crate::names::named!(OutlierRule, "outlier rule", label);
 
 /// How `Residuals::new` finds outliers.
 #[derive(Debug, Clone, PartialEq)]

@@ -22,7 +22,7 @@ pub enum Loss {
     Cauchy,
 }
 
-crate::names::named!(Loss, "loss");
+crate::names::named!(Loss, "loss", label);
 
 /// Without `--loss-scale`, the scale k is this many times the median pose error
 /// norm over the fitted poses, re-estimated at every iteration. For Gaussian

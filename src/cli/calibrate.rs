@@ -5,25 +5,20 @@ use std::time::Instant;
 
 use clap::Args;
 
+use fingercal::calibration::settings as S;
 use fingercal::calibration::{Calibration, Holdout, HoldoutBy};
 use fingercal::io::{read_selection, residuals_csv, Report, Timing};
 use fingercal::Trial;
 use fingercal::{Error, Result};
 
-use super::import::{load_trial, LabArgs};
-use super::options::{choice, holdout_fraction, load_model, write_output, SolverArgs};
+use super::import::TrialArgs;
+use super::options::{choice_of, count, number, write_output, SolverArgs};
 use super::output::{out, print_report};
 
 #[derive(Args)]
 pub struct CalibrateArgs {
-    /// Trial file (CSV or JSON); or give the lab's pair with --markers, --marker and --glove.
-    #[arg(required_unless_present = "markers")]
-    trial: Option<PathBuf>,
     #[command(flatten)]
-    lab: LabArgs,
-    /// Model JSON (default: the built-in index finger, Table 4 initial estimates).
-    #[arg(long, value_name = "MODEL.json")]
-    model: Option<PathBuf>,
+    input: TrialArgs,
     #[command(flatten)]
     solver: SolverArgs,
     /// Print the report as JSON.
@@ -35,15 +30,11 @@ pub struct CalibrateArgs {
     /// Write the calibrated model (identified values as nominal) to this JSON file.
     #[arg(long, value_name = "MODEL.json")]
     save_model: Option<PathBuf>,
-    /// Hold out this fraction of the poses (seeded), fit on the rest and report the test RMS.
-    #[arg(long, value_name = "FRAC", value_parser = holdout_fraction)]
+    #[arg(long = S::HOLDOUT.flag, help = S::HOLDOUT.help, value_name = "FRAC", value_parser = number(&S::HOLDOUT))]
     holdout: Option<f64>,
-    /// block: contiguous runs of at least one curl cycle (a model error shows); random: single poses, each
-    /// with near-copies among its training neighbours.
-    #[arg(long, default_value_t = HoldoutBy::Block, value_parser = choice::<HoldoutBy>(), requires = "holdout")]
+    #[arg(long = S::HOLDOUT_BY.flag, help = S::HOLDOUT_BY.help, default_value_t = HoldoutBy::Block, value_parser = choice_of::<HoldoutBy>(&S::HOLDOUT_BY), requires = "holdout")]
     holdout_by: HoldoutBy,
-    /// Seed of the hold-out draw.
-    #[arg(long, default_value_t = 1, requires = "holdout")]
+    #[arg(long = S::HOLDOUT_SEED.flag, help = S::HOLDOUT_SEED.help, default_value_t = S::HOLDOUT_SEED.count(), value_parser = count(&S::HOLDOUT_SEED), requires = "holdout")]
     seed: u64,
     /// Also report this trial's RMS and VAF at the calibrated parameters (may be repeated).
     #[arg(long, value_name = "TRIAL.csv")]
@@ -57,8 +48,7 @@ pub struct CalibrateArgs {
 }
 
 pub fn run(a: CalibrateArgs) -> Result<()> {
-    let model = load_model(a.model.as_deref())?;
-    let (trial, source) = load_trial(a.trial.as_deref(), &a.lab, &model)?;
+    let (model, trial, source) = a.input.load()?;
     let options = a.solver.options();
     let noise = a.solver.noise_model(&model)?;
     let mut cal = Calibration::new(model.clone(), trial.clone(), options).map_err(|e| e.in_file(&source))?;

@@ -8,7 +8,8 @@ use fingercal::calibration::{compare, Calibration};
 use fingercal::Result;
 use fingercal::Trial;
 
-use super::options::{load_model, SolverArgs};
+use super::import::ModelArg;
+use super::options::SolverArgs;
 use super::output::{out, print_comparison};
 
 #[derive(Args)]
@@ -17,9 +18,8 @@ pub struct CompareArgs {
     a: PathBuf,
     /// Second trial, calibrated with the same model and options.
     b: PathBuf,
-    /// Model JSON for both (default: the built-in index finger).
-    #[arg(long, value_name = "MODEL.json")]
-    model: Option<PathBuf>,
+    #[command(flatten)]
+    model: ModelArg,
     #[command(flatten)]
     solver: SolverArgs,
     /// Print JSON.
@@ -28,7 +28,7 @@ pub struct CompareArgs {
 }
 
 pub fn run(a: CompareArgs) -> Result<()> {
-    let model = load_model(a.model.as_deref())?;
+    let model = a.model.load()?;
     let options = a.solver.options();
     let noise = a.solver.noise_model(&model)?;
     let solved = |path: &Path| -> Result<Calibration> {

@@ -70,16 +70,47 @@ impl LabArgs {
     }
 }
 
-/// The trial of a path, or of the lab's pair, and its name for messages.
-pub fn load_trial(path: Option<&std::path::Path>, lab: &LabArgs, model: &Model) -> Result<(Trial, String)> {
-    match path {
-        Some(p) if !lab.given() => Ok((Trial::load(p, model)?, p.display().to_string())),
-        Some(_) => Err(fingercal::Error::new("give a trial file or --markers/--glove, not both")),
-        None => {
-            let imported = lab.import(model)?;
-            let name = lab.markers.as_deref().map_or_else(String::new, |m| m.display().to_string());
-            Ok((imported.trial, name))
-        }
+/// What every command that fits or analyses one trial takes: the trial
+/// file or the lab's pair, and the model.
+#[derive(Args)]
+pub struct TrialArgs {
+    /// Trial file (CSV or JSON); or give the lab's pair with --markers, --marker and --glove.
+    #[arg(required_unless_present = "markers")]
+    pub trial: Option<PathBuf>,
+    #[command(flatten)]
+    pub lab: LabArgs,
+    #[command(flatten)]
+    pub model: ModelArg,
+}
+
+/// `--model`: a model JSON, or the built-in index finger.
+#[derive(Args)]
+pub struct ModelArg {
+    /// Model JSON (default: the built-in index finger, Table 4's initial estimates as its nominal values).
+    #[arg(long = "model", value_name = "MODEL.json")]
+    pub path: Option<PathBuf>,
+}
+
+impl ModelArg {
+    pub fn load(&self) -> Result<Model> {
+        load_model(self.path.as_deref())
+    }
+}
+
+impl TrialArgs {
+    /// The model, the trial (read, or imported from the lab's pair) and its name for messages.
+    pub fn load(&self) -> Result<(Model, Trial, String)> {
+        let model = self.model.load()?;
+        let (trial, name) = match self.trial.as_deref() {
+            Some(p) if !self.lab.given() => (Trial::load(p, &model)?, p.display().to_string()),
+            Some(_) => return Err(fingercal::Error::new("give a trial file or --markers/--glove, not both")),
+            None => {
+                let imported = self.lab.import(&model)?;
+                let name = self.lab.markers.as_deref().map_or_else(String::new, |m| m.display().to_string());
+                (imported.trial, name)
+            }
+        };
+        Ok((model, trial, name))
     }
 }
 
@@ -87,9 +118,8 @@ pub fn load_trial(path: Option<&std::path::Path>, lab: &LabArgs, model: &Model) 
 pub struct ImportArgs {
     #[command(flatten)]
     lab: LabArgs,
-    /// Model JSON whose inputs the glove log feeds (default: the built-in index finger).
-    #[arg(long, value_name = "MODEL.json")]
-    model: Option<PathBuf>,
+    #[command(flatten)]
+    model: ModelArg,
     /// The trial CSV to write ('-' for stdout).
     #[arg(short, long, value_name = "TRIAL.csv")]
     output: PathBuf,
@@ -102,7 +132,7 @@ pub fn run(a: ImportArgs) -> Result<()> {
     if !a.lab.given() {
         return Err(fingercal::Error::new("import needs --markers FILE --marker LABEL --glove GLOVE.csv"));
     }
-    let model = load_model(a.model.as_deref())?;
+    let model = a.model.load()?;
     let imported = a.lab.import(&model)?;
     let report = &imported.report;
     write_output(&a.output, &imported.trial.to_csv(&report.provenance()))?;

@@ -7,10 +7,11 @@ use std::time::Instant;
 
 use clap::Args;
 
+use fingercal::sim::settings as T;
 use fingercal::sim::{self, MonteCarloOptions, Noise};
 use fingercal::Result;
 
-use super::options::{model_and_truth, non_negative, SolverArgs};
+use super::options::{count, model_and_truth, number, SolverArgs};
 use super::output::{out, print_montecarlo};
 
 #[derive(Args)]
@@ -18,19 +19,17 @@ pub struct MonteCarloArgs {
     /// Model JSON whose nominal values are the true chain (default: the index finger, Table 4's values).
     #[arg(long, value_name = "MODEL.json")]
     model: Option<PathBuf>,
-    /// Number of simulated trials.
-    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    #[arg(long = T::TRIALS.flag, help = T::TRIALS.help, default_value_t = T::TRIALS.count(), value_parser = count(&T::TRIALS))]
     trials: u64,
-    /// Largest relative error of the initial estimate (0.8 = 80 %).
-    #[arg(long, default_value_t = 0.8, value_parser = non_negative)]
+    #[arg(long = T::INIT_ERROR.flag, help = T::INIT_ERROR.help, default_value_t = T::INIT_ERROR.number(), value_parser = number(&T::INIT_ERROR))]
     init_error: f64,
-    #[arg(long, default_value_t = 0.035, value_parser = non_negative)]
+    #[arg(long = T::NOISE_ANGLE.flag, help = T::NOISE_ANGLE.help, default_value_t = T::NOISE_ANGLE.number(), value_parser = number(&T::NOISE_ANGLE))]
     noise_angle: f64,
-    #[arg(long, default_value_t = 0.5, value_parser = non_negative)]
+    #[arg(long = T::NOISE_POS.flag, help = T::NOISE_POS.help, default_value_t = T::NOISE_POS.number(), value_parser = number(&T::NOISE_POS))]
     noise_pos: f64,
-    #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    #[arg(long = T::POSES.flag, help = T::POSES.help, default_value_t = T::POSES.count(), value_parser = count(&T::POSES))]
     poses: u64,
-    #[arg(long, default_value_t = 1)]
+    #[arg(long = T::SEED.flag, help = T::SEED.help, default_value_t = T::SEED.count(), value_parser = count(&T::SEED))]
     seed: u64,
     #[command(flatten)]
     solver: SolverArgs,

@@ -7,11 +7,12 @@ use std::str::FromStr;
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::Args;
 
+use fingercal::calibration::settings as S;
 use fingercal::calibration::{
-    Estimator, Loss, Method, NoiseModel, Options, OutlierRule, Scaling, StdErrors, AUTO_SCALE_FACTOR, COST_TOLERANCE,
-    MAX_HOLDOUT, MAX_REJECTED_TRIES, OUTLIER_FACTOR, PAPER_INPUT_NOISE_RAD, PAPER_POSITION_NOISE_MM,
-    PARAMETER_TOLERANCE,
+    Estimator, InputNoise, Loss, Method, NoiseModel, Options, OutlierRule, Scaling, StdErrors, AUTO_SCALE_FACTOR,
+    MAX_REJECTED_TRIES, OUTLIER_FACTOR, PAPER_INPUT_NOISE_RAD, PAPER_POSITION_NOISE_MM,
 };
+use fingercal::settings::Setting;
 use fingercal::kinematics::Model;
 use fingercal::names::Named;
 use fingercal::{Error, Result};
@@ -45,45 +46,33 @@ static CONVERGENCE_HELP: std::sync::LazyLock<String> = std::sync::LazyLock::new(
 #[derive(Args)]
 #[command(after_long_help = CONVERGENCE_HELP.as_str())]
 pub struct SolverArgs {
-    /// Parameter scaling.
-    #[arg(long, default_value_t = Scaling::Extremal, value_parser = choice::<Scaling>())]
+    #[arg(long = S::SCALING.flag, help = S::SCALING.help, default_value_t = Scaling::Extremal, value_parser = choice_of::<Scaling>(&S::SCALING))]
     scaling: Scaling,
-    /// gn: Gauss-Newton (the paper's); lm: Levenberg-Marquardt (more robust).
-    #[arg(long, default_value_t = Method::LevenbergMarquardt, value_parser = choice::<Method>())]
+    #[arg(long = S::METHOD.flag, help = S::METHOD.help, default_value_t = Method::LevenbergMarquardt, value_parser = choice_of::<Method>(&S::METHOD))]
     method: Method,
-    /// Iteration cap.
-    #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    #[arg(long = S::MAX_ITERATIONS.flag, help = S::MAX_ITERATIONS.help, default_value_t = S::MAX_ITERATIONS.count(), value_parser = count(&S::MAX_ITERATIONS))]
     max_iter: u64,
-    /// Converged when a step changes the cost by at most this fraction of it.
-    #[arg(long, default_value_t = COST_TOLERANCE, value_parser = positive)]
+    #[arg(long = S::DAMPING.flag, help = S::DAMPING.help, default_value_t = S::DAMPING.number(), value_parser = number(&S::DAMPING))]
+    damping: f64,
+    #[arg(long = S::COST_TOLERANCE.flag, help = S::COST_TOLERANCE.help, default_value_t = S::COST_TOLERANCE.number(), value_parser = number(&S::COST_TOLERANCE))]
     cost_tol: f64,
-    /// Converged when |W dphi| <= TOL (|W phi| + TOL), W = column norms of the unscaled D.
-    #[arg(long, default_value_t = PARAMETER_TOLERANCE, value_parser = positive)]
+    #[arg(long = S::PARAMETER_TOLERANCE.flag, help = S::PARAMETER_TOLERANCE.help, default_value_t = S::PARAMETER_TOLERANCE.number(), value_parser = number(&S::PARAMETER_TOLERANCE))]
     param_tol: f64,
-    /// Loss on each pose's error norm: linear (least squares, the paper's), huber or cauchy.
-    #[arg(long, default_value_t = Loss::Linear, value_parser = choice::<Loss>())]
+    #[arg(long = S::LOSS.flag, help = S::LOSS.help, default_value_t = Loss::Linear, value_parser = choice_of::<Loss>(&S::LOSS))]
     loss: Loss,
-    /// Scale k of the robust loss, mm (default: re-estimated each iteration from the median pose error).
-    #[arg(long, value_name = "MM", value_parser = positive)]
+    #[arg(long = S::LOSS_SCALE.flag, help = S::LOSS_SCALE.help, value_name = "MM", value_parser = number(&S::LOSS_SCALE))]
     loss_scale: Option<f64>,
-    /// Outliers: poses whose error norm exceeds this times the median pose error norm.
-    #[arg(long, default_value_t = OUTLIER_FACTOR, value_parser = positive)]
+    #[arg(long = S::OUTLIER_FACTOR.flag, help = S::OUTLIER_FACTOR.help, default_value_t = S::OUTLIER_FACTOR.number(), value_parser = number(&S::OUTLIER_FACTOR))]
     outlier_factor: f64,
-    /// ls: least squares, the glove angles exact (the paper's); eiv: errors in variables, the angles noisy too.
-    #[arg(long, default_value_t = Estimator::LeastSquares, value_parser = choice::<Estimator>())]
+    #[arg(long = S::ESTIMATOR.flag, help = S::ESTIMATOR.help, default_value_t = Estimator::LeastSquares, value_parser = choice_of::<Estimator>(&S::ESTIMATOR))]
     estimator: Estimator,
-    /// Glove noise, rad: one σ for every glove input, or a list (theta2=0.035,theta3=0.035,theta4=0.02;
-    /// inputs not named are exact). Default with eiv: 0.035 on each glove input.
-    #[arg(long, value_name = "RAD|NAME=RAD,...")]
+    #[arg(long = S::INPUT_NOISE.flag, help = S::INPUT_NOISE.help, value_name = "RAD|NAME=RAD,...", value_parser = input_noise_spec)]
     input_noise: Option<String>,
-    /// Tracker noise on each coordinate, mm. Default with eiv: 0.5.
-    #[arg(long, value_name = "MM", value_parser = positive)]
+    #[arg(long = S::POSITION_NOISE.flag, help = S::POSITION_NOISE.help, value_name = "MM", value_parser = number(&S::POSITION_NOISE))]
     position_noise: Option<f64>,
-    /// Outlier rule (default: noise-model when there is a noise model, else median).
-    #[arg(long, value_parser = choice::<OutlierRule>())]
+    #[arg(long = S::OUTLIER_RULE.flag, help = S::OUTLIER_RULE.help, value_parser = choice_of::<OutlierRule>(&S::OUTLIER_RULE))]
     outlier_rule: Option<OutlierRule>,
-    /// Least squares' standard errors: model (σ² (D^TD)⁻¹, Table 4's) or sandwich (pose-clustered, robust).
-    #[arg(long, default_value_t = StdErrors::Model, value_parser = choice::<StdErrors>())]
+    #[arg(long = S::STD_ERRORS.flag, help = S::STD_ERRORS.help, default_value_t = StdErrors::Model, value_parser = choice_of::<StdErrors>(&S::STD_ERRORS))]
     std_errors: StdErrors,
 }
 
@@ -93,6 +82,7 @@ impl SolverArgs {
             method: self.method,
             scaling: self.scaling,
             max_iterations: self.max_iter as usize,
+            damping: self.damping,
             cost_tolerance: self.cost_tol,
             parameter_tolerance: self.param_tol,
             loss: self.loss,
@@ -105,29 +95,17 @@ impl SolverArgs {
         }
     }
 
-    /// The noise model of the fit: given by --input-noise / --position-noise
-    /// (the other half the paper's), or the paper's for eiv; `None` for
-    /// least squares given neither.
+    /// The noise model of the fit (`NoiseModel::for_fit` decides what is
+    /// taken when none is given).
     pub fn noise_model(&self, model: &Model) -> Result<Option<NoiseModel>> {
-        if self.input_noise.is_none() && self.position_noise.is_none() && self.estimator == Estimator::LeastSquares {
-            return Ok(None);
-        }
-        let position = self.position_noise.unwrap_or(PAPER_POSITION_NOISE_MM);
-        let noise = match self.input_noise.as_deref() {
-            None => NoiseModel::uniform(model, PAPER_INPUT_NOISE_RAD, position),
-            Some(spec) => match parse_input_noise(spec)? {
-                InputNoise::Every(rad) => NoiseModel::uniform(model, rad, position),
-                InputNoise::Named(list) => NoiseModel::named(model, &list, position)?,
-            },
-        };
-        noise.check(model)?;
-        Ok(Some(noise))
+        let input = self.input_noise.as_deref().map(InputNoise::parse).transpose().map_err(Error::new)?;
+        NoiseModel::for_fit(model, self.estimator == Estimator::ErrorsInVariables, input, self.position_noise)
     }
 
     /// The scalars of --input-noise / --position-noise, for Monte Carlo
     /// (whose noise is one σ for every glove input); `None` for each not given.
     pub fn noise_scalars(&self) -> Result<(Option<f64>, Option<f64>)> {
-        let input = match self.input_noise.as_deref().map(parse_input_noise).transpose()? {
+        let input = match self.input_noise.as_deref().map(InputNoise::parse).transpose().map_err(Error::new)? {
             None => None,
             Some(InputNoise::Every(rad)) => Some(rad),
             Some(InputNoise::Named(_)) => return Err(Error::new(
@@ -138,29 +116,61 @@ impl SolverArgs {
     }
 }
 
-/// What --input-noise says.
-enum InputNoise {
-    Every(f64),
-    Named(Vec<(String, f64)>),
+/// `--input-noise`: one σ or a list of them, checked as the JS API checks it.
+fn input_noise_spec(text: &str) -> std::result::Result<String, String> {
+    InputNoise::parse(text).map(|_| text.to_string())
 }
 
-/// `0.035`, or `theta2=0.035,theta3=0.02`: each σ a finite number >= 0.
-fn parse_input_noise(spec: &str) -> Result<InputNoise> {
-    let sigma = |v: &str, what: &str| match v.trim().parse::<f64>() {
-        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
-        _ => Err(Error::new(format!("--input-noise: {what} `{}` is not a finite number >= 0 rad", v.trim()))),
-    };
-    if !spec.contains('=') {
-        return sigma(spec, "σ").map(InputNoise::Every);
+/// A setting's number as a clap value: its range and its refusal (`crate::settings`).
+pub fn number(s: &'static Setting) -> impl TypedValueParser<Value = f64> {
+    move |text: &str| s.parse(text)
+}
+
+/// A setting's whole number as a clap value.
+pub fn count(s: &'static Setting) -> impl TypedValueParser<Value = u64> {
+    move |text: &str| s.parse_count(text)
+}
+
+/// A setting's choice as a clap value: `--help` lists `T::all()`, and a
+/// wrong value gets the setting's own refusal, as every other door does.
+pub fn choice_of<T>(s: &'static Setting) -> impl TypedValueParser<Value = T>
+where
+    T: Named + FromStr<Err = String> + Clone + Send + Sync,
+{
+    ChoiceParser { setting: s, of: std::marker::PhantomData::<fn() -> T> }
+}
+
+#[derive(Clone)]
+struct ChoiceParser<T> {
+    setting: &'static Setting,
+    of: std::marker::PhantomData<fn() -> T>,
+}
+
+impl<T> TypedValueParser for ChoiceParser<T>
+where
+    T: Named + FromStr<Err = String> + Clone + Send + Sync + 'static,
+{
+    type Value = T;
+
+    fn parse_ref(
+        &self,
+        _cmd: &clap::Command,
+        arg: Option<&clap::Arg>,
+        value: &std::ffi::OsStr,
+    ) -> std::result::Result<T, clap::Error> {
+        let text = value.to_string_lossy();
+        self.setting.parse_choice::<T>(&text).map_err(|e| {
+            let flag = arg.and_then(|a| a.get_long()).map_or(String::new(), |l| format!(" for '--{l}'"));
+            clap::Error::raw(clap::error::ErrorKind::InvalidValue, format!("invalid value '{text}'{flag}: {e}\n"))
+        })
     }
-    let mut list = Vec::new();
-    for item in spec.split(',') {
-        let Some((name, value)) = item.split_once('=') else {
-            return Err(Error::new(format!("--input-noise: `{item}` is not NAME=RAD (e.g. theta2=0.035)")));
-        };
-        list.push((name.trim().to_string(), sigma(value, &format!("the σ of {}", name.trim()))?));
+
+    fn possible_values(&self) -> Option<Box<dyn Iterator<Item = PossibleValue> + '_>> {
+        Some(Box::new(T::all().iter().map(|v| match v.name() {
+            name if name.contains('_') => PossibleValue::new(name.replace('_', "-")).alias(name),
+            name => PossibleValue::new(name),
+        })))
     }
-    Ok(InputNoise::Named(list))
 }
 
 /// One of the engine's choices (`Scaling`, `Method`, ...) as a clap value:
@@ -184,31 +194,11 @@ pub fn parse_size(s: &str) -> std::result::Result<(u32, u32), String> {
     let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("`{s}` is not WIDTHxHEIGHT, e.g. 1280x800"))?;
     let p = |v: &str| v.trim().parse::<u32>().map_err(|_| format!("`{v}` is not a whole number of pixels"));
     let (w, h) = (p(w)?, p(h)?);
-    if !(320..=8192).contains(&w) || !(240..=8192).contains(&h) {
-        return Err(format!("{w}x{h} is out of range: width 320-8192, height 240-8192"));
+    let ([w0, h0], max) = (fingercal::limits::MIN_RENDER_SIZE, fingercal::limits::MAX_RENDER_SIDE);
+    if !(w0..=max).contains(&w) || !(h0..=max).contains(&h) {
+        return Err(format!("{w}x{h} is out of range: width {w0}-{max}, height {h0}-{max}"));
     }
     Ok((w, h))
-}
-
-pub fn non_negative(s: &str) -> std::result::Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
-        _ => Err(format!("`{s}` is not a finite number >= 0")),
-    }
-}
-
-pub fn fraction(s: &str) -> std::result::Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if (0.0..=1.0).contains(&v) => Ok(v),
-        _ => Err(format!("`{s}` is not a fraction in [0, 1]")),
-    }
-}
-
-pub fn holdout_fraction(s: &str) -> std::result::Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v > 0.0 && v <= MAX_HOLDOUT => Ok(v),
-        _ => Err(format!("`{s}` is not a fraction in (0, {MAX_HOLDOUT}], e.g. 0.3")),
-    }
 }
 
 pub fn positive(s: &str) -> std::result::Result<f64, String> {

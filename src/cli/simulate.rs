@@ -4,30 +4,26 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 
+use fingercal::sim::settings as T;
 use fingercal::sim::{self, CurlOptions, Noise};
 use fingercal::Result;
 
-use super::options::{fraction, model_and_truth, non_negative, positive, write_output};
+use super::options::{count, model_and_truth, number, write_output};
 
 #[derive(Args)]
 pub struct SimulateArgs {
-    /// Number of poses.
-    #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    #[arg(long = T::POSES.flag, help = T::POSES.help, default_value_t = T::POSES.count(), value_parser = count(&T::POSES))]
     poses: u64,
-    /// Noise seed.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long = T::SEED.flag, help = T::SEED.help, default_value_t = T::SEED.count(), value_parser = count(&T::SEED))]
     seed: u64,
-    /// Standard deviation of the glove angle noise, rad.
-    #[arg(long, default_value_t = 0.035, value_parser = non_negative)]
+    #[arg(long = T::NOISE_ANGLE.flag, help = T::NOISE_ANGLE.help, default_value_t = T::NOISE_ANGLE.number(), value_parser = number(&T::NOISE_ANGLE))]
     noise_angle: f64,
-    /// Standard deviation of the tracker noise, mm.
-    #[arg(long, default_value_t = 0.5, value_parser = non_negative)]
+    #[arg(long = T::NOISE_POS.flag, help = T::NOISE_POS.help, default_value_t = T::NOISE_POS.number(), value_parser = number(&T::NOISE_POS))]
     noise_pos: f64,
     /// Model JSON whose nominal values are the true finger (default: Table 4's calibrated values).
     #[arg(long, value_name = "MODEL.json")]
     truth: Option<PathBuf>,
-    /// Curl/uncurl cycles over the trial.
-    #[arg(long, default_value_t = 5.0, value_parser = positive)]
+    #[arg(long = T::CYCLES.flag, help = T::CYCLES.help, default_value_t = T::CYCLES.number(), value_parser = number(&T::CYCLES))]
     cycles: f64,
     /// Couple the DIP to 2/3 of the PIP.
     #[arg(long)]
@@ -35,19 +31,13 @@ pub struct SimulateArgs {
     /// Random unconstrained poses instead of a curl motion.
     #[arg(long, conflicts_with = "abduction")]
     random: bool,
-    /// Add a side-to-side MCP motion of this amplitude (base sensor, rad; e.g. 0.15): m becomes identifiable.
-    #[arg(long, default_value_t = 0.0, value_parser = non_negative, value_name = "RAD")]
-    abduction: f64,
-    /// Sample rate, Hz.
-    #[arg(long, default_value_t = 25.0, value_parser = positive)]
+    #[arg(long = T::ABDUCTION.flag, help = T::ABDUCTION.help, value_parser = number(&T::ABDUCTION), value_name = "RAD")]
+    abduction: Option<f64>,
+    #[arg(long = T::RATE.flag, help = T::RATE.help, default_value_t = T::RATE.number(), value_parser = number(&T::RATE))]
     rate: f64,
-    /// Displace this fraction of the tracker points by 20-60 mm in random directions (outliers).
-    #[arg(long, default_value_t = 0.0, value_parser = fraction, value_name = "FRAC")]
+    #[arg(long = T::OUTLIERS.flag, help = T::OUTLIERS.help, default_value_t = T::OUTLIERS.number(), value_parser = number(&T::OUTLIERS), value_name = "FRAC")]
     outliers: f64,
-    /// Add a smooth angle-dependent error of this amplitude to each glove reading (rad; section 4.3's Hall
-    /// sensors: about 0.035 = 2°): A sin(2π u + 1.1 i), u the true angle's place in its range. No estimator
-    /// removes it; the `# truth:` header records it.
-    #[arg(long, default_value_t = 0.0, value_parser = non_negative, value_name = "RAD")]
+    #[arg(long = T::GLOVE_NONLINEARITY.flag, help = T::GLOVE_NONLINEARITY.help, default_value_t = T::GLOVE_NONLINEARITY.number(), value_parser = number(&T::GLOVE_NONLINEARITY), value_name = "RAD")]
     glove_nonlinearity: f64,
     /// Output CSV ('-' for standard output).
     #[arg(short, long, value_name = "TRIAL.csv")]
@@ -56,12 +46,13 @@ pub struct SimulateArgs {
 
 pub fn run(a: SimulateArgs) -> Result<()> {
     let (model, truth) = model_and_truth(a.truth.as_deref())?;
+    let abduction = a.abduction.unwrap_or(0.0);
     let curl = CurlOptions {
         poses: a.poses as usize,
         cycles: a.cycles,
         coupled_dip: a.coupled_dip,
         rate_hz: a.rate,
-        abduction: a.abduction,
+        abduction,
         ..CurlOptions::default()
     };
     let inputs = if a.random {
@@ -79,11 +70,11 @@ pub fn run(a: SimulateArgs) -> Result<()> {
         truth_text.push(format!("{}={}", sim::GLOVE_NONLINEARITY_KEY, a.glove_nonlinearity));
     }
     let comment = format!(
-        "fingercal simulate: {} {} poses at {} Hz, seed {}\nnoise: glove {} rad, tracker {} mm, {} outliers of 20-60 mm\ntruth: {}",
+        "fingercal simulate: {} {} poses at {} Hz, seed {}\nnoise: glove {} rad, tracker {} mm, {} outliers of {}-{} mm\ntruth: {}",
         trial.len(),
-        match (a.random, a.abduction > 0.0) {
+        match (a.random, abduction > 0.0) {
             (true, _) => "random".to_string(),
-            (false, true) => format!("curl/uncurl with {} rad abduction", a.abduction),
+            (false, true) => format!("curl/uncurl with {abduction} rad abduction"),
             (false, false) => "curl/uncurl".to_string(),
         },
         curl.rate_hz,
@@ -91,6 +82,8 @@ pub fn run(a: SimulateArgs) -> Result<()> {
         a.noise_angle,
         a.noise_pos,
         moved.len(),
+        sim::OUTLIER_RANGE_MM.0,
+        sim::OUTLIER_RANGE_MM.1,
         truth_text.join(" ")
     );
     write_output(&a.output, &trial.to_csv(&comment))?;

@@ -11,3 +11,12 @@ pub use motion::{
     add_glove_nonlinearity, add_outliers, curl_inputs, curl_motion, perturb, random_poses, simulate, CurlOptions,
     Noise, GLOVE_NONLINEARITY_KEY, OUTLIER_RANGE_MM,
 };
+
+/// The simulation's and Monte Carlo's settings tables (`crate::settings`).
+pub mod settings {
+    pub use super::montecarlo::{INIT_ERROR, MONTECARLO_SETTINGS, TRIALS};
+    pub use super::motion::{
+        ABDUCTION, CYCLES, GLOVE_NONLINEARITY, NOISE_ANGLE, NOISE_POS, OUTLIERS, POSES, RATE, SEED, SIMULATION_SETTINGS,
+        SIM_INIT_ERROR,
+    };
+}

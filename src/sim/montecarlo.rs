@@ -1,10 +1,11 @@
 use serde::Serialize;
 
-use super::motion::{perturb, simulate, CurlOptions, Noise};
+use super::motion::{self, perturb, simulate, CurlOptions, Noise};
 use crate::calibration::{Calibration, Estimator, Fit, NoiseModel, Options, StopReason};
 use crate::error::{Error, Result};
 use crate::kinematics::Model;
 use crate::limits::MAX_MONTECARLO_POSES;
+use crate::settings::{DefaultValue as D, Range, Setting};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MonteCarloOptions {
@@ -19,14 +20,38 @@ pub struct MonteCarloOptions {
     pub fit_noise: Option<Noise>,
 }
 
+/// A Monte Carlo run's settings: `fingercal montecarlo`'s flags, the Monte
+/// Carlo window, the JS `start_montecarlo` and an exercise's `mc_*` setup.
+/// The noise, poses and seed are the simulation's settings.
+pub static MONTECARLO_SETTINGS: [&Setting; 6] =
+    [&TRIALS, &INIT_ERROR, &motion::NOISE_ANGLE, &motion::NOISE_POS, &motion::POSES, &motion::SEED];
+
+pub static TRIALS: Setting = Setting {
+    key: "trials",
+    flag: "trials",
+    default: D::Count(200),
+    range: Range::Count { min: 1, max: 1_000_000 },
+    unit: "",
+    help: "Number of simulated trials (trials x poses at most MAX_MONTECARLO_POSES).",
+};
+pub static INIT_ERROR: Setting = Setting {
+    key: "init_error",
+    flag: "init-error",
+    default: D::Number(0.8),
+    range: Range::Number { min: 0.0, min_open: false, max: 1.0, max_open: true },
+    unit: "",
+    help: "Largest relative error of the initial estimate (0.8 = 80 %): each identified parameter starts at \
+           its true value times 1 + u, u uniform in [-e, e].",
+};
+
 impl Default for MonteCarloOptions {
     fn default() -> Self {
         MonteCarloOptions {
-            trials: 100,
-            init_error: 0.8,
+            trials: TRIALS.count() as usize,
+            init_error: INIT_ERROR.number(),
             noise: Noise::PAPER,
-            poses: 500,
-            seed: 1,
+            poses: motion::POSES.count() as usize,
+            seed: motion::SEED.count(),
             solver: Options::default(),
             fit_noise: None,
         }

@@ -68,19 +68,110 @@ pub fn random_poses(model: &Model, n: usize, seed: u64) -> Vec<f64> {
     out
 }
 
-/// Measurement noise, standard deviations.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Noise {
-    /// On each measured glove angle, rad (UDHM: 0.035).
-    pub angle_rad: f64,
-    /// On each tracker coordinate, mm (OPTOTRAK: 0.5).
-    pub position_mm: f64,
-}
+pub use crate::calibration::Noise;
+use crate::settings::{above, at_least, DefaultValue as D, Range, Setting};
 
-impl Noise {
-    pub const PAPER: Noise = Noise { angle_rad: 0.035, position_mm: 0.5 };
-    pub const NONE: Noise = Noise { angle_rad: 0.0, position_mm: 0.0 };
-}
+/// A simulation's settings: `fingercal simulate`'s flags, the simulate
+/// panel, the JS `simulate_json` and an exercise's `sim=` setup.
+pub static SIMULATION_SETTINGS: [&Setting; 10] = [
+    &POSES,
+    &SEED,
+    &NOISE_ANGLE,
+    &NOISE_POS,
+    &CYCLES,
+    &ABDUCTION,
+    &RATE,
+    &OUTLIERS,
+    &GLOVE_NONLINEARITY,
+    &SIM_INIT_ERROR,
+];
+
+/// The app's simulated trial starts from its initial estimate unless asked
+/// (Monte Carlo's `init_error` perturbs by default).
+pub static SIM_INIT_ERROR: Setting = Setting {
+    key: "init_error",
+    flag: "init-error",
+    default: D::Number(0.0),
+    range: Range::Number { min: 0.0, min_open: false, max: 1.0, max_open: true },
+    unit: "",
+    help: "Largest relative error put on the initial estimate of the simulated trial (0: as it is).",
+};
+
+pub static POSES: Setting = Setting {
+    key: "poses",
+    flag: "poses",
+    default: D::Count(500),
+    range: Range::Count { min: 1, max: crate::limits::MAX_POSES as u64 },
+    unit: "",
+    help: "Number of poses.",
+};
+pub static SEED: Setting = Setting {
+    key: "seed",
+    flag: "seed",
+    default: D::Count(1),
+    range: Range::Count { min: 0, max: u64::MAX },
+    unit: "",
+    help: "Noise seed.",
+};
+pub static NOISE_ANGLE: Setting = Setting {
+    key: "noise_angle",
+    flag: "noise-angle",
+    default: D::Number(Noise::PAPER.angle_rad),
+    range: at_least(0.0),
+    unit: "rad",
+    help: "Standard deviation of the glove angle noise, rad (the paper's UDHM: 0.035).",
+};
+pub static NOISE_POS: Setting = Setting {
+    key: "noise_pos",
+    flag: "noise-pos",
+    default: D::Number(Noise::PAPER.position_mm),
+    range: at_least(0.0),
+    unit: "mm",
+    help: "Standard deviation of the tracker noise, mm (the paper's OPTOTRAK: 0.5).",
+};
+pub static CYCLES: Setting = Setting {
+    key: "cycles",
+    flag: "cycles",
+    default: D::Number(5.0),
+    range: above(0.0),
+    unit: "",
+    help: "Curl/uncurl cycles over the trial.",
+};
+pub static ABDUCTION: Setting = Setting {
+    key: "abduction",
+    flag: "abduction",
+    default: D::Number(0.15),
+    range: at_least(0.0),
+    unit: "rad",
+    help: "Amplitude of a side-to-side MCP motion (the base sensor), rad: m becomes identifiable. \
+           The command line adds none unless given; the app's curl with abduction uses 0.15.",
+};
+pub static RATE: Setting = Setting {
+    key: "rate_hz",
+    flag: "rate",
+    default: D::Number(25.0),
+    range: above(0.0),
+    unit: "Hz",
+    help: "Sample rate, Hz.",
+};
+pub static OUTLIERS: Setting = Setting {
+    key: "outliers",
+    flag: "outliers",
+    default: D::Number(0.0),
+    range: Range::Number { min: 0.0, min_open: false, max: 0.5, max_open: false },
+    unit: "",
+    help: "Displace this fraction of the tracker points by OUTLIER_RANGE_MM in random directions (outliers).",
+};
+pub static GLOVE_NONLINEARITY: Setting = Setting {
+    key: "glove_nonlinearity",
+    flag: "glove-nonlinearity",
+    default: D::Number(0.0),
+    range: at_least(0.0),
+    unit: "rad",
+    help: "Add a smooth angle-dependent error of this amplitude to each glove reading (rad; section 4.3's Hall \
+           sensors: about 0.035 = 2°): A sin(2π u + 1.1 i), u the true angle's place in its range. No estimator \
+           removes it; the `# truth:` header records it.",
+};
 
 /// A trial of the finger `truth` moving through `inputs` (row-major, model input
 /// order). The glove readings and the tracker get seeded Gaussian noise; inputs

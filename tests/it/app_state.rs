@@ -99,7 +99,7 @@ fn options_json_sets_loss_and_holdout_and_refuses_bad_values_whole() {
     assert_eq!(report["validation"]["test_poses"].as_array().unwrap().len(), 150);
     let before = (*s.cal.options(), s.cal.holdout(), s.cal.parameters().to_vec());
     for (bad, says) in [
-        (r#"{"loss":"tukey"}"#, "unknown loss `tukey`"),
+        (r#"{"loss":"tukey"}"#, "`loss` must be linear, huber or cauchy, not `tukey`"),
         (r#"{"holdout":0.95}"#, "(0, 0.9]"),
         (r#"{"loss":"cauchy","loss_scale":-1}"#, "loss_scale"),
         (r#"{"colour":"red"}"#, "unknown key `colour`"),
@@ -225,7 +225,7 @@ fn monte_carlo_in_the_app_runs_cancels_and_reports_distributions() {
     assert!(*cancelled && mc.trials < 5000);
     // Bad settings: a clear message, nothing started.
     for (bad, says) in [
-        (r#"{"trials": 0}"#, "at least one trial"),
+        (r#"{"trials": 0}"#, "`trials` must be a whole number from 1"),
         (r#"{"poses": 2}"#, "too few"),
         (r#"{"trials": 100000, "poses": 100000}"#, "MAX_MONTECARLO_POSES"),
         (r#"{"colour": 1}"#, "unknown key"),
@@ -319,9 +319,9 @@ fn errors_in_variables_through_the_api_and_across_loads() {
     assert_eq!(s.cal.given_noise_model(), Some(&noise), "the noise model survives a new trial");
     s.run_to_end();
     assert!(s.cal.converged() && s.cal.corrected_inputs().is_some());
-    let text = s.lesson_live("Live: {estimators}");
+    let text = fingercal::app::lesson_live(&s, "Live: {estimators}");
     assert!(text.contains("least squares") && text.contains("errors in variables") && !text.contains('{'), "{text}");
-    assert_eq!(s.lesson_live("no placeholder"), "no placeholder");
+    assert_eq!(fingercal::app::lesson_live(&s, "no placeholder"), "no placeholder");
     s.set_options_json(r#"{"noise_model": null, "estimator": "ls", "std_errors": "sandwich"}"#).unwrap();
     assert!(s.cal.given_noise_model().is_none() && s.cal.noise_model().is_none());
     assert_eq!(s.cal.statistics().std_errors_kind, fingercal::calibration::StdErrors::Sandwich);

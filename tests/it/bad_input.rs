@@ -211,7 +211,7 @@ fn bad_arguments_are_clear() {
     let out_file = d.path().join("x.csv");
     for flag in ["--noise-angle", "--noise-pos"] {
         let e = arg_fails(&["simulate", "--poses", "20", &format!("{flag}=-1"), "-o", out_file.to_str().unwrap()]);
-        assert!(e.contains(flag) && e.contains("finite number >= 0"), "{flag}: {e}");
+        assert!(e.contains(flag) && e.contains("must be a number >= 0 (") && e.contains("not `-1`"), "{flag}: {e}");
         assert!(!out_file.exists(), "{flag}: a trial was written");
     }
 }
@@ -331,7 +331,7 @@ fn holdout_loss_scale_and_validate_arguments() {
     assert!(e.contains("too few poses left to fit: 3 of 30") && e.contains("t.csv"), "{e}");
     for bad in ["0", "-1", "inf", "NaN"] {
         let e = arg_fails(&["calibrate", t, "--loss", "huber", &format!("--loss-scale={bad}")]);
-        assert!(e.contains("--loss-scale") && e.contains("finite number > 0"), "{bad}: {e}");
+        assert!(e.contains("--loss-scale") && e.contains("`loss_scale` must be a number > 0 (mm)"), "{bad}: {e}");
     }
     let out = Command::new(env!("CARGO_BIN_EXE_fingercal")).args(["calibrate", t, "--loss", "tukey"]).output().unwrap();
     let e = String::from_utf8_lossy(&out.stderr);

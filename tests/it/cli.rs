@@ -341,7 +341,7 @@ fn render_a_link_state_headlessly_and_refuse_bad_states() {
         assert!(!err.contains("panicked"), "{err}");
         assert!(!std::path::Path::new(x).exists(), "{args:?} wrote a PNG");
     };
-    bad(&["render", "--state", "trial=trial2&method=newton", "--out", x], "use gn or lm");
+    bad(&["render", "--state", "trial=trial2&method=newton", "--out", x], "`method` must be gn or lm, not `newton`");
     bad(&["render", "--state", "sv=13", "--out", x], "1 to 12");
     bad(&["render", "--state", "trial=nope", "--out", x], "no built-in trial");
     bad(&["render", "assets/trial1.csv", "--state", "trial=trial2", "--out", x], "not both");

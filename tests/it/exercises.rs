@@ -1,7 +1,7 @@
 //! Every shipped exercise, answered right (with the engine's own answer,
 //! `solve_exercise`) and wrong, the way the JS API and the panel do.
 
-use fingercal::app::{AppState, ExerciseSet};
+use fingercal::app::{AppState, ExerciseSet, Teaching};
 
 fn json(s: &str) -> serde_json::Value {
     serde_json::from_str(s).unwrap_or_else(|e| panic!("{e}: {s}"))
@@ -49,8 +49,8 @@ fn scene(s: &AppState) -> String {
 
 #[test]
 fn every_exercise_accepts_the_engines_answer_and_refuses_another() {
-    let mut s = AppState::new();
-    let list = json(&s.exercises_json());
+    let (mut s, mut t) = (AppState::new(), Teaching::default());
+    let list = json(&Teaching::exercises_json());
     let list = list.as_array().unwrap();
     assert!(list.len() >= 12, "{} exercises", list.len());
     let mut table = Vec::new();
@@ -58,10 +58,10 @@ fn every_exercise_accepts_the_engines_answer_and_refuses_another() {
         let id = e["id"].as_str().unwrap();
         let kind = e["kind"].as_str().unwrap();
         let options = e["options"].as_array().map_or(0, |o| o.len());
-        let right = json(&s.solve_exercise(id).unwrap_or_else(|err| panic!("{id}: {err}")));
+        let right = json(&t.solve_exercise(&mut s, id).unwrap_or_else(|err| panic!("{id}: {err}")));
         assert!(!right.is_null(), "{id}: the engine has no answer");
-        let before = (json(&s.exercise_json())["now"].clone(), scene(&s));
-        let got = json(&s.answer_exercise(id, &right.to_string()).unwrap());
+        let before = (json(&t.exercise_json(&s))["now"].clone(), scene(&s));
+        let got = json(&t.answer_exercise(&mut s, id, &right.to_string()).unwrap());
         assert_eq!(got["correct"], true, "{id}: the engine's answer {right} was refused: {got}");
         let reveal = got["reveal"].as_str().unwrap().to_string();
         assert!(
@@ -69,7 +69,7 @@ fn every_exercise_accepts_the_engines_answer_and_refuses_another() {
             "{id}: {reveal}"
         );
         assert!(reveal.contains("section") || reveal.contains("Table") || reveal.contains("Fig."), "{id}: no citation");
-        let after = json(&s.exercise_json());
+        let after = json(&t.exercise_json(&s));
         assert_eq!(after["revealed"], true, "{id}");
         let ex = &ExerciseSet::builtin().exercises[ExerciseSet::builtin().position(id).unwrap()];
         let now = (after["now"].clone(), scene(&s));
@@ -78,45 +78,49 @@ fn every_exercise_accepts_the_engines_answer_and_refuses_another() {
         } else {
             assert!(s.montecarlo.result.is_some(), "{id}: no reveal_state and no Monte Carlo run to show");
         }
-        s.open_exercise(id).unwrap();
+        t.open_exercise(&mut s, id).unwrap();
         let wrong = wrong_answer(kind, &right, options);
-        let got = json(&s.answer_exercise(id, &wrong).unwrap());
+        let got = json(&t.answer_exercise(&mut s, id, &wrong).unwrap());
         assert_eq!(got["correct"], false, "{id}: the wrong answer {wrong} was accepted (right: {right})");
-        assert_eq!(json(&s.exercise_json())["revealed"], false, "{id}: a wrong answer revealed");
+        assert_eq!(json(&t.exercise_json(&s))["revealed"], false, "{id}: a wrong answer revealed");
         table.push(format!("{id:<22} {kind:<10} right {right} wrong {wrong}: {}\n    {reveal}", got["answer"]));
     }
     println!("{}", table.join("\n"));
-    let summary = json(&s.exercise_summary_json());
+    let summary = json(&t.exercise_summary_json());
     assert_eq!(summary["correct"].as_u64(), Some(list.len() as u64), "{summary}");
     assert!(summary["records"].as_array().unwrap().iter().all(|r| r["tries"] == 2 && r["tries_to_correct"] == 1));
-    let text = s.exercise_summary_text();
+    let text = t.exercise_summary_text();
     assert!(text.starts_with(&format!("fingercal exercises: {0} of {0} answered right", list.len())), "{text}");
 }
 
 #[test]
 fn bad_answers_and_ids_are_refused_with_a_reason() {
-    let mut s = AppState::new();
-    assert!(s.open_exercise("nope").unwrap_err().contains("no exercise `nope`"));
-    let e = s.answer_exercise("planar-zero-sv", "\"three\"").unwrap_err();
+    let (mut s, mut t) = (AppState::new(), Teaching::default());
+    assert!(t.open_exercise(&mut s, "nope").unwrap_err().contains("no exercise `nope`"));
+    let e = t.answer_exercise(&mut s, "planar-zero-sv", "\"three\"").unwrap_err();
     assert!(e.contains("wants a number"), "{e}");
-    let e = s.answer_exercise("planar-zero-sv", "{").unwrap_err();
+    let e = t.answer_exercise(&mut s, "planar-zero-sv", "{").unwrap_err();
     assert!(e.contains("answer JSON"), "{e}");
-    let e = s.answer_exercise("scaling-fit", "7").unwrap_err();
+    let e = t.answer_exercise(&mut s, "scaling-fit", "7").unwrap_err();
     assert!(e.contains("option index from 0 to"), "{e}");
-    assert_eq!(json(&s.exercise_summary_json())["records"][0]["tries"], 0);
+    assert_eq!(json(&t.exercise_summary_json())["records"][0]["tries"], 0);
 }
 
 #[test]
 fn an_exercise_opens_in_its_state_by_link_and_keeps_the_records() {
-    let mut s = AppState::new();
+    let (mut s, mut t) = (AppState::new(), Teaching::default());
     let k = ExerciseSet::builtin().position("kappa-bar").unwrap();
-    s.apply_url_state_complete("scaling=column&iter=4");
-    s.apply_url_state_complete(&format!("exercise={}", k + 1));
+    t.apply_url_state_complete(&mut s, "scaling=column&iter=4");
+    t.apply_url_state_complete(&mut s, &format!("exercise={}", k + 1));
     assert_eq!(s.cal.options().scaling.name(), "none", "the exercise's own state");
     assert_eq!(s.cal.iterations(), 0);
-    let got = json(&s.answer_exercise("kappa-bar", "\"scaling=extremal\"").unwrap());
+    let got = json(&t.answer_exercise(&mut s, "kappa-bar", "\"scaling=extremal\"").unwrap());
     assert_eq!(got["correct"], true, "{got}");
-    s.open_lesson(3).unwrap();
-    assert!(s.exercises.open.is_none() && s.exercises.records["kappa-bar"].correct);
-    assert!(s.url_state().to_hash().contains("lesson=3") && !s.url_state().to_hash().contains("exercise"));
+    t.open_lesson(&mut s, 3).unwrap();
+    assert!(t.exercises.open.is_none() && t.exercises.records["kappa-bar"].correct);
+    let hash = t.url_state(&s).to_hash();
+    assert!(hash.contains("lesson=3") && !hash.contains("exercise"), "{hash}");
+    // Closed, the user's own session is back: the link's column scaling, 4 iterations.
+    t.open_lesson(&mut s, 0).unwrap();
+    assert_eq!((s.cal.options().scaling.name(), s.cal.iterations()), ("column", 4));
 }

@@ -21,6 +21,7 @@ mod paper;
 mod parsers_prop;
 mod second_model;
 mod selection;
+mod settings;
 mod simulate;
 mod solver;
 mod structure;
@@ -40,6 +41,8 @@ mod snapshots;
 mod snapshots_teaching;
 #[cfg(feature = "app")]
 mod teaching;
+#[cfg(feature = "app")]
+mod teaching_wing;
 
 /// Cargo builds every tests/*.rs as a binary of its own, linking the library
 /// again: a test file belongs in tests/it/ as a module of this one.

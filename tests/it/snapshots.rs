@@ -315,18 +315,18 @@ fn snapshot_explorer_on_a_null_vector_opened_from_table_2() {
 fn snapshot_lesson_step_four_after_try_it() {
     let mut h = app();
     click_named(&mut h, "lesson_open");
-    assert_eq!(h.state().state.lesson_step, Some(0));
+    assert_eq!(h.state().teaching.step, Some(0));
     for _ in 0..3 {
         click_named(&mut h, "lesson_next");
     }
-    assert_eq!(h.state().state.lesson_step, Some(3), "step 4: SVD and rank");
+    assert_eq!(h.state().teaching.step, Some(3), "step 4: SVD and rank");
     click_named(&mut h, "lesson_try");
     assert_eq!(h.state().state.explorer.selected, Some((fingercal::app::SvSet::Planar, 9)));
     // The step's views are outlined where they are drawn; Back goes back.
     hold_at_peak(&mut h);
     h.snapshot("14_lesson_step");
     click_named(&mut h, "lesson_back");
-    assert_eq!(h.state().state.lesson_step, Some(2));
+    assert_eq!(h.state().teaching.step, Some(2));
 }
 
 #[test]

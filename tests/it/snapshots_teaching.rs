@@ -2,38 +2,43 @@
 //! that drive the lesson and the exercises.
 
 use super::snapshots::{app_at, click_named, converge};
-use fingercal::app::ExerciseSet;
+use fingercal::app::{ExerciseSet, FingercalApp};
+
+fn open_exercise(app: &mut FingercalApp, k: usize) -> Result<(), String> {
+    app.teaching.open_exercise_at(&mut app.state, k)
+}
 
 #[test]
 fn snapshot_an_exercise_before_and_after_its_reveal() {
     let mut h = app_at((1280, 800), true);
     click_named(&mut h, "exercises_open");
-    assert_eq!(h.state().state.exercises.open, Some(0), "the menu opens the first exercise not yet right");
+    assert_eq!(h.state().teaching.exercises.open, Some(0), "the menu opens the first exercise not yet right");
     let k = ExerciseSet::builtin().position("arrow-d2").unwrap();
-    h.state_mut().state.open_exercise_at(k).unwrap();
+    open_exercise(h.state_mut(), k).unwrap();
     h.run_steps(3);
     assert!(h.state().state.jacobian_parameter.is_none(), "the arrow is hidden until the answer");
     h.snapshot("30_exercise_question");
     // The engine says which option is right; the student clicks it and presses Enter.
-    let right: usize = h.state_mut().state.solve_exercise("arrow-d2").unwrap().parse().unwrap();
+    let app = h.state_mut();
+    let right: usize = app.teaching.solve_exercise(&mut app.state, "arrow-d2").unwrap().parse().unwrap();
     h.run_steps(2);
     click_named(&mut h, "exercise_hint");
     click_named(&mut h, &format!("exercise_option_{right}"));
     h.key_press(egui::Key::Enter);
     h.run_steps(3);
-    let s = &h.state().state;
-    assert!(s.exercises.revealed && s.exercises.outcome.as_ref().and_then(|o| o.correct) == Some(true));
+    let (s, t) = (&h.state().state, &h.state().teaching);
+    assert!(t.exercises.revealed && t.exercises.outcome.as_ref().and_then(|o| o.correct) == Some(true));
     assert_eq!(s.jacobian_parameter, s.model().parameter_index("d2"), "the reveal draws d2's arrow");
-    let r = &s.exercises.records["arrow-d2"];
+    let r = &t.exercises.records["arrow-d2"];
     assert!(r.correct && r.hinted && r.tries == 1, "{r:?}");
     h.snapshot("31_exercise_revealed");
     // Right goes on to the next exercise, Escape closes.
     h.key_press(egui::Key::ArrowRight);
     h.run_steps(2);
-    assert_eq!(h.state().state.exercises.open, Some(k + 1));
+    assert_eq!(h.state().teaching.exercises.open, Some(k + 1));
     h.key_press(egui::Key::Escape);
     h.run_steps(2);
-    assert_eq!(h.state().state.exercises.open, None);
+    assert_eq!(h.state().teaching.exercises.open, None);
 }
 
 #[test]
@@ -44,17 +49,17 @@ fn the_keys_walk_the_lesson() {
     h.run_steps(2);
     h.key_press(egui::Key::ArrowRight);
     h.run_steps(2);
-    assert_eq!(h.state().state.lesson_step, Some(2));
+    assert_eq!(h.state().teaching.step, Some(2));
     h.key_press(egui::Key::ArrowLeft);
     h.run_steps(2);
-    assert_eq!(h.state().state.lesson_step, Some(1));
+    assert_eq!(h.state().teaching.step, Some(1));
     // Enter is the step's Try it (step 2 plays the trial).
     h.key_press(egui::Key::Enter);
     h.run_steps(2);
     assert!(h.state().state.playing);
     h.key_press(egui::Key::Escape);
     h.run_steps(2);
-    assert_eq!(h.state().state.lesson_step, None);
+    assert_eq!(h.state().teaching.step, None);
 }
 
 #[test]
@@ -84,7 +89,7 @@ fn snapshot_small_screen_explorer_and_table() {
 fn every_exercise_opens_with_its_views_drawn_and_outlined() {
     let mut h = app_at((1280, 800), true);
     for (k, e) in ExerciseSet::builtin().exercises.iter().enumerate() {
-        h.state_mut().state.open_exercise_at(k).unwrap_or_else(|err| panic!("{}: {err}", e.id));
+        open_exercise(h.state_mut(), k).unwrap_or_else(|err| panic!("{}: {err}", e.id));
         h.run_steps(3);
         let s = &h.state().state;
         assert_eq!(s.error, None, "{}", e.id);
@@ -100,21 +105,22 @@ fn clicks_in_a_plot_pick_the_poses_of_a_poses_exercise() {
     use super::snapshots::click;
     let mut h = app_at((1280, 800), true);
     let k = ExerciseSet::builtin().position("select-click").unwrap();
-    h.state_mut().state.open_exercise_at(k).unwrap();
+    open_exercise(h.state_mut(), k).unwrap();
     h.run_steps(3);
     let r = h.state().state.layout.get("joint_angles").unwrap();
     let at = |f: f32| egui::pos2(r.x + f * r.w, r.y + r.h / 2.0);
     for f in [0.25, 0.5, 0.75] {
         click(&mut h, at(f));
     }
-    let picked = h.state().state.exercises.draft.poses.clone();
+    let picked = h.state().teaching.exercises.draft.poses.clone();
     assert_eq!(picked.len(), 3, "{picked:?}");
     assert!(picked.windows(2).all(|w| w[0] < w[1]), "poses later in time: {picked:?}");
     click(&mut h, at(0.5));
-    assert_eq!(h.state().state.exercises.draft.poses, vec![picked[0], picked[2]], "a second click takes one out");
+    assert_eq!(h.state().teaching.exercises.draft.poses, vec![picked[0], picked[2]], "a second click takes one out");
     // Outside exercise mode a click only selects the pose.
-    h.state_mut().state.exercises.open = None;
+    let app = h.state_mut();
+    app.teaching.close(&mut app.state);
     h.run_steps(2);
     click(&mut h, at(0.6));
-    assert_eq!(h.state().state.exercises.draft.poses.len(), 2);
+    assert_eq!(h.state().teaching.exercises.draft.poses.len(), 2);
 }

@@ -12,8 +12,10 @@ const MAX_FN_LINES: usize = 80;
 /// it, says why the function is long.
 const LONG_WHY: &str = "long:";
 
+/// The checkout whose `src/` is read: this one, or another named by
+/// `FINGERCAL_STRUCTURE_ROOT` (to show what the tests say of an older tree).
 fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    std::env::var_os("FINGERCAL_STRUCTURE_ROOT").map_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")), PathBuf::from)
 }
 
 /// Every `.rs` file under `dir`, as paths relative to `src/`.
@@ -105,10 +107,45 @@ fn expand_use(tree: &str) -> Vec<String> {
     parts.iter().filter(|p| !p.trim().is_empty()).flat_map(|p| expand_use(p)).map(|p| format!("{prefix}{p}")).collect()
 }
 
+/// The names each file re-exports (`pub use a::b::Name;`, `pub use a::{B as C}`):
+/// file -> name -> the path it stands for.
+type Reexports = BTreeMap<String, BTreeMap<String, String>>;
+
+fn reexports_of(text: &str) -> BTreeMap<String, String> {
+    let code = code_only(text);
+    let mut out = BTreeMap::new();
+    for stmt in code.split(';') {
+        let t = stmt.trim_start();
+        let Some(tree) = t.strip_prefix("pub use ").or_else(|| t.strip_prefix("pub(crate) use ")) else { continue };
+        for path in expand_use(tree) {
+            let (path, alias) = match path.split_once(" as ") {
+                Some((p, a)) => (p.trim().to_string(), a.trim().to_string()),
+                None => (path.trim().to_string(), path.rsplit("::").next().unwrap_or("").trim().to_string()),
+            };
+            if !alias.is_empty() && alias != "*" {
+                out.insert(alias, path);
+            }
+        }
+    }
+    out
+}
+
 /// The file a path names, from the module `here`: the deepest module of it
-/// that is a file of the tree. `crate::`, `super::`, `self::` and a child
+/// that is a file of the tree, or, where the path then names an item that
+/// module re-exports, the file the re-export leads to (followed to the
+/// file that defines it). `crate::`, `super::`, `self::` and a child
 /// module's name start it; anything else (another crate) names no file.
-fn resolve(path: &str, here: &[String], modules: &BTreeMap<Vec<String>, String>) -> Option<String> {
+fn resolve(path: &str, here: &[String], modules: &BTreeMap<Vec<String>, String>, re: &Reexports) -> Option<String> {
+    resolve_at(path, here, modules, re, 0)
+}
+
+fn resolve_at(
+    path: &str,
+    here: &[String],
+    modules: &BTreeMap<Vec<String>, String>,
+    re: &Reexports,
+    depth: usize,
+) -> Option<String> {
     let segs: Vec<String> = path
         .split("::")
         .map(|s| s.trim().chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect::<String>())
@@ -137,8 +174,8 @@ fn resolve(path: &str, here: &[String], modules: &BTreeMap<Vec<String>, String>)
         }
         None => return None,
     }
-    // The module the path starts in, then the deepest module it names (an
-    // item's name ends the walk: `super::Name` is an item of the parent).
+    // The module the path starts in, then the deepest module it names; an
+    // item's name ends the walk, and a re-exported one is followed.
     let mut target = modules.get(&base).cloned();
     for seg in &segs[k..] {
         if seg.is_empty() {
@@ -147,7 +184,17 @@ fn resolve(path: &str, here: &[String], modules: &BTreeMap<Vec<String>, String>)
         base.push(seg.clone());
         match modules.get(&base) {
             Some(f) => target = Some(f.clone()),
-            None => break,
+            None => {
+                base.pop();
+                let via = target.as_ref().and_then(|f| re.get(f)).and_then(|names| names.get(seg));
+                if let (Some(via), true) = (via, depth < 8) {
+                    let from = modules.iter().find(|(_, f)| Some(*f) == target.as_ref()).map(|(m, _)| m.clone());
+                    if let Some(found) = from.and_then(|m| resolve_at(via, &m, modules, re, depth + 1)) {
+                        target = Some(found);
+                    }
+                }
+                break;
+            }
         }
     }
     target
@@ -156,7 +203,7 @@ fn resolve(path: &str, here: &[String], modules: &BTreeMap<Vec<String>, String>)
 /// The files a file takes names from: its `use` declarations, and the
 /// `crate::a::b` and `super::c` paths in its code. A re-export (`pub use`)
 /// or a module declaration names a child, not a dependency, and is left out.
-fn imports(file: &str, text: &str, modules: &BTreeMap<Vec<String>, String>) -> BTreeSet<String> {
+fn imports(file: &str, text: &str, modules: &BTreeMap<Vec<String>, String>, re: &Reexports) -> BTreeSet<String> {
     let here = module_of(file);
     // A file's unit tests sit in an inner module at its end: not its layering.
     let text = text.split("#[cfg(test)]\nmod tests").next().unwrap_or(text);
@@ -189,7 +236,7 @@ fn imports(file: &str, text: &str, modules: &BTreeMap<Vec<String>, String>) -> B
             paths.push(path);
         }
     }
-    paths.iter().filter_map(|p| resolve(p, &here, modules)).filter(|f| f != file).collect()
+    paths.iter().filter_map(|p| resolve(p, &here, modules, re)).filter(|f| f != file).collect()
 }
 
 /// The strongly connected components with more than one file (Tarjan).
@@ -258,7 +305,8 @@ fn import_map() -> BTreeMap<String, BTreeSet<String>> {
     let files = all_sources();
     let lib: Vec<&(String, String)> = files.iter().filter(|(f, _)| f != "main.rs" && !f.starts_with("cli/")).collect();
     let modules: BTreeMap<Vec<String>, String> = lib.iter().map(|(f, _)| (module_of(f), f.clone())).collect();
-    lib.iter().map(|(f, text)| (f.clone(), imports(f, text, &modules))).collect()
+    let re: Reexports = lib.iter().map(|(f, text)| (f.clone(), reexports_of(text))).collect();
+    lib.iter().map(|(f, text)| (f.clone(), imports(f, text, &modules, &re))).collect()
 }
 
 #[test]
@@ -295,6 +343,8 @@ fn the_engine_imports_no_view_and_the_session_no_panel() {
             let bad: Vec<_> = deps.iter().filter(|d| d.starts_with("app/") && !allowed(d)).collect();
             assert!(bad.is_empty(), "the session's {file} imports the views {bad:?}");
             assert!(!text_of(file).contains("egui_plot"), "{file} uses egui_plot");
+            let teaching: Vec<_> = deps.iter().filter(|d| d.starts_with("app/teaching/")).collect();
+            assert!(teaching.is_empty(), "the session's {file} imports the teaching wing {teaching:?}");
         }
     }
 }
@@ -383,6 +433,19 @@ fn every_design_section_a_comment_cites_exists() {
 }
 
 #[test]
+fn the_import_map_follows_re_exports_to_the_defining_file() {
+    let map = import_map();
+    // `use super::UrlState` in the teaching wing names session/link.rs, which
+    // defines it, through session/mod.rs's `pub use link::{stem, UrlState}`.
+    assert!(map["app/teaching/lesson.rs"].contains("app/session/link.rs"), "{:?}", map["app/teaching/lesson.rs"]);
+    // A name defined in mod.rs itself stays there.
+    assert!(map["app/teaching/mod.rs"].contains("app/session/mod.rs"));
+    let re = reexports_of("pub use a::{B, c::D as E};\npub(crate) use f::G;\nuse h::I;");
+    assert_eq!(re.keys().map(String::as_str).collect::<Vec<_>>(), ["B", "E", "G"]);
+    assert_eq!(re["E"], "a::c::D");
+}
+
+#[test]
 fn the_import_map_reads_use_trees_and_finds_circles() {
     assert_eq!(expand_use("a::{b, c::{d, e}}"), ["a::b", "a::c::d", "a::c::e"]);
     let g: BTreeMap<String, BTreeSet<String>> =
@@ -393,7 +456,41 @@ fn the_import_map_reads_use_trees_and_finds_circles() {
     assert_eq!(circles(&g), vec![vec!["a".to_string(), "b".into(), "c".into()]]);
     let map = import_map();
     // A sibling's item, a parent's item and an inline path are all seen.
-    assert!(map["app/session/url.rs"].contains("app/session/mod.rs"));
+    assert!(map["app/session/apply_link.rs"].contains("app/session/mod.rs"));
     assert!(map["app/finger_scene.rs"].contains("app/finger_view.rs"));
     assert!(map["app/session/montecarlo.rs"].contains("app/platform.rs"));
+}
+
+/// Every file of `src/` is named in ARCHITECTURE.md, by its path from `src/`
+/// in backticks (`app/teaching/mod.rs`), so that the map of rooms stays whole.
+#[test]
+fn architecture_md_names_every_file_of_src() {
+    let arch = std::fs::read_to_string(root().join("ARCHITECTURE.md")).unwrap();
+    let missing: Vec<String> =
+        all_sources().into_iter().map(|(f, _)| f).filter(|f| !arch.contains(&format!("`{f}`"))).collect();
+    assert!(missing.is_empty(), "ARCHITECTURE.md does not name {missing:?}");
+    // The check sees a missing name.
+    assert!(!arch.contains("`app/no_such_file.rs`"));
+}
+
+/// DESIGN.md §4.5 lists every field the report JSON writes, top-level and
+/// per parameter: read off a real report, not off a list kept by hand.
+#[test]
+fn design_md_lists_every_report_field() {
+    let design = std::fs::read_to_string(root().join("docs/DESIGN.md")).unwrap();
+    let section = design.split("### 4.5 Report JSON").nth(1).and_then(|s| s.split("\n### ").next()).unwrap();
+    let model = fingercal::kinematics::Model::index_finger();
+    let sample = &fingercal::samples::SAMPLES[0];
+    let trial = fingercal::Trial::from_bytes(sample.text.as_bytes(), sample.file, &model).unwrap();
+    let mut cal = fingercal::calibration::Calibration::new(model, trial, Default::default()).unwrap();
+    cal.solve();
+    let mut report = fingercal::io::Report::new(&cal);
+    report.timing = fingercal::io::Timing::of(vec![0.001, 0.002]);
+    let json: serde_json::Value = serde_json::from_str(&report.to_json()).unwrap();
+    let top: Vec<String> = json.as_object().unwrap().keys().cloned().collect();
+    let per_parameter: Vec<String> = json["parameters"]["d2"].as_object().unwrap().keys().cloned().collect();
+    assert!(top.len() >= 37, "{} fields: {top:?}", top.len());
+    let missing: Vec<&String> =
+        top.iter().chain(&per_parameter).filter(|k| !section.contains(&format!("`{k}`"))).collect();
+    assert!(missing.is_empty(), "DESIGN.md §4.5 misses the report fields {missing:?}");
 }

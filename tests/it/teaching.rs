@@ -1,7 +1,7 @@
 //! Teaching mode: the singular-vector explorer, the shareable URL state and
 //! the lesson, through the app state the UI and the JS API share.
 
-use fingercal::app::{AppState, SvSet};
+use fingercal::app::{AppState, SvSet, Teaching};
 
 fn explorer(s: &AppState) -> serde_json::Value {
     serde_json::from_str(&s.explorer_json()).unwrap()
@@ -93,8 +93,8 @@ fn the_animation_follows_its_phase_and_pause() {
 
 #[test]
 fn a_link_state_sets_trial_method_scaling_iterations_lesson_and_sigma() {
-    let mut s = AppState::new();
-    let bad = s.apply_url_state("#trial=trial2&method=gn&scaling=column&iter=3&lesson=4&sv=12&unknown=1");
+    let (mut s, mut t) = (AppState::new(), Teaching::default());
+    let bad = t.apply_url_state(&mut s, "#trial=trial2&method=gn&scaling=column&iter=3&lesson=4&sv=12&unknown=1");
     assert!(bad.is_empty(), "{bad:?}");
     assert!(s.error.is_none());
     let report: serde_json::Value = serde_json::from_str(&s.report_json()).unwrap();
@@ -102,20 +102,20 @@ fn a_link_state_sets_trial_method_scaling_iterations_lesson_and_sigma() {
     assert_eq!(report["scaling"], "column");
     assert_eq!(report["iterations"], 3);
     assert_eq!(s.sample_stem(), Some("trial2"));
-    assert_eq!(s.lesson_step, Some(3));
+    assert_eq!(t.step, Some(3));
     assert_eq!(s.explorer.selected, Some((SvSet::Planar, 11)));
-    assert_eq!(s.url_state().to_hash(), "trial=trial2&method=gn&scaling=column&iter=3&lesson=4&sv=12");
+    assert_eq!(t.url_state(&s).to_hash(), "trial=trial2&method=gn&scaling=column&iter=3&lesson=4&sv=12");
     // A step is in the state the link gives back.
     s.step();
-    assert!(s.url_state().to_hash().contains("iter=4"));
+    assert!(t.url_state(&s).to_hash().contains("iter=4"));
     // Bad values: a message each, the defaults kept, the rest applied.
-    let mut s = AppState::new();
-    let bad = s.apply_url_state("method=newton&scaling=none&iter=many&lesson=99&sv=identified:40");
+    let (mut s, mut t) = (AppState::new(), Teaching::default());
+    let bad = t.apply_url_state(&mut s, "method=newton&scaling=none&iter=many&lesson=99&sv=identified:40");
     assert_eq!(bad.len(), 4, "{bad:?}");
     assert!(s.error.as_deref().unwrap().contains("method=newton"));
     assert_eq!(s.cal.options().scaling.name(), "none");
     assert_eq!(s.cal.options().method.name(), "lm");
-    assert_eq!((s.lesson_step, s.explorer.selected, s.cal.iterations()), (None, None, 0));
+    assert_eq!((t.step, s.explorer.selected, s.cal.iterations()), (None, None, 0));
     // A file loaded by the user is no sample: the link leaves the trial out.
     let text = fingercal::samples::SAMPLES[1].text;
     s.load_trial(text.as_bytes(), "mine.csv").unwrap();
@@ -125,19 +125,27 @@ fn a_link_state_sets_trial_method_scaling_iterations_lesson_and_sigma() {
     s.select_singular_value(SvSet::Planar, 10).unwrap();
     let hash = s.url_state().to_hash();
     assert!(!hash.contains("trial=") && !hash.contains("iter=") && !hash.contains("sv="), "{hash}");
-    // A whole link (the page's hash, edited) closes what it leaves out.
+    // A whole link (the page's hash, edited) without the lesson closes it
+    // and brings the user's session back as it was, link or not.
+    let mine = t.url_state(&s).to_hash();
+    t.apply_url_state(&mut s, "lesson=2&sv=3");
+    assert!(t.step.is_some() && s.explorer.selected == Some((SvSet::Planar, 2)));
+    assert_eq!(s.sample_stem(), Some("trial1"), "the lesson runs on its own session");
+    t.apply_url_state_complete(&mut s, "trial=trial1&iter=1");
+    assert_eq!(t.step, None);
+    assert_eq!((t.url_state(&s).to_hash(), s.sample_stem()), (mine, None), "the user's trial is back");
+    // On the user's own session, a whole link closes the singular value it leaves out.
     s.load_sample(0);
-    s.apply_url_state("lesson=2&sv=3");
-    assert!(s.lesson_step.is_some() && s.explorer.selected.is_some());
-    s.apply_url_state_complete("trial=trial1&iter=1");
-    assert_eq!((s.lesson_step, s.explorer.selected), (None, None));
+    s.select_singular_value(SvSet::Planar, 3).unwrap();
+    t.apply_url_state_complete(&mut s, "trial=trial1&iter=1");
+    assert_eq!((s.explorer.selected, s.cal.iterations()), (None, 1));
     // The estimator: written only for errors in variables, and a whole link
     // without it goes back to least squares.
-    s.apply_url_state("estimator=eiv&iter=2");
+    t.apply_url_state(&mut s, "estimator=eiv&iter=2");
     assert_eq!(s.cal.options().estimator.name(), "eiv");
     assert_eq!(s.cal.iterations(), 2);
     assert!(s.url_state().to_hash().contains("estimator=eiv&iter=2"), "{}", s.url_state().to_hash());
-    s.apply_url_state_complete("trial=trial1&iter=1");
+    t.apply_url_state_complete(&mut s, "trial=trial1&iter=1");
     assert_eq!(s.cal.options().estimator.name(), "ls");
     assert!(!s.url_state().to_hash().contains("estimator"));
 }
@@ -312,30 +320,33 @@ fn the_explorers_spectrum_is_the_scaled_d_of_every_pose() {
 #[test]
 fn a_lesson_step_opens_in_its_own_state_whatever_came_before() {
     let fresh = |k: usize| {
-        let mut s = AppState::new();
-        s.open_lesson_step(k);
-        (s.url_state().to_hash(), s.cal.identified().to_vec(), s.cal.iterations())
+        let (mut s, mut t) = (AppState::new(), Teaching::default());
+        t.open_lesson_step(&mut s, k);
+        (t.url_state(&s).to_hash(), s.cal.identified().to_vec(), s.cal.iterations())
     };
     let steps = fingercal::app::Lesson::builtin().steps.len();
     for k in 0..steps {
-        let mut s = AppState::new();
+        let (mut s, mut t) = (AppState::new(), Teaching::default());
         // A page that held another trial, a half-reduced model, another
         // method and an open explorer.
         s.apply_url_state("trial=trial2&method=gn&scaling=column&iter=3&sv=10");
-        s.open_lesson_step(4);
+        t.open_lesson_step(&mut s, 4);
         s.reduction_forward();
         assert_eq!(s.cal.identified().len(), 11);
-        s.open_lesson_step(k);
+        t.open_lesson_step(&mut s, k);
         let declared = &fingercal::app::Lesson::builtin().steps[k].state;
-        let hash = s.url_state().to_hash();
+        let hash = t.url_state(&s).to_hash();
         assert_eq!(hash, format!("{declared}&lesson={}", k + 1), "step {}", k + 1);
         assert_eq!((hash.clone(), s.cal.identified().to_vec(), s.cal.iterations()), fresh(k), "step {}", k + 1);
         assert_eq!(s.cal.identified().len(), 9, "step {}: the reduction does not leak", k + 1);
         assert!(s.reduction_walk().is_none() && s.explorer.selected.is_none() && s.compare.is_none());
         // By link: the same.
-        let mut by_link = AppState::new();
+        let (mut by_link, mut t2) = (AppState::new(), Teaching::default());
         by_link.apply_url_state("trial=trial2&iter=2");
-        by_link.apply_url_state_complete(&format!("lesson={}", k + 1));
-        assert_eq!(by_link.url_state().to_hash(), hash, "step {} by link", k + 1);
+        t2.apply_url_state_complete(&mut by_link, &format!("lesson={}", k + 1));
+        assert_eq!(t2.url_state(&by_link).to_hash(), hash, "step {} by link", k + 1);
+        // And the page's own state comes back when the lesson closes.
+        t.close(&mut s);
+        assert_eq!(s.url_state().to_hash(), "trial=trial2&method=gn&scaling=column&iter=3&sv=10", "step {}", k + 1);
     }
 }

@@ -3,6 +3,8 @@
 //! commands the session; nothing here is drawn.
 
 use super::{AppState, SimulatedMotion};
+use crate::sim::settings as T;
+use crate::calibration::settings::INPUT_NOISE;
 use crate::calibration::{Calibration, Holdout, HoldoutBy, NoiseModel};
 use crate::io::{Report, SelectionFile};
 
@@ -95,60 +97,51 @@ impl AppState {
     /// drops a noise model set. Any bad key or value is an error and changes
     /// nothing.
     pub fn set_options_json(&mut self, json: &str) -> Result<(), String> {
+        use crate::calibration::settings as S;
         let value: serde_json::Value = serde_json::from_str(json).map_err(|e| format!("options JSON: {e}"))?;
         let obj = value.as_object().ok_or("options JSON: expected an object such as {\"loss\": \"huber\"}")?;
         let mut options = *self.cal.options();
         let mut holdout = self.cal.holdout();
-        let mut seed = holdout.map_or(1, |h| h.seed);
+        let mut seed = holdout.map_or(S::HOLDOUT_SEED.count(), |h| h.seed);
         let mut fraction = holdout.map(|h| h.fraction);
         let mut by = holdout.map_or(HoldoutBy::Block, |h| h.by);
         let mut noise = NoiseEdit::default();
-        let num = |k: &str, v: &serde_json::Value| v.as_f64().ok_or(format!("options JSON: `{k}` must be a number"));
+        let at = |e: String| format!("options JSON: {e}");
         for (k, v) in obj {
             match k.as_str() {
-                "method" => options.method = named(k, v)?,
-                "scaling" => options.scaling = named(k, v)?,
-                "loss" => options.loss = named(k, v)?,
+                "method" => options.method = S::METHOD.choice_from_json(v).map_err(at)?,
+                "scaling" => options.scaling = S::SCALING.choice_from_json(v).map_err(at)?,
+                "loss" => options.loss = S::LOSS.choice_from_json(v).map_err(at)?,
                 "loss_scale" if v.is_null() => options.loss_scale = None,
-                "loss_scale" => {
-                    let x = num(k, v)?;
-                    if !(x > 0.0 && x.is_finite()) {
-                        return Err(format!("options JSON: `loss_scale` must be a number > 0 (mm), got {x}"));
-                    }
-                    options.loss_scale = Some(x);
+                "loss_scale" => options.loss_scale = Some(S::LOSS_SCALE.from_json(v).map_err(at)?),
+                "outlier_factor" => options.outlier_factor = S::OUTLIER_FACTOR.from_json(v).map_err(at)?,
+                "max_iterations" => options.max_iterations = S::MAX_ITERATIONS.from_json(v).map_err(at)? as usize,
+                "damping" => options.damping = S::DAMPING.from_json(v).map_err(at)?,
+                "cost_tolerance" => options.cost_tolerance = S::COST_TOLERANCE.from_json(v).map_err(at)?,
+                "parameter_tolerance" => {
+                    options.parameter_tolerance = S::PARAMETER_TOLERANCE.from_json(v).map_err(at)?
                 }
-                "outlier_factor" => {
-                    let x = num(k, v)?;
-                    if !(x > 0.0 && x.is_finite()) {
-                        return Err(format!("options JSON: `outlier_factor` must be a number > 0, got {x}"));
-                    }
-                    options.outlier_factor = x;
-                }
-                "max_iterations" => {
-                    let x = v.as_u64().filter(|&n| (1..=100_000).contains(&n));
-                    options.max_iterations =
-                        x.ok_or("options JSON: `max_iterations` must be a whole number in 1-100000")? as usize;
-                }
-                "holdout" if v.is_null() => fraction = None,
-                "holdout" => {
-                    let x = num(k, v)?;
-                    fraction = (x != 0.0).then_some(x);
-                }
-                "seed" => seed = v.as_u64().ok_or("options JSON: `seed` must be a whole number >= 0")?,
-                "holdout_by" => by = named(k, v)?,
-                "estimator" => options.estimator = named(k, v)?,
-                "std_errors" => options.std_errors = named(k, v)?,
+                "holdout" if v.is_null() || v.as_f64() == Some(0.0) => fraction = None,
+                "holdout" => fraction = Some(S::HOLDOUT.from_json(v).map_err(at)?),
+                "seed" => seed = S::HOLDOUT_SEED.from_json(v).map_err(at)? as u64,
+                "holdout_by" => by = S::HOLDOUT_BY.choice_from_json(v).map_err(at)?,
+                "estimator" => options.estimator = S::ESTIMATOR.choice_from_json(v).map_err(at)?,
+                "std_errors" => options.std_errors = S::STD_ERRORS.choice_from_json(v).map_err(at)?,
                 "outlier_rule" if v.is_null() => options.outlier_rule = None,
-                "outlier_rule" => options.outlier_rule = Some(named(k, v)?),
+                "outlier_rule" => options.outlier_rule = Some(S::OUTLIER_RULE.choice_from_json(v).map_err(at)?),
                 "input_noise" => noise.input = Some(v.clone()),
-                "position_noise" => noise.position = Some(num(k, v)?),
+                "position_noise" => noise.position = Some(S::POSITION_NOISE.from_json(v).map_err(at)?),
                 "noise_model" if v.is_null() => noise.drop = true,
                 other => {
-                    return Err(format!(
-                        "options JSON: unknown key `{other}` (method, scaling, loss, loss_scale, outlier_factor, \
-                     max_iterations, holdout, holdout_by, seed, estimator, std_errors, outlier_rule, input_noise, \
-                     position_noise, noise_model)"
-                    ))
+                    let keys: Vec<&str> = S::SOLVER_SETTINGS
+                        .iter()
+                        .chain(&S::HOLDOUT_SETTINGS)
+                        .chain(&S::OUTLIER_SETTINGS)
+                        .chain(&S::NOISE_SETTINGS)
+                        .map(|s| s.key)
+                        .chain(["noise_model"])
+                        .collect();
+                    return Err(format!("options JSON: unknown key `{other}` ({})", keys.join(", ")));
                 }
             }
         }
@@ -171,78 +164,27 @@ impl AppState {
         Ok(())
     }
 
-    /// The lesson (the JS API): the open step (1-based; null when closed),
-    /// how many there are, the state the step declares, and the app's state
-    /// now as a link, with the identified parameters and why the solver
-    /// stopped.
-    pub fn lesson_json(&self) -> String {
-        let steps = &super::Lesson::builtin().steps;
-        let names = self.model().parameter_names(self.cal.identified());
-        serde_json::json!({
-            "step": self.lesson_step.map(|k| k + 1),
-            "steps": steps.len(),
-            "state": self.lesson_step.and_then(|k| steps.get(k)).map(|s| s.state.clone()),
-            "now": self.url_state().to_hash(),
-            "identified": names,
-            "stop_reason": self.cal.stop_reason().map(|r| r.describe()),
-        })
-        .to_string()
-    }
-
-    /// Opens lesson step k, 1-based, in its declared state (the JS API); 0 closes the lesson.
-    pub fn open_lesson(&mut self, k: usize) -> Result<(), String> {
-        let n = super::Lesson::builtin().steps.len();
-        match k {
-            0 => self.lesson_step = None,
-            k if k <= n => self.open_lesson_step(k - 1),
-            k => return Err(format!("the lesson has steps 1 to {n}, not {k}")),
-        }
-        Ok(())
-    }
-
     /// Simulates a trial as the simulate panel does (the JS API): `{"poses":
-    /// 100000, "cycles": 200, "rate_hz": 25, "motion": "curl" | "abduction" |
+    /// 100000, "cycles": 200, "rate_hz": 25, "motion": "curl" | "curl_abduction" |
     /// "random", "abduction": 0.15, "noise_angle": 0.035, "noise_pos": 0.5,
     /// "outliers": 0.006, "seed": 1}`, every key optional (the panel's value).
     pub fn simulate_json(&mut self, json: &str) -> Result<(), String> {
         let value: serde_json::Value = serde_json::from_str(json).map_err(|e| format!("simulate JSON: {e}"))?;
         let obj = value.as_object().ok_or("simulate JSON: expected an object such as {\"poses\": 1000}")?;
         let mut s = self.simulate.clone();
-        let num = |k: &str, v: &serde_json::Value| {
-            v.as_f64()
-                .filter(|x| x.is_finite() && *x >= 0.0)
-                .ok_or(format!("simulate JSON: `{k}` must be a number >= 0"))
-        };
         for (k, v) in obj {
-            match k.as_str() {
-                "poses" => {
-                    let n = v.as_u64().filter(|&n| (10..=crate::limits::MAX_POSES as u64).contains(&n));
-                    let msg =
-                        format!("simulate JSON: `poses` must be a whole number in 10-{}", crate::limits::MAX_POSES);
-                    s.poses = n.ok_or(msg)? as usize;
+            let Some(setting) = crate::settings::find(&T::SIMULATION_SETTINGS, k) else {
+                if k == "motion" {
+                    s.motion = v.as_str().and_then(|m| m.parse().ok()).ok_or_else(|| {
+                        format!("simulate JSON: `motion` must be {}, not {v}", crate::names::expected::<SimulatedMotion>())
+                    })?;
+                    continue;
                 }
-                "cycles" => s.cycles = num(k, v)?,
-                "rate_hz" => s.rate_hz = num(k, v)?.max(1e-3),
-                "abduction" => s.abduction = num(k, v)?,
-                "noise_angle" => s.noise.angle_rad = num(k, v)?,
-                "noise_pos" => s.noise.position_mm = num(k, v)?,
-                "outliers" => s.outliers = num(k, v)?.min(0.5),
-                "seed" => s.seed = v.as_u64().ok_or("simulate JSON: `seed` must be a whole number >= 0")?,
-                "motion" => {
-                    s.motion = match v.as_str() {
-                        Some("curl") => SimulatedMotion::Curl,
-                        Some("abduction") => SimulatedMotion::CurlWithAbduction,
-                        Some("random") => SimulatedMotion::Random,
-                        _ => return Err("simulate JSON: `motion` must be curl, abduction or random".into()),
-                    }
-                }
-                other => {
-                    return Err(format!(
-                        "simulate JSON: unknown key `{other}` (poses, cycles, rate_hz, motion, abduction, \
-                         noise_angle, noise_pos, outliers, seed)"
-                    ))
-                }
-            }
+                let keys: Vec<&str> = T::SIMULATION_SETTINGS.iter().map(|s| s.key).chain(["motion"]).collect();
+                return Err(format!("simulate JSON: unknown key `{k}` ({})", keys.join(", ")));
+            };
+            let x = setting.from_json(v).map_err(|e| format!("simulate JSON: {e}"))?;
+            s.set(setting.key, x);
         }
         self.simulate = s;
         self.error = None;
@@ -261,22 +203,16 @@ impl AppState {
         let mut s = self.montecarlo.settings;
         for (k, v) in obj {
             if k == "estimator" {
-                let e = v.as_str().ok_or("Monte Carlo JSON: `estimator` must be a string (ls|eiv)")?;
-                s.estimator = e.parse().map_err(|e| format!("Monte Carlo JSON: {e}"))?;
+                s.estimator = crate::calibration::settings::ESTIMATOR
+                    .choice_from_json(v)
+                    .map_err(|e| format!("Monte Carlo JSON: {e}"))?;
                 continue;
             }
-            let n = v.as_f64().ok_or(format!("Monte Carlo JSON: `{k}` must be a number"))?;
-            let whole = v.as_u64().map(|x| x as usize);
-            match k.as_str() {
-                "trials" => s.trials = whole.ok_or("Monte Carlo JSON: `trials` must be a whole number")?,
-                "poses" => s.poses = whole.ok_or("Monte Carlo JSON: `poses` must be a whole number")?,
-                "seed" => s.seed = v.as_u64().ok_or("Monte Carlo JSON: `seed` must be a whole number")?,
-                "init_error" if (0.0..1.0).contains(&n) => s.init_error = n,
-                "noise_angle" if n >= 0.0 && n.is_finite() => s.noise.angle_rad = n,
-                "noise_pos" if n >= 0.0 && n.is_finite() => s.noise.position_mm = n,
-                "init_error" | "noise_angle" | "noise_pos" => return Err(format!("Monte Carlo JSON: bad `{k}`: {n}")),
-                other => return Err(format!("Monte Carlo JSON: unknown key `{other}`")),
-            }
+            let Some(setting) = crate::settings::find(&T::MONTECARLO_SETTINGS, k) else {
+                let keys: Vec<&str> = T::MONTECARLO_SETTINGS.iter().map(|s| s.key).chain(["estimator"]).collect();
+                return Err(format!("Monte Carlo JSON: unknown key `{k}` ({})", keys.join(", ")));
+            };
+            s.set(setting.key, setting.from_json(v).map_err(|e| format!("Monte Carlo JSON: {e}"))?);
         }
         let before = std::mem::replace(&mut self.montecarlo.settings, s);
         self.start_montecarlo();
@@ -309,12 +245,6 @@ impl AppState {
     }
 }
 
-/// A named choice (`Method`, `Scaling`, ...) of `set_options_json`.
-fn named<T: std::str::FromStr<Err = String>>(k: &str, v: &serde_json::Value) -> Result<T, String> {
-    let s = v.as_str().ok_or(format!("options JSON: `{k}` must be a string"))?;
-    s.parse().map_err(|e| format!("options JSON: {e}"))
-}
-
 /// The noise-model keys of `set_options_json`, applied together.
 #[derive(Default)]
 struct NoiseEdit {
@@ -340,19 +270,19 @@ impl NoiseEdit {
         }
         match self.input {
             None => {}
-            Some(serde_json::Value::Number(n)) => {
-                let rad = n.as_f64().unwrap_or(f64::NAN);
+            Some(v @ serde_json::Value::Number(_)) => {
+                let rad = INPUT_NOISE.from_json(&v).map_err(|e| format!("options JSON: {e}"))?;
                 noise = NoiseModel::uniform(model, rad, noise.position_mm);
             }
             Some(serde_json::Value::Object(map)) => {
                 let mut list = Vec::new();
                 for (name, v) in map {
-                    let rad = v.as_f64().ok_or(format!("options JSON: `input_noise.{name}` must be a number (rad)"))?;
+                    let rad = INPUT_NOISE.from_json(&v).map_err(|e| format!("options JSON: `{name}`: {e}"))?;
                     list.push((name, rad));
                 }
                 noise = NoiseModel::named(model, &list, noise.position_mm).map_err(|e| format!("options JSON: {e}"))?;
             }
-            Some(_) => return Err("options JSON: `input_noise` must be a number or {\"theta2\": 0.035, ...}".into()),
+            Some(other) => return Err(format!("options JSON: {} (or {{\"theta2\": 0.035, ...}})", INPUT_NOISE.from_json(&other).err().unwrap_or_default())),
         }
         noise.check(model).map_err(|e| format!("options JSON: {e}"))?;
         Ok(Some(noise))

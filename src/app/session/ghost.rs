@@ -42,6 +42,17 @@ impl AppState {
             .collect()
     }
 
+    /// The kept run as JSON: `{label, iterations, stop, parameters, rms}`,
+    /// or null (the JS API and the tests).
+    pub fn ghost_json(&self) -> String {
+        let Some(g) = self.ghost() else { return "null".into() };
+        serde_json::json!({
+            "label": g.label, "iterations": g.iterations, "stop": g.stop,
+            "parameters": g.parameters, "rms": g.rms,
+        })
+        .to_string()
+    }
+
     pub fn clear_ghost(&mut self) {
         self.ghost = None;
     }

@@ -93,6 +93,13 @@ impl LabImport {
     }
 }
 
+impl LabImport {
+    /// No recording has been dropped or opened.
+    pub fn is_empty(&self) -> bool {
+        self.markers.is_none() && self.glove.is_none()
+    }
+}
+
 impl AppState {
     /// A marker file or a glove log arrives: it is kept, and once both are
     /// here they are imported. A marker file that cannot be read is refused

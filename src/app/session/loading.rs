@@ -3,12 +3,16 @@
 
 use std::cell::RefCell;
 
-use super::url::stem;
+use super::link::stem;
 use super::{AppState, Derived};
 use crate::calibration::Calibration;
 use crate::kinematics::Model;
 use crate::samples::SAMPLES;
-use crate::sim::{add_outliers, curl_inputs, perturb, random_poses, simulate, CurlOptions, Noise, OUTLIER_RANGE_MM};
+use crate::sim::settings as T;
+use crate::sim::{
+    add_glove_nonlinearity, add_outliers, curl_inputs, perturb, random_poses, simulate, CurlOptions, Noise,
+    OUTLIER_RANGE_MM,
+};
 use crate::trial::Trial;
 
 /// The motion of a simulated trial.
@@ -25,6 +29,14 @@ pub enum SimulatedMotion {
 impl SimulatedMotion {
     pub const ALL: [SimulatedMotion; 3] =
         [SimulatedMotion::Curl, SimulatedMotion::CurlWithAbduction, SimulatedMotion::Random];
+    pub fn name(self) -> &'static str {
+        match self {
+            SimulatedMotion::Curl => "curl",
+            SimulatedMotion::CurlWithAbduction => "curl_abduction",
+            SimulatedMotion::Random => "random",
+        }
+    }
+
     pub fn label(self) -> &'static str {
         match self {
             SimulatedMotion::Curl => "curl/uncurl (planar)",
@@ -33,6 +45,8 @@ impl SimulatedMotion {
         }
     }
 }
+
+crate::names::named!(SimulatedMotion, "motion", label);
 
 /// Settings of the simulate panel: every option of `fingercal simulate`.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,8 +59,10 @@ pub struct SimulateSettings {
     /// Amplitude of the abduction motion (base sensor), rad.
     pub abduction: f64,
     pub noise: Noise,
-    /// Fraction of tracker points displaced by 20-60 mm.
+    /// Fraction of tracker points displaced by `OUTLIER_RANGE_MM`.
     pub outliers: f64,
+    /// Amplitude of each glove sensor's smooth non-linearity, rad (section 4.3).
+    pub glove_nonlinearity: f64,
     pub seed: u64,
     /// Relative error put on the initial estimate (0: the initial values as they are).
     pub init_error: f64,
@@ -56,19 +72,39 @@ pub struct SimulateSettings {
 
 impl Default for SimulateSettings {
     fn default() -> Self {
-        let curl = CurlOptions::default();
         SimulateSettings {
             motion: SimulatedMotion::Curl,
-            poses: 500,
-            cycles: curl.cycles,
-            rate_hz: curl.rate_hz,
+            poses: T::POSES.count() as usize,
+            cycles: T::CYCLES.number(),
+            rate_hz: T::RATE.number(),
             coupled_dip: false,
-            abduction: 0.15,
-            noise: Noise::PAPER,
-            outliers: 0.0,
-            seed: 1,
-            init_error: 0.0,
+            abduction: T::ABDUCTION.number(),
+            noise: Noise { angle_rad: T::NOISE_ANGLE.number(), position_mm: T::NOISE_POS.number() },
+            outliers: T::OUTLIERS.number(),
+            glove_nonlinearity: T::GLOVE_NONLINEARITY.number(),
+            seed: T::SEED.count(),
+            init_error: T::SIM_INIT_ERROR.number(),
             truth: Model::index_finger_truth(),
+        }
+    }
+}
+
+impl SimulateSettings {
+    /// Sets the field of a simulation setting's key (`SIMULATION_SETTINGS`
+    /// and `init_error`), the value already checked against its range.
+    pub fn set(&mut self, key: &str, x: f64) {
+        match key {
+            "poses" => self.poses = x as usize,
+            "seed" => self.seed = x as u64,
+            "noise_angle" => self.noise.angle_rad = x,
+            "noise_pos" => self.noise.position_mm = x,
+            "cycles" => self.cycles = x,
+            "abduction" => self.abduction = x,
+            "rate_hz" => self.rate_hz = x,
+            "outliers" => self.outliers = x,
+            "glove_nonlinearity" => self.glove_nonlinearity = x,
+            "init_error" => self.init_error = x,
+            _ => {}
         }
     }
 }
@@ -166,13 +202,14 @@ impl AppState {
         if let Some(noise) = self.cal.given_noise_model().filter(|n| n.check(cal.model()).is_ok()).cloned() {
             let _ = cal.set_noise_model(Some(noise));
         }
-        self.truth = truth.filter(|t| t.len() == cal.model().n_parameters()).map(|t| (self.trial_revision + 1, t));
+        let revision = super::next_trial_revision();
+        self.truth = truth.filter(|t| t.len() == cal.model().n_parameters()).map(|t| (revision, t));
         self.cal = cal;
         self.trial_label = label;
         self.error = None;
         self.pose = 0;
         self.running = false;
-        self.trial_revision += 1;
+        self.trial_revision = revision;
         // The compared trial is calibrated again for the new one's options.
         self.refresh_compare();
     }
@@ -212,6 +249,7 @@ impl AppState {
             _ => curl_inputs(&model, &curl),
         };
         let mut trial = simulate(&model, &s.truth, &inputs, curl.rate_hz, s.noise, s.seed);
+        add_glove_nonlinearity(&mut trial, &model, &inputs, s.glove_nonlinearity);
         let moved = add_outliers(&mut trial, s.outliers, OUTLIER_RANGE_MM, s.seed);
         // The user's initial values stay; only an asked-for error is added.
         let initial = perturb(self.cal.initial_parameters(), self.cal.identified(), s.init_error, s.seed ^ 0xdead_beef);

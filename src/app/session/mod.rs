@@ -1,44 +1,37 @@
 //! The session: what the app owns, free of views. One `Calibration` plus the
 //! state around it (the loaded trial's label and truth, a comparison, a pose
 //! selection, a kept ghost, the reduction walk, the explorer's selection, the
-//! Monte Carlo job, the lesson step) and the data derived from it. Panels read
-//! it each frame and call into it; nothing mirrors engine state by hand. It
-//! imports no panel and no plotting code.
+//! Monte Carlo job) and the data derived from it. Panels read it each frame
+//! and call into it; nothing mirrors engine state by hand. It imports no
+//! panel, no plotting code and nothing of the teaching wing, which runs on
+//! a session of its own.
 
 mod api;
+mod apply_link;
 mod compare;
 mod derived;
 mod estimators;
-mod exercise_api;
-mod exercise_checks;
-mod exercise_progress;
-mod exercises;
 mod explorer;
 mod ghost;
 mod lab;
-mod lesson;
+mod link;
 mod loading;
 mod montecarlo;
 mod reduction_walk;
 mod selection;
-mod setup;
-mod url;
 
 use std::cell::{Ref, RefCell};
 
 pub use compare::CompareTrial;
 pub use derived::Derived;
 pub use estimators::OtherEstimator;
-pub use exercise_progress::{Answer, ExerciseProgress, ExerciseRecord, Outcome};
-pub use exercises::{AnswerKind, Check, Exercise, ExerciseSet};
 pub use explorer::{signed_column, Explorer, SingularVector, SvSet, TraceMotion};
 pub use ghost::Ghost;
 pub use lab::LabImport;
-pub use lesson::{Lesson, LessonAction};
 pub use loading::{SimulateSettings, SimulatedMotion};
 pub use montecarlo::{MonteCarloSettings, MonteCarloState};
-pub use selection::PoseSelection;
-pub use url::{stem, UrlState};
+pub use selection::{PoseSelection, SELECTION_SEED};
+pub use link::{stem, UrlState};
 
 use super::layout::Layout;
 use crate::calibration::{Calibration, Criterion, Holdout, Options, ReductionRule, Scaling};
@@ -92,15 +85,9 @@ pub struct AppState {
     /// The true parameter values of a simulated trial (from the app's
     /// simulation or a `# truth:` comment), with the trial revision they belong to.
     truth: Option<(u64, Vec<f64>)>,
-    /// The guided lesson's open step (0-based), if the lesson is open.
-    pub lesson_step: Option<usize>,
-    /// Set when a lesson step opens: its side-panel views are scrolled into sight once.
-    pub lesson_focus: bool,
-    /// Counts the lesson steps opened: the app resets its views' own
-    /// switches (frames shown, ...) when it changes.
-    pub lesson_opened: u64,
-    /// Exercise mode: the open exercise, the answer being written, the records.
-    pub exercises: ExerciseProgress,
+    /// Poses clicked in the 3D view or a plot since the teaching wing last
+    /// looked (a poses exercise takes them as its answer).
+    pub clicked_poses: Vec<usize>,
     /// The built-in sample loaded (file stem), with the trial revision it
     /// was loaded at: a later load of anything else makes it stale.
     sample: Option<(u64, &'static str)>,
@@ -117,7 +104,7 @@ impl AppState {
         let trial =
             Trial::from_bytes(sample.text.as_bytes(), sample.file, &model).expect("the shipped sample trial parses");
         let cal = Calibration::new(model, trial, Options::default()).expect("the shipped sample trial calibrates");
-        AppState {
+        let mut state = AppState {
             derived: RefCell::new(Derived::of(&cal)),
             cal,
             trial_label: sample.name.to_string(),
@@ -129,7 +116,7 @@ impl AppState {
             simulate: SimulateSettings::default(),
             play_speed: 1,
             reduction_rule: ReductionRule::default(),
-            trial_revision: 0,
+            trial_revision: next_trial_revision(),
             layout: Layout::default(),
             compare: None,
             select_k: 30,
@@ -138,19 +125,44 @@ impl AppState {
             montecarlo: Default::default(),
             lab: LabImport::default(),
             explorer: Explorer::default(),
-            truth: Trial::truth_of(sample.text, &Model::index_finger()).map(|t| (0, t)),
+            truth: None,
             ghost: None,
             jacobian_parameter: None,
             jacobian_all: false,
             scrub: (0, Options::default(), Vec::new(), 0),
-            lesson_step: None,
-            lesson_focus: false,
-            lesson_opened: 0,
-            exercises: ExerciseProgress::default(),
-            sample: Some((0, stem(sample.file))),
+            clicked_poses: Vec::new(),
+            sample: None,
             reduction: None,
             other_estimator: RefCell::new(None),
-        }
+        };
+        state.truth = Trial::truth_of(sample.text, state.model()).map(|t| (state.trial_revision, t));
+        state.sample = Some((state.trial_revision, stem(sample.file)));
+        state
+    }
+
+    /// Whether the session is as a fresh app starts: the first sample,
+    /// not run, with the default options, problem and views, and nothing
+    /// kept, compared, selected or imported beside it.
+    pub fn is_fresh(&self) -> bool {
+        self.sample_stem() == Some(stem(SAMPLES[0].file))
+            && self.cal.iterations() == 0
+            && *self.cal.options() == Options::default()
+            && (self.cal.identified(), self.cal.initial_parameters()) == fresh_problem()
+            && self.cal.in_fit().iter().all(|&f| f)
+            && self.cal.given_noise_model().is_none()
+            && self.ghost.is_none()
+            && self.compare.is_none()
+            && self.selection.is_none()
+            && self.montecarlo.result.is_none()
+            && self.lab.is_empty()
+            && self.explorer.selected.is_none()
+    }
+
+    /// A pose clicked in the 3D view or a plot: it becomes the selected
+    /// pose, and is kept for the teaching wing (`clicked_poses`).
+    pub fn pick_pose(&mut self, p: usize) {
+        self.pose = p;
+        self.clicked_poses.push(p);
     }
 
     pub fn model(&self) -> &Model {
@@ -333,6 +345,26 @@ impl AppState {
         self.explorer.selected = Some((set, k - 1));
         Ok(())
     }
+}
+
+/// The identified set and initial estimate a fresh app starts with.
+fn fresh_problem() -> (&'static [usize], &'static [f64]) {
+    static FRESH: std::sync::OnceLock<(Vec<usize>, Vec<f64>)> = std::sync::OnceLock::new();
+    let (identified, initial) = FRESH.get_or_init(|| {
+        let model = Model::index_finger();
+        let s = &SAMPLES[0];
+        let cal = Trial::from_bytes(s.text.as_bytes(), s.file, &model)
+            .and_then(|trial| Calibration::new(model, trial, Options::default()));
+        cal.map_or_else(|_| Default::default(), |c| (c.identified().to_vec(), c.initial_parameters().to_vec()))
+    });
+    (identified, initial)
+}
+
+/// Trial revisions are unique across sessions, so that a view's cache
+/// keyed on one never mistakes another session's trial for its own.
+pub(super) fn next_trial_revision() -> u64 {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
 }
 
 impl Default for AppState {

@@ -8,6 +8,7 @@ use super::AppState;
 use crate::app::platform::now_ms;
 use crate::calibration::{Estimator, Options};
 use crate::kinematics::Model;
+use crate::sim::settings as T;
 use crate::sim::{MonteCarlo, MonteCarloOptions, MonteCarloRun, Noise};
 
 /// Wall time the web spends on Monte Carlo trials per frame, ms: at least
@@ -36,17 +37,31 @@ pub struct MonteCarloSettings {
 impl Default for MonteCarloSettings {
     fn default() -> Self {
         MonteCarloSettings {
-            trials: 200,
-            init_error: 0.8,
-            noise: Noise::PAPER,
-            poses: 500,
-            seed: 1,
+            trials: T::TRIALS.count() as usize,
+            init_error: T::INIT_ERROR.number(),
+            noise: Noise { angle_rad: T::NOISE_ANGLE.number(), position_mm: T::NOISE_POS.number() },
+            poses: T::POSES.count() as usize,
+            seed: T::SEED.count(),
             estimator: Estimator::LeastSquares,
         }
     }
 }
 
 impl MonteCarloSettings {
+    /// Sets the field of a Monte Carlo setting's key (`MONTECARLO_SETTINGS`),
+    /// the value already checked against its range.
+    pub fn set(&mut self, key: &str, x: f64) {
+        match key {
+            "trials" => self.trials = x as usize,
+            "init_error" => self.init_error = x,
+            "noise_angle" => self.noise.angle_rad = x,
+            "noise_pos" => self.noise.position_mm = x,
+            "poses" => self.poses = x as usize,
+            "seed" => self.seed = x as u64,
+            _ => {}
+        }
+    }
+
     /// The engine's options for a run of these settings with the app's solver
     /// options (the fits' estimator is these settings' own).
     pub fn options(&self, solver: Options) -> MonteCarloOptions {

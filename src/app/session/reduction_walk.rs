@@ -65,7 +65,7 @@ impl AppState {
     }
 
     /// Table 3's walk for the current trial and rule, from the planar set.
-    pub(super) fn compute_reduction(&self) -> crate::calibration::Reduction {
+    pub fn compute_reduction(&self) -> crate::calibration::Reduction {
         let model = self.model();
         model_reduction(
             model,

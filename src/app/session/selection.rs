@@ -44,7 +44,7 @@ impl AppState {
 
     /// K poses of the loaded trial selected by `criterion` on the scaled D at
     /// the initial estimate, against random sets of the app's seed.
-    pub(super) fn selection_of(&self, k: usize, criterion: Criterion) -> crate::Result<Selection> {
+    pub fn selection_of(&self, k: usize, criterion: Criterion) -> crate::Result<Selection> {
         let cal = &self.cal;
         let (model, initial, scaling) = (cal.model(), cal.initial_parameters(), cal.options().scaling);
         select_for_trial(model, initial, cal.trial(), cal.identified(), scaling, k, criterion, SELECTION_SEED)

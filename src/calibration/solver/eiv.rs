@@ -221,15 +221,8 @@ impl Calibration {
     pub fn noise_distances_squared(&self) -> Option<Vec<f64>> {
         let noise = self.noise_model()?;
         let k = self.model.n_inputs();
-        let local;
-        let pass = match (&self.forward, &self.corrected) {
-            (Some(f), None) => f,
-            _ => {
-                local = self.model.forward_trig(&self.params, &self.trial.inputs, Some(&self.trig));
-                &local
-            }
-        };
-        let jq = self.model.input_jacobian_from_forward(&self.params, pass);
+        let pass = self.forward_at(super::PassAt::Measured);
+        let jq = self.model.input_jacobian_from_forward(&self.params, &pass);
         let errors = &self.fit.errors;
         Some(
             (0..errors.len()).map(|p| noise.mahalanobis_squared(&errors[p], &jq[p * k * 3..(p + 1) * k * 3])).collect(),

@@ -6,7 +6,7 @@ use std::cell::OnceCell;
 
 use serde::Serialize;
 
-use super::step::{Accepted, Linearisation};
+use super::linearisation::{Accepted, Linearisation};
 use super::{next_revision, Calibration, StopReason};
 use crate::kinematics::Forward;
 

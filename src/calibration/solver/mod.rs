@@ -28,6 +28,7 @@ mod eiv_tests;
 mod fit;
 mod history;
 mod irls;
+mod linearisation;
 mod options;
 mod poses;
 mod statistics;
@@ -42,6 +43,14 @@ pub use options::{
     Estimator, Method, Options, StdErrors, StopReason, COST_TOLERANCE, MAX_REJECTED_TRIES, PARAMETER_TOLERANCE,
 };
 pub use statistics::{Statistics, STD_ERRORS_NO_DOF, STD_ERRORS_RANK_DEFICIENT};
+
+/// The solver's settings table and its settings (`options.rs`).
+pub mod settings {
+    pub use super::options::{
+        COST_TOLERANCE_SETTING as COST_TOLERANCE, DAMPING, ESTIMATOR, LOSS, LOSS_SCALE, MAX_ITERATIONS, METHOD,
+        PARAMETER_TOLERANCE_SETTING as PARAMETER_TOLERANCE, SCALING, SOLVER_SETTINGS, STD_ERRORS,
+    };
+}
 
 /// A calibration that the app owns and steps.
 #[derive(Debug, Clone)]
@@ -89,6 +98,15 @@ pub struct Calibration {
     corrected: Option<Vec<f64>>,
     /// A forward pass's buffers for `reported_fit`, reused.
     scratch: std::cell::RefCell<crate::kinematics::Forward>,
+}
+
+/// Where `forward_at` takes its pass.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum PassAt {
+    /// The inputs D is linearised at: q^ under errors in variables, else the measured ones.
+    Linearisation,
+    /// The measured inputs.
+    Measured,
 }
 
 /// A revision number unique in the process, so that two calibrations never
@@ -361,6 +379,27 @@ impl Calibration {
     /// The inputs the model is linearised at: the measured ones, or q^.
     pub(super) fn linearisation_inputs(&self) -> &[f64] {
         self.corrected.as_deref().unwrap_or(&self.trial.inputs)
+    }
+
+    /// The forward pass at the current parameters, at the linearisation
+    /// point (q^ under errors in variables) or at the measured inputs: the
+    /// kept pass where it was taken there, else a new one. The one place
+    /// the step, the statistics and the noise distances get their pass.
+    pub(super) fn forward_at(&self, at: PassAt) -> std::borrow::Cow<'_, crate::kinematics::Forward> {
+        let kept_here = match at {
+            PassAt::Linearisation => true,
+            PassAt::Measured => self.corrected.is_none(),
+        };
+        match &self.forward {
+            Some(f) if kept_here => std::borrow::Cow::Borrowed(f),
+            _ => {
+                let (inputs, trig) = match (at, &self.corrected) {
+                    (PassAt::Linearisation, Some(q_hat)) => (&q_hat[..], None),
+                    _ => (&self.trial.inputs[..], Some(&self.trig[..])),
+                };
+                std::borrow::Cow::Owned(self.model.forward_trig(&self.params, inputs, trig))
+            }
+        }
     }
 
     /// The factors of the selected scaling for the current D (one per identified parameter).

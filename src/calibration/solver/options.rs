@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::calibration::residuals::OutlierRule;
 use crate::calibration::robust::{Loss, OUTLIER_FACTOR};
 use crate::calibration::scaling::Scaling;
+use crate::settings::{above, names, DefaultValue as D, Range, Setting};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 pub enum Method {
@@ -34,7 +35,7 @@ impl Method {
     }
 }
 
-crate::names::named!(Method, "method");
+crate::names::named!(Method, "method", label);
 
 /// What the fit treats as noisy (DESIGN §5.3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -65,7 +66,7 @@ impl Estimator {
     }
 }
 
-crate::names::named!(Estimator, "estimator");
+crate::names::named!(Estimator, "estimator", label);
 
 /// How least squares' standard errors are computed (EIV's always come from
 /// the noise model).
@@ -97,7 +98,7 @@ impl StdErrors {
     }
 }
 
-crate::names::named!(StdErrors, "standard errors");
+crate::names::named!(StdErrors, "standard errors", label);
 
 /// Default `max_rejected_tries`: Levenberg-Marquardt tries (lambda x10 each)
 /// before a step stalls.
@@ -149,6 +150,91 @@ pub const COST_TOLERANCE: f64 = 1e-6;
 /// Default `parameter_tolerance` (MINPACK's xtol is sqrt(eps) = 1.5e-8).
 pub const PARAMETER_TOLERANCE: f64 = 1e-8;
 
+/// The solver's settings, every front door's (DESIGN §3.5).
+pub static SOLVER_SETTINGS: [&Setting; 10] =
+    [&METHOD, &SCALING, &MAX_ITERATIONS, &DAMPING, &COST_TOLERANCE_SETTING, &PARAMETER_TOLERANCE_SETTING, &LOSS, &LOSS_SCALE, &ESTIMATOR, &STD_ERRORS];
+
+pub static METHOD: Setting = Setting {
+    key: "method",
+    flag: "method",
+    default: D::Name("lm"),
+    range: Range::Choice(names::<Method>),
+    unit: "",
+    help: "gn: Gauss-Newton (the paper's); lm: Levenberg-Marquardt (more robust).",
+};
+pub static SCALING: Setting = Setting {
+    key: "scaling",
+    flag: "scaling",
+    default: D::Name("extremal"),
+    range: Range::Choice(names::<Scaling>),
+    unit: "",
+    help: "Parameter scaling (section 3.3): none, column norms, or extremal (each parameter moves the tip 1 mm).",
+};
+pub static MAX_ITERATIONS: Setting = Setting {
+    key: "max_iterations",
+    flag: "max-iter",
+    default: D::Count(50),
+    range: Range::Count { min: 1, max: 100_000 },
+    unit: "",
+    help: "Iteration cap.",
+};
+pub static DAMPING: Setting = Setting {
+    key: "damping",
+    flag: "damping",
+    default: D::Number(1e-3),
+    range: Range::Number { min: 0.0, min_open: false, max: 1e3, max_open: false },
+    unit: "",
+    help: "Levenberg-Marquardt: the initial lambda as a fraction of sigma_1^2.",
+};
+pub static COST_TOLERANCE_SETTING: Setting = Setting {
+    key: "cost_tolerance",
+    flag: "cost-tol",
+    default: D::Number(COST_TOLERANCE),
+    range: above(0.0),
+    unit: "",
+    help: "Converged when a step changes the cost by at most this fraction of it.",
+};
+pub static PARAMETER_TOLERANCE_SETTING: Setting = Setting {
+    key: "parameter_tolerance",
+    flag: "param-tol",
+    default: D::Number(PARAMETER_TOLERANCE),
+    range: above(0.0),
+    unit: "",
+    help: "Converged when |W dphi| <= TOL (|W phi| + TOL), W = column norms of the unscaled D.",
+};
+pub static LOSS: Setting = Setting {
+    key: "loss",
+    flag: "loss",
+    default: D::Name("linear"),
+    range: Range::Choice(names::<Loss>),
+    unit: "",
+    help: "Loss on each pose's error norm: linear (least squares, the paper's), huber or cauchy.",
+};
+pub static LOSS_SCALE: Setting = Setting {
+    key: "loss_scale",
+    flag: "loss-scale",
+    default: D::Unset,
+    range: above(0.0),
+    unit: "mm",
+    help: "Scale k of the robust loss, mm (default: re-estimated each iteration from the median pose error).",
+};
+pub static ESTIMATOR: Setting = Setting {
+    key: "estimator",
+    flag: "estimator",
+    default: D::Name("ls"),
+    range: Range::Choice(names::<Estimator>),
+    unit: "",
+    help: "ls: least squares, the glove angles exact (the paper's); eiv: errors in variables, the angles noisy too.",
+};
+pub static STD_ERRORS: Setting = Setting {
+    key: "std_errors",
+    flag: "std-errors",
+    default: D::Name("model"),
+    range: Range::Choice(names::<StdErrors>),
+    unit: "",
+    help: "Least squares' standard errors: model (σ² (D^TD)⁻¹, Table 4's) or sandwich (pose-clustered, robust).",
+};
+
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Options {
     pub method: Method,
@@ -189,8 +275,8 @@ impl Default for Options {
         Options {
             method: Method::default(),
             scaling: Scaling::default(),
-            max_iterations: 50,
-            damping: 1e-3,
+            max_iterations: MAX_ITERATIONS.count() as usize,
+            damping: DAMPING.number(),
             cost_tolerance: COST_TOLERANCE,
             parameter_tolerance: PARAMETER_TOLERANCE,
             max_rejected_tries: MAX_REJECTED_TRIES,

@@ -62,15 +62,8 @@ impl Calibration {
         let mut d = self.jacobian().clone();
         let mut e = self.errors_vector();
         if let Some(noise) = self.eiv_noise() {
-            let local;
-            let pass = match &self.forward {
-                Some(f) => f,
-                None => {
-                    local = self.model.forward_trig(&self.params, self.linearisation_inputs(), None);
-                    &local
-                }
-            };
-            e = self.eiv_whiten(noise, pass, &mut d).0;
+            let pass = self.forward_at(super::PassAt::Linearisation);
+            e = self.eiv_whiten(noise, &pass, &mut d).0;
         }
         Self::weigh_rows(&mut d, Some(&mut e), &weights);
         let ScaledJacobian { dh, t } = ScaledJacobian::of(d, self.options.scaling, &self.identified, &self.extremal);

@@ -9,39 +9,11 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::eiv::EivLinear;
+use super::linearisation::{Accepted, Linearisation};
 use super::{Calibration, Fit, IterationRecord, Method, StopReason};
 use crate::calibration::linalg::{normal_equations, LeastSquares};
 use crate::calibration::scaling::{scale_columns, scale_factors_of_norms};
 use crate::kinematics::Forward;
-
-/// One iteration's linear problem, fixed for all its tries.
-pub(super) struct Linearisation {
-    /// The factorised weighted, scaled D H, with the weighted errors.
-    pub ls: LeastSquares,
-    /// H = diag(t): the scaling's factors, one per identified parameter.
-    pub t: Vec<f64>,
-    /// MINPACK's diag: the column norms of the weighted unscaled D.
-    pub w: Vec<f64>,
-    /// The loss scale k of this iteration (IRLS).
-    pub scale: Option<f64>,
-    /// The cost at the current parameters, at that scale.
-    pub cost_before: f64,
-    /// Errors in variables: how q^ moves with the step.
-    pub eiv: Option<EivLinear>,
-}
-
-/// A try that the solver takes: the scaled step, the parameters and fit after
-/// it, the damping it was solved with and how many tries were rejected first.
-pub(super) struct Accepted {
-    pub x: DVector<f64>,
-    pub next: Vec<f64>,
-    pub fit: Fit,
-    pub damping: Option<f64>,
-    pub rejected: usize,
-    /// Errors in variables: q^ after the step.
-    pub corrected: Option<Vec<f64>>,
-}
 
 impl Calibration {
     /// The linear problem at the current parameters: D of the identified
@@ -50,8 +22,7 @@ impl Calibration {
     /// Errors in variables: D at q^, whitened, and the reduced errors (see `eiv`).
     fn linearise(&mut self) -> Linearisation {
         if self.corrected.is_some() && self.forward.is_none() {
-            let pass = self.model.forward_trig(&self.params, self.linearisation_inputs(), None);
-            self.forward = Some(pass);
+            self.forward = Some(self.forward_at(super::PassAt::Linearisation).into_owned());
         }
         self.jacobian();
         let mut d = self.jacobian.take().unwrap_or_else(|| DMatrix::zeros(0, 0));

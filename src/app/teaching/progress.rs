@@ -6,9 +6,11 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use super::exercise_checks::{Found, Truth};
+use super::checks::{run_check, Found, Truth};
 use super::exercises::{AnswerKind, Check, Exercise, ExerciseSet};
-use super::AppState;
+use super::scene::apply_setup;
+use super::Teaching;
+use crate::app::session::AppState;
 
 /// One exercise's record.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -77,7 +79,7 @@ impl ExerciseProgress {
         self.open.and_then(|k| ExerciseSet::builtin().exercises.get(k))
     }
 
-    fn record(&mut self, id: &str) -> &mut ExerciseRecord {
+    pub(super) fn record(&mut self, id: &str) -> &mut ExerciseRecord {
         self.dirty = true;
         self.records.entry(id.to_string()).or_default()
     }
@@ -187,30 +189,16 @@ fn upper_first(s: &str) -> String {
     c.next().map_or(String::new(), |f| f.to_ascii_uppercase().to_string() + c.as_str())
 }
 
-impl AppState {
-    /// Opens exercise k (0-based) in its starting state, from a fresh app
-    /// as a lesson step does; the records stay. The lesson closes.
-    pub fn open_exercise_at(&mut self, k: usize) -> Result<(), String> {
-        let ex = ExerciseSet::builtin().exercises.get(k).ok_or(format!("no exercise {}", k + 1))?;
-        self.start_afresh();
-        let result = self.apply_setup(&ex.state).map_err(|e| format!("exercise `{}`: state: {e}", ex.id));
-        self.exercises.open = Some(k);
-        self.lesson_focus = true;
-        if let Err(e) = &result {
-            self.error = Some(e.clone());
-        }
-        result
-    }
-
+impl Teaching {
     /// Checks an answer to the open exercise against the live engine; a right
     /// one reveals. The try is recorded.
-    pub fn check_exercise(&mut self, answer: &Answer) -> Result<Outcome, String> {
+    pub fn check_exercise(&mut self, state: &mut AppState, answer: &Answer) -> Result<Outcome, String> {
         let ex = self.exercises.exercise().ok_or("no exercise is open")?;
         if let Answer::Control(Some(setup)) = answer {
-            self.apply_setup(setup)?;
+            apply_setup(state, setup)?;
         }
         let poses = if let Answer::Poses(p) = answer { p.clone() } else { Vec::new() };
-        let found = self.run_check(&ex.check, &poses).map_err(|e| format!("exercise `{}`: {e}", ex.id))?;
+        let found = run_check(state, &ex.check, &poses).map_err(|e| format!("exercise `{}`: {e}", ex.id))?;
         let correct = judge(ex, answer, &found.truth);
         let record = self.exercises.record(&ex.id);
         record.tries += 1;
@@ -219,39 +207,39 @@ impl AppState {
             record.correct = true;
             record.tries_to_correct = Some(record.tries);
         }
-        let outcome = Outcome { correct: Some(correct), ..self.fill_reveal(ex, &found, Some(answer)) };
+        let outcome = Outcome { correct: Some(correct), ..fill_reveal(ex, &found, Some(answer)) };
         if correct {
-            self.show_reveal(ex)?;
+            self.show_reveal(state, ex)?;
         }
         self.exercises.outcome = Some(outcome.clone());
         Ok(outcome)
     }
 
     /// Reveal: the check's answer and explanation, and the reveal's state.
-    pub fn reveal_exercise(&mut self) -> Result<(), String> {
+    pub fn reveal_exercise(&mut self, state: &mut AppState) -> Result<(), String> {
         let ex = self.exercises.exercise().ok_or("no exercise is open")?;
         let kept = self.exercises.outcome.take();
         let outcome = match kept {
             Some(o) => o,
             None => {
                 let poses = self.exercises.draft.poses.clone();
-                let found = self.run_check(&ex.check, &poses).map_err(|e| format!("exercise `{}`: {e}", ex.id))?;
-                self.fill_reveal(ex, &found, None)
+                let found = run_check(state, &ex.check, &poses).map_err(|e| format!("exercise `{}`: {e}", ex.id))?;
+                fill_reveal(ex, &found, None)
             }
         };
         let record = self.exercises.record(&ex.id);
         record.revealed_first |= !record.correct;
         self.exercises.outcome = Some(outcome);
-        self.show_reveal(ex)
+        self.show_reveal(state, ex)
     }
 
-    fn show_reveal(&mut self, ex: &Exercise) -> Result<(), String> {
+    fn show_reveal(&mut self, state: &mut AppState, ex: &Exercise) -> Result<(), String> {
         if self.exercises.revealed {
             return Ok(());
         }
         self.exercises.revealed = true;
         match &ex.reveal_state {
-            Some(s) => self.apply_setup(s).map_err(|e| format!("exercise `{}`: reveal_state: {e}", ex.id)),
+            Some(s) => apply_setup(state, s).map_err(|e| format!("exercise `{}`: reveal_state: {e}", ex.id)),
             None => Ok(()),
         }
     }
@@ -260,34 +248,6 @@ impl AppState {
         if let Some(ex) = self.exercises.exercise() {
             self.exercises.hint_shown = true;
             self.exercises.record(&ex.id).hinted = true;
-        }
-    }
-
-    fn fill_reveal(&self, ex: &Exercise, found: &Found, student: Option<&Answer>) -> Outcome {
-        let answer = truth_text(ex, &found.truth);
-        let student = student.map_or("-".into(), |a| a.describe(ex));
-        let reveal = ex
-            .reveal
-            .iter()
-            .map(|p| p.replace("{answer}", &answer).replace("{detail}", &found.detail).replace("{student}", &student))
-            .collect();
-        Outcome { correct: None, answer, reveal }
-    }
-
-    /// A pose clicked in the 3D view or a plot: it becomes the selected
-    /// pose, and while a poses exercise waits for its answer it is added to
-    /// the draft (a second click takes it out again).
-    pub fn pick_pose(&mut self, p: usize) {
-        self.pose = p;
-        let picking = self.exercises.exercise().is_some_and(|e| e.kind == AnswerKind::Poses);
-        if picking && !self.exercises.revealed {
-            let draft = &mut self.exercises.draft.poses;
-            match draft.iter().position(|&q| q == p) {
-                Some(i) => {
-                    draft.remove(i);
-                }
-                None => draft.push(p),
-            }
         }
     }
 
@@ -303,36 +263,47 @@ impl AppState {
             AnswerKind::Control => Answer::Control(None),
         })
     }
+}
 
-    /// The engine's right answer to exercise `ex` in the live state, in the
-    /// JS API's answer form (for tests and teachers): what Check accepts.
-    pub fn solution_json(&mut self, ex: &Exercise) -> Result<String, String> {
-        // The Monte Carlo checks leave their run in the window: not this one.
-        let kept = self.montecarlo.result.take();
-        let found = self.run_check(&ex.check, &[]);
-        self.montecarlo.result = kept;
-        let found = found?;
-        let v = match (&ex.check, found.truth) {
-            (_, Truth::Parameters(p)) => serde_json::json!(p),
-            (_, Truth::Option(k)) => serde_json::json!(ex.options.iter().position(|(o, _)| *o == k)),
-            (_, Truth::Number(x)) => serde_json::json!(x),
-            (Check::O1BeatsRandom, _) => {
-                let k = crate::calibration::min_poses(self.cal.identified().len()).max(5);
-                let s = self.selection_of(k, crate::calibration::Criterion::O1).map_err(|e| e.to_string())?;
-                serde_json::json!(s.poses)
-            }
-            (Check::IdentifiedFullRank, _) => {
-                let r = self.compute_reduction();
-                serde_json::json!(format!("identify={}", self.model().parameter_names(&r.remaining).join(",")))
-            }
-            (Check::KappaBelow(k), _) => {
-                // The last scaling (extremal first) whose κ passes, from the spectra the Table 2 cell shows.
-                let spectra = self.spectra_by_scaling();
-                let below = spectra.iter().rev().find(|(_, sp)| sp.condition_number.is_some_and(|x| x < *k));
-                serde_json::json!(below.map(|(s, _)| format!("scaling={}", s.name())))
-            }
-            _ => serde_json::Value::Null,
-        };
-        Ok(v.to_string())
-    }
+fn fill_reveal(ex: &Exercise, found: &Found, student: Option<&Answer>) -> Outcome {
+    let answer = truth_text(ex, &found.truth);
+    let student = student.map_or("-".into(), |a| a.describe(ex));
+    let reveal = ex
+        .reveal
+        .iter()
+        .map(|p| p.replace("{answer}", &answer).replace("{detail}", &found.detail).replace("{student}", &student))
+        .collect();
+    Outcome { correct: None, answer, reveal }
+}
+
+/// The engine's right answer to exercise `ex` in the live state, in the
+/// JS API's answer form (for tests and teachers): what Check accepts.
+pub fn solution_json(state: &mut AppState, ex: &Exercise) -> Result<String, String> {
+    // The Monte Carlo checks leave their run in the window: not this one.
+    let kept = state.montecarlo.result.take();
+    let found = run_check(state, &ex.check, &[]);
+    state.montecarlo.result = kept;
+    let found = found?;
+    let v = match (&ex.check, found.truth) {
+        (_, Truth::Parameters(p)) => serde_json::json!(p),
+        (_, Truth::Option(k)) => serde_json::json!(ex.options.iter().position(|(o, _)| *o == k)),
+        (_, Truth::Number(x)) => serde_json::json!(x),
+        (Check::O1BeatsRandom, _) => {
+            let k = crate::calibration::min_poses(state.cal.identified().len()).max(5);
+            let s = state.selection_of(k, crate::calibration::Criterion::O1).map_err(|e| e.to_string())?;
+            serde_json::json!(s.poses)
+        }
+        (Check::IdentifiedFullRank, _) => {
+            let r = state.compute_reduction();
+            serde_json::json!(format!("identify={}", state.model().parameter_names(&r.remaining).join(",")))
+        }
+        (Check::KappaBelow(k), _) => {
+            // The last scaling (extremal first) whose κ passes, from the spectra the Table 2 cell shows.
+            let spectra = state.spectra_by_scaling();
+            let below = spectra.iter().rev().find(|(_, sp)| sp.condition_number.is_some_and(|x| x < *k));
+            serde_json::json!(below.map(|(s, _)| format!("scaling={}", s.name())))
+        }
+        _ => serde_json::Value::Null,
+    };
+    Ok(v.to_string())
 }

@@ -2,14 +2,15 @@
 //! `fingercal render --state` takes it:
 //! `trial=trial2&method=gn&scaling=column&estimator=eiv&iter=3&lesson=4&sv=12`.
 //! Unknown keys are ignored; a bad value is reported and its default kept.
+//! Only the format: `apply_link.rs` applies it to a session, and the
+//! teaching wing opens the lesson step or exercise it names.
 
-use super::{AppState, SvSet};
+use super::SvSet;
 use crate::calibration::{Estimator, Method, Scaling};
-use crate::names::expected;
+use crate::calibration::settings as S;
 use crate::samples::SAMPLES;
 
-/// The most iterations a URL may ask for (the solver stops earlier anyway).
-pub const MAX_URL_ITERATIONS: usize = 1000;
+use crate::limits::MAX_URL_ITERATIONS;
 
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct UrlState {
@@ -52,17 +53,17 @@ impl UrlState {
                         fail(&format!("no built-in trial of that name (use {})", names.join(", ")));
                     }
                 }
-                "method" => match value.parse() {
+                "method" => match S::METHOD.parse_choice::<Method>(value) {
                     Ok(m) => s.method = Some(m),
-                    Err(_) => fail(&format!("use {}", expected::<Method>())),
+                    Err(e) => fail(&e),
                 },
-                "scaling" => match value.parse() {
+                "scaling" => match S::SCALING.parse_choice::<Scaling>(value) {
                     Ok(k) => s.scaling = Some(k),
-                    Err(_) => fail(&format!("use {}", expected::<Scaling>())),
+                    Err(e) => fail(&e),
                 },
-                "estimator" => match value.parse() {
+                "estimator" => match S::ESTIMATOR.parse_choice::<Estimator>(value) {
                     Ok(e) => s.estimator = Some(e),
-                    Err(_) => fail(&format!("use {}", expected::<Estimator>())),
+                    Err(e) => fail(&e),
                 },
                 "iter" => match value.parse::<usize>() {
                     Ok(n) if n <= MAX_URL_ITERATIONS => s.iter = Some(n),
@@ -128,131 +129,6 @@ impl UrlState {
 /// A sample's file name without its extension.
 pub fn stem(file: &str) -> &str {
     file.rsplit_once('.').map_or(file, |(s, _)| s)
-}
-
-impl AppState {
-    /// Opens lesson step k (0-based) in the state its `state:` line declares,
-    /// from a fresh app: what the page held before, and what the student did
-    /// in another step, is gone, so a step is the same however it is reached
-    /// (Next, Back, the menu or a link). The student's own clicks inside the
-    /// step stay until another step opens.
-    pub fn open_lesson_step(&mut self, k: usize) {
-        let Some(step) = super::Lesson::builtin().steps.get(k) else { return };
-        self.start_afresh();
-        self.apply_url(&step.state, true);
-        self.lesson_step = Some(k);
-        self.lesson_focus = true;
-    }
-
-    /// A fresh app for a lesson step or an exercise to open in. What belongs
-    /// to the page and the student stays: the layout, the exercise records
-    /// (and whether they await saving); the views' own switches follow
-    /// `lesson_opened`.
-    pub(super) fn start_afresh(&mut self) {
-        let layout = std::mem::take(&mut self.layout);
-        let progress = std::mem::take(&mut self.exercises);
-        let opened = self.lesson_opened + 1;
-        *self = AppState::new();
-        self.layout = layout;
-        self.lesson_opened = opened;
-        self.exercises.records = progress.records;
-        self.exercises.dirty = progress.dirty;
-    }
-
-    /// The state a link reproduces (the page's hash).
-    pub fn url_state(&self) -> UrlState {
-        let options = self.cal.options();
-        // Iterations and a singular value mean something only on a trial the
-        // link can load: a built-in sample.
-        let sample = self.sample_stem();
-        UrlState {
-            trial: sample.map(str::to_string),
-            method: Some(options.method),
-            scaling: Some(options.scaling),
-            estimator: (options.estimator != Estimator::LeastSquares).then_some(options.estimator),
-            iter: sample.map(|_| self.cal.iterations()),
-            lesson: self.lesson_step.map(|s| s + 1),
-            sv: self.explorer.selected.filter(|_| sample.is_some()).map(|(set, k)| (set, k + 1)),
-            exercise: self.exercises.open.map(|k| k + 1),
-        }
-    }
-
-    /// Applies a link's state (`trial=trial2&method=gn&iter=3&sv=12`, see
-    /// `UrlState`): the sample, then the method and scaling, then that many
-    /// iterations from the start, the lesson step and the singular value.
-    /// Bad values are shown as the app's error and returned; the rest applies.
-    pub fn apply_url_state(&mut self, text: &str) -> Vec<String> {
-        self.apply_url(text, false)
-    }
-
-    /// As `apply_url_state`, for a whole link (the page's hash): a lesson or
-    /// singular value it leaves out is closed.
-    pub fn apply_url_state_complete(&mut self, text: &str) -> Vec<String> {
-        self.apply_url(text, true)
-    }
-
-    fn apply_url(&mut self, text: &str, complete: bool) -> Vec<String> {
-        let (url, mut bad) = UrlState::parse(text);
-        if complete {
-            if url.lesson.is_none() {
-                self.lesson_step = None;
-            }
-            if url.sv.is_none() {
-                self.explorer.selected = None;
-            }
-            if url.exercise.is_none() {
-                self.exercises.open = None;
-            }
-        }
-        // A lesson step first opens in its own state; the link's other keys apply on top.
-        let steps = super::Lesson::builtin().steps.len();
-        match url.lesson {
-            Some(step) if (1..=steps).contains(&step) => self.open_lesson_step(step - 1),
-            Some(step) => {
-                bad.push(format!("`lesson={step}` in the link: the lesson has steps 1 to {steps}; the default is kept"))
-            }
-            None => {}
-        }
-        // So does an exercise, in its own starting state.
-        let exercises = super::ExerciseSet::builtin().exercises.len();
-        match url.exercise {
-            Some(k) if (1..=exercises).contains(&k) && self.exercises.open != Some(k - 1) => {
-                if let Err(e) = self.open_exercise_at(k - 1) {
-                    bad.push(e);
-                }
-            }
-            Some(k) if !(1..=exercises).contains(&k) => bad
-                .push(format!("`exercise={k}` in the link: there are exercises 1 to {exercises}; the default is kept")),
-            _ => {}
-        }
-        if let Some(wanted) = &url.trial {
-            if let Some(k) = SAMPLES.iter().position(|s| stem(s.file) == wanted) {
-                if self.sample_stem() != Some(stem(SAMPLES[k].file)) {
-                    self.load_sample(k);
-                }
-            }
-        }
-        let mut options = *self.cal.options();
-        options.method = url.method.unwrap_or(options.method);
-        options.scaling = url.scaling.unwrap_or(options.scaling);
-        // A whole link without an estimator is least squares (it is written only for EIV).
-        let absent = if complete && url.lesson.is_none() { Estimator::LeastSquares } else { options.estimator };
-        options.estimator = url.estimator.unwrap_or(absent);
-        self.set_options(options);
-        if let Some(n) = url.iter {
-            self.reset();
-            self.cal.run(n);
-        }
-        if let Some((set, k)) = url.sv {
-            if let Err(e) = self.select_singular_value(set, k) {
-                bad.push(format!("`sv` in the link: {e}; the default is kept"));
-            }
-        }
-        if !bad.is_empty() {
-            self.error = Some(bad.join("\n"));
-        }
-        bad
-    }
 }
 
 #[cfg(test)]

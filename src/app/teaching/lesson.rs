@@ -4,6 +4,9 @@
 
 use std::sync::OnceLock;
 
+use super::blocks::{comma_list, read_blocks, Block, Format, KeyLine};
+use crate::app::session::UrlState;
+
 /// The lesson shipped with the app.
 pub const LESSON_MD: &str = include_str!("../../../assets/lesson.md");
 
@@ -50,11 +53,6 @@ impl LessonAction {
     }
 }
 
-/// A `views:` line's comma-separated names (the lesson's and the exercises').
-pub(super) fn name_list(v: &str) -> Vec<String> {
-    v.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect()
-}
-
 #[derive(Debug, Clone, PartialEq)]
 pub struct LessonStep {
     pub title: String,
@@ -76,76 +74,8 @@ impl Lesson {
     /// Parses the lesson format (see the comment at the top of `assets/lesson.md`).
     /// Errors name the line.
     pub fn parse(text: &str) -> Result<Lesson, String> {
-        let mut steps: Vec<LessonStep> = Vec::new();
-        let mut in_comment = false;
-        let mut paragraph = String::new();
-        let mut settings = true;
-        let flush = |steps: &mut Vec<LessonStep>, paragraph: &mut String| {
-            if let (Some(step), false) = (steps.last_mut(), paragraph.trim().is_empty()) {
-                step.paragraphs.push(paragraph.trim().to_string());
-            }
-            paragraph.clear();
-        };
-        for (n, line) in text.lines().enumerate() {
-            let at = |msg: String| format!("lesson.md, line {}: {msg}", n + 1);
-            let t = line.trim();
-            if in_comment {
-                in_comment = !t.contains("-->");
-                continue;
-            }
-            if t.starts_with("<!--") {
-                in_comment = !t.contains("-->");
-                continue;
-            }
-            if let Some(title) = t.strip_prefix("## ") {
-                flush(&mut steps, &mut paragraph);
-                steps.push(LessonStep {
-                    title: title.trim().to_string(),
-                    views: Vec::new(),
-                    action: None,
-                    state: String::new(),
-                    paragraphs: Vec::new(),
-                });
-                settings = true;
-                continue;
-            }
-            let Some(step) = steps.last_mut() else { continue }; // the title and intro
-            if settings {
-                if let Some(v) = t.strip_prefix("views:") {
-                    step.views = name_list(v);
-                    continue;
-                }
-                if let Some(v) = t.strip_prefix("state:") {
-                    let (_, bad) = super::UrlState::parse(v);
-                    if let Some(b) = bad.first() {
-                        return Err(at(format!("state: {b}")));
-                    }
-                    if super::UrlState::pairs(v).any(|(k, _)| k == "lesson") {
-                        return Err(at("state: a step's state cannot open another step (`lesson=`)".into()));
-                    }
-                    step.state = v.trim().to_string();
-                    continue;
-                }
-                if let Some(v) = t.strip_prefix("try:") {
-                    let (name, label) = v.split_once('|').unwrap_or((v, v));
-                    let action = LessonAction::parse(name.trim()).ok_or_else(|| {
-                        at(format!("unknown action `{}`: use one of {}", name.trim(), LessonAction::names().join(", ")))
-                    })?;
-                    step.action = Some((action, label.trim().to_string()));
-                    continue;
-                }
-            }
-            if t.is_empty() {
-                flush(&mut steps, &mut paragraph);
-                continue;
-            }
-            settings = false;
-            if !paragraph.is_empty() {
-                paragraph.push(' ');
-            }
-            paragraph.push_str(t);
-        }
-        flush(&mut steps, &mut paragraph);
+        let format = Format { keys: &["views", "state", "try"], tail: None };
+        let steps = read_blocks(text, &format).into_iter().map(step_of).collect::<Result<Vec<_>, _>>()?;
         if steps.is_empty() {
             return Err("lesson.md: no steps (each step starts with a `## ` heading)".into());
         }
@@ -157,6 +87,40 @@ impl Lesson {
         static LESSON: OnceLock<Lesson> = OnceLock::new();
         LESSON.get_or_init(|| Lesson::parse(LESSON_MD).unwrap_or_default())
     }
+}
+
+fn step_of(block: Block) -> Result<LessonStep, String> {
+    let mut step = LessonStep {
+        title: block.title,
+        views: Vec::new(),
+        action: None,
+        state: String::new(),
+        paragraphs: block.paragraphs,
+    };
+    for KeyLine { line, key, value: v } in &block.keys {
+        let at = |msg: String| format!("lesson.md, line {line}: {msg}");
+        match key.as_str() {
+            "views" => step.views = comma_list(v).into_iter().map(str::to_string).collect(),
+            "state" => {
+                let (_, bad) = UrlState::parse(v);
+                if let Some(b) = bad.first() {
+                    return Err(at(format!("state: {b}")));
+                }
+                if UrlState::pairs(v).any(|(k, _)| k == "lesson") {
+                    return Err(at("state: a step's state cannot open another step (`lesson=`)".into()));
+                }
+                step.state = v.trim().to_string();
+            }
+            _ => {
+                let (name, label) = v.split_once('|').unwrap_or((v, v));
+                let action = LessonAction::parse(name.trim()).ok_or_else(|| {
+                    at(format!("unknown action `{}`: use one of {}", name.trim(), LessonAction::names().join(", ")))
+                })?;
+                step.action = Some((action, label.trim().to_string()));
+            }
+        }
+    }
+    Ok(step)
 }
 
 #[cfg(test)]

@@ -1,9 +1,12 @@
 //! The exercises: predict, then reveal. Read from `assets/exercises.md` (its
 //! header comment is the format) so that a teacher writes or translates them
 //! without touching code. The right answer is never in the file: each
-//! exercise names a check, computed from the live engine (`exercise_checks`).
+//! exercise names a check, computed from the live engine (`checks.rs`).
 
 use std::sync::OnceLock;
+
+use super::blocks::{comma_list, read_blocks, Block, Format, KeyLine};
+use super::setup::Setup;
 
 /// The exercises shipped with the app.
 pub const EXERCISES_MD: &str = include_str!("../../../assets/exercises.md");
@@ -132,7 +135,7 @@ impl Check {
         let (name, args) = match text.split_once('(') {
             Some((n, rest)) => {
                 let inner = rest.strip_suffix(')').ok_or_else(|| format!("`{text}`: a `)` is missing"))?;
-                (n.trim(), inner.split(',').map(str::trim).filter(|a| !a.is_empty()).collect::<Vec<_>>())
+                (n.trim(), comma_list(inner))
             }
             None => (text, Vec::new()),
         };
@@ -272,74 +275,15 @@ pub struct ExerciseSet {
     pub exercises: Vec<Exercise>,
 }
 
-/// One exercise while it is read: its settings as written, with their line.
-#[derive(Default)]
-struct Draft {
-    line: usize,
-    title: String,
-    keys: Vec<(usize, String, String)>,
-    question: Vec<String>,
-    reveal: Vec<String>,
-    in_reveal: bool,
-    paragraph: String,
-}
-
-impl Draft {
-    fn flush(&mut self) {
-        let p = std::mem::take(&mut self.paragraph);
-        if !p.trim().is_empty() {
-            if self.in_reveal { &mut self.reveal } else { &mut self.question }.push(p.trim().to_string());
-        }
-    }
-}
-
-const KEYS: [&str; 11] =
-    ["id", "state", "views", "manipulate", "kind", "option", "tolerance", "check", "hint", "reveal_state", "reveal"];
+const KEYS: [&str; 10] =
+    ["id", "state", "views", "manipulate", "kind", "option", "tolerance", "check", "hint", "reveal_state"];
 
 impl ExerciseSet {
     /// Parses the exercise format (the comment at the top of
     /// `assets/exercises.md`). Errors name the line.
     pub fn parse(text: &str) -> Result<ExerciseSet, String> {
-        let mut drafts: Vec<Draft> = Vec::new();
-        let mut in_comment = false;
-        for (n, line) in text.lines().enumerate() {
-            let t = line.trim();
-            if in_comment || t.starts_with("<!--") {
-                in_comment = !t.contains("-->");
-                continue;
-            }
-            if let Some(title) = t.strip_prefix("## ") {
-                if let Some(d) = drafts.last_mut() {
-                    d.flush();
-                }
-                drafts.push(Draft { line: n + 1, title: title.trim().to_string(), ..Draft::default() });
-                continue;
-            }
-            let Some(d) = drafts.last_mut() else { continue };
-            let key = t.split_once(':').filter(|(k, _)| KEYS.contains(&k.trim()) && !d.in_reveal);
-            if let Some((k, v)) = key {
-                d.flush();
-                if k.trim() == "reveal" {
-                    d.in_reveal = true;
-                    d.paragraph = v.trim().to_string();
-                } else {
-                    d.keys.push((n + 1, k.trim().to_string(), v.trim().to_string()));
-                }
-                continue;
-            }
-            if t.is_empty() {
-                d.flush();
-            } else {
-                if !d.paragraph.is_empty() {
-                    d.paragraph.push(' ');
-                }
-                d.paragraph.push_str(t);
-            }
-        }
-        if let Some(d) = drafts.last_mut() {
-            d.flush();
-        }
-        let exercises = drafts.into_iter().map(Draft::finish).collect::<Result<Vec<_>, _>>()?;
+        let format = Format { keys: &KEYS, tail: Some("reveal") };
+        let exercises = read_blocks(text, &format).into_iter().map(exercise_of).collect::<Result<Vec<_>, _>>()?;
         if exercises.is_empty() {
             return Err("exercises.md: no exercises (each starts with a `## ` heading)".into());
         }
@@ -362,90 +306,90 @@ impl ExerciseSet {
     }
 }
 
-impl Draft {
-    fn finish(self) -> Result<Exercise, String> {
-        let at = |line: usize, msg: String| format!("exercises.md, line {line}: {msg}");
-        let one = |key: &str| self.keys.iter().find(|(_, k, _)| k == key).map(|(l, _, v)| (*l, v.clone()));
-        let need =
-            |key: &str| one(key).ok_or_else(|| at(self.line, format!("exercise `{}` has no `{key}:`", self.title)));
-        let (_, id) = need("id")?;
-        if id.is_empty() || !id.chars().all(|c| c.is_ascii_alphanumeric() || c == '-') {
-            return Err(at(self.line, format!("id `{id}`: use letters, digits and -")));
-        }
-        let (line, state) = need("state")?;
-        super::setup::Setup::parse(&state).map_err(|e| at(line, format!("state: {e}")))?;
-        let reveal_state = match one("reveal_state") {
-            Some((line, s)) => {
-                super::setup::Setup::parse(&s).map_err(|e| at(line, format!("reveal_state: {e}")))?;
-                Some(s)
-            }
-            None => None,
-        };
-        let (line, kind) = need("kind")?;
-        let kind = kind
-            .parse::<AnswerKind>()
-            .map_err(|_| at(line, format!("kind `{kind}`: use {}", crate::names::expected::<AnswerKind>())))?;
-        let (line, check) = need("check")?;
-        let check = Check::parse(&check).map_err(|e| at(line, format!("check: {e}")))?;
-        if check.kind() != kind {
-            return Err(at(
-                line,
-                format!("the check answers the kind `{}`, not `{}`", check.kind().name(), kind.name()),
-            ));
-        }
-        let options = self.options(&check, kind)?;
-        let tolerance = match (kind, one("tolerance")) {
-            (AnswerKind::Number, Some((line, t))) => {
-                Some(Tolerance::parse(&t).ok_or_else(|| at(line, format!("tolerance `{t}`: use 0, A, P% or xF")))?)
-            }
-            (AnswerKind::Number, None) => return Err(at(self.line, "a number exercise needs `tolerance:`".into())),
-            _ => None,
-        };
-        if self.question.is_empty() || self.reveal.is_empty() {
-            return Err(at(self.line, format!("exercise `{}` needs a question and a `reveal:`", self.title)));
-        }
-        let views = one("views").map_or(Vec::new(), |(_, v)| super::lesson::name_list(&v));
-        Ok(Exercise {
-            id,
-            title: self.title.clone(),
-            state,
-            views,
-            manipulate: one("manipulate").map_or(String::new(), |(_, v)| v),
-            kind,
-            options,
-            tolerance,
-            check,
-            hint: need("hint")?.1,
-            reveal_state,
-            question: self.question,
-            reveal: self.reveal,
-        })
-    }
+fn at(line: usize, msg: String) -> String {
+    format!("exercises.md, line {line}: {msg}")
+}
 
-    fn options(&self, check: &Check, kind: AnswerKind) -> Result<Vec<(String, String)>, String> {
-        let at = |line: usize, msg: String| format!("exercises.md, line {line}: {msg}");
-        let mut options = Vec::new();
-        for (line, k, v) in self.keys.iter().filter(|(_, k, _)| k == "option") {
-            let (key, label) = v.split_once('=').ok_or_else(|| at(*line, format!("{k}: write KEY = label")))?;
-            let key = key.trim().to_string();
-            let known = check.keys().map_or(ARROW_DIRECTIONS.contains(&key.as_str()), |keys| keys.contains(&key));
-            if !known {
-                return Err(at(*line, format!("option `{key}`: the check never answers it")));
-            }
-            options.push((key, label.trim().to_string()));
-        }
-        if kind == AnswerKind::Option {
-            if options.len() < 2 {
-                return Err(at(self.line, format!("exercise `{}` needs two `option:` lines or more", self.title)));
-            }
-            if let Some(missing) = check.keys().and_then(|keys| {
-                keys.into_iter().find(|k| !options.iter().any(|(o, _)| o == k) && option_is_reachable(check, k))
-            }) {
-                return Err(at(self.line, format!("exercise `{}`: no option for the answer `{missing}`", self.title)));
-            }
-        }
-        Ok(options)
+/// An exercise from its block; errors name the line.
+fn exercise_of(b: Block) -> Result<Exercise, String> {
+    let one = |key: &str| b.get(key).map(|(l, v)| (l, v.to_string()));
+    let need = |key: &str| one(key).ok_or_else(|| at(b.line, format!("exercise `{}` has no `{key}:`", b.title)));
+    let (_, id) = need("id")?;
+    if id.is_empty() || !id.chars().all(|c| c.is_ascii_alphanumeric() || c == '-') {
+        return Err(at(b.line, format!("id `{id}`: use letters, digits and -")));
     }
+    let (line, state) = need("state")?;
+    Setup::parse(&state).map_err(|e| at(line, format!("state: {e}")))?;
+    let reveal_state = match one("reveal_state") {
+        Some((line, s)) => {
+            Setup::parse(&s).map_err(|e| at(line, format!("reveal_state: {e}")))?;
+            Some(s)
+        }
+        None => None,
+    };
+    let (line, kind) = need("kind")?;
+    let kind = kind
+        .parse::<AnswerKind>()
+        .map_err(|_| at(line, format!("kind `{kind}`: use {}", crate::names::expected::<AnswerKind>())))?;
+    let (line, check) = need("check")?;
+    let check = Check::parse(&check).map_err(|e| at(line, format!("check: {e}")))?;
+    if check.kind() != kind {
+        return Err(at(
+            line,
+            format!("the check answers the kind `{}`, not `{}`", check.kind().name(), kind.name()),
+        ));
+    }
+    let options = options_of(&b, &check, kind)?;
+    let tolerance = match (kind, one("tolerance")) {
+        (AnswerKind::Number, Some((line, t))) => {
+            Some(Tolerance::parse(&t).ok_or_else(|| at(line, format!("tolerance `{t}`: use 0, A, P% or xF")))?)
+        }
+        (AnswerKind::Number, None) => return Err(at(b.line, "a number exercise needs `tolerance:`".into())),
+        _ => None,
+    };
+    if b.paragraphs.is_empty() || b.tail.is_empty() {
+        return Err(at(b.line, format!("exercise `{}` needs a question and a `reveal:`", b.title)));
+    }
+    let views = one("views").map_or(Vec::new(), |(_, v)| comma_list(&v).into_iter().map(str::to_string).collect());
+    Ok(Exercise {
+        id,
+        title: b.title.clone(),
+        state,
+        views,
+        manipulate: one("manipulate").map_or(String::new(), |(_, v)| v),
+        kind,
+        options,
+        tolerance,
+        check,
+        hint: need("hint")?.1,
+        reveal_state,
+        question: b.paragraphs.clone(),
+        reveal: b.tail.clone(),
+    })
+}
+
+fn options_of(b: &Block, check: &Check, kind: AnswerKind) -> Result<Vec<(String, String)>, String> {
+    let mut options = Vec::new();
+    for KeyLine { line, key: k, value: v } in b.keys.iter().filter(|k| k.key == "option") {
+        let (key, label) = v.split_once('=').ok_or_else(|| at(*line, format!("{k}: write KEY = label")))?;
+        let key = key.trim().to_string();
+        let known = check.keys().map_or(ARROW_DIRECTIONS.contains(&key.as_str()), |keys| keys.contains(&key));
+        if !known {
+            return Err(at(*line, format!("option `{key}`: the check never answers it")));
+        }
+        options.push((key, label.trim().to_string()));
+    }
+    if kind == AnswerKind::Option {
+        if options.len() < 2 {
+            return Err(at(b.line, format!("exercise `{}` needs two `option:` lines or more", b.title)));
+        }
+        if let Some(missing) = check.keys().and_then(|keys| {
+            keys.into_iter().find(|k| !options.iter().any(|(o, _)| o == k) && option_is_reachable(check, k))
+        }) {
+            return Err(at(b.line, format!("exercise `{}`: no option for the answer `{missing}`", b.title)));
+        }
+    }
+    Ok(options)
 }
 
 /// Of a check's keys, those a teacher must offer (the trend check's nine

@@ -1,8 +1,11 @@
-//! The exercises' JS API and the summary a student exports for the teacher.
+//! The teaching wing's JS API (the lesson and the exercises) and the
+//! summary a student exports for the teacher.
 
-use super::exercise_progress::Answer;
 use super::exercises::{AnswerKind, ExerciseSet};
-use super::AppState;
+use super::lesson::Lesson;
+use super::progress::{solution_json, Answer};
+use super::Teaching;
+use crate::app::session::AppState;
 
 fn tries(n: u32) -> String {
     if n == 1 {
@@ -20,9 +23,9 @@ fn find(id: &str) -> Result<usize, String> {
     })
 }
 
-impl AppState {
+impl Teaching {
     /// `[{id, title, kind, reveal_state, options?}]`, in order (the JS API).
-    pub fn exercises_json(&self) -> String {
+    pub fn exercises_json() -> String {
         let list: Vec<serde_json::Value> = ExerciseSet::builtin()
             .exercises
             .iter()
@@ -40,22 +43,22 @@ impl AppState {
     }
 
     /// Opens an exercise by id in its starting state (the JS API).
-    pub fn open_exercise(&mut self, id: &str) -> Result<(), String> {
-        self.open_exercise_at(find(id)?)
+    pub fn open_exercise(&mut self, state: &mut AppState, id: &str) -> Result<(), String> {
+        self.open_exercise_at(state, find(id)?)
     }
 
     /// Answers exercise `id` (opened first if it is not the open one) with
     /// `answer_json` in its kind's form (`Answer::from_json`); returns
     /// `{correct, reveal, answer}`: the reveal's text, filled in, and the
     /// right answer in words. A right answer reveals in the app.
-    pub fn answer_exercise(&mut self, id: &str, answer_json: &str) -> Result<String, String> {
+    pub fn answer_exercise(&mut self, state: &mut AppState, id: &str, answer_json: &str) -> Result<String, String> {
         let k = find(id)?;
-        if self.exercises.open != Some(k) {
-            self.open_exercise_at(k)?;
+        if !(self.is_shown() && self.exercises.open == Some(k)) {
+            self.open_exercise_at(state, k)?;
         }
         let ex = &ExerciseSet::builtin().exercises[k];
         let answer = Answer::from_json(ex, answer_json)?;
-        let outcome = self.check_exercise(&answer)?;
+        let outcome = self.check_exercise(state, &answer)?;
         Ok(serde_json::json!({
             "correct": outcome.correct,
             "reveal": outcome.reveal.join("\n\n"),
@@ -66,15 +69,15 @@ impl AppState {
 
     /// The engine's right answer to exercise `id` in the state it opens in,
     /// in `answer_exercise`'s form (for tests and teachers). Opens it.
-    pub fn solve_exercise(&mut self, id: &str) -> Result<String, String> {
+    pub fn solve_exercise(&mut self, state: &mut AppState, id: &str) -> Result<String, String> {
         let k = find(id)?;
-        self.open_exercise_at(k)?;
-        self.solution_json(&ExerciseSet::builtin().exercises[k])
+        self.open_exercise_at(state, k)?;
+        solution_json(state, &ExerciseSet::builtin().exercises[k])
     }
 
     /// The open exercise: `{id, number, revealed, hint_shown, correct, now}`
     /// (null when none is open).
-    pub fn exercise_json(&self) -> String {
+    pub fn exercise_json(&self, state: &AppState) -> String {
         let Some(ex) = self.exercises.exercise() else { return "null".into() };
         serde_json::json!({
             "id": ex.id,
@@ -82,8 +85,9 @@ impl AppState {
             "revealed": self.exercises.revealed,
             "hint_shown": self.exercises.hint_shown,
             "correct": self.exercises.outcome.as_ref().and_then(|o| o.correct),
-            "now": self.url_state().to_hash(),
+            "now": self.url_state(state).to_hash(),
             "error": self.exercises.error,
+            "on_screen": self.is_shown(),
         })
         .to_string()
     }
@@ -132,5 +136,47 @@ impl AppState {
             }
         }
         out
+    }
+
+    /// The lesson (the JS API): the open step (1-based; null when closed),
+    /// how many there are, the state the step declares, whether the
+    /// teaching session is on screen, and the state on screen now as a
+    /// link, with the identified parameters and why the solver stopped.
+    pub fn lesson_json(&self, state: &AppState) -> String {
+        let steps = &Lesson::builtin().steps;
+        let names = state.model().parameter_names(state.cal.identified());
+        serde_json::json!({
+            "step": self.step.map(|k| k + 1),
+            "steps": steps.len(),
+            "state": self.step.and_then(|k| steps.get(k)).map(|s| s.state.clone()),
+            "on_screen": self.is_shown(),
+            "now": self.url_state(state).to_hash(),
+            "identified": names,
+            "stop_reason": state.cal.stop_reason().map(|r| r.describe()),
+        })
+        .to_string()
+    }
+
+    /// Opens lesson step k, 1-based, in its declared state (the JS API); 0
+    /// closes the lesson and brings the user's session back.
+    pub fn open_lesson(&mut self, state: &mut AppState, k: usize) -> Result<(), String> {
+        let n = Lesson::builtin().steps.len();
+        match k {
+            0 => self.close(state),
+            k if k <= n => self.open_lesson_step(state, k - 1),
+            k => return Err(format!("the lesson has steps 1 to {n}, not {k}")),
+        }
+        Ok(())
+    }
+
+    /// Which session is on screen: `{open, on_screen, users_work, switchable}`
+    /// (the JS API and the banner's test).
+    pub fn teaching_json(&self, state: &AppState) -> String {
+        serde_json::json!({
+            "open": self.is_open(),
+            "on_screen": if self.is_shown() { "teaching" } else { "user" },
+            "users_work": self.has_users_work(state),
+        })
+        .to_string()
     }
 }
