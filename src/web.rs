@@ -348,13 +348,13 @@ pub fn residuals_csv() -> Result<String, JsValue> {
 /// Selects pose p (the timeline moves to it), as a click on a trace does.
 #[wasm_bindgen]
 pub fn select_pose(p: u32) -> Result<(), JsValue> {
-    with_app(|a| a.state.pose = (p as usize).min(a.state.trial().len().saturating_sub(1)))
+    with_app(|a| a.state.playback.pose = (p as usize).min(a.state.trial().len().saturating_sub(1)))
 }
 
 /// The selected pose (0-based).
 #[wasm_bindgen]
 pub fn selected_pose() -> Result<u32, JsValue> {
-    with_app(|a| a.state.pose as u32)
+    with_app(|a| a.state.playback.pose as u32)
 }
 
 /// Excludes pose p from the fit (or brings it back) and refits at once.

@@ -160,7 +160,7 @@ impl FingercalApp {
         let state = &mut self.state;
         match action {
             A::ShowFrames => self.view.show_frames = true,
-            A::Play => state.playing = true,
+            A::Play => state.playback.playing = true,
             A::ExploreIdentified1 => state.explorer.selected = Some((SvSet::Identified, 0)),
             A::ExploreNull => state.explorer.selected = Some(state.first_null_vector()),
             A::Reduce => state.reduction_forward(),

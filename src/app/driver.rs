@@ -203,7 +203,7 @@ impl Driver {
             state.reset();
         }
         if p {
-            state.playing = !state.playing;
+            state.playback.playing = !state.playback.playing;
         }
     }
 
@@ -281,7 +281,7 @@ mod tests {
         assert!(e.contains("trial2.csv"), "{e}");
         assert_eq!(state.trial().len(), AppState::new().trial().len(), "the loaded trial stays");
         deliver(&mut state, (PickFor::Trial, "trial2.csv".into(), Ok(trial)));
-        assert_eq!((state.error.as_deref(), state.trial_label.as_str()), (None, "trial2.csv"));
+        assert_eq!((state.error.as_deref(), state.loaded.label.as_str()), (None, "trial2.csv"));
         let arm = SAMPLES.iter().find_map(|s| s.model).expect("a sample with its own model");
         deliver(&mut state, (PickFor::Model, "arm.json".into(), Ok(arm.as_bytes().to_vec())));
         assert_eq!(state.error, None);

@@ -161,9 +161,9 @@ impl FingerView {
     /// that the longest is about 30 mm. Empty when none is asked for.
     pub fn jacobian_arrows(&self, state: &AppState) -> (Vec<JacobianArrow>, f64) {
         let cal = &state.cal;
-        let wanted: Vec<usize> = match state.jacobian_parameter {
+        let wanted: Vec<usize> = match state.jacobian.parameter {
             Some(j) if cal.identified().contains(&j) => vec![j],
-            _ if self.show_jacobian || state.jacobian_all => cal.identified().to_vec(),
+            _ if self.show_jacobian || state.jacobian.all => cal.identified().to_vec(),
             _ => return (Vec::new(), 1.0),
         };
         let p = selected_pose(state);
@@ -201,7 +201,7 @@ fn explored_parameters(state: &AppState) -> Option<(SvSet, Vec<f64>)> {
 
 /// The pose whose linkage is drawn.
 fn selected_pose(state: &AppState) -> usize {
-    state.pose.min(state.trial().len().saturating_sub(1))
+    state.playback.pose.min(state.trial().len().saturating_sub(1))
 }
 
 /// A pose selection, as rings of larger spheres on the measured trace; then

@@ -48,7 +48,7 @@ impl FingerView {
     /// Points the view to fit the trial (not the tracker origin 2.4 m away), and
     /// a basis that looks at the finger's plane of motion from the side.
     pub fn fit(&mut self, state: &AppState) {
-        let frames = state.model().frames(state.cal.parameters(), state.trial().pose(state.pose));
+        let frames = state.model().frames(state.cal.parameters(), state.trial().pose(state.playback.pose));
         let mut points: Vec<Vector3<f32>> = state.trial().measured.iter().map(Self::v).collect();
         points.extend(frames.iter().skip(2).map(|f| Self::v(&f.origin)));
         self.camera.fit(&points);
@@ -66,7 +66,7 @@ impl FingerView {
         self.camera.yaw = 0.45;
         self.camera.pitch = 0.30;
         self.needs_fit = false;
-        self.fitted_trial = Some(state.trial_revision);
+        self.fitted_trial = Some(state.loaded.revision);
     }
 
     /// Where a scene point is drawn in a view of `rect`; `None` behind the camera.
@@ -103,7 +103,7 @@ impl FingerView {
 impl Panel for FingerView {
     fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
         let fit_key = !ui.ctx().egui_wants_keyboard_input() && ui.input(|i| i.key_pressed(egui::Key::F));
-        if self.needs_fit || fit_key || self.fitted_trial != Some(state.trial_revision) {
+        if self.needs_fit || fit_key || self.fitted_trial != Some(state.loaded.revision) {
             self.fit(state);
         }
         let size = ui.available_size().max(egui::vec2(64.0, 64.0));
@@ -222,7 +222,7 @@ impl FingerView {
                 format!(
                     "arrow: column of C for {} at pose {}: the fingertip moves {:.3} mm per +{}, drawn ×{:.0}",
                     a.name,
-                    state.pose,
+                    state.playback.pose,
                     a.motion_mm.norm(),
                     a.per,
                     gain
@@ -230,7 +230,7 @@ impl FingerView {
             } else {
                 format!(
                     "arrows: columns of C at pose {}: fingertip motion per +1 mm or +0.01 rad, drawn ×{gain:.0}",
-                    state.pose
+                    state.playback.pose
                 )
             };
             let r = painter.text(

@@ -181,12 +181,12 @@ impl FitCheck {
         };
         egui::Grid::new("worst_poses").num_columns(4).striped(true).show(ui, |ui| {
             for (k, (p, norm, weight, outlier, set)) in rows.into_iter().enumerate() {
-                let row = ui.selectable_label(state.pose == p, format!("pose {p}"));
+                let row = ui.selectable_label(state.playback.pose == p, format!("pose {p}"));
                 if k == 0 {
                     state.layout.record("worst_pose_0", row.rect);
                 }
                 if row.clicked() {
-                    state.pose = p;
+                    state.playback.pose = p;
                 }
                 ui.monospace(format!("{norm:7.2} mm"));
                 ui.monospace(format!("w {weight:.2}"));
@@ -204,7 +204,7 @@ impl FitCheck {
     }
 
     fn selected_pose(&self, ui: &mut egui::Ui, state: &mut AppState) {
-        let p = state.pose;
+        let p = state.playback.pose;
         let (norm, weight, set) = {
             let r = state.cal.residuals();
             let Some(&norm) = r.norms.get(p) else { return };
@@ -296,7 +296,7 @@ impl Panel for CompareWindow {
             ui.label("Nothing to compare.");
             return;
         };
-        ui.label(format!("A: {}, B: {}", state.trial_label, state.compare.as_ref().map_or("", |c| c.label.as_str())));
+        ui.label(format!("A: {}, B: {}", state.loaded.label, state.compare.as_ref().map_or("", |c| c.label.as_str())));
         egui::Grid::new("compare_table").num_columns(6).striped(true).show(ui, |ui| {
             for h in ["parameter", "A", "B", "B - A", "s.e.", "> 2 s.e."] {
                 ui.strong(h);

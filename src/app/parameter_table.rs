@@ -133,11 +133,11 @@ impl Panel for ParameterTable {
             state.layout.record("std_err_header", std_err);
             for (j, p) in model.parameters().iter().enumerate() {
                 // A click on the name draws its Jacobian column in the finger view.
-                let picked = state.jacobian_parameter == Some(j);
+                let picked = state.jacobian.parameter == Some(j);
                 let hover = format!("{} ({}): show its column of C at the selected pose", p.name, p.unit);
                 let r = ui.selectable_label(picked, &p.name).on_hover_text(hover);
                 if r.clicked() {
-                    state.jacobian_parameter = if picked { None } else { Some(j) };
+                    state.jacobian.parameter = if picked { None } else { Some(j) };
                 }
                 (!compact).then(|| ui.weak(&p.unit));
                 changed |= ui.checkbox(&mut identified[j], "").on_hover_text("identify").changed();

@@ -131,7 +131,7 @@ impl Panel for ReductionLog {
                 }
             }
             let describe: fn(ReductionRule) -> &'static str = ReductionRule::describe;
-            super::widgets::choice_combo(ui, "reduction_rule", &mut state.reduction_rule, &ReductionRule::ALL, Some(describe));
+            super::widgets::choice_combo(ui, "reduction_rule", &mut state.reduction.rule, &ReductionRule::ALL, Some(describe));
         });
         let Some((r, shown)) = state.reduction_walk() else { return };
         ui.weak(format!("rule: {}", r.rule.describe()));

@@ -15,11 +15,11 @@ impl Panel for SelectPanel {
         let m = state.trial().len();
         egui::Grid::new("select_poses").num_columns(2).show(ui, |ui| {
             ui.label("Poses K");
-            ui.add(egui::DragValue::new(&mut state.select_k).range(min_poses(l)..=m.max(min_poses(l))))
+            ui.add(egui::DragValue::new(&mut state.select.k).range(min_poses(l)..=m.max(min_poses(l))))
                 .on_hover_text(format!("at least {} for {l} parameters (3K >= L)", min_poses(l)));
             ui.end_row();
             ui.label("Criterion");
-            super::widgets::choice_combo(ui, "criterion", &mut state.select_criterion, &Criterion::ALL, None);
+            super::widgets::choice_combo(ui, "criterion", &mut state.select.criterion, &Criterion::ALL, None);
             ui.end_row();
         });
         ui.horizontal(|ui| {

@@ -16,7 +16,7 @@ impl Panel for TrialLoader {
     fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
         ui.horizontal(|ui| {
             ui.label("Trial:");
-            ui.strong(&state.trial_label);
+            ui.strong(&state.loaded.label);
         });
         ui.label(format!("{} poses, {:.1} s", state.trial().len(), state.trial().time.last().copied().unwrap_or(0.0)));
         let mut chosen = None;

@@ -32,7 +32,7 @@ fn a_marker_file_then_a_glove_log_import_into_a_trial_that_calibrates() {
     let r = &v["report"];
     assert!((r["offset_s"].as_f64().unwrap() - TRUE_OFFSET).abs() < 0.005, "{r}");
     assert_eq!(s.trial().len() as u64, r["frames_kept"].as_u64().unwrap());
-    assert_eq!(s.trial_label, "trial.trc + glove.csv");
+    assert_eq!(s.loaded.label, "trial.trc + glove.csv");
     // The cost curve fills in over frames, a budget at a time.
     let mut frames = 0;
     while s.advance_lab_cost() {
@@ -52,7 +52,7 @@ fn a_marker_file_then_a_glove_log_import_into_a_trial_that_calibrates() {
 fn a_bad_pair_is_refused_with_its_message_and_the_loaded_trial_stays() {
     let sess = session(24.0, 7);
     let mut s = AppState::new();
-    let label = s.trial_label.clone();
+    let label = s.loaded.label.clone();
     // A marker file that cannot be read: refused, named.
     s.add_lab_file(LabFile::Markers, "broken.trc", b"PathFileType\t4\n".to_vec());
     assert!(s.lab.markers.is_none());
@@ -63,7 +63,7 @@ fn a_bad_pair_is_refused_with_its_message_and_the_loaded_trial_stays() {
     s.add_lab_file(LabFile::Glove, "glove.csv", glove_text(&sess, false).into_bytes());
     let e = s.lab.error.clone().expect("no overlap");
     assert!(e.contains("overlap"), "{e}");
-    assert_eq!(s.trial_label, label);
+    assert_eq!(s.loaded.label, label);
     assert!(s.lab.imported.is_none());
     // A bad column map: refused before anything is read.
     s.lab.offset = None;
@@ -71,10 +71,10 @@ fn a_bad_pair_is_refused_with_its_message_and_the_loaded_trial_stays() {
     assert!(s.import_lab().unwrap_err().contains("glove columns"));
     s.lab.map.clear();
     s.import_lab().unwrap();
-    assert_eq!(s.trial_label, "trial.trc + glove.csv");
+    assert_eq!(s.loaded.label, "trial.trc + glove.csv");
     // An unknown marker lists those present.
     s.lab.marker = "NAIL".into();
     let e = s.import_lab().unwrap_err();
     assert!(e.contains("WRIST") && e.contains("FINGERTIP"), "{e}");
-    assert_eq!(s.trial_label, "trial.trc + glove.csv", "the good import stays");
+    assert_eq!(s.loaded.label, "trial.trc + glove.csv", "the good import stays");
 }

@@ -147,7 +147,7 @@ fn excluding_a_pose_refits_at_once_and_compare_follows_the_options() {
 fn select_poses_then_calibrate_on_the_selection() {
     use fingercal::calibration::PoseSet;
     let mut s = AppState::new();
-    s.select_k = 30;
+    s.select.k = 30;
     s.select_poses();
     let sel = s.pose_selection().expect("a selection").clone();
     assert_eq!(sel.poses.len(), 30);
@@ -167,7 +167,7 @@ fn select_poses_then_calibrate_on_the_selection() {
     s.set_problem(s.cal.initial_parameters().to_vec(), ident[..8].to_vec());
     assert!(s.pose_selection().is_none());
     // K below 3K >= L is refused with a message.
-    s.select_k = 1;
+    s.select.k = 1;
     s.select_poses();
     assert!(s.error.as_deref().unwrap_or("").contains("cannot select 1 poses"), "{:?}", s.error);
 }
@@ -193,7 +193,7 @@ fn simulate_has_the_cli_options_and_keeps_the_edited_initial_values() {
     assert!((s.trial().time[1] - 0.02).abs() < 1e-12);
     assert_eq!(s.cal.initial_parameters()[d3], 41.0, "the edited initial value stays");
     assert!(s.trial().inputs.chunks(4).any(|q| q[0].abs() > 0.1), "the base sensor swings");
-    assert!(s.trial_label.contains("30 outliers"), "{}", s.trial_label);
+    assert!(s.loaded.label.contains("30 outliers"), "{}", s.loaded.label);
     s.set_options_json(r#"{"loss":"huber"}"#).unwrap();
     s.run_to_end();
     assert!(s.cal.converged());
@@ -263,7 +263,7 @@ fn another_model_loads_in_the_app_and_a_bad_one_changes_nothing() {
     // A model dropped on the app (load_file sees `links`) with no fitting trial: one is simulated.
     s.load_file(fingercal::samples::PLANAR_ARM_MODEL.as_bytes(), "planar_arm.json").unwrap();
     assert_eq!(s.model().name(), "3-link planar robot arm");
-    assert!(s.trial_label.contains("simulated for"), "{}", s.trial_label);
+    assert!(s.loaded.label.contains("simulated for"), "{}", s.loaded.label);
     s.run_to_end();
     assert!(s.cal.converged());
 }
@@ -273,7 +273,7 @@ fn another_model_loads_in_the_app_and_a_bad_one_changes_nothing() {
 #[test]
 fn the_app_writes_the_selection_file_the_cli_writes() {
     let mut s = AppState::new();
-    s.select_k = 30;
+    s.select.k = 30;
     s.select_poses();
     let app: serde_json::Value = serde_json::from_str(&s.selection_json()).unwrap();
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_fingercal"))

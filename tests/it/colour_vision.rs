@@ -108,7 +108,7 @@ fn a_simulated_screenshot_keeps_the_series_apart() {
         s.simulate_json(r#"{"poses": 500, "outliers": 0.03, "seed": 4}"#).unwrap();
         s.set_options_json(r#"{"holdout": 0.3, "holdout_by": "random"}"#).unwrap();
         s.run_to_end();
-        s.pose = 120;
+        s.playback.pose = 120;
     }
     h.run_steps(4);
     let image = h.render().expect("a screenshot");

@@ -33,14 +33,14 @@ fn wrong_answer(kind: &str, right: &serde_json::Value, options: usize) -> String
 fn scene(s: &AppState) -> String {
     format!(
         "{:?} {} {:?} {:?} {} {} {} {} {:?} {:?} {:?}",
-        s.jacobian_parameter,
-        s.jacobian_all,
+        s.jacobian.parameter,
+        s.jacobian.all,
         s.pose_selection().map(|p| p.poses.clone()),
         s.explorer.selected,
         s.cal.identified().len(),
         s.cal.iterations(),
         s.montecarlo.open,
-        s.trial_label,
+        s.loaded.label,
         s.compare.as_ref().map(|c| c.open),
         s.reduction_walk().map(|w| w.1),
         s.cal.options().scaling

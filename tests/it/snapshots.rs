@@ -158,21 +158,21 @@ fn snapshot_outliers_drawn_under_a_huber_fit() {
     let worst = s.cal.residuals().worst(1)[0];
     let r = s.layout.get("worst_pose_0").expect("the worst-poses list is drawn");
     click(&mut h, egui::pos2(r.x + 20.0, r.y + r.h / 2.0));
-    assert_eq!(h.state().state.pose, worst);
+    assert_eq!(h.state().state.playback.pose, worst);
     // A click on the 3D trace selects the pose drawn there.
     let view = h.state().state.layout.get("finger_view").unwrap();
     let rect = egui::Rect::from_min_size(egui::pos2(view.x, view.y), egui::vec2(view.w, view.h));
     let target = moved[3];
     let at = h.state().view.screen_position(&h.state().state, rect, target).unwrap();
     click(&mut h, at);
-    let picked = h.state().state.pose;
+    let picked = h.state().state.playback.pose;
     let d = h.state().view.screen_position(&h.state().state, rect, picked).unwrap().distance(at);
     assert!(picked != worst && d < 1.0, "picked pose {picked} drawn {d} px from the click");
     // A click in Fig. 10 selects the pose nearest in time.
     let errors_plot = h.state().state.layout.get("errors").expect("Fig. 10 is drawn");
     let (x0, w) = (errors_plot.x, errors_plot.w);
     click(&mut h, egui::pos2(x0 + 0.5 * w, errors_plot.y + 0.5 * errors_plot.h));
-    let t = h.state().state.trial().time[h.state().state.pose];
+    let t = h.state().state.trial().time[h.state().state.playback.pose];
     assert!(t > 5.0 && t < 15.0, "a click mid-plot selects a pose mid-trial: t = {t}");
     click(&mut h, egui::pos2(r.x + 20.0, r.y + r.h / 2.0));
     h.snapshot("06_outliers_huber");
@@ -252,7 +252,7 @@ fn snapshot_plot_readout_and_pan_leave_the_layout_alone() {
     let mut h = app();
     converge(&mut h);
     let before = h.state().state.layout.clone();
-    let pose = h.state().state.pose;
+    let pose = h.state().state.playback.pose;
     // Drag inside Fig. 10: the plot pans; no pose is selected, no panel moves.
     let e = before.get("errors").expect("Fig. 10");
     let (a, b) = (egui::pos2(e.x + 0.5 * e.w, e.y + 0.5 * e.h), egui::pos2(e.x + 0.3 * e.w, e.y + 0.6 * e.h));
@@ -265,7 +265,7 @@ fn snapshot_plot_readout_and_pan_leave_the_layout_alone() {
     }
     h.drop_at(b);
     h.run_steps(3);
-    assert_eq!(h.state().state.pose, pose, "a drag pans, it does not select");
+    assert_eq!(h.state().state.playback.pose, pose, "a drag pans, it does not select");
     for name in ["errors", "finger_view", "endpoint"] {
         assert_eq!(h.state().state.layout.get(name), before.get(name), "{name} moved");
     }
@@ -393,8 +393,8 @@ fn snapshot_jacobian_arrows_scalings_and_trajectories() {
     let mut h = app();
     converge(&mut h);
     let d3 = h.state().state.model().parameters().iter().position(|p| p.name == "d3").unwrap();
-    h.state_mut().state.jacobian_parameter = Some(d3);
-    h.state_mut().state.pose = 200;
+    h.state_mut().state.jacobian.parameter = Some(d3);
+    h.state_mut().state.playback.pose = 200;
     h.get_by_label("under each scaling").click();
     h.get_by_label("parameters").click();
     h.run_steps(3);
@@ -442,7 +442,7 @@ fn snapshot_errors_in_variables_beside_least_squares() {
     converge(&mut h);
     h.state_mut().perform(fingercal::app::LessonAction::CompareEstimators);
     h.state_mut().state.montecarlo.open = false;
-    h.state_mut().state.pose = 120;
+    h.state_mut().state.playback.pose = 120;
     open_fit_check(&mut h);
     h.run_steps(3);
     let s = &h.state().state;

@@ -16,7 +16,7 @@ fn snapshot_an_exercise_before_and_after_its_reveal() {
     let k = ExerciseSet::builtin().position("arrow-d2").unwrap();
     open_exercise(h.state_mut(), k).unwrap();
     h.run_steps(3);
-    assert!(h.state().state.jacobian_parameter.is_none(), "the arrow is hidden until the answer");
+    assert!(h.state().state.jacobian.parameter.is_none(), "the arrow is hidden until the answer");
     h.snapshot("30_exercise_question");
     // The engine says which option is right; the student clicks it and presses Enter.
     let app = h.state_mut();
@@ -28,7 +28,7 @@ fn snapshot_an_exercise_before_and_after_its_reveal() {
     h.run_steps(3);
     let (s, t) = (&h.state().state, &h.state().teaching);
     assert!(t.exercises.revealed && t.exercises.outcome.as_ref().and_then(|o| o.correct) == Some(true));
-    assert_eq!(s.jacobian_parameter, s.model().parameter_index("d2"), "the reveal draws d2's arrow");
+    assert_eq!(s.jacobian.parameter, s.model().parameter_index("d2"), "the reveal draws d2's arrow");
     let r = &t.exercises.records["arrow-d2"];
     assert!(r.correct && r.hinted && r.tries == 1, "{r:?}");
     h.snapshot("31_exercise_revealed");
@@ -56,7 +56,7 @@ fn the_keys_walk_the_lesson() {
     // Enter is the step's Try it (step 2 plays the trial).
     h.key_press(egui::Key::Enter);
     h.run_steps(2);
-    assert!(h.state().state.playing);
+    assert!(h.state().state.playback.playing);
     h.key_press(egui::Key::Escape);
     h.run_steps(2);
     assert_eq!(h.state().teaching.step, None);

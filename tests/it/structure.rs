@@ -494,3 +494,25 @@ fn design_md_lists_every_report_field() {
         top.iter().chain(&per_parameter).filter(|k| !section.contains(&format!("`{k}`"))).collect();
     assert!(missing.is_empty(), "DESIGN.md §4.5 misses the report fields {missing:?}");
 }
+
+/// `AppState` is what a session is (at most 20 fields), each `impl AppState`
+/// block sits in a file of its own named for what it does, and the teaching
+/// wing adds none: it works on a session, it does not grow one.
+#[test]
+fn app_state_is_a_session_and_no_more() {
+    let text = text_of("app/session/mod.rs");
+    let body = text.split("pub struct AppState {").nth(1).and_then(|b| b.split("\n}\n").next()).unwrap();
+    let fields: Vec<&str> = body
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.starts_with("//") && l.ends_with(',') && l.contains(':'))
+        .collect();
+    assert!((10..=20).contains(&fields.len()), "AppState has {} fields: {fields:?}", fields.len());
+    for (file, text) in all_sources() {
+        let blocks = text.matches("impl AppState {").count();
+        assert!(blocks <= 1, "{file} has {blocks} impl AppState blocks");
+        if file.starts_with("app/teaching/") {
+            assert_eq!(blocks, 0, "the teaching wing's {file} adds methods to AppState");
+        }
+    }
+}

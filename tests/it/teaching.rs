@@ -260,7 +260,7 @@ fn jacobian_arrows_are_the_columns_of_c_by_finite_differences() {
     use fingercal::app::FingerView;
     let mut s = AppState::new();
     s.step();
-    s.pose = 123;
+    s.playback.pose = 123;
     let mut view = FingerView::new(false);
     assert!(view.jacobian_arrows(&s).0.is_empty(), "nothing asked for");
     view.show_jacobian = true;
@@ -290,7 +290,7 @@ fn jacobian_arrows_are_the_columns_of_c_by_finite_differences() {
     }
     // One parameter picked in the table: just its column.
     let d3 = s.model().parameters().iter().position(|p| p.name == "d3").unwrap();
-    s.jacobian_parameter = Some(d3);
+    s.jacobian.parameter = Some(d3);
     let (one, _) = view.jacobian_arrows(&s);
     assert_eq!(one.len(), 1);
     assert_eq!(one[0].name, "d3");

@@ -27,7 +27,7 @@ fn make_work(s: &mut AppState) {
 /// What must come back: the link, the report and the ghost.
 fn fingerprint(app: &FingercalApp) -> (String, String, String, String) {
     let s = &app.state;
-    (app.teaching.url_state(s).to_hash(), s.report_json(), s.ghost_json(), s.trial_label.clone())
+    (app.teaching.url_state(s).to_hash(), s.report_json(), s.ghost_json(), s.loaded.label.clone())
 }
 
 #[test]
@@ -104,7 +104,7 @@ fn the_wing_keeps_the_users_session_without_the_app() {
     for id in ["never-moves", "planar-zero-sv", "arrow-d2"] {
         t.open_exercise(&mut s, id).unwrap();
     }
-    assert!(t.users_session().is_some_and(|u| u.trial_label == "mine.csv"));
+    assert!(t.users_session().is_some_and(|u| u.loaded.label == "mine.csv"));
     // A link opening the lesson, then one without it (the page's hash edited).
     t.apply_url_state_complete(&mut s, "lesson=3");
     t.apply_url_state_complete(&mut s, "trial=trial2&iter=4");

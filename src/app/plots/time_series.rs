@@ -60,7 +60,7 @@ fn time_plot(
 ) {
     let height = ui.available_height();
     let columns = ui.available_width().max(1.0).round() as usize;
-    let t_now = state.trial().time.get(state.pose).copied().unwrap_or(0.0);
+    let t_now = state.trial().time.get(state.playback.pose).copied().unwrap_or(0.0);
     let marker = ui.visuals().warn_fg_color;
     let mut plot = base_plot(id, height, YAxis::Linear).x_axis_label("t (s)").y_axis_label(y_label.to_string());
     if legend {
@@ -72,7 +72,7 @@ fn time_plot(
         let span = (t.first().copied().unwrap_or(0.0), t.last().copied().unwrap_or(0.0));
         let b = p.plot_bounds();
         let range = visible_range((b.min()[0], b.max()[0]), span, !lod.drawn);
-        let key = LodKey { data: (state.cal.revision(), state.trial_revision), range, columns };
+        let key = LodKey { data: (state.cal.revision(), state.loaded.revision), range, columns };
         let curves = lod.get(key, || build(state, &Reducer { t, range, columns }));
         draw(p, state, curves);
         p.vline(VLine::new("", t_now).color(marker));

@@ -66,10 +66,10 @@ impl AppState {
     /// first call after the problem, options, poses or noise model change).
     pub fn other_estimator(&self) -> std::cell::Ref<'_, OtherEstimator> {
         let key = OtherEstimator::key_of(&self.cal);
-        let stale = self.other_estimator.borrow().as_ref().is_none_or(|o| o.key != key);
+        let stale = self.cache.other_estimator.borrow().as_ref().is_none_or(|o| o.key != key);
         if stale {
-            *self.other_estimator.borrow_mut() = Some(OtherEstimator::of(&self.cal));
+            *self.cache.other_estimator.borrow_mut() = Some(OtherEstimator::of(&self.cal));
         }
-        std::cell::Ref::map(self.other_estimator.borrow(), |o| o.as_ref().expect("computed just above"))
+        std::cell::Ref::map(self.cache.other_estimator.borrow(), |o| o.as_ref().expect("computed just above"))
     }
 }

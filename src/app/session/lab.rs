@@ -201,7 +201,7 @@ impl AppState {
         let cost = lab.cost.as_ref();
         serde_json::json!({
             "open": lab.open,
-            "trial": self.trial_label,
+            "trial": self.loaded.label,
             "markers": name(&lab.markers),
             "glove": name(&lab.glove),
             "labels": lab.labels,

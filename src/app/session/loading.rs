@@ -191,8 +191,8 @@ impl AppState {
             self.load_trial(s.text.as_bytes(), s.file)
         };
         if result.is_ok() {
-            self.trial_label = s.name.to_string();
-            self.sample = Some((self.trial_revision, stem(s.file)));
+            self.loaded.label = s.name.to_string();
+            self.loaded.sample = Some((self.loaded.revision, stem(s.file)));
         }
     }
 
@@ -203,13 +203,13 @@ impl AppState {
             let _ = cal.set_noise_model(Some(noise));
         }
         let revision = super::next_trial_revision();
-        self.truth = truth.filter(|t| t.len() == cal.model().n_parameters()).map(|t| (revision, t));
+        self.loaded.truth = truth.filter(|t| t.len() == cal.model().n_parameters()).map(|t| (revision, t));
         self.cal = cal;
-        self.trial_label = label;
+        self.loaded.label = label;
         self.error = None;
-        self.pose = 0;
+        self.playback.pose = 0;
         self.running = false;
-        self.trial_revision = revision;
+        self.loaded.revision = revision;
         // The compared trial is calibrated again for the new one's options.
         self.refresh_compare();
     }
@@ -218,10 +218,10 @@ impl AppState {
     fn install_model(&mut self, cal: Calibration, label: String, truth: Option<Vec<f64>>) {
         self.simulate.truth = cal.model().nominal();
         self.compare = None;
-        self.selection = None;
-        self.reduction = None;
-        self.derived = RefCell::new(Derived::of(&cal));
-        self.jacobian_parameter = None;
+        self.select.last = None;
+        self.reduction.walk = None;
+        self.cache.derived = RefCell::new(Derived::of(&cal));
+        self.jacobian.parameter = None;
         self.explorer.selected = None;
         self.install(cal, label, truth);
     }
@@ -263,7 +263,7 @@ impl AppState {
         let label = format!("Simulated: {} poses, {motion}, seed {}", s.poses, s.seed);
         self.install(cal, label, Some(s.truth.clone()));
         if !moved.is_empty() {
-            self.trial_label.push_str(&format!(", {} outliers", moved.len()));
+            self.loaded.label.push_str(&format!(", {} outliers", moved.len()));
         }
     }
 }

@@ -41,10 +41,11 @@ use crate::trial::Trial;
 
 pub struct AppState {
     pub cal: Calibration,
-    pub trial_label: String,
+    /// What is loaded: its label, revision, truth and sample.
+    pub loaded: Loaded,
     pub error: Option<String>,
-    pub pose: usize,
-    pub playing: bool,
+    /// The selected pose and the trial's playback.
+    pub playback: Playback,
     /// Run to convergence, one step per frame so the learner sees it happen.
     pub running: bool,
     /// Set by a run of a big trial in the frames between its iteration and
@@ -52,20 +53,14 @@ pub struct AppState {
     /// the previous iteration's until then (the driver's `RunPhase`).
     pub derived_held: bool,
     pub simulate: SimulateSettings,
-    /// Poses the view advances per frame while playing.
-    pub play_speed: usize,
-    /// Which rule *Reduce model* uses.
-    pub reduction_rule: ReductionRule,
-    /// Changes with every trial loaded (the finger view refits its camera).
-    pub trial_revision: u64,
+    /// *Reduce model*: its rule and the walk through Table 3.
+    pub reduction: ReductionState,
     /// Named widget rectangles of the last frame (for tests and the lesson).
     pub layout: Layout,
     /// The trial compared with the loaded one, if any.
     pub compare: Option<CompareTrial>,
-    /// *Select poses*: K and the criterion, and the last selection.
-    pub select_k: usize,
-    pub select_criterion: Criterion,
-    selection: Option<PoseSelection>,
+    /// *Select poses*: K, the criterion and the last selection.
+    pub select: SelectState,
     /// The Monte Carlo window: its settings, a run in progress, the last result.
     pub montecarlo: MonteCarloState,
     /// A lab's two recordings and their alignment (the alignment view).
@@ -74,24 +69,67 @@ pub struct AppState {
     pub explorer: Explorer,
     /// The kept run, if any.
     ghost: Option<Ghost>,
-    /// The parameter whose Jacobian column the finger view draws (model index).
-    pub jacobian_parameter: Option<usize>,
-    /// Every identified parameter's arrow is drawn (an exercise's `jacobian=all`).
-    pub jacobian_all: bool,
+    /// The Jacobian columns the finger view draws.
+    pub jacobian: JacobianShown,
     /// The furthest iteration of this run: the iteration scrubber's range.
     /// Keyed to the problem and options, as the solver is deterministic
     /// given them.
     scrub: (u64, crate::calibration::Options, Vec<bool>, usize),
-    /// The true parameter values of a simulated trial (from the app's
-    /// simulation or a `# truth:` comment), with the trial revision they belong to.
-    truth: Option<(u64, Vec<f64>)>,
     /// Poses clicked in the 3D view or a plot since the teaching wing last
     /// looked (a poses exercise takes them as its answer).
     pub clicked_poses: Vec<usize>,
+    cache: Cache,
+}
+
+/// What is loaded, and what belongs to it alone.
+pub struct Loaded {
+    /// e.g. "Trial 1 (simulated)" or the file's name.
+    pub label: String,
+    /// Changes with every trial loaded, unique across sessions (the finger
+    /// view refits its camera, the plots' caches start over).
+    pub revision: u64,
+    /// The true parameter values of a simulated trial (from the app's
+    /// simulation or a `# truth:` comment), with the trial revision they belong to.
+    truth: Option<(u64, Vec<f64>)>,
     /// The built-in sample loaded (file stem), with the trial revision it
     /// was loaded at: a later load of anything else makes it stale.
     sample: Option<(u64, &'static str)>,
-    reduction: Option<reduction_walk::ReductionWalk>,
+}
+
+/// The selected pose and the trial's playback.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Playback {
+    pub pose: usize,
+    pub playing: bool,
+    /// Poses the view advances per frame while playing.
+    pub speed: usize,
+}
+
+/// *Reduce model*: which rule it uses, and the walk so far.
+#[derive(Default)]
+pub struct ReductionState {
+    pub rule: ReductionRule,
+    walk: Option<reduction_walk::ReductionWalk>,
+}
+
+/// *Select poses*: K and the criterion, and the last selection.
+pub struct SelectState {
+    pub k: usize,
+    pub criterion: Criterion,
+    last: Option<PoseSelection>,
+}
+
+/// The Jacobian columns the finger view draws.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct JacobianShown {
+    /// The parameter whose column is drawn (model index).
+    pub parameter: Option<usize>,
+    /// Every identified parameter's column (an exercise's `jacobian=all`).
+    pub all: bool,
+}
+
+/// What is computed from the calibration and kept until it changes.
+struct Cache {
     derived: RefCell<Derived>,
     /// The other estimator's fit, for the side-by-side table (`other_estimator`).
     other_estimator: RefCell<Option<OtherEstimator>>,
@@ -104,40 +142,33 @@ impl AppState {
         let trial =
             Trial::from_bytes(sample.text.as_bytes(), sample.file, &model).expect("the shipped sample trial parses");
         let cal = Calibration::new(model, trial, Options::default()).expect("the shipped sample trial calibrates");
-        let mut state = AppState {
-            derived: RefCell::new(Derived::of(&cal)),
+        let revision = next_trial_revision();
+        AppState {
+            cache: Cache { derived: RefCell::new(Derived::of(&cal)), other_estimator: RefCell::new(None) },
+            loaded: Loaded {
+                label: sample.name.to_string(),
+                revision,
+                truth: Trial::truth_of(sample.text, cal.model()).map(|t| (revision, t)),
+                sample: Some((revision, stem(sample.file))),
+            },
             cal,
-            trial_label: sample.name.to_string(),
             error: None,
-            pose: 0,
-            playing: false,
+            playback: Playback { pose: 0, playing: false, speed: 1 },
             running: false,
             derived_held: false,
             simulate: SimulateSettings::default(),
-            play_speed: 1,
-            reduction_rule: ReductionRule::default(),
-            trial_revision: next_trial_revision(),
+            reduction: ReductionState::default(),
             layout: Layout::default(),
             compare: None,
-            select_k: 30,
-            select_criterion: Criterion::O1,
-            selection: None,
+            select: SelectState { k: 30, criterion: Criterion::O1, last: None },
             montecarlo: Default::default(),
             lab: LabImport::default(),
             explorer: Explorer::default(),
-            truth: None,
             ghost: None,
-            jacobian_parameter: None,
-            jacobian_all: false,
+            jacobian: JacobianShown::default(),
             scrub: (0, Options::default(), Vec::new(), 0),
             clicked_poses: Vec::new(),
-            sample: None,
-            reduction: None,
-            other_estimator: RefCell::new(None),
-        };
-        state.truth = Trial::truth_of(sample.text, state.model()).map(|t| (state.trial_revision, t));
-        state.sample = Some((state.trial_revision, stem(sample.file)));
-        state
+        }
     }
 
     /// Whether the session is as a fresh app starts: the first sample,
@@ -152,7 +183,7 @@ impl AppState {
             && self.cal.given_noise_model().is_none()
             && self.ghost.is_none()
             && self.compare.is_none()
-            && self.selection.is_none()
+            && self.select.last.is_none()
             && self.montecarlo.result.is_none()
             && self.lab.is_empty()
             && self.explorer.selected.is_none()
@@ -161,7 +192,7 @@ impl AppState {
     /// A pose clicked in the 3D view or a plot: it becomes the selected
     /// pose, and is kept for the teaching wing (`clicked_poses`).
     pub fn pick_pose(&mut self, p: usize) {
-        self.pose = p;
+        self.playback.pose = p;
         self.clicked_poses.push(p);
     }
 
@@ -181,12 +212,12 @@ impl AppState {
         if !self.derived_held {
             self.refresh_derived();
         }
-        self.derived.borrow()
+        self.cache.derived.borrow()
     }
 
     /// Brings the derived data up to date (also while held).
     pub fn refresh_derived(&self) {
-        if let Ok(mut d) = self.derived.try_borrow_mut() {
+        if let Ok(mut d) = self.cache.derived.try_borrow_mut() {
             d.update(&self.cal);
         }
     }
@@ -200,12 +231,12 @@ impl AppState {
 
     /// The true values of the shown trial's parameters, when it was simulated.
     pub fn truth(&self) -> Option<&[f64]> {
-        self.truth.as_ref().filter(|(rev, _)| *rev == self.trial_revision).map(|(_, t)| &t[..])
+        self.loaded.truth.as_ref().filter(|(rev, _)| *rev == self.loaded.revision).map(|(_, t)| &t[..])
     }
 
     /// The loaded built-in sample's file stem, while it is still the trial shown.
     pub fn sample_stem(&self) -> Option<&'static str> {
-        self.sample.filter(|(rev, _)| *rev == self.trial_revision).map(|(_, s)| s)
+        self.loaded.sample.filter(|(rev, _)| *rev == self.loaded.revision).map(|(_, s)| s)
     }
 
     /// One iteration; returns false once the solver has stopped.
@@ -300,7 +331,7 @@ impl AppState {
     /// (computed when first asked for, then kept until the parameters change).
     pub fn spectra_by_scaling(&self) -> Vec<(Scaling, crate::calibration::Spectrum)> {
         drop(self.derived());
-        let mut d = self.derived.borrow_mut();
+        let mut d = self.cache.derived.borrow_mut();
         d.by_scaling.get_or_insert_with(|| Derived::spectra_by_scaling(&self.cal)).clone()
     }
 

@@ -19,7 +19,7 @@ pub(super) struct ReductionWalk {
 impl AppState {
     /// The Table 3 log, while it still describes the current problem.
     pub fn reduction(&self) -> Option<&Reduction> {
-        self.reduction.as_ref().filter(|r| r.problem_revision == self.cal.problem_revision()).map(|r| &r.reduction)
+        self.reduction.walk.as_ref().filter(|r| r.problem_revision == self.cal.problem_revision()).map(|r| &r.reduction)
     }
 
     /// Table 3 in one go: reduce from the planar start set, identify what is
@@ -54,14 +54,14 @@ impl AppState {
     /// The walkthrough: the reduction and how many rows are applied, while it
     /// still describes the current problem.
     pub fn reduction_walk(&self) -> Option<(&Reduction, usize)> {
-        self.reduction
+        self.reduction.walk
             .as_ref()
             .filter(|r| r.problem_revision == self.cal.problem_revision())
             .map(|r| (&r.reduction, r.shown))
     }
 
     fn take_reduction(&mut self) -> Option<ReductionWalk> {
-        self.reduction.take().filter(|r| r.problem_revision == self.cal.problem_revision())
+        self.reduction.walk.take().filter(|r| r.problem_revision == self.cal.problem_revision())
     }
 
     /// Table 3's walk for the current trial and rule, from the planar set.
@@ -73,7 +73,7 @@ impl AppState {
             self.trial(),
             &model.planar_parameters(),
             WELL_CONDITIONED,
-            self.reduction_rule,
+            self.reduction.rule,
         )
     }
 
@@ -92,7 +92,7 @@ impl AppState {
         }
         let scaling = if shown > r.steps.len() { Scaling::Extremal } else { scaling_before };
         self.set_options(Options { scaling, ..*self.cal.options() });
-        self.reduction =
+        self.reduction.walk =
             Some(ReductionWalk { reduction: r, problem_revision: self.cal.problem_revision(), shown, scaling_before });
     }
 }

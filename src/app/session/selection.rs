@@ -26,8 +26,8 @@ impl AppState {
     pub fn select_poses(&mut self) {
         let cal = &self.cal;
         let scaling = cal.options().scaling;
-        let select = |k: usize| self.selection_of(k, self.select_criterion);
-        let result = select(self.select_k).map(|selection| {
+        let select = |k: usize| self.selection_of(k, self.select.criterion);
+        let result = select(self.select.k).map(|selection| {
             let m = cal.trial().len();
             let k_min = min_poses(cal.identified().len());
             let ks = pose_counts(m, cal.identified().len());
@@ -38,7 +38,7 @@ impl AppState {
             PoseSelection { selection, by_k, seed: SELECTION_SEED, problem_revision: cal.problem_revision(), scaling }
         });
         if let Ok(selection) = self.keep_error(result) {
-            self.selection = Some(selection);
+            self.select.last = Some(selection);
         }
     }
 
@@ -56,7 +56,7 @@ impl AppState {
     }
 
     pub fn pose_selection_state(&self) -> Option<&PoseSelection> {
-        self.selection
+        self.select.last
             .as_ref()
             .filter(|s| s.problem_revision == self.cal.problem_revision() && s.scaling == self.cal.options().scaling)
     }

@@ -244,7 +244,7 @@ fn round(x: f64, digits: i32) -> f64 {
 fn arrow_direction(state: &AppState, name: &str) -> Result<Found, String> {
     let model = state.model();
     let j = model.parameter_index(name).ok_or(format!("no parameter `{name}` in this model"))?;
-    let p = state.pose.min(state.trial().len().saturating_sub(1));
+    let p = state.playback.pose.min(state.trial().len().saturating_sub(1));
     let inputs = state.trial().pose(p);
     let mut out = vec![Vector3::zeros(); model.n_parameters()];
     model.pose_jacobian(state.cal.parameters(), inputs, &mut out);

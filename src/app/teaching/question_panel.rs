@@ -140,7 +140,7 @@ fn answer_ui(
 }
 
 fn poses_ui(ui: &mut egui::Ui, state: &mut AppState, teaching: &mut Teaching) {
-    let p = state.pose;
+    let p = state.playback.pose;
     let picked = teaching.exercises.draft.poses.clone();
     let list = if picked.is_empty() {
         "none yet".to_string()

@@ -65,7 +65,7 @@ fn apply_scene_key(state: &mut AppState, key: &str, value: &str) -> Result<(), S
                 return Err(e);
             }
         }
-        "rule" => state.reduction_rule = value.parse()?,
+        "rule" => state.reduction.rule = value.parse()?,
         "reduce" if value == "all" => state.reduce_model(),
         "reduce" => (0..count(key, value)?).for_each(|_| state.reduction_forward()),
         _ => {}
@@ -94,11 +94,11 @@ fn identify_list(state: &AppState, value: &str) -> Result<Vec<usize>, String> {
 fn apply_late_key(state: &mut AppState, key: &str, value: &str) -> Result<(), String> {
     let mc = &mut state.montecarlo.settings;
     match key {
-        "pose" => state.pose = count(key, value)?.min(state.trial().len().saturating_sub(1)),
-        "jacobian" if value == "all" => state.jacobian_all = true,
+        "pose" => state.playback.pose = count(key, value)?.min(state.trial().len().saturating_sub(1)),
+        "jacobian" if value == "all" => state.jacobian.all = true,
         "jacobian" => {
             let j = state.model().parameter_index(value).ok_or(format!("`jacobian`: no parameter `{value}`"))?;
-            state.jacobian_parameter = Some(j);
+            state.jacobian.parameter = Some(j);
         }
         // Compared, but its window (which shows the answer) stays closed: `window=compare` opens it.
         "compare" => {
@@ -114,7 +114,7 @@ fn apply_late_key(state: &mut AppState, key: &str, value: &str) -> Result<(), St
         }
         "window" => state.montecarlo.open = true,
         "select" => {
-            state.select_k = count(key, value)?;
+            state.select.k = count(key, value)?;
             state.select_poses();
         }
         "mc_estimator" => mc.estimator = ESTIMATOR.parse_choice(value)?,
@@ -139,8 +139,8 @@ mod tests {
         apply_setup(&mut s, "trial=trial1&identify=theta0,alpha0,s0,s1,a0,d2,d3,d4,b&pose=120&jacobian=d2&iter=2").unwrap();
         assert_eq!(s.cal.identified().len(), 9);
         assert!(s.cal.identified().contains(&s.model().parameter_index("a0").unwrap()));
-        assert_eq!((s.pose, s.cal.iterations()), (120, 2));
-        assert_eq!(s.jacobian_parameter, s.model().parameter_index("d2"));
+        assert_eq!((s.playback.pose, s.cal.iterations()), (120, 2));
+        assert_eq!(s.jacobian.parameter, s.model().parameter_index("d2"));
         apply_setup(&mut s, "identify=-a0,+m").unwrap();
         assert!(s.cal.identified().contains(&s.model().parameter_index("m").unwrap()));
         apply_setup(&mut s, "sim=curl_abduction&abduction=0.02&poses=200&truth.alpha2=0.1&mc_trials=7").unwrap();
