@@ -111,35 +111,17 @@ fn per_iteration(c: &mut Criterion, model: &Model) {
 }
 
 /// Ten minutes of curling at 100 Hz as a C3D (metres, three markers) and a
-/// 50 Hz glove log that starts 0.37 s later: the offset search, the
-/// resampling and the drift estimate of one import.
+/// 50 Hz glove log that starts 0.37 s later (`sim::LabSession`, the round
+/// trips' session): the offset search, the resampling and the drift
+/// estimate of one import.
 fn lab_import(c: &mut Criterion, model: &Model) {
-    use c3dio::prelude::*;
-    let frames = 60_000;
-    let curl = CurlOptions { poses: frames, cycles: frames as f64 / 400.0, rate_hz: 100.0, ..CurlOptions::default() };
-    let t = simulate(model, &Model::index_finger_truth(), &curl_inputs(model, &curl), 100.0, Noise::PAPER, 2);
-    let mut c3d = C3d::new();
-    for g in ["POINT", "ANALOG", "FORCE_PLATFORM", "TRIAL", "EVENT", "EVENT_CONTEXT", "MANUFACTURER", "SEG"] {
-        c3d.parameters.insert_group(g, String::new());
-    }
-    c3d.points.labels = vec!["WRIST".into(), "FINGERTIP".into(), "MCP".into()];
-    c3d.points.descriptions = vec![String::new(); 3];
-    c3d.points.units = ['m', ' ', ' ', ' '];
-    (c3d.points.frame_rate, c3d.points.scale_factor) = (100.0, 1.0);
-    (c3d.points.first_frame, c3d.points.last_frame) = (1, frames as u16);
-    for y in &t.measured {
-        let tip = MarkerPoint::new(y.x as f32 / 1e3, y.y as f32 / 1e3, y.z as f32 / 1e3);
-        c3d.points.points.push_row(vec![MarkerPoint::new(-0.08, 0.01, 0.0), tip, MarkerPoint::new(-0.02, 0.0, 0.0)]);
-    }
+    let o = fingercal::sim::LabSessionOptions { seconds: 600.0, seed: 2, glove_noise_rad: 0.035, ..Default::default() };
+    let session = fingercal::sim::LabSession::simulate(model, &Model::index_finger_truth(), &o);
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("lab.c3d");
-    c3d.write_path(path.clone()).unwrap();
+    session.c3d().write_path(path.clone()).unwrap();
     let markers = std::fs::read(&path).unwrap();
-    let mut glove = String::from("t,theta2,theta3,theta4\n");
-    for (j, p) in (37..frames).step_by(2).enumerate() {
-        let q = t.pose(p);
-        glove.push_str(&format!("{},{},{},{}\n", j as f64 * 0.02, q[1], q[2], q[3]));
-    }
+    let glove = session.glove_csv(false);
     let opts = fingercal::io::lab::ImportOptions::new("FINGERTIP");
     let mut group = c.benchmark_group("lab");
     group.sample_size(10);

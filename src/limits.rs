@@ -46,6 +46,12 @@ pub const MIN_RENDER_SIZE: [u32; 2] = [320, 240];
 /// The longest side of a screenshot, pixels.
 pub const MAX_RENDER_SIDE: u32 = 8192;
 
+/// Most iterations a solve may be given (`--max-iter`, `max_iterations`).
+pub const MAX_ITERATIONS: u64 = 100_000;
+
+/// Most trials of one Monte Carlo run (trials x poses is `MAX_MONTECARLO_POSES` at most too).
+pub const MAX_MONTECARLO_TRIALS: u64 = 1_000_000;
+
 /// Most iterations a link may ask for (the solver stops earlier anyway).
 pub const MAX_URL_ITERATIONS: usize = 1000;
 
@@ -63,6 +69,8 @@ pub fn table() -> Vec<(&'static str, String, &'static str)> {
         ("MAX_COLUMNS", MAX_COLUMNS.to_string(), "columns in a trial's header"),
         ("MAX_MONTECARLO_POSES", MAX_MONTECARLO_POSES.to_string(), "trials x poses of one Monte Carlo run"),
         ("MAX_SCENE_INSTANCES", MAX_SCENE_INSTANCES.to_string(), "shapes the finger view draws in a frame"),
+        ("MAX_ITERATIONS", MAX_ITERATIONS.to_string(), "iterations a solve may be given"),
+        ("MAX_MONTECARLO_TRIALS", MAX_MONTECARLO_TRIALS.to_string(), "trials of one Monte Carlo run"),
         ("MAX_URL_ITERATIONS", MAX_URL_ITERATIONS.to_string(), "iterations a link's `iter=` may ask for"),
         ("MAX_RENDER_SIDE", MAX_RENDER_SIDE.to_string(), "pixels on a side of a `render` screenshot (at least 320 x 240)"),
     ]

@@ -1,9 +1,11 @@
 //! Simulation (section 3.6): curl/uncurl motions, random poses, seeded noise,
 //! perturbed initial estimates and Monte Carlo runs.
 
+mod lab;
 mod montecarlo;
 mod motion;
 
+pub use lab::{LabSession, LabSessionOptions};
 pub use montecarlo::{
     montecarlo, Histogram, MonteCarlo, MonteCarloOptions, MonteCarloRun, Outcome, ParameterError, HISTOGRAM_BINS,
 };

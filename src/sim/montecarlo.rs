@@ -30,7 +30,7 @@ pub static TRIALS: Setting = Setting {
     key: "trials",
     flag: "trials",
     default: D::Count(200),
-    range: Range::Count { min: 1, max: 1_000_000 },
+    range: Range::Count { min: 1, max: crate::limits::MAX_MONTECARLO_TRIALS },
     unit: "",
     help: "Number of simulated trials (trials x poses at most MAX_MONTECARLO_POSES).",
 };

@@ -207,3 +207,94 @@ test('touch: one finger rotates, two pan, a pinch zooms, a tap picks a pose', as
   assert.deepEqual(errors, []);
   await page.close();
 });
+
+// Issue 25: the teaching wing runs on a session of its own. A user's own
+// trial, EIV, an excluded pose, a run and a ghost survive the whole lesson
+// (each step's Try it pressed) and three exercises, and the banner switches.
+async function usersWork(api) {
+  await api('simulate_json', '{"poses": 300, "seed": 41, "cycles": 3}');
+  await api('load_trial_csv', await api('trial_csv'));
+  await api('set_options_json', '{"estimator": "eiv"}');
+  await api('exclude_pose', 7, true);
+  await api('run');
+  await api('keep_ghost');
+  return { url: await api('url_state'), report: await api('report_json'), ghost: await api('ghost_json') };
+}
+
+test('the lesson and three exercises leave the user\'s own work as it was', async () => {
+  const { page, errors, api, frames, until, layout, centre } = await openApp();
+  const click = async (name) => {
+    const r = (await layout())[name];
+    assert.ok(r, `${name} is drawn`);
+    await page.mouse.click(...centre(r));
+  };
+  await frames(3);
+  const before = await usersWork(api);
+  assert.notEqual(before.ghost, 'null');
+  assert.match(before.report, /"estimator": "eiv"/);
+  await click('lesson_open');
+  await until('step 1', () => JSON.parse(window.fingercal.lesson_json()).step === 1);
+  const steps = JSON.parse(await api('lesson_json')).steps;
+  for (let k = 1; k <= steps; k++) {
+    assert.ok((await layout()).teaching_banner, `step ${k}: the banner shows`);
+    await click('lesson_try');
+    await frames(5);
+    if (k < steps) {
+      await click('lesson_next');
+      await until(`step ${k + 1}`, (n) => JSON.parse(window.fingercal.lesson_json()).step === n, k + 1);
+    }
+  }
+  await renderedStats(page, 'browser-teaching-banner-1280x800.png');
+  // One click shows the user's work, one more the lesson again.
+  await click('teaching_switch');
+  await until('the user\'s session on screen', () => JSON.parse(window.fingercal.teaching_json()).on_screen === 'user');
+  assert.equal(await api('url_state'), before.url);
+  assert.equal(await api('report_json'), before.report);
+  await click('teaching_switch');
+  await until('the lesson again', () => JSON.parse(window.fingercal.teaching_json()).on_screen === 'teaching');
+  assert.equal(JSON.parse(await api('lesson_json')).step, steps);
+  // Three exercises, by the menu and Next, then closed by the menu.
+  await click('exercises_open');
+  await until('an exercise', () => window.fingercal.exercise_json() !== 'null');
+  for (let i = 0; i < 2; i++) {
+    const n = JSON.parse(await api('exercise_json')).number;
+    await click('exercise_next');
+    await until('the next exercise', (n) => JSON.parse(window.fingercal.exercise_json())?.number === n + 1, n);
+  }
+  await click('exercises_open');
+  await until('the wing closed', () => !JSON.parse(window.fingercal.teaching_json()).open);
+  await frames(3);
+  assert.equal(await api('url_state'), before.url);
+  assert.equal(await api('report_json'), before.report);
+  assert.equal(await api('ghost_json'), before.ghost);
+  assert.equal((await layout()).teaching_banner, undefined, 'no banner once closed');
+  await page.evaluate(() => localStorage.removeItem('fingercal.exercises'));
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+for (const size of [{ width: 768, height: 1024 }, { width: 1024, height: 600 }, { width: 1920, height: 1080 }]) {
+  test(`the banner and its switch at ${size.width}x${size.height}`, async () => {
+    const { page, errors, api, frames, until, layout, centre } = await openApp();
+    await page.setViewportSize(size);
+    await frames(3);
+    const before = await usersWork(api);
+    await api('open_lesson', 3);
+    await frames(3);
+    const banner = (await layout()).teaching_banner;
+    assert.ok(banner && banner.x >= 0 && banner.x + banner.w <= size.width && banner.y + banner.h <= size.height, `${JSON.stringify(banner)}`);
+    await renderedStats(page, `browser-teaching-banner-${size.width}x${size.height}.png`);
+    await page.mouse.click(...centre((await layout()).teaching_switch));
+    await until('the user\'s session', () => JSON.parse(window.fingercal.teaching_json()).on_screen === 'user');
+    assert.equal(await api('url_state'), before.url);
+    // The page's hash is the session on screen: with the lesson back, it says so.
+    await page.mouse.click(...centre((await layout()).teaching_switch));
+    await until('the lesson', () => JSON.parse(window.fingercal.teaching_json()).on_screen === 'teaching');
+    await until('the hash', () => window.location.hash.includes('lesson=3'));
+    await api('open_lesson', 0);
+    await frames(3);
+    assert.equal(await api('report_json'), before.report);
+    assert.deepEqual(errors, []);
+    await page.close();
+  });
+}

@@ -8,20 +8,13 @@ use std::path::{Path, PathBuf};
 use fingercal::calibration::{Calibration, Options};
 use fingercal::io::lab::{import, import_bytes, ImportOptions, Imported};
 use fingercal::kinematics::Model;
-use fingercal::sim::{curl_inputs, simulate, CurlOptions, Noise};
+use fingercal::sim::{LabSession, LabSessionOptions, Noise};
 
 /// The glove starts this much later than the tracker, s.
 pub const TRUE_OFFSET: f64 = 0.37;
-const FINE_HZ: f64 = 1000.0;
 
-/// A session: the finger's true motion at 1 kHz, noisy angles and tip.
-pub struct Session {
-    pub marker_frames: usize,
-    /// Per marker frame (100 Hz): the fingertip, mm, `None` when hidden.
-    pub tip: Vec<Option<[f64; 3]>>,
-    /// Glove samples (50 Hz, own clock from 0): time and (theta2, theta3, theta4), rad.
-    pub glove: Vec<(f64, [f64; 3])>,
-}
+/// The session every round trip records (`fingercal::sim::LabSession`).
+pub type Session = LabSession;
 
 /// `seconds` of curling, the markers at 100 Hz with a few hidden frames.
 pub fn session(seconds: f64, seed: u64) -> Session {
@@ -34,67 +27,32 @@ pub fn session(seconds: f64, seed: u64) -> Session {
 /// offset found to 0.4 ms, which tests the estimator, not the import.
 const GLOVE_NOISE_RAD: f64 = 0.01;
 
-/// As `session`, the glove's clock running `drift` (s/s) fast: its sample j
-/// (glove time 0.02 j) is taken at marker time 0.37 + 0.02 j / (1 + drift).
+/// As `session`, the glove's clock running `drift` (s/s) fast.
 pub fn drifting_session(seconds: f64, seed: u64, drift: f64, glove_noise_rad: f64) -> Session {
-    let model = Model::index_finger();
-    let n = (seconds * FINE_HZ) as usize;
-    let opts = CurlOptions { poses: n, cycles: seconds / 4.0, rate_hz: FINE_HZ, ..CurlOptions::default() };
-    let inputs = curl_inputs(&model, &opts);
-    let noise = Noise { angle_rad: glove_noise_rad, position_mm: 0.5 };
-    let t = simulate(&model, &Model::index_finger_truth(), &inputs, FINE_HZ, noise, seed);
-    let marker_frames = n / 10;
-    let hidden = |f: usize| (500..505).contains(&f) || (1200..1203).contains(&f) || f == 1700;
-    let tip = (0..marker_frames).map(|f| (!hidden(f)).then(|| t.measured[10 * f]).map(|y| [y.x, y.y, y.z])).collect();
-    let glove = (0..)
-        .map(|j| (j, ((TRUE_OFFSET + 0.02 * j as f64 / (1.0 + drift)) * FINE_HZ).round() as usize))
-        .take_while(|&(_, i)| i + 500 < n)
-        .map(|(j, i)| {
-            let q = t.pose(i);
-            (0.02 * j as f64, [q[1], q[2], q[3]])
-        })
-        .collect();
-    Session { marker_frames, tip, glove }
+    let hidden = (500..505).chain(1200..1203).chain([1700]).collect();
+    let o = LabSessionOptions { seconds, seed, offset_s: TRUE_OFFSET, drift, glove_noise_rad, hidden, ..Default::default() };
+    LabSession::simulate(&Model::index_finger(), &Model::index_finger_truth(), &o)
 }
 
-/// Another marker: the wrist, still, and the MCP, moving a little.
 fn other(f: usize) -> [[f64; 3]; 2] {
-    let s = f as f64 * 0.01;
-    [[-80.0, 10.0, 5.0], [-20.0 + s.sin(), 0.0, 2.0]]
+    LabSession::other_markers(f)
 }
 
 /// The session as a C3D in metres through c3dio's writer; frame 1700 is
 /// stored as zeros without the residual flag, frame 501 as NaN.
 pub fn write_c3d(s: &Session, path: &Path) {
     use c3dio::prelude::*;
-    let mut c3d = C3d::new();
-    for g in ["POINT", "ANALOG", "FORCE_PLATFORM", "TRIAL", "EVENT", "EVENT_CONTEXT", "MANUFACTURER", "SEG"] {
-        c3d.parameters.insert_group(g, String::new());
-    }
-    c3d.points.labels = vec!["WRIST".into(), "FINGERTIP".into(), "MCP".into()];
-    c3d.points.descriptions = vec![String::new(); 3];
-    c3d.points.units = ['m', ' ', ' ', ' '];
-    c3d.points.frame_rate = 100.0;
-    c3d.points.scale_factor = 1.0;
-    c3d.points.first_frame = 1;
-    c3d.points.last_frame = s.marker_frames as u16;
-    for (f, tip) in s.tip.iter().enumerate() {
-        let [w, m] = other(f);
-        let point = |p: [f64; 3]| MarkerPoint::new(p[0] as f32 / 1000.0, p[1] as f32 / 1000.0, p[2] as f32 / 1000.0);
-        let tip = match tip {
-            Some(p) => point(*p),
-            None if f == 1700 => MarkerPoint::new(0.0, 0.0, 0.0),
-            None if f == 501 => MarkerPoint::new(f32::NAN, f32::NAN, f32::NAN),
-            None => MarkerPoint { residual: -1.0, ..MarkerPoint::new(0.0, 0.0, 0.0) },
-        };
-        c3d.points.points.push_row(vec![point(w), tip, point(m)]);
+    let mut c3d = s.c3d();
+    if s.marker_frames() > 1700 {
+        c3d.points.points[(1700, 1)] = MarkerPoint::new(0.0, 0.0, 0.0);
+        c3d.points.points[(501, 1)] = MarkerPoint::new(f32::NAN, f32::NAN, f32::NAN);
     }
     c3d.write_path(path.to_path_buf()).unwrap();
 }
 
 /// The session as OpenSim's TRC, mm, hidden frames as empty cells.
 pub fn trc_text(s: &Session) -> String {
-    let n = s.marker_frames;
+    let n = s.marker_frames();
     let mut out = format!("PathFileType\t4\t(X/Y/Z)\ttrial.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n100.0\t100.0\t{n}\t3\tmm\t100.0\t1\t{n}\n");
     out.push_str("Frame#\tTime\tWRIST\t\t\tFINGERTIP\t\t\tMCP\t\t\n\t\tX1\tY1\tZ1\tX2\tY2\tZ2\tX3\tY3\tZ3\n\n");
     for (f, tip) in s.tip.iter().enumerate() {
@@ -114,7 +72,7 @@ pub fn trc_text(s: &Session) -> String {
 
 /// The session as a Qualisys TSV export with Frame/Time columns, hidden frames as zeros.
 pub fn qualisys_text(s: &Session) -> String {
-    let n = s.marker_frames;
+    let n = s.marker_frames();
     let mut out = format!("NO_OF_FRAMES\t{n}\nNO_OF_CAMERAS\t8\nNO_OF_MARKERS\t3\nFREQUENCY\t100\nNO_OF_ANALOG\t0\nANALOG_FREQUENCY\t0\nDESCRIPTION\t--\nTIME_STAMP\t2024-01-01, 10:00:00\nDATA_INCLUDED\t3D\nEVENT\tstart\t1\t0.000\nMARKER_NAMES\tWRIST\tFINGERTIP\tMCP\nTRAJECTORY_TYPES\tMeasured\tMeasured\tMeasured\n");
     out.push_str(
         "Frame\tTime\tWRIST X\tWRIST Y\tWRIST Z\tFINGERTIP X\tFINGERTIP Y\tFINGERTIP Z\tMCP X\tMCP Y\tMCP Z\n",
@@ -130,16 +88,7 @@ pub fn qualisys_text(s: &Session) -> String {
 
 /// The glove log: radians named as the model's inputs, or degrees under other names.
 pub fn glove_text(s: &Session, degrees: bool) -> String {
-    let mut out = if degrees {
-        "time,MCP (deg),PIP (deg),DIP (deg)\n".to_string()
-    } else {
-        "t,theta2,theta3,theta4\n".to_string()
-    };
-    let k = if degrees { 180.0 / std::f64::consts::PI } else { 1.0 };
-    for (t, q) in &s.glove {
-        out.push_str(&format!("{t},{},{},{}\n", q[0] * k, q[1] * k, q[2] * k));
-    }
-    out
+    s.glove_csv(degrees)
 }
 
 pub fn tmp() -> tempfile::TempDir {
@@ -363,7 +312,7 @@ fn bad_c3d_files_are_refused_whole() {
     assert!(e.contains("unknown processor type"), "{e}");
     let e = import_error(&bytes, "m.c3d", &glove, &ImportOptions::new("TIP"));
     assert_eq!(e, "m.c3d: no marker `TIP`; the markers present are: WRIST, FINGERTIP, MCP");
-    let hidden = c3d_bytes(&Session { tip: vec![None; s.marker_frames], ..session(6.0, 1) });
+    let hidden = c3d_bytes(&Session { tip: vec![None; s.marker_frames()], ..session(6.0, 1) });
     let e = import_error(&hidden, "m.c3d", &glove, &opts);
     assert_eq!(e, "m.c3d: marker `FINGERTIP` has no position in any of its 600 frames");
 }
@@ -414,7 +363,7 @@ fn bad_glove_logs_and_pairs_are_refused_with_the_place() {
     let e = import_error(trc.as_bytes(), "m.trc", "t,theta2,theta3,theta4\n0,0.1,0.2,0.3\n1e9,0.1,0.2,0.3\n", &opts);
     assert!(e.starts_with("g.csv: the recording spans 1000000000 s; the limit is 20000 s (MAX_RECORDING_S)"), "{e}");
     // The fingertip hidden in every frame.
-    let hidden = Session { tip: vec![None; s.marker_frames], ..session(6.0, 2) };
+    let hidden = Session { tip: vec![None; s.marker_frames()], ..session(6.0, 2) };
     let e = import_error(trc_text(&hidden).as_bytes(), "m.trc", &glove_text(&s, false), &opts);
     assert!(e.starts_with("m.trc: marker `FINGERTIP` has no position in any of its 600 frames"), "{e}");
 }

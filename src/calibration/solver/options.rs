@@ -174,7 +174,7 @@ pub static MAX_ITERATIONS: Setting = Setting {
     key: "max_iterations",
     flag: "max-iter",
     default: D::Count(50),
-    range: Range::Count { min: 1, max: 100_000 },
+    range: Range::Count { min: 1, max: crate::limits::MAX_ITERATIONS },
     unit: "",
     help: "Iteration cap.",
 };
