@@ -47,10 +47,6 @@ fn bad_values(s: &Setting) -> Vec<String> {
     }
 }
 
-fn json_of(text: &str) -> serde_json::Value {
-    text.parse::<f64>().map_or_else(|_| serde_json::json!(text), |x| serde_json::json!(x))
-}
-
 /// `fingercal CMD --help`'s text for a flag, whitespace folded.
 fn help_of(help: &str, flag: &str) -> Option<String> {
     let at = help.find(&format!("--{flag} "))?;
@@ -109,6 +105,11 @@ fn the_command_line_reads_every_key_from_its_table() {
 mod app_doors {
     use super::*;
     use fingercal::app::{apply_setup, AppState, UrlState};
+
+    /// A bad value as the JS API gets it: a number where it reads as one, else a string.
+    fn json_of(text: &str) -> serde_json::Value {
+        text.parse::<f64>().map_or_else(|_| serde_json::json!(text), |x| serde_json::json!(x))
+    }
 
     /// The app's value of a key at its start, as the table writes defaults.
     fn app_default(table: &str, key: &str, s: &AppState) -> Option<String> {
