@@ -136,14 +136,30 @@ impl Setting {
     /// A number from JSON (the JS API); text is refused as the command line refuses it.
     pub fn from_json(&self, v: &serde_json::Value) -> Result<f64, String> {
         match v {
-            serde_json::Value::Number(n) if matches!(self.range, Range::Count { .. }) => match n.as_u64() {
-                Some(k) => self.parse_count(&k.to_string()).map(|k| k as f64),
-                None => Err(self.refusal(&format!("`{}`", n.as_f64().unwrap_or(f64::NAN)))),
-            },
+            serde_json::Value::Number(_) if matches!(self.range, Range::Count { .. }) => {
+                self.count_from_json(v).map(|k| k as f64)
+            }
             serde_json::Value::Number(n) => self.check(n.as_f64().unwrap_or(f64::NAN)),
             serde_json::Value::String(s) => Err(self.refusal(&format!("`{s}`"))),
             other => Err(self.refusal(&format!("`{other}`"))),
         }
+    }
+
+    /// A whole number from JSON, exactly (a seed may need all 64 bits).
+    pub fn count_from_json(&self, v: &serde_json::Value) -> Result<u64, String> {
+        match v {
+            serde_json::Value::Number(n) => match n.as_u64() {
+                Some(k) => self.parse_count(&k.to_string()),
+                None => Err(self.refusal(&format!("`{}`", n.as_f64().unwrap_or(f64::NAN)))),
+            },
+            serde_json::Value::String(s) => Err(self.refusal(&format!("`{s}`"))),
+            other => Err(self.refusal(&format!("`{other}`"))),
+        }
+    }
+
+    /// Whether the setting is a whole number (its value is read with `parse_count`).
+    pub fn is_count(&self) -> bool {
+        matches!(self.range, Range::Count { .. })
     }
 
     /// A choice from JSON: a string naming it.

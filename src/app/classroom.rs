@@ -295,6 +295,11 @@ impl FingercalApp {
         }
         let keys = [egui::Key::ArrowLeft, egui::Key::ArrowRight, egui::Key::Enter, egui::Key::Escape];
         let Some(key) = ctx.input(|i| keys.into_iter().find(|k| i.key_pressed(*k))) else { return };
+        // Escape with a menu open closes the menu, not the lesson: closing
+        // would drop the teaching session and what the student did in it.
+        if key == egui::Key::Escape && self.popup_was_open {
+            return;
+        }
         if let Some(k) = self.teaching.exercises.open {
             let n = ExerciseSet::builtin().exercises.len();
             let input = match key {
@@ -353,9 +358,22 @@ impl FingercalApp {
         }
     }
 
+    /// Files picked or dropped: a trial, a model or a lab recording is the
+    /// user's own work, so it goes to the user's session, brought on screen
+    /// (the lesson stays, one click away): closing the lesson never drops it.
+    pub(super) fn receive_files(&mut self) {
+        for picked in self.driver.arrived_files() {
+            if self.teaching.is_shown() && super::driver::is_users_file(&picked) {
+                self.teaching.switch(&mut self.state);
+            }
+            super::driver::deliver(&mut self.state, picked);
+        }
+    }
+
     /// What a frame leaves for the wing: poses clicked (a poses
     /// exercise's answer) and records to save.
     pub(super) fn teaching_end_frame(&mut self) {
+        self.popup_was_open = self.ctx.any_popup_open();
         self.teaching.take_clicked_poses(&mut self.state);
         self.save_exercise_records();
     }

@@ -114,7 +114,12 @@ impl Default for Driver {
 }
 
 impl Driver {
-    /// Before layout: timing, arrived files, shortcuts, the animated run's step.
+    /// The files picked or dropped since the last frame, for `deliver`.
+    pub fn arrived_files(&mut self) -> Vec<Picked> {
+        std::iter::from_fn(|| self.rx.try_recv().ok()).collect()
+    }
+
+    /// Before layout: timing, shortcuts, the animated run's step.
     /// `cpu_ms` is eframe's CPU time of the previous frame.
     pub fn begin_frame(&mut self, ctx: &egui::Context, state: &mut AppState, cpu_ms: Option<f64>) {
         self.frame_start_ms = platform::now_ms();
@@ -128,9 +133,6 @@ impl Driver {
             }
         }
         self.stats.last_frame_ms = cpu_ms.unwrap_or(self.stats.last_ui_ms);
-        while let Ok(picked) = self.rx.try_recv() {
-            deliver(state, picked);
-        }
         state.refresh_compare();
         if state.advance_lab_cost() {
             ctx.request_repaint();
@@ -236,9 +238,15 @@ impl Driver {
     }
 }
 
+/// Whether a picked file is the user's own work (a trial, a model, a lab
+/// recording): it goes to the user's session, never to the teaching one.
+pub fn is_users_file(picked: &Picked) -> bool {
+    picked.0 != PickFor::Compare
+}
+
 /// A picked or dropped file goes where it was picked for: *Open trial…* and
 /// drops take a trial or a model, *Open model JSON…* only a model.
-fn deliver(state: &mut AppState, (purpose, name, bytes): Picked) {
+pub fn deliver(state: &mut AppState, (purpose, name, bytes): Picked) {
     let bytes = match bytes {
         Ok(bytes) => bytes,
         Err(e) => {

@@ -42,7 +42,7 @@ pub use headless::{check_adapter, harness, render_screenshot, render_state_scree
 pub use help::{HelpWindow, SHORTCUTS};
 pub use layout::{Layout, NamedRect};
 pub use panel::Panel;
-pub use platform::now_ms;
+pub use platform::{now_ms, PickFor};
 pub use session::{
     AppState, CompareTrial, Derived, Explorer, Ghost, MonteCarloSettings, MonteCarloState, SimulateSettings,
     SimulatedMotion, SingularVector, SvSet, UrlState,
@@ -215,6 +215,8 @@ pub struct FingercalApp {
     teaching_seen: (u64, bool),
     /// The user's view switches while the teaching session is on screen.
     users_views: Option<classroom::UsersViews>,
+    /// A menu or popup was open at the end of the last frame (Escape then closes it, not the lesson).
+    popup_was_open: bool,
     /// Exercise records are saved (a real session, not a test or a render).
     persist_exercises: bool,
 }
@@ -259,6 +261,7 @@ impl FingercalApp {
             hash: None,
             teaching_seen: (0, false),
             users_views: None,
+            popup_was_open: false,
             persist_exercises: false,
         }
     }
@@ -329,6 +332,7 @@ impl FingercalApp {
     /// `cpu_ms` is eframe's time for the previous frame.
     pub fn frame(&mut self, ui: &mut egui::Ui, cpu_ms: Option<f64>) {
         let ctx = ui.ctx().clone();
+        self.receive_files();
         self.driver.begin_frame(&ctx, &mut self.state, cpu_ms);
         self.follow_teaching();
         self.teaching_keys(&ctx);

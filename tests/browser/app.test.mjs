@@ -165,7 +165,7 @@ test('robust fit, hold-out, outliers and compare work through the API and the mo
   assert.equal(rows.filter((r) => r.endsWith(',test')).length, 150);
   // A bad option throws and changes nothing.
   const bad = await page.evaluate(() => { try { window.fingercal.set_options_json('{"loss":"tukey"}'); return null; } catch (e) { return String(e); } });
-  assert.match(bad, /unknown loss `tukey`/);
+  assert.match(bad, /`loss` must be linear, huber or cauchy, not `tukey`/);
   assert.equal((await report()).iterations, robust.iterations);
 
   // Exclude the worst pose: it refits at once without it.
@@ -263,7 +263,7 @@ test('errors in variables: the estimator switch, both fits side by side and Mont
   console.log(`browser EIV: d2 ${eiv.parameters.d2.value.toFixed(3)} ± ${eiv.parameters.d2.std_error.toFixed(3)} mm (least squares ${ls.parameters.d2.value.toFixed(3)}), χ²/dof ${eiv.chi2_per_dof.toFixed(3)}`);
   // A wrong noise value throws and keeps the fit.
   const bad = await page.evaluate(() => { try { window.fingercal.set_options_json('{"input_noise":-1}'); return null; } catch (e) { return String(e); } });
-  assert.match(bad, /finite number >= 0/);
+  assert.match(bad, /`input_noise` must be a number >= 0 \(rad\)/);
   assert.equal((await report()).iterations, eiv.iterations);
   // Type a σ as a user does: click theta4's field, type over it, Enter.
   await frames(3);

@@ -110,3 +110,24 @@ fn the_wing_keeps_the_users_session_without_the_app() {
     t.apply_url_state_complete(&mut s, "trial=trial2&iter=4");
     assert_eq!((t.url_state(&s).to_hash(), s.report_json(), s.ghost_json()), before);
 }
+
+/// A trial dropped while the lesson is on screen is the user's own work: it
+/// goes to the user's session, brought on screen, and the lesson waits
+/// parked, so closing the lesson cannot drop it.
+#[test]
+fn a_file_dropped_during_the_lesson_goes_to_the_users_session() {
+    let mut h = app_at((1280, 800), true);
+    click_named(&mut h, "lesson_open");
+    click_named(&mut h, "lesson_next");
+    let tx = h.state().driver.tx.clone();
+    tx.send((fingercal::app::PickFor::Trial, "dropped.csv".into(), Ok(own_trial_csv().into_bytes()))).unwrap();
+    h.run_steps(3);
+    let app = h.state();
+    assert!(!app.teaching.is_shown() && app.teaching.is_open(), "the user's session came on screen, the lesson waits");
+    assert_eq!(app.state.loaded.label, "dropped.csv");
+    assert!(app.state.layout.get("teaching_banner").is_some(), "the banner offers the lesson back");
+    click_named(&mut h, "teaching_switch");
+    assert_eq!(h.state().teaching.step, Some(1), "the lesson is where it was");
+    click_named(&mut h, "lesson_open");
+    assert_eq!(h.state().state.loaded.label, "dropped.csv", "closed, the dropped trial stays");
+}

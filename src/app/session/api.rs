@@ -123,7 +123,7 @@ impl AppState {
                 }
                 "holdout" if v.is_null() || v.as_f64() == Some(0.0) => fraction = None,
                 "holdout" => fraction = Some(S::HOLDOUT.from_json(v).map_err(at)?),
-                "seed" => seed = S::HOLDOUT_SEED.from_json(v).map_err(at)? as u64,
+                "seed" => seed = S::HOLDOUT_SEED.count_from_json(v).map_err(at)?,
                 "holdout_by" => by = S::HOLDOUT_BY.choice_from_json(v).map_err(at)?,
                 "estimator" => options.estimator = S::ESTIMATOR.choice_from_json(v).map_err(at)?,
                 "std_errors" => options.std_errors = S::STD_ERRORS.choice_from_json(v).map_err(at)?,
@@ -175,7 +175,9 @@ impl AppState {
         for (k, v) in obj {
             let Some(setting) = crate::settings::find(&T::SIMULATION_SETTINGS, k) else {
                 if k == "motion" {
-                    s.motion = v.as_str().and_then(|m| m.parse().ok()).ok_or_else(|| {
+                    // `abduction` is the spelling this call took before the motions had one name.
+                    let m = v.as_str().map(|m| if m == "abduction" { "curl_abduction" } else { m });
+                    s.motion = m.and_then(|m| m.parse().ok()).ok_or_else(|| {
                         format!("simulate JSON: `motion` must be {}, not {v}", crate::names::expected::<SimulatedMotion>())
                     })?;
                     continue;
@@ -183,8 +185,12 @@ impl AppState {
                 let keys: Vec<&str> = T::SIMULATION_SETTINGS.iter().map(|s| s.key).chain(["motion"]).collect();
                 return Err(format!("simulate JSON: unknown key `{k}` ({})", keys.join(", ")));
             };
-            let x = setting.from_json(v).map_err(|e| format!("simulate JSON: {e}"))?;
-            s.set(setting.key, x);
+            let at = |e: String| format!("simulate JSON: {e}");
+            if setting.is_count() {
+                s.set_count(setting.key, setting.count_from_json(v).map_err(at)?);
+            } else {
+                s.set(setting.key, setting.from_json(v).map_err(at)?);
+            }
         }
         self.simulate = s;
         self.error = None;
@@ -212,7 +218,12 @@ impl AppState {
                 let keys: Vec<&str> = T::MONTECARLO_SETTINGS.iter().map(|s| s.key).chain(["estimator"]).collect();
                 return Err(format!("Monte Carlo JSON: unknown key `{k}` ({})", keys.join(", ")));
             };
-            s.set(setting.key, setting.from_json(v).map_err(|e| format!("Monte Carlo JSON: {e}"))?);
+            let at = |e: String| format!("Monte Carlo JSON: {e}");
+            if setting.is_count() {
+                s.set_count(setting.key, setting.count_from_json(v).map_err(at)?);
+            } else {
+                s.set(setting.key, setting.from_json(v).map_err(at)?);
+            }
         }
         let before = std::mem::replace(&mut self.montecarlo.settings, s);
         self.start_montecarlo();

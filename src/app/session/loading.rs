@@ -90,6 +90,14 @@ impl Default for SimulateSettings {
 }
 
 impl SimulateSettings {
+    /// Sets a whole-number setting exactly (a seed may need all 64 bits).
+    pub fn set_count(&mut self, key: &str, n: u64) {
+        match key {
+            "seed" => self.seed = n,
+            _ => self.set(key, n as f64),
+        }
+    }
+
     /// Sets the field of a simulation setting's key (`SIMULATION_SETTINGS`
     /// and `init_error`), the value already checked against its range.
     pub fn set(&mut self, key: &str, x: f64) {

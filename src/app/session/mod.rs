@@ -185,6 +185,7 @@ impl AppState {
             && self.compare.is_none()
             && self.select.last.is_none()
             && self.montecarlo.result.is_none()
+            && !self.montecarlo.running()
             && self.lab.is_empty()
             && self.explorer.selected.is_none()
     }

@@ -48,6 +48,14 @@ impl Default for MonteCarloSettings {
 }
 
 impl MonteCarloSettings {
+    /// Sets a whole-number setting exactly (a seed may need all 64 bits).
+    pub fn set_count(&mut self, key: &str, n: u64) {
+        match key {
+            "seed" => self.seed = n,
+            _ => self.set(key, n as f64),
+        }
+    }
+
     /// Sets the field of a Monte Carlo setting's key (`MONTECARLO_SETTINGS`),
     /// the value already checked against its range.
     pub fn set(&mut self, key: &str, x: f64) {
@@ -232,6 +240,17 @@ impl MonteCarloState {
     pub fn run_blocking(&mut self) {
         while self.poll() {
             std::thread::yield_now();
+        }
+    }
+}
+
+/// A session dropped with a run in progress (a teaching session closed)
+/// stops its worker instead of leaving it to run on.
+impl Drop for MonteCarloState {
+    fn drop(&mut self) {
+        #[cfg(not(target_arch = "wasm32"))]
+        if let Some(Job::Worker { cancel, .. }) = &self.job {
+            cancel.store(true, std::sync::atomic::Ordering::Relaxed);
         }
     }
 }

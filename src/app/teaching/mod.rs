@@ -169,9 +169,11 @@ impl Teaching {
         self.apply_url(state, text, false)
     }
 
-    /// As `apply_url_state`, for a whole link (the page's hash): a link
-    /// without a lesson step or exercise closes them, and then only brings
-    /// the user's session back, untouched by the link's other keys.
+    /// As `apply_url_state`, for a whole link (the page's hash). While the
+    /// teaching session is on screen, a link without a lesson step or
+    /// exercise closes it and brings the user's session back, untouched by
+    /// the link's other keys; while the user's own session is on screen,
+    /// the link applies to it and a parked lesson stays, as the banner offers.
     pub fn apply_url_state_complete(&mut self, state: &mut AppState, text: &str) -> Vec<String> {
         self.apply_url(state, text, true)
     }

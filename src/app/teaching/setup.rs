@@ -69,8 +69,13 @@ impl Setup {
                     ESTIMATOR.parse_choice::<Estimator>(value)?;
                     setup.pairs.push((key.into(), value.into()));
                 }
-                k if sim_setting(k).or(mc_setting(k)).is_some() => {
-                    sim_setting(k).or(mc_setting(k)).map_or(Ok(0.0), |s| s.parse(value))?;
+                k if sim_setting(k).is_some() => {
+                    sim_setting(k).map_or(Ok(0.0), |s| s.parse(value))?;
+                    setup.pairs.push((key.into(), value.into()));
+                }
+                k if mc_setting(k).is_some() => {
+                    // The refusal names the key as written (`mc_trials`), then the setting's own words.
+                    mc_setting(k).map_or(Ok(0.0), |s| s.parse(value)).map_err(|e| format!("`{k}`: {e}"))?;
                     setup.pairs.push((key.into(), value.into()));
                 }
                 k if OWN_KEYS.contains(&k) => {
