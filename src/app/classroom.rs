@@ -373,7 +373,7 @@ impl FingercalApp {
     /// What a frame leaves for the wing: poses clicked (a poses
     /// exercise's answer) and records to save.
     pub(super) fn teaching_end_frame(&mut self) {
-        self.popup_was_open = self.ctx.any_popup_open();
+        self.popup_was_open = self.ctx.any_popup_open() || egui::Popup::is_any_open(&self.ctx);
         self.teaching.take_clicked_poses(&mut self.state);
         self.save_exercise_records();
     }

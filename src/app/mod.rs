@@ -215,7 +215,8 @@ pub struct FingercalApp {
     teaching_seen: (u64, bool),
     /// The user's view switches while the teaching session is on screen.
     users_views: Option<classroom::UsersViews>,
-    /// A menu or popup was open at the end of the last frame (Escape then closes it, not the lesson).
+    /// A menu or popup was open at the end of the last pass: Escape then
+    /// closes it, not the lesson.
     popup_was_open: bool,
     /// Exercise records are saved (a real session, not a test or a render).
     persist_exercises: bool,

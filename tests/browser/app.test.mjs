@@ -579,8 +579,9 @@ test('a link state, the singular-vector explorer and the lesson', async () => {
   await frames(3);
   await page.mouse.click(...centre((await layout()).jacobian_toggle));
   await frames(3);
-  // A checkbox leaves the menu open: Escape closes it.
-  await page.keyboard.press('Escape');
+  // Closed by a click on the menu bar's caption (Escape would close the
+  // lesson when no menu is open, and with it the lesson's own session).
+  await page.mouse.click(page.viewportSize().width - 10, 12);
   await frames(3);
   await page.mouse.click(...centre((await layout()).sv_view_1));
   await frames(3);

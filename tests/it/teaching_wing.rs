@@ -131,3 +131,20 @@ fn a_file_dropped_during_the_lesson_goes_to_the_users_session() {
     click_named(&mut h, "lesson_open");
     assert_eq!(h.state().state.loaded.label, "dropped.csv", "closed, the dropped trial stays");
 }
+
+/// Escape with a menu open closes the menu; the lesson, and what the
+/// student did in it, stays. A second Escape closes the lesson.
+#[test]
+fn escape_closes_an_open_menu_before_the_lesson() {
+    let mut h = app_at((1280, 800), true);
+    click_named(&mut h, "lesson_open");
+    click_named(&mut h, "view_menu");
+    assert!(h.state().state.layout.get("jacobian_toggle").is_some(), "the View menu is open");
+    h.key_press(egui::Key::Escape);
+    h.run_steps(3);
+    assert_eq!(h.state().teaching.step, Some(0), "Escape closed the menu, not the lesson");
+    assert!(h.state().state.layout.get("jacobian_toggle").is_none(), "the menu is closed");
+    h.key_press(egui::Key::Escape);
+    h.run_steps(3);
+    assert_eq!(h.state().teaching.step, None, "a second Escape closes the lesson");
+}
