@@ -72,6 +72,10 @@ pub fn table() -> Vec<(&'static str, String, &'static str)> {
         ("MAX_ITERATIONS", MAX_ITERATIONS.to_string(), "iterations a solve may be given"),
         ("MAX_MONTECARLO_TRIALS", MAX_MONTECARLO_TRIALS.to_string(), "trials of one Monte Carlo run"),
         ("MAX_URL_ITERATIONS", MAX_URL_ITERATIONS.to_string(), "iterations a link's `iter=` may ask for"),
-        ("MAX_RENDER_SIDE", MAX_RENDER_SIDE.to_string(), "pixels on a side of a `render` screenshot (at least 320 x 240)"),
+        (
+            "MAX_RENDER_SIDE",
+            MAX_RENDER_SIDE.to_string(),
+            "pixels on a side of a `render` screenshot (at least 320 x 240)",
+        ),
     ]
 }

@@ -92,7 +92,6 @@ impl Range {
 }
 
 impl Setting {
-
     /// The one message of a refused value, whatever door it came in by.
     pub fn refusal(&self, value: &str) -> String {
         let unit = if self.unit.is_empty() { String::new() } else { format!(" ({})", self.unit) };
@@ -192,7 +191,13 @@ impl Setting {
         match self.range {
             Range::Number { min, min_open, max, max_open } => {
                 let lo = if min_open { min + 1e-6 } else { min };
-                let hi = if max.is_infinite() { cap } else if max_open { max - 1e-2 } else { max };
+                let hi = if max.is_infinite() {
+                    cap
+                } else if max_open {
+                    max - 1e-2
+                } else {
+                    max
+                };
                 lo..=hi
             }
             Range::Count { min, max } => min as f64..=max as f64,

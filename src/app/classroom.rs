@@ -6,7 +6,7 @@
 use super::teaching::lesson_panel::{pinned, LessonInput, LessonPanel};
 use super::teaching::question_panel::{ExerciseInput, QuestionPanel};
 use super::teaching::{lesson_live, ExerciseSet, Lesson, LessonAction, Teaching};
-use super::{platform, session::AppState, FingercalApp, FingerView, SvSet};
+use super::{platform, session::AppState, FingerView, FingercalApp, SvSet};
 use crate::calibration::{Method, Scaling};
 
 /// The user's view switches, kept while the teaching session is on screen.
@@ -51,7 +51,10 @@ impl FingercalApp {
         let (text, button) = if self.teaching.is_shown() {
             (format!("{what} runs on its own session; your work is kept as you left it."), "Show my work")
         } else {
-            ("Your own work is on screen.".to_string(), if self.teaching.step.is_some() { "Back to the lesson" } else { "Back to the exercises" })
+            (
+                "Your own work is on screen.".to_string(),
+                if self.teaching.step.is_some() { "Back to the lesson" } else { "Back to the exercises" },
+            )
         };
         let frame = egui::Frame::group(ui.style()).fill(ui.visuals().extreme_bg_color);
         let r = frame.show(ui, |ui| {

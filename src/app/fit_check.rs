@@ -123,7 +123,10 @@ impl FitCheck {
         ui.horizontal(|ui| {
             let r = ui.checkbox(&mut on, "Hold out");
             state.layout.named("holdout", r).on_hover_text("fit on the rest; the held-out poses test the fit");
-            ui.add_enabled(on, egui::Slider::new(&mut self.fraction, 0.05..=*S::HOLDOUT.widget_range(1.0).end()).fixed_decimals(2));
+            ui.add_enabled(
+                on,
+                egui::Slider::new(&mut self.fraction, 0.05..=*S::HOLDOUT.widget_range(1.0).end()).fixed_decimals(2),
+            );
             ui.label("seed");
             ui.add_enabled(on, setting_drag(&mut self.seed, &S::HOLDOUT_SEED, u32::MAX as f64));
         });
@@ -132,9 +135,9 @@ impl FitCheck {
             ui.horizontal(|ui| {
                 ui.label("test poses by");
                 choice_combo(ui, "holdout_by", &mut self.by, &HoldoutBy::ALL, None).on_hover_text(
-                        "block: whole curl cycles held out, so a model error shows in the test RMS; random: single \
+                    "block: whole curl cycles held out, so a model error shows in the test RMS; random: single \
                      poses, each with near-copies among its training neighbours",
-                    );
+                );
             });
         }
         let wanted = if on { Holdout::new(self.fraction, self.seed).ok().map(|h| h.by(self.by)) } else { None };

@@ -23,8 +23,8 @@ pub use jacobian::{jacobian_of, scaled_jacobian, ScaledJacobian};
 pub use linalg::{condition_number, LeastSquares};
 pub use measures::{observability, observability_index, rms_error, vaf, Observability, VAF_UNDEFINED};
 pub use noise_model::{
-    chi2_3_quantile_upper, chi2_3_survival, outlier_threshold_squared, InputNoise, Noise, NoiseModel, OUTLIER_FALSE_ALARM,
-    PAPER_INPUT_NOISE_RAD, PAPER_POSITION_NOISE_MM,
+    chi2_3_quantile_upper, chi2_3_survival, outlier_threshold_squared, InputNoise, Noise, NoiseModel,
+    OUTLIER_FALSE_ALARM, PAPER_INPUT_NOISE_RAD, PAPER_POSITION_NOISE_MM,
 };
 pub use pose_selection::{
     criterion_of, improving_swap, min_poses, select_for_trial, select_poses, Criterion, Selection, RANDOM_SUBSETS,

@@ -12,9 +12,9 @@ use fingercal::calibration::{
     Estimator, InputNoise, Loss, Method, NoiseModel, Options, OutlierRule, Scaling, StdErrors, AUTO_SCALE_FACTOR,
     MAX_REJECTED_TRIES, OUTLIER_FACTOR, PAPER_INPUT_NOISE_RAD, PAPER_POSITION_NOISE_MM,
 };
-use fingercal::settings::Setting;
 use fingercal::kinematics::Model;
 use fingercal::names::Named;
+use fingercal::settings::Setting;
 use fingercal::{Error, Result};
 
 /// How the solver decides it has converged, under each solver's `--help`.

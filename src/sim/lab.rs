@@ -121,8 +121,11 @@ impl LabSession {
 
     /// The glove log: radians named as the model's inputs, or degrees under a glove's own names.
     pub fn glove_csv(&self, degrees: bool) -> String {
-        let mut out =
-            if degrees { "time,MCP (deg),PIP (deg),DIP (deg)\n".to_string() } else { "t,theta2,theta3,theta4\n".to_string() };
+        let mut out = if degrees {
+            "time,MCP (deg),PIP (deg),DIP (deg)\n".to_string()
+        } else {
+            "t,theta2,theta3,theta4\n".to_string()
+        };
         let k = if degrees { 180.0 / std::f64::consts::PI } else { 1.0 };
         for (t, q) in &self.glove {
             out.push_str(&format!("{t},{},{},{}\n", q[0] * k, q[1] * k, q[2] * k));

@@ -30,7 +30,15 @@ const GLOVE_NOISE_RAD: f64 = 0.01;
 /// As `session`, the glove's clock running `drift` (s/s) fast.
 pub fn drifting_session(seconds: f64, seed: u64, drift: f64, glove_noise_rad: f64) -> Session {
     let hidden = (500..505).chain(1200..1203).chain([1700]).collect();
-    let o = LabSessionOptions { seconds, seed, offset_s: TRUE_OFFSET, drift, glove_noise_rad, hidden, ..Default::default() };
+    let o = LabSessionOptions {
+        seconds,
+        seed,
+        offset_s: TRUE_OFFSET,
+        drift,
+        glove_noise_rad,
+        hidden,
+        ..Default::default()
+    };
     LabSession::simulate(&Model::index_finger(), &Model::index_finger_truth(), &o)
 }
 

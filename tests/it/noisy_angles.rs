@@ -308,12 +308,21 @@ mod cli {
     #[test]
     fn bad_noise_models_are_refused_clearly() {
         let t = "assets/trial1.csv";
-        fails(&["calibrate", t, "--estimator", "eiv", "--input-noise=-0.1"], "`input_noise` must be a number >= 0 (rad)");
-        fails(&["calibrate", t, "--estimator", "eiv", "--input-noise", "NaN"], "`input_noise` must be a number >= 0 (rad)");
+        fails(
+            &["calibrate", t, "--estimator", "eiv", "--input-noise=-0.1"],
+            "`input_noise` must be a number >= 0 (rad)",
+        );
+        fails(
+            &["calibrate", t, "--estimator", "eiv", "--input-noise", "NaN"],
+            "`input_noise` must be a number >= 0 (rad)",
+        );
         fails(&["calibrate", t, "--estimator", "eiv", "--input-noise", "theta9=0.01"], "theta9");
         fails(&["calibrate", t, "--estimator", "eiv", "--input-noise", "theta2"], "must be a number >= 0");
         fails(&["calibrate", t, "--estimator", "eiv", "--input-noise", "theta2=x"], "theta2");
-        fails(&["calibrate", t, "--estimator", "eiv", "--position-noise", "0"], "`position_noise` must be a number > 0 (mm)");
+        fails(
+            &["calibrate", t, "--estimator", "eiv", "--position-noise", "0"],
+            "`position_noise` must be a number > 0 (mm)",
+        );
         fails(&["calibrate", t, "--estimator", "bogus"], "bogus");
         fails(&["montecarlo", "--trials", "2", "--estimator", "eiv", "--input-noise", "theta2=0.01"], "one number");
         fails(&["montecarlo", "--trials", "2", "--estimator", "eiv", "--noise-pos", "0"], "noise model");

@@ -86,7 +86,11 @@ fn the_command_line_reads_every_key_from_its_table() {
                 // Given or not: no abduction, or the noise model `NoiseModel::for_fit` picks;
                 // the help says what the table's default is for.
                 _ if ["abduction", "input_noise", "position_noise"].contains(&s.key) => {
-                    assert!(!text.contains("[default:") && text.contains(&s.default_text()), "{cmd} --{}: {text}", s.flag)
+                    assert!(
+                        !text.contains("[default:") && text.contains(&s.default_text()),
+                        "{cmd} --{}: {text}",
+                        s.flag
+                    )
                 }
                 _ => assert!(text.contains(&format!("[default: {}]", s.default_text())), "{cmd} --{}: {text}", s.flag),
             }
@@ -200,7 +204,8 @@ mod app_doors {
                 for bad in bad_values(s) {
                     let mut state = AppState::new();
                     let setup = format!("sim=curl&{prefix}{}={bad}", s.key);
-                    let e = apply_setup(&mut state, &setup).err().unwrap_or_else(|| panic!("the setup {setup} was taken"));
+                    let e =
+                        apply_setup(&mut state, &setup).err().unwrap_or_else(|| panic!("the setup {setup} was taken"));
                     let want = s.refusal(&format!("`{bad}`"));
                     assert!(e.contains(&want), "setup {prefix}{}={bad}: `{e}`", s.key);
                 }
@@ -224,7 +229,10 @@ fn the_engines_defaults_are_the_tables() {
     assert_eq!(o.scaling.to_string(), by(&SOLVER_SETTINGS, "scaling"));
     assert_eq!(o.outlier_factor.to_string(), by(&OUTLIER_SETTINGS, "outlier_factor"));
     let curl = CurlOptions::default();
-    assert_eq!((curl.cycles.to_string(), curl.rate_hz.to_string()), (by(&SIMULATION_SETTINGS, "cycles"), by(&SIMULATION_SETTINGS, "rate_hz")));
+    assert_eq!(
+        (curl.cycles.to_string(), curl.rate_hz.to_string()),
+        (by(&SIMULATION_SETTINGS, "cycles"), by(&SIMULATION_SETTINGS, "rate_hz"))
+    );
     let mc = MonteCarloOptions::default();
     assert_eq!(mc.trials.to_string(), by(&MONTECARLO_SETTINGS, "trials"));
     assert_eq!(mc.init_error.to_string(), by(&MONTECARLO_SETTINGS, "init_error"));

@@ -15,7 +15,8 @@ const LONG_WHY: &str = "long:";
 /// The checkout whose `src/` is read: this one, or another named by
 /// `FINGERCAL_STRUCTURE_ROOT` (to show what the tests say of an older tree).
 fn root() -> PathBuf {
-    std::env::var_os("FINGERCAL_STRUCTURE_ROOT").map_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")), PathBuf::from)
+    std::env::var_os("FINGERCAL_STRUCTURE_ROOT")
+        .map_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")), PathBuf::from)
 }
 
 /// Every `.rs` file under `dir`, as paths relative to `src/`.
@@ -502,11 +503,8 @@ fn design_md_lists_every_report_field() {
 fn app_state_is_a_session_and_no_more() {
     let text = text_of("app/session/mod.rs");
     let body = text.split("pub struct AppState {").nth(1).and_then(|b| b.split("\n}\n").next()).unwrap();
-    let fields: Vec<&str> = body
-        .lines()
-        .map(str::trim)
-        .filter(|l| !l.starts_with("//") && l.ends_with(',') && l.contains(':'))
-        .collect();
+    let fields: Vec<&str> =
+        body.lines().map(str::trim).filter(|l| !l.starts_with("//") && l.ends_with(',') && l.contains(':')).collect();
     assert!((10..=20).contains(&fields.len()), "AppState has {} fields: {fields:?}", fields.len());
     for (file, text) in all_sources() {
         let blocks = text.matches("impl AppState {").count();

@@ -3,10 +3,10 @@
 //! commands the session; nothing here is drawn.
 
 use super::{AppState, SimulatedMotion};
-use crate::sim::settings as T;
 use crate::calibration::settings::INPUT_NOISE;
 use crate::calibration::{Calibration, Holdout, HoldoutBy, NoiseModel};
 use crate::io::{Report, SelectionFile};
+use crate::sim::settings as T;
 
 impl AppState {
     pub fn report_json(&self) -> String {
@@ -178,7 +178,10 @@ impl AppState {
                     // `abduction` is the spelling this call took before the motions had one name.
                     let m = v.as_str().map(|m| if m == "abduction" { "curl_abduction" } else { m });
                     s.motion = m.and_then(|m| m.parse().ok()).ok_or_else(|| {
-                        format!("simulate JSON: `motion` must be {}, not {v}", crate::names::expected::<SimulatedMotion>())
+                        format!(
+                            "simulate JSON: `motion` must be {}, not {v}",
+                            crate::names::expected::<SimulatedMotion>()
+                        )
                     })?;
                     continue;
                 }
@@ -293,7 +296,12 @@ impl NoiseEdit {
                 }
                 noise = NoiseModel::named(model, &list, noise.position_mm).map_err(|e| format!("options JSON: {e}"))?;
             }
-            Some(other) => return Err(format!("options JSON: {} (or {{\"theta2\": 0.035, ...}})", INPUT_NOISE.from_json(&other).err().unwrap_or_default())),
+            Some(other) => {
+                return Err(format!(
+                    "options JSON: {} (or {{\"theta2\": 0.035, ...}})",
+                    INPUT_NOISE.from_json(&other).err().unwrap_or_default()
+                ))
+            }
         }
         noise.check(model).map_err(|e| format!("options JSON: {e}"))?;
         Ok(Some(noise))

@@ -6,8 +6,8 @@
 //! teaching wing opens the lesson step or exercise it names.
 
 use super::SvSet;
-use crate::calibration::{Estimator, Method, Scaling};
 use crate::calibration::settings as S;
+use crate::calibration::{Estimator, Method, Scaling};
 use crate::samples::SAMPLES;
 
 use crate::limits::MAX_URL_ITERATIONS;

@@ -28,10 +28,10 @@ pub use estimators::OtherEstimator;
 pub use explorer::{signed_column, Explorer, SingularVector, SvSet, TraceMotion};
 pub use ghost::Ghost;
 pub use lab::LabImport;
+pub use link::{stem, UrlState};
 pub use loading::{SimulateSettings, SimulatedMotion};
 pub use montecarlo::{MonteCarloSettings, MonteCarloState};
 pub use selection::{PoseSelection, SELECTION_SEED};
-pub use link::{stem, UrlState};
 
 use super::layout::Layout;
 use crate::calibration::{Calibration, Criterion, Holdout, Options, ReductionRule, Scaling};

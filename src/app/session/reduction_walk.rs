@@ -54,7 +54,8 @@ impl AppState {
     /// The walkthrough: the reduction and how many rows are applied, while it
     /// still describes the current problem.
     pub fn reduction_walk(&self) -> Option<(&Reduction, usize)> {
-        self.reduction.walk
+        self.reduction
+            .walk
             .as_ref()
             .filter(|r| r.problem_revision == self.cal.problem_revision())
             .map(|r| (&r.reduction, r.shown))

@@ -56,7 +56,8 @@ impl AppState {
     }
 
     pub fn pose_selection_state(&self) -> Option<&PoseSelection> {
-        self.select.last
+        self.select
+            .last
             .as_ref()
             .filter(|s| s.problem_revision == self.cal.problem_revision() && s.scaling == self.cal.options().scaling)
     }

@@ -179,10 +179,7 @@ fn rms_vs_paper_set(state: &AppState) -> Result<Found, String> {
         "lower"
     };
     let names = state.model().parameter_names(&r.remaining).join(", ");
-    found(
-        Truth::Option(key.into()),
-        format!("RMS {a:.4} mm with this set, {b:.4} mm with the reduction's ({names})."),
-    )
+    found(Truth::Option(key.into()), format!("RMS {a:.4} mm with this set, {b:.4} mm with the reduction's ({names})."))
 }
 
 fn identified_full_rank(state: &AppState) -> Result<Found, String> {
@@ -340,8 +337,7 @@ fn mc_spread_ratio(state: &mut AppState, name: &str, m1: usize, m2: usize) -> Re
     let b = spread(&second, m2)?;
     state.montecarlo.result = Some((second, (crate::app::platform::now_ms() - started) / 1e3, false));
     let trials = state.montecarlo.settings.trials;
-    let detail =
-        format!("Over {trials} simulated trials, {name}'s spread is {a:.4} at {m1} poses and {b:.4} at {m2}.");
+    let detail = format!("Over {trials} simulated trials, {name}'s spread is {a:.4} at {m1} poses and {b:.4} at {m2}.");
     found(Truth::Number(round(a / b, 3)), detail)
 }
 
@@ -352,8 +348,7 @@ fn o1_beats_random(state: &AppState, poses: &[usize]) -> Result<Found, String> {
     list.dedup();
     let need = min_poses(cal.identified().len());
     if list.len() < need {
-        let detail =
-            format!("You picked {} distinct poses; {need} at least are needed for 9 parameters.", list.len());
+        let detail = format!("You picked {} distinct poses; {need} at least are needed for 9 parameters.", list.len());
         return found(Truth::Judged(false), detail);
     }
     let (model, initial, scaling) = (cal.model(), cal.initial_parameters(), cal.options().scaling);
@@ -382,8 +377,7 @@ fn section36_claims(state: &mut AppState) -> Result<Found, String> {
         mc.parameters.iter().filter(|(n, _)| unit(n) == u).filter_map(|(_, p)| p.mean_abs_error).fold(0.0, f64::max)
     };
     let (angle, length) = (worst("rad"), worst("mm"));
-    let holds =
-        [("convergence", mc.convergence_rate >= 0.95), ("angles", angle < 0.036), ("lengths", length < 0.5)];
+    let holds = [("convergence", mc.convergence_rate >= 0.95), ("angles", angle < 0.036), ("lengths", length < 0.5)];
     let named: Vec<&str> = holds.iter().filter(|(_, h)| *h).map(|(n, _)| *n).collect();
     let key = match named.len() {
         3 => "all".to_string(),

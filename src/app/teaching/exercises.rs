@@ -334,10 +334,7 @@ fn exercise_of(b: Block) -> Result<Exercise, String> {
     let (line, check) = need("check")?;
     let check = Check::parse(&check).map_err(|e| at(line, format!("check: {e}")))?;
     if check.kind() != kind {
-        return Err(at(
-            line,
-            format!("the check answers the kind `{}`, not `{}`", check.kind().name(), kind.name()),
-        ));
+        return Err(at(line, format!("the check answers the kind `{}`, not `{}`", check.kind().name(), kind.name())));
     }
     let options = options_of(&b, &check, kind)?;
     let tolerance = match (kind, one("tolerance")) {

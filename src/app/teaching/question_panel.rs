@@ -59,8 +59,11 @@ impl QuestionPanel {
             if named(layout, "exercise_hint", ui.button("Hint")) {
                 input = Some(ExerciseInput::Hint);
             }
-            if named(layout, "exercise_reveal", ui.add_enabled(!teaching.exercises.revealed, egui::Button::new("Reveal")))
-            {
+            if named(
+                layout,
+                "exercise_reveal",
+                ui.add_enabled(!teaching.exercises.revealed, egui::Button::new("Reveal")),
+            ) {
                 input = Some(ExerciseInput::Reveal);
             }
         });
@@ -84,12 +87,7 @@ impl QuestionPanel {
 }
 
 /// The answer widget of the exercise's kind, bound to the draft.
-fn answer_ui(
-    ui: &mut egui::Ui,
-    state: &mut AppState,
-    teaching: &mut Teaching,
-    ex: &Exercise,
-) -> Option<ExerciseInput> {
+fn answer_ui(ui: &mut egui::Ui, state: &mut AppState, teaching: &mut Teaching, ex: &Exercise) -> Option<ExerciseInput> {
     let mut input = None;
     ui.add_space(2.0);
     match ex.kind {

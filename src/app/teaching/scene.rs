@@ -3,8 +3,8 @@
 
 use super::blocks::comma_list;
 use super::setup::{count, mc_setting, motion, number, sample_index, sim_setting, Setup, MC};
-use crate::calibration::settings::ESTIMATOR;
 use crate::app::session::{AppState, SimulateSettings, SimulatedMotion};
+use crate::calibration::settings::ESTIMATOR;
 
 /// Applies a setup on top of the current state, in the order of
 /// `assets/exercises.md`: the simulation or the trial, the method,
@@ -143,7 +143,8 @@ mod tests {
     #[test]
     fn a_setup_builds_the_scene_it_names() {
         let mut s = AppState::new();
-        apply_setup(&mut s, "trial=trial1&identify=theta0,alpha0,s0,s1,a0,d2,d3,d4,b&pose=120&jacobian=d2&iter=2").unwrap();
+        apply_setup(&mut s, "trial=trial1&identify=theta0,alpha0,s0,s1,a0,d2,d3,d4,b&pose=120&jacobian=d2&iter=2")
+            .unwrap();
         assert_eq!(s.cal.identified().len(), 9);
         assert!(s.cal.identified().contains(&s.model().parameter_index("a0").unwrap()));
         assert_eq!((s.playback.pose, s.cal.iterations()), (120, 2));

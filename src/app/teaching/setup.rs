@@ -7,9 +7,9 @@
 use crate::app::session::{stem, SimulatedMotion, UrlState};
 use crate::calibration::settings::ESTIMATOR;
 use crate::calibration::{Estimator, ReductionRule};
+use crate::samples::SAMPLES;
 use crate::settings::Setting;
 use crate::sim::settings as T;
-use crate::samples::SAMPLES;
 
 /// The link format's own keys, applied by `apply_url_state`.
 const URL_KEYS: [&str; 6] = ["trial", "method", "scaling", "estimator", "iter", "sv"];

@@ -151,8 +151,18 @@ pub const COST_TOLERANCE: f64 = 1e-6;
 pub const PARAMETER_TOLERANCE: f64 = 1e-8;
 
 /// The solver's settings, every front door's (DESIGN §3.5).
-pub static SOLVER_SETTINGS: [&Setting; 10] =
-    [&METHOD, &SCALING, &MAX_ITERATIONS, &DAMPING, &COST_TOLERANCE_SETTING, &PARAMETER_TOLERANCE_SETTING, &LOSS, &LOSS_SCALE, &ESTIMATOR, &STD_ERRORS];
+pub static SOLVER_SETTINGS: [&Setting; 10] = [
+    &METHOD,
+    &SCALING,
+    &MAX_ITERATIONS,
+    &DAMPING,
+    &COST_TOLERANCE_SETTING,
+    &PARAMETER_TOLERANCE_SETTING,
+    &LOSS,
+    &LOSS_SCALE,
+    &ESTIMATOR,
+    &STD_ERRORS,
+];
 
 pub static METHOD: Setting = Setting {
     key: "method",
