@@ -27,6 +27,30 @@ pub enum DefaultValue {
     Unset,
 }
 
+/// A value read for a setting: a whole number kept exact (a seed may need
+/// all 64 bits), or a number.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Value {
+    Number(f64),
+    Count(u64),
+}
+
+impl Value {
+    pub fn number(self) -> f64 {
+        match self {
+            Value::Number(x) => x,
+            Value::Count(n) => n as f64,
+        }
+    }
+
+    pub fn count(self) -> u64 {
+        match self {
+            Value::Count(n) => n,
+            Value::Number(x) => x as u64,
+        }
+    }
+}
+
 #[derive(Debug)]
 pub struct Setting {
     /// The key of the JSON, the link and a setup.
@@ -159,6 +183,24 @@ impl Setting {
     /// Whether the setting is a whole number (its value is read with `parse_count`).
     pub fn is_count(&self) -> bool {
         matches!(self.range, Range::Count { .. })
+    }
+
+    /// The value of text, a whole number exactly.
+    pub fn read(&self, text: &str) -> Result<Value, String> {
+        if self.is_count() {
+            self.parse_count(text).map(Value::Count)
+        } else {
+            self.parse(text).map(Value::Number)
+        }
+    }
+
+    /// The value of JSON, a whole number exactly.
+    pub fn read_json(&self, v: &serde_json::Value) -> Result<Value, String> {
+        if self.is_count() {
+            self.count_from_json(v).map(Value::Count)
+        } else {
+            self.from_json(v).map(Value::Number)
+        }
     }
 
     /// A choice from JSON: a string naming it.

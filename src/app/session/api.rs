@@ -188,12 +188,7 @@ impl AppState {
                 let keys: Vec<&str> = T::SIMULATION_SETTINGS.iter().map(|s| s.key).chain(["motion"]).collect();
                 return Err(format!("simulate JSON: unknown key `{k}` ({})", keys.join(", ")));
             };
-            let at = |e: String| format!("simulate JSON: {e}");
-            if setting.is_count() {
-                s.set_count(setting.key, setting.count_from_json(v).map_err(at)?);
-            } else {
-                s.set(setting.key, setting.from_json(v).map_err(at)?);
-            }
+            s.set(setting.key, setting.read_json(v).map_err(|e| format!("simulate JSON: {e}"))?);
         }
         self.simulate = s;
         self.error = None;
@@ -221,12 +216,7 @@ impl AppState {
                 let keys: Vec<&str> = T::MONTECARLO_SETTINGS.iter().map(|s| s.key).chain(["estimator"]).collect();
                 return Err(format!("Monte Carlo JSON: unknown key `{k}` ({})", keys.join(", ")));
             };
-            let at = |e: String| format!("Monte Carlo JSON: {e}");
-            if setting.is_count() {
-                s.set_count(setting.key, setting.count_from_json(v).map_err(at)?);
-            } else {
-                s.set(setting.key, setting.from_json(v).map_err(at)?);
-            }
+            s.set(setting.key, setting.read_json(v).map_err(|e| format!("Monte Carlo JSON: {e}"))?);
         }
         let before = std::mem::replace(&mut self.montecarlo.settings, s);
         self.start_montecarlo();

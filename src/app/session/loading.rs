@@ -8,6 +8,7 @@ use super::{AppState, Derived};
 use crate::calibration::Calibration;
 use crate::kinematics::Model;
 use crate::samples::SAMPLES;
+use crate::settings::Value;
 use crate::sim::settings as T;
 use crate::sim::{
     add_glove_nonlinearity, add_outliers, curl_inputs, perturb, random_poses, simulate, CurlOptions, Noise,
@@ -90,20 +91,13 @@ impl Default for SimulateSettings {
 }
 
 impl SimulateSettings {
-    /// Sets a whole-number setting exactly (a seed may need all 64 bits).
-    pub fn set_count(&mut self, key: &str, n: u64) {
-        match key {
-            "seed" => self.seed = n,
-            _ => self.set(key, n as f64),
-        }
-    }
-
     /// Sets the field of a simulation setting's key (`SIMULATION_SETTINGS`
     /// and `init_error`), the value already checked against its range.
-    pub fn set(&mut self, key: &str, x: f64) {
+    pub fn set(&mut self, key: &str, v: Value) {
+        let x = v.number();
         match key {
-            "poses" => self.poses = x as usize,
-            "seed" => self.seed = x as u64,
+            "poses" => self.poses = v.count() as usize,
+            "seed" => self.seed = v.count(),
             "noise_angle" => self.noise.angle_rad = x,
             "noise_pos" => self.noise.position_mm = x,
             "cycles" => self.cycles = x,

@@ -8,6 +8,7 @@ use super::AppState;
 use crate::app::platform::now_ms;
 use crate::calibration::{Estimator, Options};
 use crate::kinematics::Model;
+use crate::settings::Value;
 use crate::sim::settings as T;
 use crate::sim::{MonteCarlo, MonteCarloOptions, MonteCarloRun, Noise};
 
@@ -48,24 +49,16 @@ impl Default for MonteCarloSettings {
 }
 
 impl MonteCarloSettings {
-    /// Sets a whole-number setting exactly (a seed may need all 64 bits).
-    pub fn set_count(&mut self, key: &str, n: u64) {
-        match key {
-            "seed" => self.seed = n,
-            _ => self.set(key, n as f64),
-        }
-    }
-
     /// Sets the field of a Monte Carlo setting's key (`MONTECARLO_SETTINGS`),
     /// the value already checked against its range.
-    pub fn set(&mut self, key: &str, x: f64) {
+    pub fn set(&mut self, key: &str, v: Value) {
         match key {
-            "trials" => self.trials = x as usize,
-            "init_error" => self.init_error = x,
-            "noise_angle" => self.noise.angle_rad = x,
-            "noise_pos" => self.noise.position_mm = x,
-            "poses" => self.poses = x as usize,
-            "seed" => self.seed = x as u64,
+            "trials" => self.trials = v.count() as usize,
+            "init_error" => self.init_error = v.number(),
+            "noise_angle" => self.noise.angle_rad = v.number(),
+            "noise_pos" => self.noise.position_mm = v.number(),
+            "poses" => self.poses = v.count() as usize,
+            "seed" => self.seed = v.count(),
             _ => {}
         }
     }

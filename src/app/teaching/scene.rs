@@ -43,11 +43,7 @@ fn simulate_for_setup(state: &mut AppState, setup: &Setup, motion: SimulatedMoti
     let mut s = SimulateSettings { motion, ..Default::default() };
     for (key, value) in &setup.pairs {
         if let Some(setting) = sim_setting(key) {
-            if setting.is_count() {
-                s.set_count(setting.key, setting.parse_count(value)?);
-            } else {
-                s.set(setting.key, setting.parse(value)?);
-            }
+            s.set(setting.key, setting.read(value)?);
         } else if let Some(name) = key.strip_prefix("truth.") {
             let j = state.model().parameter_index(name).ok_or(format!("`{key}`: no such parameter"))?;
             s.truth[j] = number(key, value)?;
@@ -123,10 +119,7 @@ fn apply_late_key(state: &mut AppState, key: &str, value: &str) -> Result<(), St
         }
         "mc_estimator" => mc.estimator = ESTIMATOR.parse_choice(value)?,
         k => match mc_setting(k) {
-            Some(setting) if setting.is_count() => {
-                mc.set_count(setting.key, setting.parse_count(value).map_err(|e| format!("`{k}`: {e}"))?)
-            }
-            Some(setting) => mc.set(setting.key, setting.parse(value).map_err(|e| format!("`{k}`: {e}"))?),
+            Some(setting) => mc.set(setting.key, setting.read(value).map_err(|e| format!("`{k}`: {e}"))?),
             None => return Ok(()),
         },
     }
