@@ -133,6 +133,49 @@ fn lab_import(c: &mut Criterion, model: &Model) {
         })
     });
     group.finish();
+    hand_frame_import(c, model);
+}
+
+/// Ten minutes of a moving hand at 100 Hz, 21 markers (the wrist, the
+/// fingertip, the MCP, three hand markers and 15 more) as a C3D, with the
+/// glove log: the import without a hand frame and with one, the offset
+/// estimated in both (the bound: within 2x).
+fn hand_frame_import(c: &mut Criterion, model: &Model) {
+    let o = fingercal::sim::LabSessionOptions {
+        seconds: 600.0,
+        seed: 2,
+        moving_hand: true,
+        extra_markers: 15,
+        ..Default::default()
+    };
+    let session = fingercal::sim::LabSession::simulate(model, &Model::index_finger_truth(), &o);
+    assert_eq!(session.labels().len(), 21);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("hand.c3d");
+    session.c3d().write_path(path.clone()).unwrap();
+    let markers = std::fs::read(&path).unwrap();
+    let glove = session.glove_csv(false);
+    let plain = fingercal::io::lab::ImportOptions::new("FINGERTIP");
+    let hand = fingercal::io::lab::ImportOptions {
+        hand_markers: fingercal::sim::HAND_LABELS.iter().map(|s| s.to_string()).collect(),
+        ..plain.clone()
+    };
+    let mut group = c.benchmark_group("lab_21_markers");
+    group.sample_size(10);
+    for (name, opts) in [("import_600s_tracker_frame", &plain), ("import_600s_hand_frame", &hand)] {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let r = fingercal::io::lab::import_bytes(
+                    (&markers, "hand.c3d"),
+                    (glove.as_bytes(), "glove.csv"),
+                    model,
+                    opts,
+                );
+                black_box(r.unwrap().report.offset_s)
+            })
+        });
+    }
+    group.finish();
 }
 
 criterion_group!(engine, benches);

@@ -7,7 +7,9 @@ use nalgebra::Vector3;
 
 use super::finger_view::FingerView;
 use super::level_of_detail::{inputs_at, trace_poses, Marked};
-use super::palette::{self, COMPARE, CORRECTED, ERROR, EXCLUDED, GHOST, MEASURED, OUTLIER, PREDICTED, SELECTED, TEST};
+use super::palette::{
+    self, COMPARE, CORRECTED, ERROR, EXCLUDED, GHOST, HAND, MEASURED, OUTLIER, PREDICTED, SELECTED, TEST,
+};
 use super::session::{AppState, SvSet};
 use crate::kinematics::{Frame, Joint, Link};
 use crate::render::{Scene, Segment, Sphere};
@@ -69,6 +71,7 @@ impl FingerView {
         scene.segments.extend(linkage.segments);
         scene.spheres.extend(linkage.spheres);
         self.frame_axes(&mut scene, &frames, scale);
+        hand_frame(&mut scene, state, scale);
         if explored.is_none() {
             corrected_linkage(&mut scene, state, p, scale);
         }
@@ -195,6 +198,30 @@ impl FingerView {
 
 /// Where the explorer's swing has moved the parameters, when a singular
 /// vector is selected: the linkage is drawn there.
+/// The hand of a hand-frame import (DESIGN §4.11), while its trial is on
+/// screen: the hand markers' mean shape in frame −1, and frame −1's axes at
+/// the shape's centre (the frame moves with the hand, so the finger's base
+/// stays put against it).
+fn hand_frame(scene: &mut Scene, state: &AppState, scale: f32) {
+    let lab = &state.lab;
+    let Some(hand) = lab.imported.as_ref().and_then(|i| i.hand.as_ref()) else { return };
+    if lab.installed != Some(state.loaded.revision) {
+        return;
+    }
+    let shape: Vec<Vector3<f32>> = hand.shape.iter().map(FingerView::v).collect();
+    let centre = shape.iter().sum::<Vector3<f32>>() / shape.len().max(1) as f32;
+    for (k, a) in shape.iter().enumerate() {
+        let b = shape[(k + 1) % shape.len()];
+        scene.segments.push(Segment { a: *a, b, radius: 0.9 * scale, color: HAND });
+        scene.spheres.push(Sphere { center: *a, radius: 3.0 * scale, color: HAND });
+    }
+    for (k, color) in AXIS.iter().enumerate() {
+        let mut dir = Vector3::zeros();
+        dir[k] = 1.0;
+        scene.segments.push(Segment { a: centre, b: centre + dir * 30.0 * scale, radius: 0.9 * scale, color: *color });
+    }
+}
+
 fn explored_parameters(state: &AppState) -> Option<(SvSet, Vec<f64>)> {
     state.singular_vector().map(|sv| (sv.set, sv.displaced(state.explorer.amplitude, state.explorer.phase)))
 }

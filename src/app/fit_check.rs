@@ -327,6 +327,9 @@ impl Panel for CompareWindow {
             c.significant,
             c.parameters.len()
         ));
+        for w in &c.warnings {
+            ui.colored_label(ui.visuals().warn_fg_color, w);
+        }
     }
 }
 

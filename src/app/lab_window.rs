@@ -5,7 +5,7 @@
 
 use egui_plot::{Legend, Line, Plot, PlotPoints, VLine};
 
-use super::palette::{color32, EXCLUDED, MEASURED, OUTLIER, PREDICTED};
+use super::palette::{color32, ERROR, EXCLUDED, MEASURED, OUTLIER, PREDICTED};
 use super::panel::Panel;
 use super::platform::{self, PickFor, Picked};
 use super::plots::lod::min_max_columns;
@@ -54,6 +54,7 @@ fn severity(f: FrameFate) -> u8 {
         FrameFate::Outside => 1,
         FrameFate::GloveGap => 2,
         FrameFate::MarkerGap => 3,
+        FrameFate::HandGap => 4,
     }
 }
 
@@ -63,6 +64,7 @@ fn fate_color(f: FrameFate) -> egui::Color32 {
         FrameFate::MarkerGap => color32(OUTLIER),
         FrameFate::GloveGap => color32(PREDICTED),
         FrameFate::Outside => color32(EXCLUDED),
+        FrameFate::HandGap => color32(ERROR),
     }
 }
 
@@ -106,6 +108,7 @@ impl Panel for LabWindow {
         report(ui, state);
         let Some(drawn) = &self.drawn else { return };
         speed_plots(ui, state, drawn);
+        hand_residual_plot(ui, state);
         cost_plot(ui, state);
         frame_strip(ui, state, drawn);
     }
@@ -161,10 +164,23 @@ fn settings(ui: &mut egui::Ui, state: &mut AppState) {
         ui.add(egui::DragValue::new(&mut lab.max_gap_ms).range(1.0..=10_000.0).speed(1.0));
         ui.checkbox(&mut lab.drift, "apply drift");
     });
+    hand_markers(ui, state);
+    let lab = &mut state.lab;
+    if lab.proposed {
+        let hand = if lab.hand_markers.is_empty() { "none".to_string() } else { lab.hand_markers.join(", ") };
+        ui.colored_label(
+            ui.visuals().warn_fg_color,
+            format!(
+                "Proposed from the labels: fingertip `{}` (the index finger's), hand markers {hand}. Check them, then press Import.",
+                lab.marker
+            ),
+        );
+    }
     let ready = lab.markers.is_some() && lab.glove.is_some();
     ui.horizontal(|ui| {
         let import = ui.add_enabled(ready, egui::Button::new("Import"));
         if state.layout.named("lab_import", import).clicked() {
+            state.lab.proposed = false;
             let _ = state.import_lab();
         }
         if let Some(i) = &state.lab.imported {
@@ -206,6 +222,25 @@ fn report(ui: &mut egui::Ui, state: &mut AppState) {
         if let Some(d) = &r.drift {
             let applied = if d.applied { "applied" } else { "not applied" };
             row("clock drift", format!("{:.1} ms per 100 s ({applied})", d.slope_s_per_s * 1e5));
+        }
+        match &r.hand {
+            Some(h) => {
+                let [x, y, z] = h.travel_mm;
+                row(
+                    "hand frame",
+                    format!("{}; travel {x:.0} × {y:.0} × {z:.0} mm, turn {:.1}°", h.markers.join(", "), h.turn_deg),
+                );
+                let worst = h.per_marker.iter().max_by(|a, b| a.rms_mm.total_cmp(&b.rms_mm));
+                let worst = worst.map_or(String::new(), |m| format!("; most: {} {:.2} mm", m.label, m.rms_mm));
+                row(
+                    "rigid-fit residual",
+                    format!("{:.2} mm RMS{worst}; {} frames without the hand", h.residual_rms_mm, h.frames_dropped),
+                );
+            }
+            None => row("frame", "the tracker's (no hand markers)".into()),
+        }
+        if let Some(f) = r.noise_floor_mm {
+            row("noise floor there", format!("{f:.3} mm (the paper's noise)"));
         }
     });
     state.layout.record("lab_report", grid.response.rect);
@@ -281,10 +316,59 @@ fn frame_strip(ui: &mut egui::Ui, state: &mut AppState, d: &Drawn) {
             (FrameFate::MarkerGap, "marker hidden"),
             (FrameFate::GloveGap, "glove gap"),
             (FrameFate::Outside, "outside the glove log"),
+            (FrameFate::HandGap, "hand frame lost"),
         ] {
             let (r, _) = ui.allocate_exact_size(egui::vec2(10.0, 10.0), egui::Sense::hover());
             ui.painter().rect_filled(r, 2.0, fate_color(f));
             ui.label(name);
         }
     });
+}
+
+/// The hand markers, ticked from the file's labels (the fingertip is not one).
+fn hand_markers(ui: &mut egui::Ui, state: &mut AppState) {
+    let lab = &mut state.lab;
+    let response = ui
+        .horizontal_wrapped(|ui| {
+            ui.label("Hand markers:").on_hover_text(
+                "three or more markers on the back of the hand: the fingertip is fitted in the hand's frame, \
+                 so the hand may move (as --hand-markers)",
+            );
+            for l in lab.labels.clone() {
+                if l.eq_ignore_ascii_case(&lab.marker) {
+                    continue;
+                }
+                let mut on = lab.hand_markers.iter().any(|h| h.eq_ignore_ascii_case(&l));
+                if ui.checkbox(&mut on, &l).changed() {
+                    lab.hand_markers.retain(|h| !h.eq_ignore_ascii_case(&l));
+                    if on {
+                        lab.hand_markers.push(l.clone());
+                    }
+                }
+            }
+            if (1..3).contains(&lab.hand_markers.len()) {
+                ui.colored_label(ui.visuals().warn_fg_color, "tick three or more (or none)");
+            }
+        })
+        .response;
+    state.layout.record("lab_hand_markers", response.rect);
+}
+
+/// The hand frame's rigid-fit residual over time: skin motion, or a marker
+/// that slides, shows as a rise.
+fn hand_residual_plot(ui: &mut egui::Ui, state: &mut AppState) {
+    let Some(imported) = state.lab.imported.as_ref() else { return };
+    let Some(hand) = imported.hand.as_ref() else { return };
+    let times = &imported.track.times;
+    let (lo, hi) = (times.first().copied().unwrap_or(0.0), times.last().copied().unwrap_or(0.0));
+    let r = &hand.residual_mm;
+    let seen = (0..times.len().min(r.len())).filter(|&f| r[f].is_some());
+    let points = min_max_columns(seen, times, |f| r[f].unwrap_or(0.0), (lo, hi), COLUMNS);
+    ui.label("Hand frame: the rigid fit's residual over time (skin motion)");
+    let shown = small_plot("lab_hand_residual", "t (s), marker clock").show(ui, |p| {
+        p.line(
+            Line::new("residual RMS (mm)", points.into_iter().collect::<PlotPoints<'static>>()).color(color32(ERROR)),
+        );
+    });
+    state.layout.record("lab_hand_residual", shown.response.rect);
 }

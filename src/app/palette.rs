@@ -43,6 +43,8 @@ pub const COMPARE: [f32; 4] = [0.62, 0.48, 0.98, 1.0];
 pub const GHOST: [f32; 4] = [0.35, 0.90, 0.85, 1.0];
 /// Errors in variables: the linkage at the corrected angles (light grey-blue).
 pub const CORRECTED: [f32; 4] = [0.70, 0.78, 0.95, 1.0];
+/// The hand markers' shape of a hand-frame import (skin tone, apart from every trace's hue).
+pub const HAND: [f32; 4] = [0.80, 0.55, 0.42, 1.0];
 
 pub const fn color32(c: [f32; 4]) -> egui::Color32 {
     egui::Color32::from_rgb((c[0] * 255.0) as u8, (c[1] * 255.0) as u8, (c[2] * 255.0) as u8)

@@ -43,6 +43,8 @@ pub struct Comparison {
     pub b: CompareSide,
     /// How many identified parameters differ by more than 2 standard errors.
     pub significant: usize,
+    /// Why the standard errors may not be trusted (least squares on a noisy glove).
+    pub warnings: Vec<String>,
 }
 
 fn finite(x: f64) -> Option<f64> {
@@ -96,8 +98,18 @@ pub fn compare(a: &Calibration, b: &Calibration) -> Result<Comparison> {
         rms_at_other_mm: finite(Fit::new(c.model(), other.parameters(), c.trial()).rms_mm),
         stop_reason: c.stop_reason().map(|r| r.name().to_string()),
     };
+    let mut warnings: Vec<String> = Vec::new();
+    for w in [a, b].iter().filter_map(|c| c.least_squares_glove_warning()) {
+        if !warnings.contains(&w) {
+            warnings.push(w);
+        }
+    }
+    if !warnings.is_empty() {
+        warnings.push("so a difference flagged as more than 2 se may be the estimator's, not the trials'".into());
+    }
     Ok(Comparison {
         significant: parameters.iter().filter(|p| p.significant == Some(true)).count(),
+        warnings,
         a: side(a, b),
         b: side(b, a),
         parameters,

@@ -2,6 +2,7 @@
 
 mod analysis;
 mod compare;
+mod fit_quality;
 mod jacobian;
 mod linalg;
 mod measures;
@@ -11,6 +12,7 @@ mod pose_sets;
 mod residuals;
 mod robust;
 mod scaling;
+mod sensor_rank;
 mod solver;
 
 pub use analysis::{
@@ -19,6 +21,7 @@ pub use analysis::{
     MAX_SUBSETS, WELL_CONDITIONED,
 };
 pub use compare::{compare, CompareSide, Comparison, ParameterComparison, SIGNIFICANT_SE};
+pub use fit_quality::{noise_floor_mm, FitQuality, FIT_FLOOR_RATIO, NOISY_GLOVE_SHARE};
 pub use jacobian::{jacobian_of, scaled_jacobian, ScaledJacobian};
 pub use linalg::{condition_number, LeastSquares};
 pub use measures::{observability, observability_index, rms_error, vaf, Observability, VAF_UNDEFINED};
@@ -35,6 +38,7 @@ pub use robust::{loss_scale, median, Loss, AUTO_SCALE_FACTOR, OUTLIER_FACTOR};
 pub use scaling::{
     extremal_scaling, extremal_scaling_of, largest_tip_motion, scale_columns, scale_factors, Scaling, EXTREMAL_POSES,
 };
+pub use sensor_rank::{fix_unidentifiable_sensors, SENSOR_RANK_KAPPA};
 pub use solver::{
     check_problem, Calibration, Estimator, Fit, IterationRecord, Method, Options, Statistics, StdErrors, StopReason,
     CHI2_PER_DOF_PLAUSIBLE, COST_TOLERANCE, MAX_REJECTED_TRIES, PARAMETER_TOLERANCE, STD_ERRORS_NO_DOF,

@@ -53,7 +53,7 @@ pub static POSITION_NOISE: Setting = Setting {
     help: "Tracker noise on each coordinate, mm. With eiv and neither noise given: the paper's 0.5.",
 };
 /// The family-wise false-alarm rate of the noise-model outlier test.
-pub const OUTLIER_FALSE_ALARM: f64 = 0.01;
+pub const OUTLIER_FALSE_ALARM: f64 = 0.001;
 
 /// What a user gives as the glove's noise: one σ for every glove input,
 /// or a σ for each named input.
@@ -246,10 +246,10 @@ mod tests {
             assert!((q - x).abs() < 2e-4, "alpha {alpha}: {q} vs {x}");
         }
         assert!((chi2_3_survival(11.3449) - 0.01).abs() < 1e-6);
-        // Family-wise: one pose is the plain 1 % quantile; more poses raise it.
-        assert!((outlier_threshold_squared(1) - 11.3449).abs() < 2e-4);
+        // Family-wise: one pose is the plain 0.1 % quantile; more poses raise it.
+        assert!((outlier_threshold_squared(1) - 16.2662).abs() < 2e-4);
         let (t500, t100k) = (outlier_threshold_squared(500), outlier_threshold_squared(100_000));
-        assert!(t500 > 11.35 && t100k > t500 && t100k < 60.0, "{t500} {t100k}");
+        assert!(t500 > 16.27 && t100k > t500 && t100k < 60.0, "{t500} {t100k}");
     }
 
     #[test]

@@ -62,7 +62,7 @@ pub enum OutlierRule {
     #[serde(rename = "median")]
     Median,
     /// Squared Mahalanobis distance under the pose's own covariance above the
-    /// χ²₃ quantile at a 1 % family-wise false-alarm rate.
+    /// χ²₃ quantile at a 0.1 % family-wise false-alarm rate.
     #[serde(rename = "noise_model")]
     NoiseModel,
 }
@@ -78,7 +78,7 @@ impl OutlierRule {
     pub fn label(self) -> &'static str {
         match self {
             OutlierRule::Median => "x median",
-            OutlierRule::NoiseModel => "noise model (1 % family-wise)",
+            OutlierRule::NoiseModel => "noise model (0.1 % family-wise)",
         }
     }
 }

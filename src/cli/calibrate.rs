@@ -30,6 +30,10 @@ pub struct CalibrateArgs {
     /// Write the calibrated model (identified values as nominal) to this JSON file.
     #[arg(long, value_name = "MODEL.json")]
     save_model: Option<PathBuf>,
+    /// Write the identified sensor calibration (gain, offset, their standard
+    /// errors, the trial) to this JSON file, for `import --sensors`.
+    #[arg(long, value_name = "SENSORS.json")]
+    write_sensors: Option<PathBuf>,
     #[arg(long = S::HOLDOUT.flag, help = S::HOLDOUT.help, value_name = "FRAC", value_parser = number(&S::HOLDOUT))]
     holdout: Option<f64>,
     #[arg(long = S::HOLDOUT_BY.flag, help = S::HOLDOUT_BY.help, default_value_t = HoldoutBy::Block, value_parser = choice_of::<HoldoutBy>(&S::HOLDOUT_BY), requires = "holdout")]
@@ -49,8 +53,10 @@ pub struct CalibrateArgs {
 
 pub fn run(a: CalibrateArgs) -> Result<()> {
     let (model, trial, source) = a.input.load()?;
+    // Sensor gains and offsets this trial cannot identify stay fixed, and the report says why.
+    let (model, sensor_notes) = fingercal::calibration::fix_unidentifiable_sensors(&model, &trial.inputs);
     let options = a.solver.options();
-    let noise = a.solver.noise_model(&model)?;
+    let noise = a.solver.noise_model_for(&model, a.input.trial.as_deref())?;
     let mut cal = Calibration::new(model.clone(), trial.clone(), options).map_err(|e| e.in_file(&source))?;
     cal.set_noise_model(noise.clone())?;
     if a.json && a.residuals.as_deref() == Some(Path::new("-")) {
@@ -66,6 +72,7 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
     let others = a.validate.iter().map(|p| Trial::load(p, &model).map(|t| (p, t))).collect::<Result<Vec<_>>>()?;
     cal.solve();
     let mut report = Report::new(&cal);
+    report.warnings.extend(sensor_notes);
     for (path, other) in &others {
         let fit = cal.validate_on(other)?;
         report.add_other_trial(&cal, &path.display().to_string(), fit);
@@ -90,6 +97,11 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
     if let Some(path) = &a.save_model {
         let calibrated = cal.model().with_nominal(cal.parameters());
         write_output(path, &(calibrated.to_json() + "\n"))?;
+    }
+    if let Some(path) = &a.write_sensors {
+        let mut sensors = fingercal::io::SensorFile::of(&cal)?;
+        sensors.trial = source.clone();
+        write_output(path, &(sensors.to_json() + "\n"))?;
     }
     if a.json {
         out!("{}", report.to_json());

@@ -30,12 +30,12 @@ pub struct CompareArgs {
 pub fn run(a: CompareArgs) -> Result<()> {
     let model = a.model.load()?;
     let options = a.solver.options();
-    let noise = a.solver.noise_model(&model)?;
     let solved = |path: &Path| -> Result<Calibration> {
         let trial = Trial::load(path, &model)?;
+        let noise = a.solver.noise_model_for(&model, Some(path))?;
         let mut cal =
             Calibration::new(model.clone(), trial, options).map_err(|e| e.in_file(path.display().to_string()))?;
-        cal.set_noise_model(noise.clone())?;
+        cal.set_noise_model(noise)?;
         cal.solve();
         Ok(cal)
     };

@@ -47,6 +47,18 @@ pub struct LabArgs {
     /// Apply the clock drift fitted along the recording (it is reported either way).
     #[arg(long, requires = "markers")]
     pub drift: bool,
+    /// Three or more markers on the back of the hand: the fingertip is fitted
+    /// in the hand's frame (a rigid fit per frame), so the hand may move.
+    #[arg(long, value_name = "A,B,C", value_delimiter = ',', num_args = 1.., requires = "markers")]
+    pub hand_markers: Vec<String>,
+    /// Every import warning (an uncertain offset, a fit far above the noise,
+    /// a sliding hand marker) is an error.
+    #[arg(long, requires = "markers")]
+    pub strict: bool,
+    /// A glove calibration (`calibrate --write-sensors`): the log's raw
+    /// readings become angles, θ = gain · reading + offset, per sensor.
+    #[arg(long, value_name = "SENSORS.json", requires = "markers")]
+    pub sensors: Option<PathBuf>,
 }
 
 impl LabArgs {
@@ -66,6 +78,12 @@ impl LabArgs {
         opts.offset = self.offset;
         opts.max_gap_s = self.max_gap_ms / 1000.0;
         opts.drift = self.drift;
+        opts.hand_markers = self.hand_markers.iter().map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
+        if !self.hand_markers.is_empty() && opts.hand_markers.len() < self.hand_markers.len() {
+            return Err(fingercal::Error::new("--hand-markers has an empty label"));
+        }
+        opts.strict = self.strict;
+        opts.sensors = self.sensors.as_deref().map(|p| fingercal::io::SensorFile::load(p, model)).transpose()?;
         import(markers, glove, model, &opts)
     }
 }
@@ -89,11 +107,26 @@ pub struct ModelArg {
     /// Model JSON (default: the built-in index finger, Table 4's initial estimates as its nominal values).
     #[arg(long = "model", value_name = "MODEL.json")]
     pub path: Option<PathBuf>,
+    /// Read every glove input as a raw sensor, θ = gain · reading + offset,
+    /// and identify the gains and offsets (gain_theta2, offset_theta2, …).
+    #[arg(long)]
+    pub identify_sensors: bool,
+    /// Sensors' initial gain and offset, e.g. from the glove's data sheet:
+    /// theta2=G:O,theta3=G:O (inputs not named start at gain 1, offset 0).
+    #[arg(long, value_name = "INPUT=GAIN:OFFSET,...")]
+    pub sensor_init: Option<String>,
 }
 
 impl ModelArg {
     pub fn load(&self) -> Result<Model> {
-        load_model(self.path.as_deref())
+        let mut model = load_model(self.path.as_deref())?;
+        if self.identify_sensors || self.sensor_init.is_some() {
+            model = model.with_sensor_parameters(self.identify_sensors)?;
+        }
+        if let Some(spec) = &self.sensor_init {
+            model = model.with_sensor_init(spec)?;
+        }
+        Ok(model)
     }
 }
 
@@ -106,6 +139,9 @@ impl TrialArgs {
             Some(_) => return Err(fingercal::Error::new("give a trial file or --markers/--glove, not both")),
             None => {
                 let imported = self.lab.import(&model)?;
+                for w in &imported.report.warnings {
+                    eprintln!("warning: import: {w}");
+                }
                 let name = self.lab.markers.as_deref().map_or_else(String::new, |m| m.display().to_string());
                 (imported.trial, name)
             }
@@ -142,6 +178,10 @@ pub fn run(a: ImportArgs) -> Result<()> {
         out!("{}", report.provenance());
         for w in &report.warnings {
             out!("warning: {w}");
+        }
+    } else {
+        for w in &report.warnings {
+            eprintln!("warning: {w}");
         }
     }
     Ok(())

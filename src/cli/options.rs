@@ -102,6 +102,17 @@ impl SolverArgs {
         NoiseModel::for_fit(model, self.estimator == Estimator::ErrorsInVariables, input, self.position_noise)
     }
 
+    /// As `noise_model`, but a trial whose header declares its noise
+    /// (`# noise: glove … rad, tracker … mm`) gives it when neither noise
+    /// option is: the outlier test and the noise floor then use it.
+    pub fn noise_model_for(&self, model: &Model, trial: Option<&std::path::Path>) -> Result<Option<NoiseModel>> {
+        let declared = trial.filter(|_| self.input_noise.is_none() && self.position_noise.is_none());
+        match declared.and_then(fingercal::Trial::declared_noise_of) {
+            Some(n) => Ok(Some(NoiseModel::uniform(model, n.angle_rad, n.position_mm))),
+            None => self.noise_model(model),
+        }
+    }
+
     /// The scalars of --input-noise / --position-noise, for Monte Carlo
     /// (whose noise is one σ for every glove input); `None` for each not given.
     pub fn noise_scalars(&self) -> Result<(Option<f64>, Option<f64>)> {

@@ -77,6 +77,15 @@ pub fn print_report(r: &Report, trial: &Trial) {
     out!();
     out!("RMS error   {} mm  (initial {} mm)", cell(r.rms_mm, 10, 4), fmt_opt(r.initial_rms_mm));
     out!("VAF         {} %   (initial {} %)", cell(r.vaf_percent, 10, 3), fmt_opt(r.initial_vaf_percent));
+    if let Some(q) = &r.fit_quality {
+        let verdict = if q.too_large { ": the fit is WRONG (see the warning)" } else { "" };
+        out!(
+            "noise floor {:>10.4} mm  (the RMS is {:.2}x what the {} noise allows{verdict})",
+            q.floor_mm,
+            q.ratio,
+            q.noise
+        );
+    }
     let above = match r.outlier_distance_threshold {
         Some(d) => format!("Mahalanobis distance above {d:.3} σ"),
         None => format!("above {} mm", fmt_opt(r.outlier_threshold_mm)),
@@ -102,7 +111,9 @@ pub fn print_report(r: &Report, trial: &Trial) {
     if let Some(v) = &r.validation {
         print_validation(v);
     }
-    out!("iterations  {:>10}     stopped: {}", r.iterations, r.stop_message.as_deref().unwrap_or("not stopped"));
+    let wrong = if r.fit_quality.as_ref().is_some_and(|q| q.too_large) { ", to a fit that is wrong" } else { "" };
+    let stopped = r.stop_message.as_deref().unwrap_or("not stopped");
+    out!("iterations  {:>10}     stopped: {stopped}{wrong}", r.iterations);
     out!(
         "condition   {:>10}     (scaled D, {} scaling)",
         r.condition_number.map_or("rank deficient".into(), |k| format!("{k:.4}")),
@@ -183,6 +194,9 @@ pub fn print_comparison(c: &Comparison) {
         );
     }
     out!("{} of {} parameters differ by more than 2 standard errors", c.significant, c.parameters.len());
+    for w in &c.warnings {
+        out!("warning: {w}");
+    }
 }
 
 /// `analyze`'s tables: the spectrum, the model reduction, the optimized model

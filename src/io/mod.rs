@@ -3,6 +3,7 @@
 pub mod lab;
 mod report;
 mod selection_file;
+mod sensor_file;
 mod trial_file;
 
 pub use report::{
@@ -10,6 +11,7 @@ pub use report::{
     Validation,
 };
 pub use selection_file::{parse_selection, read_selection, SelectionFile};
+pub use sensor_file::{Sensor, SensorFile};
 
 /// Whether a file's bytes are a model JSON (an object with `links`) rather than a trial.
 pub fn looks_like_model(bytes: &[u8]) -> bool {

@@ -4,8 +4,8 @@
 use serde::Serialize;
 
 use crate::calibration::{
-    Analysis, Calibration, IterationRecord, Loss, Observability, PoseCountPoint, PoseSet, ReductionRule, ReductionStep,
-    Scaling, SetFit, VAF_UNDEFINED,
+    Analysis, Calibration, FitQuality, IterationRecord, Loss, Observability, PoseCountPoint, PoseSet, ReductionRule,
+    ReductionStep, Scaling, SetFit, VAF_UNDEFINED,
 };
 use crate::kinematics::Parameter;
 
@@ -126,6 +126,8 @@ pub struct Report {
     /// The weighted cost over its degrees of freedom under the noise model
     /// (about 1 when the noise model is right); `null` without one.
     pub chi2_per_dof: Option<f64>,
+    /// The RMS against the floor the noise allows; `null` when not a number.
+    pub fit_quality: Option<FitQuality>,
     /// `model` or `sandwich`.
     pub std_errors: String,
     pub tolerances: Tolerances,
@@ -191,6 +193,17 @@ impl Report {
         let initial_rms_mm = checked(cal.initial_fit().rms_mm, "initial_rms_mm", &mut warnings);
         let options = cal.options();
         let res = cal.residuals();
+        let fit_quality = cal.fit_quality();
+        warnings.extend(fit_quality.as_ref().and_then(FitQuality::warning));
+        warnings.extend(cal.least_squares_glove_warning());
+        if res.rule == crate::calibration::OutlierRule::Median && !res.outliers().is_empty() {
+            warnings.push(format!(
+                "the outliers are by the median rule ({}x the median error norm), which is rough: a pose far from \
+                 the knuckle under glove noise exceeds it without being wrong; give the noise (--input-noise, \
+                 --position-noise, or a `# noise:` line in the trial) for the noise model's test",
+                options.outlier_factor
+            ));
+        }
         Report {
             parameters,
             rms_mm,
@@ -212,6 +225,7 @@ impl Report {
                 .map(|n| cal.trial().input_names.iter().cloned().zip(n.input_rad.iter().copied()).collect()),
             position_noise_mm: cal.noise_model().map(|n| n.position_mm),
             chi2_per_dof: stats.chi2_per_dof.and_then(finite),
+            fit_quality,
             std_errors: stats.std_errors_kind.name().into(),
             tolerances: Tolerances {
                 cost_tolerance: options.cost_tolerance,

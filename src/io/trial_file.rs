@@ -33,6 +33,28 @@ impl Trial {
             .map_err(|e| e.in_file(name))
     }
 
+    /// The noise a trial's `# noise: glove 0.035 rad, tracker 0.5 mm`
+    /// comment declares (`fingercal simulate` writes it; a lab can too).
+    pub fn declared_noise(text: &str) -> Option<crate::calibration::Noise> {
+        let line = text.lines().take_while(|l| l.trim_start().starts_with('#')).find_map(|l| {
+            l.trim_start().trim_start_matches('#').trim_start().strip_prefix("noise:").map(str::to_string)
+        })?;
+        let number_after = |key: &str| -> Option<f64> {
+            let rest = &line[line.find(key)? + key.len()..];
+            let v: f64 = rest.split_whitespace().next()?.trim_end_matches(',').parse().ok()?;
+            (v.is_finite() && v >= 0.0).then_some(v)
+        };
+        let angle_rad = number_after("glove")?;
+        let position_mm = number_after("tracker").filter(|&v| v > 0.0)?;
+        Some(crate::calibration::Noise { angle_rad, position_mm })
+    }
+
+    /// `declared_noise` of a trial file; `None` when it cannot be read.
+    pub fn declared_noise_of(path: &std::path::Path) -> Option<crate::calibration::Noise> {
+        let bytes = crate::error::read_file(path, MAX_TRIAL_BYTES, "MAX_TRIAL_BYTES").ok()?;
+        Trial::declared_noise(std::str::from_utf8(&bytes).ok()?)
+    }
+
     /// The true parameter values a simulated trial's `# truth: name=value ...`
     /// comment records (`fingercal simulate` writes it), in the model's
     /// order; `None` unless every parameter of the model is given, once.

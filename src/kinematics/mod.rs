@@ -3,8 +3,10 @@
 mod forward;
 mod jacobian;
 mod model;
+mod sensors;
 mod stacked;
 
 pub use forward::Frame;
 pub use model::{Convention, Input, Joint, Link, Model, ModelFile, Parameter};
+pub use sensors::{check_gain, gain_name, offset_name, SensorParameters};
 pub use stacked::Forward;

@@ -6,8 +6,13 @@
 //! here, so that they all read the same session.
 
 use c3dio::prelude::*;
+use nalgebra::Vector3;
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
 
+use super::hand_path::{hand_motion, hand_shape, HAND_LABELS};
 use super::motion::{curl_inputs, simulate, CurlOptions, Noise};
+use crate::io::lab::{HandFrame, MarkerTrack};
 use crate::kinematics::Model;
 
 /// The true motion is simulated this finely, Hz; the tracker and the glove
@@ -36,6 +41,12 @@ pub struct LabSessionOptions {
     pub position_noise_mm: f64,
     /// Marker frames in which the fingertip is hidden.
     pub hidden: Vec<usize>,
+    /// The hand moves (`hand_path.rs`), carrying the finger, and three hand
+    /// markers are recorded; `HAND_LEFT` is hidden in frames 300 to 309.
+    pub moving_hand: bool,
+    /// More markers written after those (`EXTRA1`, …, riding on the
+    /// fingertip), for a file as wide as a whole hand's.
+    pub extra_markers: usize,
 }
 
 impl Default for LabSessionOptions {
@@ -48,6 +59,8 @@ impl Default for LabSessionOptions {
             glove_noise_rad: 0.01,
             position_noise_mm: Noise::PAPER.position_mm,
             hidden: Vec::new(),
+            moving_hand: false,
+            extra_markers: 0,
         }
     }
 }
@@ -59,6 +72,10 @@ pub struct LabSession {
     pub tip: Vec<Option<[f64; 3]>>,
     /// Glove samples on its own clock from 0: time, s, and (theta2, theta3, theta4), rad.
     pub glove: Vec<(f64, [f64; 3])>,
+    /// Per marker frame: the hand markers (`HAND_LABELS`), mm; empty for a still hand.
+    pub hand: Vec<[Option<[f64; 3]>; 3]>,
+    /// `LabSessionOptions::extra_markers`.
+    pub extra_markers: usize,
 }
 
 impl LabSession {
@@ -71,19 +88,48 @@ impl LabSession {
         let noise = Noise { angle_rad: o.glove_noise_rad, position_mm: o.position_noise_mm };
         let t = simulate(model, truth, &inputs, FINE_HZ, noise, o.seed);
         let step = (FINE_HZ / MARKER_HZ) as usize;
-        let tip = (0..n / step)
-            .map(|f| (!o.hidden.contains(&f)).then(|| t.measured[step * f]).map(|y| [y.x, y.y, y.z]))
+        // A hand in motion curls at an uneven tempo too, so no two cycles
+        // are alike (a still hand's sessions keep the even curl).
+        let warp = |i: usize| -> usize {
+            if !o.moving_hand {
+                return i;
+            }
+            let t = i as f64 / FINE_HZ;
+            let w = t + 0.35 * (std::f64::consts::TAU * t / 9.0).sin() / (std::f64::consts::TAU / 9.0) * 0.5;
+            ((w * FINE_HZ).round().max(0.0) as usize).min(n.saturating_sub(1))
+        };
+        let mut tip: Vec<Option<[f64; 3]>> = (0..n / step)
+            .map(|f| (!o.hidden.contains(&f)).then(|| t.measured[warp(step * f)]).map(|y| [y.x, y.y, y.z]))
             .collect();
+        let hand = if o.moving_hand { moving_hand(&mut tip, &t.measured, o) } else { Vec::new() };
         let at = |j: usize| ((o.offset_s + GLOVE_PERIOD_S * j as f64 / (1.0 + o.drift)) * FINE_HZ).round() as usize;
         let glove = (0..)
             .map(|j| (j, at(j)))
             .take_while(|&(_, i)| i + 500 < n)
             .map(|(j, i)| {
-                let q = t.pose(i);
+                let q = t.pose(warp(i));
                 (GLOVE_PERIOD_S * j as f64, [q[1], q[2], q[3]])
             })
             .collect();
-        LabSession { tip, glove }
+        LabSession { tip, glove, hand, extra_markers: o.extra_markers }
+    }
+
+    /// The labels the writers write, in order.
+    pub fn labels(&self) -> Vec<String> {
+        let hand: &[&str] = if self.hand.is_empty() { &[] } else { &HAND_LABELS };
+        let extra = (1..=self.extra_markers).map(|k| format!("EXTRA{k}"));
+        MARKER_LABELS.iter().chain(hand).map(|s| s.to_string()).chain(extra).collect()
+    }
+
+    /// Every marker at a frame, in `labels` order; `None` where hidden.
+    pub fn markers_at(&self, f: usize) -> Vec<Option<[f64; 3]>> {
+        let [w, m] = LabSession::other_markers(f);
+        let mut v = vec![Some(w), self.tip[f], Some(m)];
+        if let Some(h) = self.hand.get(f) {
+            v.extend_from_slice(h);
+        }
+        v.extend((1..=self.extra_markers).map(|k| self.tip[f].map(|p| [p[0] + 7.0 * k as f64, p[1], p[2] - 3.0])));
+        v
     }
 
     pub fn marker_frames(&self) -> usize {
@@ -103,20 +149,64 @@ impl LabSession {
         for g in ["POINT", "ANALOG", "FORCE_PLATFORM", "TRIAL", "EVENT", "EVENT_CONTEXT", "MANUFACTURER", "SEG"] {
             c3d.parameters.insert_group(g, String::new());
         }
-        c3d.points.labels = MARKER_LABELS.iter().map(|s| s.to_string()).collect();
-        c3d.points.descriptions = vec![String::new(); MARKER_LABELS.len()];
+        let labels = self.labels();
+        c3d.points.labels = labels.iter().map(|s| s.to_string()).collect();
+        c3d.points.descriptions = vec![String::new(); labels.len()];
         c3d.points.units = ['m', ' ', ' ', ' '];
         c3d.points.frame_rate = MARKER_HZ as f32;
         c3d.points.scale_factor = 1.0;
         c3d.points.first_frame = 1;
         c3d.points.last_frame = self.marker_frames().min(u16::MAX as usize) as u16;
         let point = |p: [f64; 3]| MarkerPoint::new(p[0] as f32 / 1000.0, p[1] as f32 / 1000.0, p[2] as f32 / 1000.0);
-        for (f, tip) in self.tip.iter().enumerate() {
-            let [w, m] = LabSession::other_markers(f);
-            let tip = tip.map_or(MarkerPoint { residual: -1.0, ..MarkerPoint::new(0.0, 0.0, 0.0) }, point);
-            c3d.points.points.push_row(vec![point(w), tip, point(m)]);
+        let hidden = MarkerPoint { residual: -1.0, ..MarkerPoint::new(0.0, 0.0, 0.0) };
+        for f in 0..self.marker_frames() {
+            c3d.points.points.push_row(self.markers_at(f).into_iter().map(|p| p.map_or(hidden, point)).collect());
         }
         c3d
+    }
+
+    /// The session as Qualisys QTM exports a TSV (its header lines as QTM
+    /// writes them, a `TIME_STAMP` with two values and a `TRAJECTORY_TYPES`
+    /// row); a hidden marker is written as 0.000 in even frames and left
+    /// empty in odd ones, as QTM does by its export option.
+    pub fn qualisys_tsv(&self) -> String {
+        let labels = self.labels();
+        let mut out = format!(
+            "NO_OF_FRAMES\t{}\nNO_OF_CAMERAS\t8\nNO_OF_MARKERS\t{}\nFREQUENCY\t{MARKER_HZ}\nNO_OF_ANALOG\t0\n\
+             ANALOG_FREQUENCY\t0\nDESCRIPTION\t--\nTIME_STAMP\t2026-12-21, 10:42:07.315\t1183.40213050\n\
+             DATA_INCLUDED\t3D\nMARKER_NAMES\t{}\nTRAJECTORY_TYPES\t{}\nFrame\tTime",
+            self.marker_frames(),
+            labels.len(),
+            labels.join("\t"),
+            labels.iter().map(|_| "Measured").collect::<Vec<_>>().join("\t"),
+        );
+        for l in &labels {
+            out.push_str(&format!("\t{l} X\t{l} Y\t{l} Z"));
+        }
+        out.push('\n');
+        for f in 0..self.marker_frames() {
+            out.push_str(&format!("{}\t{:.5}", f + 1, f as f64 / MARKER_HZ));
+            for p in self.markers_at(f) {
+                match p {
+                    Some(p) => out.push_str(&format!("\t{:.3}\t{:.3}\t{:.3}", p[0], p[1], p[2])),
+                    None if f % 2 == 0 => out.push_str("\t0.000\t0.000\t0.000"),
+                    None => out.push_str("\t\t\t"),
+                }
+            }
+            out.push('\n');
+        }
+        out
+    }
+
+    /// The glove log as raw sensor readings r = (θ − offset) / gain, one
+    /// (gain, offset) per input (theta2, theta3, theta4), named as the inputs.
+    pub fn glove_csv_raw(&self, sensors: [(f64, f64); 3]) -> String {
+        let mut out = "t,theta2,theta3,theta4\n".to_string();
+        for (t, q) in &self.glove {
+            let r: Vec<String> = (0..3).map(|i| format!("{:.0}", (q[i] - sensors[i].1) / sensors[i].0)).collect();
+            out.push_str(&format!("{t},{}\n", r.join(",")));
+        }
+        out
     }
 
     /// The glove log: radians named as the model's inputs, or degrees under a glove's own names.
@@ -132,6 +222,54 @@ impl LabSession {
         }
         out
     }
+}
+
+/// Puts the finger on a moving hand: each recorded fingertip is carried by
+/// the hand's placement at its frame (as the import will fit it from the
+/// noise-free hand markers), and the hand markers are recorded with the
+/// tracker's noise.
+fn moving_hand(
+    tip: &mut [Option<[f64; 3]>],
+    fine: &[Vector3<f64>],
+    o: &LabSessionOptions,
+) -> Vec<[Option<[f64; 3]>; 3]> {
+    let mean_tip = fine.iter().sum::<Vector3<f64>>() / fine.len().max(1) as f64;
+    let shape = hand_shape(&mean_tip);
+    let pivot = shape.iter().sum::<Vector3<f64>>() / 3.0;
+    let frames = tip.len();
+    let clean: Vec<[Vector3<f64>; 3]> =
+        (0..frames).map(|f| shape.map(|s| hand_motion(f as f64 / MARKER_HZ, &pivot, &s))).collect();
+    let tracks: Vec<MarkerTrack> = (0..3)
+        .map(|m| MarkerTrack {
+            label: HAND_LABELS[m].into(),
+            rate_hz: MARKER_HZ,
+            times: (0..frames).map(|f| f as f64 / MARKER_HZ).collect(),
+            positions: clean.iter().map(|c| Some(c[m])).collect(),
+            zero_frames: 0,
+            units: "mm".into(),
+            format: "sim",
+        })
+        .collect();
+    let Ok(hand) = HandFrame::fit(&tracks) else { return Vec::new() };
+    for (y, p) in tip.iter_mut().zip(&hand.placements) {
+        if let (Some(v), Some(p)) = (y.as_mut(), p) {
+            let moved = p.to_tracker(&Vector3::new(v[0], v[1], v[2]));
+            *v = [moved.x, moved.y, moved.z];
+        }
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(o.seed ^ 0x4a4d);
+    let noise = Normal::new(0.0, o.position_noise_mm.max(0.0)).ok();
+    let mut jitter = || noise.as_ref().map_or(0.0, |d| d.sample(&mut rng));
+    clean
+        .iter()
+        .enumerate()
+        .map(|(f, c)| {
+            [0, 1, 2].map(|m| {
+                let v = [c[m].x + jitter(), c[m].y + jitter(), c[m].z + jitter()];
+                (m != 1 || !(300..310).contains(&f)).then_some(v)
+            })
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -1,11 +1,13 @@
 //! Simulation (section 3.6): curl/uncurl motions, random poses, seeded noise,
 //! perturbed initial estimates and Monte Carlo runs.
 
+mod hand_path;
 mod lab;
 mod montecarlo;
 mod motion;
 
-pub use lab::{LabSession, LabSessionOptions};
+pub use hand_path::{hand_motion, hand_shape, HAND_LABELS};
+pub use lab::{LabSession, LabSessionOptions, MARKER_LABELS};
 pub use montecarlo::{
     montecarlo, Histogram, MonteCarlo, MonteCarloOptions, MonteCarloRun, Outcome, ParameterError, HISTOGRAM_BINS,
 };

@@ -213,6 +213,8 @@ fn calibrate_with_holdout_validate_robust_loss_and_residuals() {
         "assets/noise_free.csv",
         "--loss",
         "huber",
+        "--outlier-rule",
+        "median",
         "--residuals",
         res.to_str().unwrap(),
     ]))

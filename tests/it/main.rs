@@ -11,14 +11,17 @@ mod bad_input;
 mod cli;
 #[cfg(feature = "app")]
 mod colour_vision;
+mod fits_that_warn;
 mod jacobian;
 mod judging;
 mod lab_fuzz;
 mod lab_import;
 mod lab_view;
+mod moving_hand;
 mod noisy_angles;
 mod paper;
 mod parsers_prop;
+mod raw_sensors;
 mod second_model;
 mod selection;
 mod settings;

@@ -260,8 +260,11 @@ mod cli {
         assert!(v["outlier_distance_threshold"].as_f64().unwrap() > 3.0);
         let ls = json(&["calibrate", "assets/trial1.csv", "--json"]);
         assert_eq!(ls["estimator"], "ls");
-        assert!(ls["input_noise_rad"].is_null() && ls["chi2_per_dof"].is_null());
-        assert_eq!(ls["outlier_rule"], "median");
+        // The trial's `# noise:` line is least squares' noise model: its
+        // outlier test and χ², not weights.
+        assert_eq!(ls["input_noise_rad"]["theta2"], 0.035);
+        assert!(ls["chi2_per_dof"].as_f64().is_some());
+        assert_eq!(ls["outlier_rule"], "noise_model");
         // The bias the estimator removes: d2 moves by more than a standard error.
         let d2 = |r: &serde_json::Value| r["parameters"]["d2"]["value"].as_f64().unwrap();
         assert!((d2(&v) - d2(&ls)).abs() > ls["parameters"]["d2"]["std_error"].as_f64().unwrap());

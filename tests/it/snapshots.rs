@@ -504,6 +504,34 @@ fn snapshot_lab_alignment_view() {
     h.snapshot("23_lab_alignment");
 }
 
+/// A moving hand's recording dropped as a Qualisys TSV with its glove log:
+/// the fingertip and the three hand markers proposed from the labels, the
+/// hand frame's rows and residual plot, and (behind the window) the hand's
+/// shape and frame drawn in the 3D view; the fit runs in the hand's frame.
+#[test]
+fn snapshot_lab_alignment_view_with_a_moving_hand() {
+    let mut h = app_at((1280, 1200), true);
+    let sess = crate::moving_hand::session(24.0, 1);
+    let s = &mut h.state_mut().state;
+    s.add_lab_file(fingercal::io::lab::LabFile::Markers, "hand.tsv", sess.qualisys_tsv().into_bytes());
+    s.add_lab_file(fingercal::io::lab::LabFile::Glove, "glove.csv", sess.glove_csv(false).into_bytes());
+    assert_eq!(s.lab.marker, "FINGERTIP");
+    assert_eq!(s.lab.hand_markers, ["HAND_TOP", "HAND_LEFT", "HAND_RIGHT"]);
+    assert!(s.lab.proposed);
+    let r = &s.lab.imported.as_ref().expect("imported").report;
+    assert!((r.offset_s - 0.43).abs() < 0.005, "{}", r.offset_s);
+    assert!(r.hand.is_some());
+    while s.advance_lab_cost() {}
+    s.run_to_end();
+    assert!(s.cal.fit().rms_mm < 2.0, "{}", s.cal.fit().rms_mm);
+    h.run_steps(4);
+    let layout = &h.state().state.layout;
+    for name in ["lab_window", "lab_hand_markers", "lab_hand_residual", "lab_report"] {
+        assert!(layout.get(name).is_some(), "{name} is drawn");
+    }
+    h.snapshot("35_lab_moving_hand");
+}
+
 /// A 100 000-pose trial: the plots drawn through each pixel column's min and
 /// max, the 3D traces through 1 pose in 25, and at most 150 of its outliers
 /// marked, the legend saying how many.

@@ -37,7 +37,15 @@ pub struct LabImport {
     pub offset: Option<f64>,
     pub max_gap_ms: f64,
     pub drift: bool,
+    /// `--hand-markers`: three or more labels, or none (the tracker's frame).
+    pub hand_markers: Vec<String>,
+    /// The fingertip and hand markers were proposed from the labels and not
+    /// yet confirmed by an import the user pressed.
+    pub proposed: bool,
     pub imported: Option<Imported>,
+    /// The session's trial revision the import installed (the 3D view
+    /// draws the hand only while that trial is on screen).
+    pub installed: Option<u64>,
     pub cost: Option<OffsetCost>,
     pub error: Option<String>,
     /// Changes with every import (the view keys its reduced traces on it).
@@ -59,7 +67,10 @@ impl Default for LabImport {
             offset: None,
             max_gap_ms: lab::DEFAULT_MAX_GAP_S * 1e3,
             drift: false,
+            hand_markers: Vec::new(),
+            proposed: false,
             imported: None,
+            installed: None,
             cost: None,
             error: None,
             revision: 0,
@@ -68,13 +79,35 @@ impl Default for LabImport {
     }
 }
 
-/// The label most likely the fingertip's: one naming a tip, else the first.
-fn guess_marker(labels: &[String]) -> String {
-    let tip = labels.iter().find(|l| {
-        let l = l.to_ascii_lowercase();
-        l.contains("tip") || l.contains("finger")
-    });
-    tip.or(labels.first()).cloned().unwrap_or_default()
+/// The label most likely the model's fingertip: the model's finger's tip
+/// (`index_tip`, `IndexTip`, `R_index_tip` for the index finger), else a
+/// label naming a fingertip, else any tip, else the first. A whole-hand
+/// file has a tip per finger, so the finger's name comes first.
+pub fn guess_marker(labels: &[String], finger: &str) -> String {
+    let low = |l: &String| l.to_ascii_lowercase();
+    let finger = finger.to_ascii_lowercase();
+    let of_finger = labels.iter().find(|l| low(l).contains(&finger) && low(l).contains("tip"));
+    let fingertip = labels.iter().find(|l| low(l).contains("fingertip") || low(l).contains("finger_tip"));
+    let any_tip = labels.iter().find(|l| low(l).contains("tip") && !low(l).contains("thumb"));
+    of_finger.or(fingertip).or(any_tip).or(labels.first()).cloned().unwrap_or_default()
+}
+
+/// Labels that name the back of the hand (`hand`, `dorsum`, `metacarpal`),
+/// when three or more do; none otherwise.
+pub fn guess_hand_markers(labels: &[String]) -> Vec<String> {
+    let hand: Vec<String> = labels
+        .iter()
+        .filter(|l| {
+            let l = l.to_ascii_lowercase();
+            l.contains("hand") || l.contains("dorsum") || l.contains("metacarpal")
+        })
+        .cloned()
+        .collect();
+    if hand.len() >= 3 {
+        hand
+    } else {
+        Vec::new()
+    }
 }
 
 impl LabImport {
@@ -89,6 +122,7 @@ impl LabImport {
         opts.offset = self.offset;
         opts.max_gap_s = self.max_gap_ms / 1e3;
         opts.drift = self.drift;
+        opts.hand_markers = self.hand_markers.clone();
         Ok(opts)
     }
 }
@@ -111,7 +145,15 @@ impl AppState {
             LabFile::Markers => match lab::marker_labels(&bytes, name) {
                 Ok(labels) => {
                     if !labels.iter().any(|l| l.eq_ignore_ascii_case(&lab.marker)) {
-                        lab.marker = guess_marker(&labels);
+                        lab.marker = guess_marker(&labels, "index");
+                        lab.proposed = true;
+                    }
+                    if !lab.hand_markers.iter().all(|h| labels.iter().any(|l| l.eq_ignore_ascii_case(h))) {
+                        lab.hand_markers = Vec::new();
+                    }
+                    if lab.hand_markers.is_empty() {
+                        lab.hand_markers = guess_hand_markers(&labels);
+                        lab.proposed |= !lab.hand_markers.is_empty();
                     }
                     lab.labels = labels;
                     lab.markers = Some(LabRecording { name: name.into(), bytes });
@@ -172,7 +214,9 @@ impl AppState {
             }
         };
         self.install(cal, label, None);
+        let revision = self.loaded.revision;
         let lab = &mut self.lab;
+        lab.installed = Some(revision);
         lab.cost = Some(OffsetCost::new(&imported, COST_POINTS, COST_HALF_WIDTH));
         lab.imported = Some(imported);
         lab.error = None;
@@ -206,6 +250,8 @@ impl AppState {
             "glove": name(&lab.glove),
             "labels": lab.labels,
             "marker": lab.marker,
+            "hand_markers": lab.hand_markers,
+            "proposed": lab.proposed,
             "report": lab.imported.as_ref().map(|i| &i.report),
             "cost": cost.map(|c| c.points()),
             "cost_done": cost.is_some_and(|c| c.done()),

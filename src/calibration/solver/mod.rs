@@ -423,8 +423,8 @@ impl Residuals {
         let weights = cal.weights_at(fit, scale);
         let test = match (cal.outlier_rule(), cal.noise_distances_squared()) {
             (OutlierRule::NoiseModel, Some(distances_squared)) => OutlierTest::NoiseModel {
-                threshold_squared: outlier_threshold_squared(distances_squared.len()),
                 distances_squared,
+                threshold_squared: outlier_threshold_squared(cal.trial().len()),
             },
             _ => OutlierTest::Median { factor: cal.options().outlier_factor },
         };

@@ -40,6 +40,8 @@ pub enum FrameFate {
     GloveGap,
     /// Outside the glove log (after the offset).
     Outside,
+    /// The fingertip was seen, but fewer than three hand markers.
+    HandGap,
 }
 
 /// The marker frames kept, with the glove's angles there, and why the others went.
@@ -179,13 +181,29 @@ pub fn smoothed(track: &MarkerTrack) -> MarkerTrack {
 /// The calibrated RMS (default options) at `offset` of the glove's samples
 /// (`trial_at_glove_samples`, thinned); NaN when too few are left to calibrate.
 pub fn calibrated_rms(track: &MarkerTrack, glove: &GloveLog, model: &Model, offset: Offset) -> f64 {
+    calibrated_at(track, glove, model, offset, None).0
+}
+
+/// As `calibrated_rms`, starting from `initial` (the model's nominal values
+/// when `None`), with the parameters it reached (`None` when it could not run).
+pub fn calibrated_at(
+    track: &MarkerTrack,
+    glove: &GloveLog,
+    model: &Model,
+    offset: Offset,
+    initial: Option<&[f64]>,
+) -> (f64, Option<Vec<f64>>) {
     let trial = thinned(&trial_at_glove_samples(track, glove, model, offset));
-    match Calibration::new(model.clone(), trial, Options::default()) {
+    let cal = match initial {
+        Some(p) => Calibration::with_initial(model.clone(), trial, Options::default(), p.to_vec()),
+        None => Calibration::new(model.clone(), trial, Options::default()),
+    };
+    match cal {
         Ok(mut cal) => {
             cal.solve();
-            cal.fit().rms_mm
+            (cal.fit().rms_mm, Some(cal.parameters().to_vec()))
         }
-        Err(_) => f64::NAN,
+        Err(_) => (f64::NAN, None),
     }
 }
 

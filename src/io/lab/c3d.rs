@@ -22,8 +22,8 @@ fn corrupt(what: impl std::fmt::Display) -> Error {
     Error::new(format!("not a readable C3D file: {what}"))
 }
 
-/// Reads marker `label` of a C3D file, in mm.
-pub fn read_c3d(bytes: &[u8], pick: &Pick<'_>) -> Result<MarkerTrack> {
+/// Reads the picked markers of a C3D file, in mm.
+pub fn read_c3d(bytes: &[u8], pick: &Pick<'_>) -> Result<Vec<MarkerTrack>> {
     let expected = check(bytes)?;
     let c3d = parse_guarded(bytes)?;
     let points = &c3d.points;
@@ -31,7 +31,7 @@ pub fn read_c3d(bytes: &[u8], pick: &Pick<'_>) -> Result<MarkerTrack> {
         return Err(corrupt(format!("it holds {} of the {expected} frames it claims (truncated?)", points.rows())));
     }
     let labels: Vec<String> = points.labels.iter().map(|l| l.trim().to_string()).collect();
-    let column = pick.index(&labels)?;
+    let columns = pick.indices(&labels)?;
     let rate = points.frame_rate as f64;
     if !(rate.is_finite() && rate > 0.0) {
         return Err(corrupt(format!("the point rate is {rate} Hz")));
@@ -41,16 +41,25 @@ pub fn read_c3d(bytes: &[u8], pick: &Pick<'_>) -> Result<MarkerTrack> {
     }
     let units: String = points.units.iter().collect::<String>().trim().trim_matches('\0').to_string();
     let scale = unit_scale(&units)?;
-    let mut positions = Vec::with_capacity(points.rows());
-    for f in 0..points.rows() {
-        let p = points.points[f][column];
-        let xyz = Vector3::new(p.point[0] as f64, p.point[1] as f64, p.point[2] as f64);
-        let gap = p.residual < 0.0 || !xyz.iter().all(|v| v.is_finite()) || xyz == Vector3::zeros();
-        positions.push((!gap).then_some(xyz * scale));
-    }
-    let times = (0..positions.len()).map(|f| f as f64 / rate).collect();
-    let units = if units.is_empty() { "mm (POINT:UNITS absent; assumed)".to_string() } else { units };
-    Ok(MarkerTrack { label: labels[column].clone(), rate_hz: rate, times, positions, units, format: "C3D" })
+    let times: Vec<f64> = (0..points.rows()).map(|f| f as f64 / rate).collect();
+    let shown = if units.is_empty() { "mm (POINT:UNITS absent; assumed)".to_string() } else { units };
+    let track = |column: usize| {
+        let mut zero_frames = 0;
+        let positions = (0..points.rows())
+            .map(|f| {
+                let p = points.points[f][column];
+                let xyz = Vector3::new(p.point[0] as f64, p.point[1] as f64, p.point[2] as f64);
+                let zero = p.residual >= 0.0 && xyz == Vector3::zeros();
+                zero_frames += usize::from(zero);
+                let gap = p.residual < 0.0 || !xyz.iter().all(|v| v.is_finite()) || zero;
+                (!gap).then_some(xyz * scale)
+            })
+            .collect();
+        let label = labels[column].clone();
+        let (times, units) = (times.clone(), shown.clone());
+        MarkerTrack { label, rate_hz: rate, times, positions, zero_frames, units, format: "C3D" }
+    };
+    Ok(columns.into_iter().map(track).collect())
 }
 
 /// c3dio's parse, with a panic it still has turned into an error (natively;

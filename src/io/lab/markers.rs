@@ -14,7 +14,13 @@ use crate::limits::MAX_FRAMES;
 
 /// Reads marker `label` from a marker file of any of the formats; errors name the file.
 pub fn read_markers(bytes: &[u8], name: &str, label: &str) -> Result<MarkerTrack> {
-    read_picked(bytes, &Pick::Label(label)).map_err(|e| e.in_file(name))
+    let mut tracks = read_marker_set(bytes, name, &[label])?;
+    tracks.pop().ok_or_else(|| Error::new("no marker read").in_file(name))
+}
+
+/// Reads the markers `labels` in one pass over the file, in that order.
+pub fn read_marker_set(bytes: &[u8], name: &str, labels: &[&str]) -> Result<Vec<MarkerTrack>> {
+    read_picked(bytes, &Pick::Labels(labels)).map_err(|e| e.in_file(name))
 }
 
 /// The marker labels of a marker file of any of the formats, in file order.
@@ -24,7 +30,7 @@ pub fn marker_labels(bytes: &[u8], name: &str) -> Result<Vec<String>> {
     match (sink.into_inner(), read) {
         (Some(labels), _) => Ok(labels),
         (None, Err(e)) => Err(e.in_file(name)),
-        (None, Ok(track)) => Ok(vec![track.label]),
+        (None, Ok(tracks)) => Ok(tracks.into_iter().map(|t| t.label).collect()),
     }
 }
 
@@ -62,7 +68,7 @@ pub fn lab_file_kind(bytes: &[u8]) -> Option<LabFile> {
     }
 }
 
-fn read_picked(bytes: &[u8], pick: &Pick<'_>) -> Result<MarkerTrack> {
+fn read_picked(bytes: &[u8], pick: &Pick<'_>) -> Result<Vec<MarkerTrack>> {
     if is_c3d(bytes) {
         read_c3d(bytes, pick)
     } else {
@@ -70,7 +76,7 @@ fn read_picked(bytes: &[u8], pick: &Pick<'_>) -> Result<MarkerTrack> {
     }
 }
 
-fn read_text(bytes: &[u8], label: &Pick<'_>) -> Result<MarkerTrack> {
+fn read_text(bytes: &[u8], label: &Pick<'_>) -> Result<Vec<MarkerTrack>> {
     let text = text_of(bytes)?;
     let first = text.trim_start().split(['\t', ',', '\n']).next().unwrap_or("");
     match first.trim() {
@@ -82,7 +88,7 @@ fn read_text(bytes: &[u8], label: &Pick<'_>) -> Result<MarkerTrack> {
 }
 
 /// TRC: three header lines, marker names, X1/Y1/Z1 names, then the frames.
-fn read_trc(text: &str, label: &Pick<'_>) -> Result<MarkerTrack> {
+fn read_trc(text: &str, label: &Pick<'_>) -> Result<Vec<MarkerTrack>> {
     let lines = lines_of(text);
     if lines.len() < 6 {
         return Err(Error::new("a TRC file needs 5 header lines and data").at(lines.len().max(1), Some(1)));
@@ -95,16 +101,17 @@ fn read_trc(text: &str, label: &Pick<'_>) -> Result<MarkerTrack> {
     let units = value("Units").map_or("mm", |v| v).to_string();
     let scale = unit_scale(&units).map_err(|e| e.at(lines[2].0, Some(1)))?;
     let names = cells(lines[3].1, '\t');
-    let labels: Vec<String> = names.iter().skip(2).step_by(3).map(|s| s.to_string()).collect();
-    let m = label.index(&labels).map_err(|e| e.at(lines[3].0, Some(1)))?;
+    let labels: Vec<String> = names.iter().skip(2).step_by(3).map(|s| without_subject(s)).collect();
+    let m = label.indices(&labels).map_err(|e| e.at(lines[3].0, Some(1)))?;
     let rows = &lines[5..];
-    let track = Columns { time: Some(1), xyz: 2 + 3 * m, scale, rate, delimiter: '\t' }.read(rows)?;
-    Ok(MarkerTrack { label: labels[m].clone(), units, format: "TRC", ..track })
+    let xyz = m.iter().map(|&m| 2 + 3 * m).collect();
+    let tracks = Columns { time: Some(1), xyz, scale, rate, delimiter: '\t' }.read(rows)?;
+    Ok(named(tracks, &labels, &m, &units, "TRC"))
 }
 
 /// Qualisys: `KEY<TAB>value` lines, then the data (with or without a
 /// Frame/Time header line), X/Y/Z per marker in MARKER_NAMES order, mm.
-fn read_qualisys(text: &str, label: &Pick<'_>) -> Result<MarkerTrack> {
+fn read_qualisys(text: &str, label: &Pick<'_>) -> Result<Vec<MarkerTrack>> {
     let lines = lines_of(text);
     let mut rate = None;
     let mut labels = Vec::new();
@@ -124,7 +131,7 @@ fn read_qualisys(text: &str, label: &Pick<'_>) -> Result<MarkerTrack> {
         }
     }
     let rate = rate.ok_or_else(|| Error::new("the TSV header has no FREQUENCY > 0").at(1, Some(1)))?;
-    let m = label.index(&labels)?;
+    let m = label.indices(&labels)?;
     let mut rows = &lines[start..];
     let (time, first) = match rows.first().map(|(_, r)| cells(r, '\t')) {
         // A header line: Frame, Time, then NAME X/Y/Z.
@@ -135,14 +142,15 @@ fn read_qualisys(text: &str, label: &Pick<'_>) -> Result<MarkerTrack> {
         Some(r) if r.len() == 3 * labels.len() + 2 => (Some(1), 2),
         _ => (None, 0),
     };
-    let track = Columns { time, xyz: first + 3 * m, scale: 1.0, rate, delimiter: '\t' }.read(rows)?;
-    Ok(MarkerTrack { label: labels[m].clone(), units: "mm".into(), format: "Qualisys TSV", ..track })
+    let xyz = m.iter().map(|&m| first + 3 * m).collect();
+    let tracks = Columns { time, xyz, scale: 1.0, rate, delimiter: '\t' }.read(rows)?;
+    Ok(named(tracks, &labels, &m, "mm", "Qualisys TSV"))
 }
 
 /// Vicon Nexus CSV: `Trajectories`, the rate, the marker names (`Subject:NAME`
 /// above each X column), `Frame,Sub Frame,X,Y,Z,...`, the units row, then
 /// the frames until the next section (a line that does not start with a number).
-fn read_vicon(text: &str, label: &Pick<'_>) -> Result<MarkerTrack> {
+fn read_vicon(text: &str, label: &Pick<'_>) -> Result<Vec<MarkerTrack>> {
     let lines = lines_of(text);
     if lines.len() < 6 {
         return Err(Error::new("a Vicon CSV needs 5 header lines and data").at(lines.len().max(1), Some(1)));
@@ -150,21 +158,19 @@ fn read_vicon(text: &str, label: &Pick<'_>) -> Result<MarkerTrack> {
     let rate = cells(lines[1].1, ',').first().and_then(|v| v.parse::<f64>().ok()).filter(|r| r.is_finite() && *r > 0.0);
     let rate = rate.ok_or_else(|| Error::new("the second line is not the rate in Hz").at(lines[1].0, Some(1)))?;
     let names = cells(lines[2].1, ',');
-    let columns: Vec<(usize, String)> = names
-        .iter()
-        .enumerate()
-        .filter(|(_, n)| !n.is_empty())
-        .map(|(k, n)| (k, n.rsplit(':').next().unwrap_or(n).trim().to_string()))
-        .collect();
+    let columns: Vec<(usize, String)> =
+        names.iter().enumerate().filter(|(_, n)| !n.is_empty()).map(|(k, n)| (k, without_subject(n))).collect();
     let labels: Vec<String> = columns.iter().map(|(_, n)| n.clone()).collect();
-    let m = label.index(&labels).map_err(|e| e.at(lines[2].0, Some(1)))?;
-    let units = cells(lines[4].1, ',').get(columns[m].0).map_or("mm", |u| u).to_string();
+    let m = label.indices(&labels).map_err(|e| e.at(lines[2].0, Some(1)))?;
+    let first = m.first().map_or(0, |&m| columns[m].0);
+    let units = cells(lines[4].1, ',').get(first).map_or("mm", |u| u).to_string();
     let scale = unit_scale(&units).map_err(|e| e.at(lines[4].0, Some(1)))?;
     let data = &lines[5..];
     let end = data.iter().position(|(_, l)| cells(l, ',').first().is_none_or(|c| c.parse::<f64>().is_err()));
     let rows = &data[..end.unwrap_or(data.len())];
-    let track = Columns { time: None, xyz: columns[m].0, scale, rate, delimiter: ',' }.read(rows)?;
-    Ok(MarkerTrack { label: labels[m].clone(), units, format: "Vicon CSV", ..track })
+    let xyz = m.iter().map(|&m| columns[m].0).collect();
+    let tracks = Columns { time: None, xyz, scale, rate, delimiter: ',' }.read(rows)?;
+    Ok(named(tracks, &labels, &m, &units, "Vicon CSV"))
 }
 
 /// NO_OF_FRAMES within MAX_FRAMES, before the data are read.
@@ -180,7 +186,7 @@ fn check_count(value: Option<&str>, line: usize) -> Result<()> {
 /// A generic table: a header row with a time column (`time`, `t`, `time (s)`)
 /// and `LABEL X`, `LABEL Y`, `LABEL Z` (or `LABEL_X`, `LABEL.X`, `LABEL:X`),
 /// comma- or tab-separated, mm unless a `# units: m` comment says otherwise.
-fn read_table(text: &str, pick: &Pick<'_>) -> Result<MarkerTrack> {
+fn read_table(text: &str, pick: &Pick<'_>) -> Result<Vec<MarkerTrack>> {
     let lines = lines_of(text);
     let (line, header) =
         *lines.first().ok_or_else(|| Error::new("empty file: expected a header row").at(1, Some(1)))?;
@@ -200,23 +206,32 @@ fn read_table(text: &str, pick: &Pick<'_>) -> Result<MarkerTrack> {
             }
         }
     }
-    let label = labels[pick.index(&labels).map_err(|e| e.at(line, Some(1)))?].clone();
-    let want = label.to_ascii_lowercase();
-    let axis = |a: char| names.iter().position(|n| marker_axis(n) == Some((want.as_str(), a)));
-    let xyz = match (axis('x'), axis('y'), axis('z')) {
-        (Some(x), Some(y), Some(z)) if y == x + 1 && z == x + 2 => x,
-        _ => return Err(Error::new(format!("marker `{label}` needs adjacent X, Y and Z columns")).at(line, Some(1))),
-    };
+    let m = pick.indices(&labels).map_err(|e| e.at(line, Some(1)))?;
+    let mut xyz = Vec::with_capacity(m.len());
+    for &k in &m {
+        let want = labels[k].to_ascii_lowercase();
+        let axis = |a: char| names.iter().position(|n| marker_axis(n) == Some((want.as_str(), a)));
+        match (axis('x'), axis('y'), axis('z')) {
+            (Some(x), Some(y), Some(z)) if y == x + 1 && z == x + 2 => xyz.push(x),
+            _ => {
+                let msg = format!("marker `{}` needs adjacent X, Y and Z columns", labels[k]);
+                return Err(Error::new(msg).at(line, Some(1)));
+            }
+        }
+    }
     let units = text
         .lines()
         .take_while(|l| l.starts_with('#'))
         .find_map(|l| l.trim_start_matches('#').trim().strip_prefix("units:").map(|u| u.trim().to_string()));
     let scale = unit_scale(units.as_deref().unwrap_or("mm")).map_err(|e| e.at(1, Some(1)))?;
     let rows = &lines[1..];
-    let mut track = Columns { time: Some(time), xyz, scale, rate: 0.0, delimiter }.read(rows)?;
-    track.rate_hz =
-        super::text::rate_of(&track.times).ok_or_else(|| Error::new("fewer than two frames").at(line, Some(1)))?;
-    Ok(MarkerTrack { label, units: units.unwrap_or_else(|| "mm".into()), format: "CSV", ..track })
+    let mut tracks = Columns { time: Some(time), xyz, scale, rate: 0.0, delimiter }.read(rows)?;
+    let times = tracks.first().map_or(&[][..], |t| &t.times[..]);
+    let rate = super::text::rate_of(times).ok_or_else(|| Error::new("fewer than two frames").at(line, Some(1)))?;
+    for t in &mut tracks {
+        t.rate_hz = rate;
+    }
+    Ok(named(tracks, &labels, &m, units.as_deref().unwrap_or("mm"), "CSV"))
 }
 
 /// `fingertip x` -> ("fingertip", 'x'); also `_x`, `.x`, `:x`.
@@ -230,10 +245,32 @@ fn marker_axis(name: &str) -> Option<(&str, char)> {
     (!label.is_empty()).then_some((label, axis))
 }
 
-/// Where one marker's numbers are in each data row.
+/// A label without the subject prefix Vicon and TRC exports give it
+/// (`Subject:NAME`), spaces kept.
+fn without_subject(label: &str) -> String {
+    label.rsplit(':').next().unwrap_or(label).trim().to_string()
+}
+
+/// The tracks read, with their labels, units and format.
+fn named(
+    tracks: Vec<MarkerTrack>,
+    labels: &[String],
+    m: &[usize],
+    units: &str,
+    format: &'static str,
+) -> Vec<MarkerTrack> {
+    tracks
+        .into_iter()
+        .zip(m)
+        .map(|(t, &k)| MarkerTrack { label: labels[k].clone(), units: units.to_string(), format, ..t })
+        .collect()
+}
+
+/// Where the picked markers' numbers are in each data row.
 struct Columns {
     time: Option<usize>,
-    xyz: usize,
+    /// Each marker's X column.
+    xyz: Vec<usize>,
     /// mm per file unit.
     scale: f64,
     rate: f64,
@@ -241,11 +278,13 @@ struct Columns {
 }
 
 impl Columns {
-    /// The frames of `rows`: a cell empty, NaN or all three zero is a gap;
-    /// other text, or time not increasing, is an error at its line and column.
-    fn read(&self, rows: &[(usize, &str)]) -> Result<MarkerTrack> {
+    /// The frames of `rows`, one track per marker: a cell empty or NaN, or
+    /// all three exactly zero (counted), is a gap; other text, or time not
+    /// increasing, is an error at its line and column.
+    fn read(&self, rows: &[(usize, &str)]) -> Result<Vec<MarkerTrack>> {
         let mut times = Vec::with_capacity(rows.len());
-        let mut positions = Vec::with_capacity(rows.len());
+        let mut positions: Vec<Vec<Option<Vector3<f64>>>> = vec![Vec::with_capacity(rows.len()); self.xyz.len()];
+        let mut zeros = vec![0usize; self.xyz.len()];
         for &(line, raw) in rows {
             if times.len() == MAX_FRAMES {
                 return Err(Error::new(format!("more than {MAX_FRAMES} frames (MAX_FRAMES)")).at(line, Some(1)));
@@ -264,17 +303,31 @@ impl Columns {
                     Error::new(format!("time {t} s does not increase")).at(line, Some(at(self.time.unwrap_or(0))))
                 );
             }
-            let [x, y, z] = [value(self.xyz)?, value(self.xyz + 1)?, value(self.xyz + 2)?];
-            let p = match (x, y, z) {
-                (Some(x), Some(y), Some(z)) if (x, y, z) != (0.0, 0.0, 0.0) => Some(Vector3::new(x, y, z) * self.scale),
-                _ => None,
-            };
+            for (m, &x0) in self.xyz.iter().enumerate() {
+                let p = match (value(x0)?, value(x0 + 1)?, value(x0 + 2)?) {
+                    (Some(x), Some(y), Some(z)) if (x, y, z) == (0.0, 0.0, 0.0) => {
+                        zeros[m] += 1;
+                        None
+                    }
+                    (Some(x), Some(y), Some(z)) => Some(Vector3::new(x, y, z) * self.scale),
+                    _ => None,
+                };
+                positions[m].push(p);
+            }
             times.push(t);
-            positions.push(p);
         }
         if times.len() < 2 {
             return Err(Error::new("fewer than two frames").at(rows.first().map_or(1, |r| r.0), Some(1)));
         }
-        Ok(MarkerTrack { label: String::new(), rate_hz: self.rate, times, positions, units: String::new(), format: "" })
+        let track = |(positions, zero_frames)| MarkerTrack {
+            label: String::new(),
+            rate_hz: self.rate,
+            times: times.clone(),
+            positions,
+            zero_frames,
+            units: String::new(),
+            format: "",
+        };
+        Ok(positions.into_iter().zip(zeros).map(track).collect())
     }
 }

@@ -7,6 +7,8 @@ mod align;
 mod c3d;
 mod curves;
 mod glove;
+mod hand_frame;
+mod import_checks;
 mod markers;
 mod text;
 mod track;
@@ -17,7 +19,9 @@ pub use align::{calibrated_rms, golden_min, resample, trial_of, FrameFate, Offse
 pub use c3d::PANIC_MESSAGE as C3D_PANIC_MESSAGE;
 pub use curves::{OffsetCost, SpeedTraces};
 pub use glove::{parse_map, read_glove, GloveLog, GloveOptions};
-pub use markers::{lab_file_kind, marker_labels, read_markers, LabFile};
+pub use hand_frame::{HandFrame, HandReport, MarkerResidual, Placement, SKIN_WARNING_MM, SMOOTHING_NOISE_FACTOR};
+pub use import_checks::{LOW_CONFIDENCE, RMS_FLOOR_RATIO};
+pub use markers::{lab_file_kind, marker_labels, read_marker_set, read_markers, LabFile};
 pub use track::MarkerTrack;
 
 use crate::error::{Error, Result};
@@ -39,6 +43,13 @@ pub struct ImportOptions {
     pub max_gap_s: f64,
     /// Apply the fitted drift (offset linear in time), not only report it.
     pub drift: bool,
+    /// Markers on the back of the hand (three or more): the fingertip is
+    /// expressed in the hand's frame (`hand_frame.rs`); empty: the tracker's.
+    pub hand_markers: Vec<String>,
+    /// Every warning of the import is an error.
+    pub strict: bool,
+    /// A glove calibration (`--sensors`): the log's readings become angles.
+    pub sensors: Option<crate::io::SensorFile>,
 }
 
 impl ImportOptions {
@@ -49,6 +60,9 @@ impl ImportOptions {
             offset: None,
             max_gap_s: DEFAULT_MAX_GAP_S,
             drift: false,
+            hand_markers: Vec::new(),
+            strict: false,
+            sensors: None,
         }
     }
 }
@@ -85,6 +99,16 @@ pub struct AlignmentReport {
     pub dropped_outside: usize,
     /// Runs of consecutive frames without the marker.
     pub gap_count: usize,
+    /// Frames where the tracker wrote the fingertip as exactly (0, 0, 0): gaps.
+    pub zero_frames: usize,
+    /// Frames with the fingertip but fewer than three hand markers.
+    pub dropped_hand_gap: usize,
+    /// The hand frame (`--hand-markers`); null: the tracker's frame.
+    pub hand: Option<HandReport>,
+    /// The RMS the paper's noise allows at the search's fit, mm (`import_checks.rs`).
+    pub noise_floor_mm: Option<f64>,
+    /// The glove calibration applied (`--sensors`): the trial it came from.
+    pub sensors_from: Option<String>,
     pub max_gap_s: f64,
     pub warnings: Vec<String>,
 }
@@ -104,8 +128,12 @@ pub struct Drift {
 pub struct Imported {
     pub trial: Trial,
     pub report: AlignmentReport,
-    /// Both recordings as read, for the alignment view (`curves.rs`).
+    /// Both recordings as read, for the alignment view (`curves.rs`); the
+    /// fingertip in the hand's frame when there is one.
     pub track: MarkerTrack,
+    /// The fingertip in the tracker's frame, as read.
+    pub tip: MarkerTrack,
+    pub hand: Option<HandFrame>,
     pub glove: GloveLog,
     /// Each marker frame's fate.
     pub fates: Vec<FrameFate>,
@@ -132,12 +160,23 @@ pub fn import_bytes(
 ) -> Result<Imported> {
     crate::error::check_size(markers.0, MAX_LAB_BYTES, "MAX_LAB_BYTES", markers.1)?;
     crate::error::check_size(glove.0, MAX_LAB_BYTES, "MAX_LAB_BYTES", glove.1)?;
-    let track = read_markers(markers.0, markers.1, &opts.marker)?;
-    if track.positions.iter().all(Option::is_none) {
-        let msg = format!("marker `{}` has no position in any of its {} frames", track.label, track.positions.len());
+    let (tip, hand) = read_tip_and_hand(markers, opts)?;
+    let track = match &hand {
+        Some(h) => h.express(&tip),
+        None => tip.clone(),
+    };
+    if hand.is_some() && track.positions.iter().all(Option::is_none) {
+        let msg = format!("the fingertip `{}` and three hand markers are never seen in one frame", tip.label);
         return Err(Error::new(msg).in_file(markers.1));
     }
-    let log = read_glove(glove.0, glove.1, model, &opts.glove)?;
+    let mut log = read_glove(glove.0, glove.1, model, &opts.glove)?;
+    if let Some(s) = &opts.sensors {
+        s.apply(model, &mut log.values);
+    }
+    // Sensor parameters this glove's motion cannot identify stay fixed in
+    // the offset search's fits (a rank-deficient fit can land anywhere).
+    let (reduced, sensor_notes) = crate::calibration::fix_unidentifiable_sensors(model, &log.values);
+    let model = &reduced;
     check_span(&track.times, markers.1)?;
     check_span(&log.times, glove.1)?;
     let pair = Pair { track: &track, glove: &log, model, max_gap: opts.max_gap_s };
@@ -149,6 +188,7 @@ pub fn import_bytes(
     align::check_overlap(&track, &log, offset)?;
     let drift = pair.drift(found.offset);
     let mut report = pair.report(markers.1, glove.1, &found);
+    report.sensors_from = opts.sensors.as_ref().map(|s| s.trial.clone());
     if let Some((windows, a, b)) = drift {
         if opts.drift {
             offset = Offset { a, b };
@@ -166,9 +206,53 @@ pub fn import_bytes(
         )));
     }
     report.frames(&track, &r);
+    report.zero_frames = tip.zero_frames;
+    let mut fates = r.fates.clone();
+    if let Some(h) = &hand {
+        report.hand_frame(h, &tip, &mut fates);
+    }
     let mut trial = trial_of(&track, &r, model);
     trial.name = short_name(markers.1);
-    Ok(Imported { trial, report, fates: r.fates, track, glove: log })
+    let mut imported = Imported { trial, report, fates, track, tip, hand, glove: log };
+    imported.check(model, opts)?;
+    // What the model cannot identify is a note, not a doubt about the import.
+    imported.report.warnings.extend(sensor_notes);
+    Ok(imported)
+}
+
+/// The fingertip and, with `--hand-markers`, the hand frame, read in one pass.
+fn read_tip_and_hand(markers: (&[u8], &str), opts: &ImportOptions) -> Result<(MarkerTrack, Option<HandFrame>)> {
+    let hand: Vec<&str> = opts.hand_markers.iter().map(|s| s.trim()).collect();
+    if !hand.is_empty() && hand.len() < 3 {
+        return Err(Error::new(format!(
+            "--hand-markers needs three or more labels, not {} ({})",
+            hand.len(),
+            hand.join(", ")
+        )));
+    }
+    if let Some(l) = hand.iter().find(|l| l.eq_ignore_ascii_case(opts.marker.trim())) {
+        return Err(Error::new(format!("the fingertip `{l}` cannot also be a hand marker")));
+    }
+    for (i, l) in hand.iter().enumerate() {
+        if hand[..i].iter().any(|o| o.eq_ignore_ascii_case(l)) {
+            return Err(Error::new(format!("hand marker `{l}` is given twice")));
+        }
+    }
+    let mut labels = vec![opts.marker.as_str()];
+    labels.extend(&hand);
+    let mut tracks = read_marker_set(markers.0, markers.1, &labels)?;
+    let hand_tracks = tracks.split_off(1);
+    let tip = tracks.pop().ok_or_else(|| Error::new("no fingertip read").in_file(markers.1))?;
+    if tip.positions.iter().all(Option::is_none) {
+        let msg = format!("marker `{}` has no position in any of its {} frames", tip.label, tip.positions.len());
+        return Err(Error::new(msg).in_file(markers.1));
+    }
+    if let Some(t) = hand_tracks.iter().find(|t| t.positions.iter().all(Option::is_none)) {
+        let msg = format!("hand marker `{}` has no position in any of its {} frames", t.label, t.positions.len());
+        return Err(Error::new(msg).in_file(markers.1));
+    }
+    let hand = (!hand_tracks.is_empty()).then(|| HandFrame::fit(&hand_tracks)).transpose();
+    Ok((tip, hand.map_err(|e| e.in_file(markers.1))?))
 }
 
 /// At least two frames, spanning at most MAX_RECORDING_S.
@@ -263,7 +347,13 @@ impl Pair<'_> {
             // The speed peak can sit tens of ms off (the joints lag each
             // other), and a finer grid of speeds would be glove noise, so the
             // RMS searches the whole peak.
-            let rms = |o: f64| calibrated_rms(&smooth, self.glove, self.model, Offset::constant(o));
+            // Every fit of the search starts where the fit at the peak's
+            // centre ended: from the nominal values, a model far from its
+            // solution (a raw glove's gains) would land in a different
+            // place at each offset, and the RMS would not be smooth in it.
+            let (_, start) = align::calibrated_at(&smooth, self.glove, self.model, Offset::constant(centre), None);
+            let rms =
+                |o: f64| align::calibrated_at(&smooth, self.glove, self.model, Offset::constant(o), start.as_deref()).0;
             tried.push(golden_min(centre - SEARCH_HALF_WIDTH, centre + SEARCH_HALF_WIDTH, 1e-4, rms));
         }
         tried.sort_by(|a, b| a.1.total_cmp(&b.1));
@@ -355,6 +445,11 @@ impl Pair<'_> {
             dropped_glove_gap: 0,
             dropped_outside: 0,
             gap_count: 0,
+            zero_frames: 0,
+            dropped_hand_gap: 0,
+            hand: None,
+            noise_floor_mm: None,
+            sensors_from: None,
             max_gap_s: self.max_gap,
             warnings: f.warnings.clone(),
         }
@@ -419,10 +514,28 @@ impl AlignmentReport {
             let applied = if d.applied { "applied" } else { "not applied" };
             s.push_str(&format!("drift: {:.3e} s/s over {} windows ({applied})\n", d.slope_s_per_s, d.windows.len()));
         }
+        if let Some(h) = &self.hand {
+            s.push_str(&format!(
+                "hand frame: markers {}; hand travel {:.0} x {:.0} x {:.0} mm, turn {:.1} deg; rigid-fit residual {:.2} mm RMS; {} frames without the hand\n",
+                h.markers.join(", "),
+                h.travel_mm[0],
+                h.travel_mm[1],
+                h.travel_mm[2],
+                h.turn_deg,
+                h.residual_rms_mm,
+                h.frames_dropped
+            ));
+        }
         s.push_str(&format!(
             "frames: {} marker frames, {} kept; dropped {} in {} marker gaps, {} in glove gaps over {} s, {} outside the overlap",
             self.marker_frames, self.frames_kept, self.dropped_marker_gap, self.gap_count, self.dropped_glove_gap, self.max_gap_s, self.dropped_outside
         ));
+        if self.dropped_hand_gap > 0 || self.zero_frames > 0 {
+            s.push_str(&format!(
+                "; {} without the hand frame; {} written as (0, 0, 0)",
+                self.dropped_hand_gap, self.zero_frames
+            ));
+        }
         s
     }
 

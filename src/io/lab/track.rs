@@ -14,25 +14,29 @@ pub struct MarkerTrack {
     pub times: Vec<f64>,
     /// mm.
     pub positions: Vec<Option<Vector3<f64>>>,
+    /// Frames given as exactly (0, 0, 0), which trackers write for a marker
+    /// they lost: gaps among `positions`, counted for the report.
+    pub zero_frames: usize,
     /// The units the file gave (or what was assumed).
     pub units: String,
     /// `C3D`, `TRC`, `Qualisys TSV`, `Vicon CSV` or `CSV`.
     pub format: &'static str,
 }
 
-/// Which marker a reader takes: the one labelled so, or none, only noting
-/// the labels the file has (`marker_labels`): the reader then stops there,
-/// by an error that `marker_labels` discards.
+/// Which markers a reader takes: those labelled so (one pass over the file
+/// for all of them), or none, only noting the labels the file has
+/// (`marker_labels`): the reader then stops there, by an error that
+/// `marker_labels` discards.
 pub enum Pick<'a> {
-    Label(&'a str),
+    Labels(&'a [&'a str]),
     List(&'a std::cell::RefCell<Option<Vec<String>>>),
 }
 
 impl Pick<'_> {
-    /// The index of the picked label among `labels`.
-    pub fn index(&self, labels: &[String]) -> Result<usize> {
+    /// The indexes of the picked labels among `labels`, in the order asked.
+    pub fn indices(&self, labels: &[String]) -> Result<Vec<usize>> {
         match self {
-            Pick::Label(label) => pick_label(labels, label),
+            Pick::Labels(wanted) => wanted.iter().map(|l| pick_label(labels, l)).collect(),
             Pick::List(sink) => {
                 *sink.borrow_mut() = Some(labels.to_vec());
                 Err(Error::new("labels listed"))
@@ -43,7 +47,10 @@ impl Pick<'_> {
 
 /// The index of `label` among `labels` (case-insensitive), or an error listing them.
 pub fn pick_label(labels: &[String], label: &str) -> Result<usize> {
-    labels.iter().position(|l| l.eq_ignore_ascii_case(label.trim())).ok_or_else(|| {
+    // `Subject:NAME` (Vicon) answers to NAME, and NAME to `Subject:NAME`.
+    let bare = |l: &str| l.rsplit(':').next().unwrap_or(l).trim().to_ascii_lowercase();
+    let exact = labels.iter().position(|l| l.eq_ignore_ascii_case(label.trim()));
+    exact.or_else(|| labels.iter().position(|l| bare(l) == bare(label))).ok_or_else(|| {
         let list = if labels.is_empty() { "none".to_string() } else { labels.join(", ") };
         Error::new(format!("no marker `{label}`; the markers present are: {list}"))
     })

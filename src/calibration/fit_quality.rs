@@ -1,0 +1,122 @@
+//! Is the fit as good as the noise allows? (DESIGN §5.3): the RMS a fit
+//! would reach if its only errors were the noise model's, the tracker's σ
+//! and the glove's σ pushed through the input Jacobian, against the RMS it
+//! reached. A fit far above that floor converged to the wrong thing, and
+//! the report says so with the likely causes.
+
+use serde::Serialize;
+
+use super::noise_model::NoiseModel;
+use super::solver::Calibration;
+
+/// An RMS more than this many times the floor is a fit that is wrong.
+pub const FIT_FLOOR_RATIO: f64 = 3.0;
+
+/// The floor, and where the fit stands against it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FitQuality {
+    /// The RMS the noise model allows at the solution, mm.
+    pub floor_mm: f64,
+    /// The fit's RMS over the floor.
+    pub ratio: f64,
+    /// `given` (the fit's noise model) or `paper` (none given: 0.035 rad, 0.5 mm).
+    pub noise: &'static str,
+    /// `ratio` above `FIT_FLOOR_RATIO`.
+    pub too_large: bool,
+    /// The glove's share of the floor's variance (J_q Σ_q J_q^T against σ_t² I).
+    pub glove_share: f64,
+    /// What to check when it is.
+    pub causes: Vec<String>,
+}
+
+/// The likely causes of a fit far above its floor, in the order to check them.
+const CAUSES: [&str; 4] = [
+    "the hand moved during the recording: give --hand-markers so the fingertip is fitted in the hand's frame",
+    "a wrong clock offset between the glove and the tracker: check the import's confidence, or give --offset",
+    "a wrong --map: a glove column on the wrong input",
+    "the wrong marker: --marker names another finger's tip, or a marker that is not the fingertip",
+];
+
+/// √(mean over poses of trace C_p · (3m − L)/3m): the expected RMS of a
+/// least-squares fit whose errors are the noise model's, C_p the pose's
+/// covariance σ_t² I + J_q Σ_q J_q^T at the measured inputs.
+pub fn noise_floor_mm(cal: &Calibration, noise: &NoiseModel) -> Option<f64> {
+    floor_and_glove_share(cal, noise).map(|f| f.0)
+}
+
+/// The floor, and the glove's share of its variance.
+fn floor_and_glove_share(cal: &Calibration, noise: &NoiseModel) -> Option<(f64, f64)> {
+    let model = cal.model();
+    let trial = cal.trial();
+    let k = model.n_inputs();
+    let m = trial.len();
+    if m == 0 || noise.input_rad.len() != k {
+        return None;
+    }
+    let forward = model.forward_trig(cal.parameters(), &trial.inputs, None);
+    let jq = model.input_jacobian_from_forward(cal.parameters(), &forward);
+    let mean_trace =
+        (0..m).map(|p| noise.pose_covariance(&jq[p * k * 3..(p + 1) * k * 3]).trace()).sum::<f64>() / m as f64;
+    let dof = (3 * m).saturating_sub(cal.identified().len()) as f64 / (3 * m) as f64;
+    let floor = (mean_trace * dof).sqrt();
+    let tracker = 3.0 * noise.position_mm.powi(2);
+    let share = ((mean_trace - tracker) / mean_trace).clamp(0.0, 1.0);
+    (floor.is_finite() && floor > 0.0).then_some((floor, share))
+}
+
+/// A glove share above this makes least squares' standard errors untrustworthy.
+pub const NOISY_GLOVE_SHARE: f64 = 0.5;
+
+impl Calibration {
+    /// The fit against its noise floor, under the fit's noise model or, with
+    /// none, the paper's; `None` when either RMS is not a number.
+    pub fn fit_quality(&self) -> Option<FitQuality> {
+        let (noise, source) = match self.noise_model() {
+            Some(n) => (n.clone(), "given"),
+            None => (NoiseModel::paper(self.model()), "paper"),
+        };
+        let (floor_mm, glove_share) = floor_and_glove_share(self, &noise)?;
+        let ratio = self.fit().rms_mm / floor_mm;
+        if !ratio.is_finite() {
+            return None;
+        }
+        let too_large = ratio > FIT_FLOOR_RATIO;
+        let causes = if too_large { CAUSES.iter().map(|c| c.to_string()).collect() } else { Vec::new() };
+        Some(FitQuality { floor_mm, ratio, noise: source, too_large, glove_share, causes })
+    }
+
+    /// Least squares on a trial whose noise model (given, or declared in
+    /// its header) says the glove is noisy: its standard errors leave out
+    /// the bias that noisy angles put in its estimates (DESIGN §5).
+    pub fn least_squares_glove_warning(&self) -> Option<String> {
+        if self.options().estimator != super::Estimator::LeastSquares {
+            return None;
+        }
+        let noise = self.noise_model()?;
+        let (_, share) = floor_and_glove_share(self, noise)?;
+        let sigma = noise.input_rad.iter().copied().fold(0.0, f64::max);
+        (share > NOISY_GLOVE_SHARE).then(|| {
+            format!(
+                "the noise model says the glove is noisy (up to {sigma} rad, {:.0} % of the error's variance): least \
+                 squares takes the glove's angles as exact, so its estimates are biased by more than its standard \
+                 errors say; use --estimator eiv",
+                100.0 * share
+            )
+        })
+    }
+}
+
+impl FitQuality {
+    /// The warning a fit far above its floor gets (report, CLI, app).
+    pub fn warning(&self) -> Option<String> {
+        self.too_large.then(|| {
+            let noise = if self.noise == "given" { "the given noise" } else { "the paper's noise (0.035 rad, 0.5 mm)" };
+            format!(
+                "the fit is wrong: its RMS is {:.1}x the {:.2} mm that {noise} allows; likely causes: {}",
+                self.ratio,
+                self.floor_mm,
+                self.causes.join("; ")
+            )
+        })
+    }
+}
