@@ -171,7 +171,7 @@ fn settings(ui: &mut egui::Ui, state: &mut AppState) {
         ui.colored_label(
             ui.visuals().warn_fg_color,
             format!(
-                "Proposed from the labels: fingertip `{}` (the index finger's), hand markers {hand}. Check them, then press Import.",
+                "Proposed from the labels: fingertip `{}` for the model's index finger, hand markers {hand}. Check them, then press Import.",
                 lab.marker
             ),
         );
@@ -328,6 +328,7 @@ fn frame_strip(ui: &mut egui::Ui, state: &mut AppState, d: &Drawn) {
 /// The hand markers, ticked from the file's labels (the fingertip is not one).
 fn hand_markers(ui: &mut egui::Ui, state: &mut AppState) {
     let lab = &mut state.lab;
+    let mut boxes: Vec<(String, egui::Rect)> = Vec::new();
     let response = ui
         .horizontal_wrapped(|ui| {
             ui.label("Hand markers:").on_hover_text(
@@ -339,7 +340,9 @@ fn hand_markers(ui: &mut egui::Ui, state: &mut AppState) {
                     continue;
                 }
                 let mut on = lab.hand_markers.iter().any(|h| h.eq_ignore_ascii_case(&l));
-                if ui.checkbox(&mut on, &l).changed() {
+                let tick = ui.checkbox(&mut on, &l);
+                boxes.push((format!("lab_hand_{l}"), tick.rect));
+                if tick.changed() {
                     lab.hand_markers.retain(|h| !h.eq_ignore_ascii_case(&l));
                     if on {
                         lab.hand_markers.push(l.clone());
@@ -352,6 +355,9 @@ fn hand_markers(ui: &mut egui::Ui, state: &mut AppState) {
         })
         .response;
     state.layout.record("lab_hand_markers", response.rect);
+    for (name, rect) in boxes {
+        state.layout.record(&name, rect);
+    }
 }
 
 /// The hand frame's rigid-fit residual over time: skin motion, or a marker

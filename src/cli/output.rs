@@ -47,6 +47,18 @@ fn print_report_header(r: &Report, trial: &Trial) {
     }
 }
 
+/// The noise floor's line: the RMS against what the noise allows.
+fn print_fit_quality(r: &Report) {
+    let Some(q) = &r.fit_quality else { return };
+    let verdict = if q.too_large { ": the fit is WRONG (see the warning)" } else { "" };
+    out!(
+        "noise floor {:>10.4} mm  (the RMS is {:.2}x what the {} noise allows{verdict})",
+        q.floor_mm,
+        q.ratio,
+        q.noise
+    );
+}
+
 /// `calibrate`'s report as text.
 pub fn print_report(r: &Report, trial: &Trial) {
     print_report_header(r, trial);
@@ -77,15 +89,7 @@ pub fn print_report(r: &Report, trial: &Trial) {
     out!();
     out!("RMS error   {} mm  (initial {} mm)", cell(r.rms_mm, 10, 4), fmt_opt(r.initial_rms_mm));
     out!("VAF         {} %   (initial {} %)", cell(r.vaf_percent, 10, 3), fmt_opt(r.initial_vaf_percent));
-    if let Some(q) = &r.fit_quality {
-        let verdict = if q.too_large { ": the fit is WRONG (see the warning)" } else { "" };
-        out!(
-            "noise floor {:>10.4} mm  (the RMS is {:.2}x what the {} noise allows{verdict})",
-            q.floor_mm,
-            q.ratio,
-            q.noise
-        );
-    }
+    print_fit_quality(r);
     let above = match r.outlier_distance_threshold {
         Some(d) => format!("Mahalanobis distance above {d:.3} σ"),
         None => format!("above {} mm", fmt_opt(r.outlier_threshold_mm)),

@@ -246,6 +246,7 @@ fn moving_hand(
             times: (0..frames).map(|f| f as f64 / MARKER_HZ).collect(),
             positions: clean.iter().map(|c| Some(c[m])).collect(),
             zero_frames: 0,
+            frames_claimed: None,
             units: "mm".into(),
             format: "sim",
         })

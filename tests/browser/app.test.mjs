@@ -707,20 +707,24 @@ function labFiles(trialCsv) {
   return { markers, glove };
 }
 
+// Files ([name, text]) dropped on the canvas together, as a user drops them.
+async function dropFiles(page, files) {
+  await page.evaluate((files) => {
+    const dt = new DataTransfer();
+    for (const [name, text] of files) dt.items.add(new File([text], name, { type: 'text/plain' }));
+    const canvas = document.getElementById('fingercal_canvas');
+    for (const type of ['dragenter', 'dragover', 'drop']) {
+      canvas.dispatchEvent(new DragEvent(type, { dataTransfer: dt, bubbles: true, cancelable: true }));
+    }
+  }, files);
+}
+
 test('lab recordings: dropped or opened, aligned, shown and calibrated', async () => {
   const { page, errors, api, frames, until, layout, centre, report } = await openApp();
   await frames(3);
   await api('simulate_json', '{"poses": 2400, "rate_hz": 100, "cycles": 6, "noise_angle": 0.01, "seed": 7}');
   const { markers, glove } = labFiles(await api('trial_csv'));
-  await page.evaluate(({ markers, glove }) => {
-    const dt = new DataTransfer();
-    dt.items.add(new File([markers], 'session.csv', { type: 'text/csv' }));
-    dt.items.add(new File([glove], 'glove.csv', { type: 'text/csv' }));
-    const canvas = document.getElementById('fingercal_canvas');
-    for (const type of ['dragenter', 'dragover', 'drop']) {
-      canvas.dispatchEvent(new DragEvent(type, { dataTransfer: dt, bubbles: true, cancelable: true }));
-    }
-  }, { markers, glove });
+  await dropFiles(page, [['session.csv', markers], ['glove.csv', glove]]);
   await until('the import', () => JSON.parse(window.fingercal.lab_json()).report !== null);
   await until('the cost curve', () => JSON.parse(window.fingercal.lab_json()).cost_done);
   let lab = JSON.parse(await api('lab_json'));
@@ -777,6 +781,56 @@ test('lab recordings: dropped or opened, aligned, shown and calibrated', async (
   assert.equal(await api('run'), 'converged');
   const fit = await report();
   assert.ok(fit.rms_mm < 2, `rms ${fit.rms_mm}`);
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+// A moving hand (README "From a moving hand"): the recording of
+// assets/lab/ dropped with its glove log, the fingertip and the hand
+// markers proposed from the labels; a hand marker unticked and ticked again
+// by the mouse, Import pressed, the fit run: in the hand's frame it reaches
+// the noise floor, where the tracker's frame missed by 100 mm.
+test('a moving hand: dropped, hand markers picked, imported and fitted', async () => {
+  const { page, errors, api, frames, until, layout, centre, report } = await openApp();
+  await page.setViewportSize({ width: 1280, height: 800 });
+  await frames(3);
+  const read = (f) => fs.readFileSync(path.join(root, 'assets/lab', f), 'utf8');
+  const [markers, glove] = [read('moving_hand.tsv'), read('moving_hand_glove.csv')];
+  await dropFiles(page, [['moving_hand.tsv', markers], ['moving_hand_glove.csv', glove]]);
+  await until('the import', () => JSON.parse(window.fingercal.lab_json()).report !== null);
+  let lab = JSON.parse(await api('lab_json'));
+  assert.equal(lab.marker, 'FINGERTIP');
+  assert.deepEqual(lab.hand_markers, ['HAND_TOP', 'HAND_LEFT', 'HAND_RIGHT']);
+  assert.equal(lab.proposed, true);
+  // Untick HAND_TOP, and tick it again, by the mouse.
+  await frames(3);
+  const tick = async (label) => {
+    const l = await layout();
+    assert.ok(l[`lab_hand_${label}`], `the ${label} box is drawn`);
+    await page.mouse.click(...centre(l[`lab_hand_${label}`]));
+    await frames(3);
+  };
+  await tick('HAND_TOP');
+  assert.deepEqual(JSON.parse(await api('lab_json')).hand_markers, ['HAND_LEFT', 'HAND_RIGHT']);
+  await tick('HAND_TOP');
+  assert.deepEqual(JSON.parse(await api('lab_json')).hand_markers, ['HAND_LEFT', 'HAND_RIGHT', 'HAND_TOP']);
+  const t0 = Date.now();
+  await page.mouse.click(...centre((await layout()).lab_import));
+  await until('the import in the hand frame', () => JSON.parse(window.fingercal.lab_json()).proposed === false);
+  lab = JSON.parse(await api('lab_json'));
+  const r = lab.report;
+  console.log(`moving hand: offset ${r.offset_s.toFixed(4)} s (confidence ${r.confidence.toFixed(2)}), hand travel ${r.hand.travel_mm.map((v) => v.toFixed(0)).join(' x ')} mm, residual ${r.hand.residual_rms_mm.toFixed(2)} mm, import ${lab.import_ms.toFixed(0)} ms (click to report ${Date.now() - t0} ms)`);
+  assert.ok(Math.abs(r.offset_s - 0.43) < 0.005, `offset ${r.offset_s}`);
+  assert.ok(r.hand.travel_mm[0] > 200);
+  assert.equal(r.dropped_hand_gap, 10);
+  assert.equal(await api('run'), 'converged');
+  const fit = await report();
+  assert.ok(fit.rms_mm < 2 && !fit.fit_quality.too_large, `rms ${fit.rms_mm}`);
+  await frames(4);
+  const l = await layout();
+  assert.ok(l.lab_hand_residual, 'the residual plot is drawn');
+  const st = await renderedStats(page, 'browser-moving-hand-1280x800.png');
+  assert.ok(st.variance > 100 && st.distinctColors > 50, `blank page? ${JSON.stringify(st)}`);
   assert.deepEqual(errors, []);
   await page.close();
 });

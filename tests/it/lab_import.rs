@@ -310,9 +310,19 @@ fn bad_c3d_files_are_refused_whole() {
     let bytes = c3d_bytes(&s);
     let glove = glove_text(&s, false);
     let opts = ImportOptions::new("FINGERTIP");
-    for cut in [10, 600, bytes.len() / 2, bytes.len() - 7] {
+    for cut in [10, 600] {
         let e = import_error(&bytes[..cut], "m.c3d", &glove, &opts);
         assert!(e.starts_with("m.c3d: not a readable C3D file"), "cut at {cut}: {e}");
+    }
+    // Cut short in its data, a file is read to its last whole frame, as
+    // ezc3d reads it, and the import says so.
+    for cut in [bytes.len() / 2, bytes.len() - 7] {
+        let imported =
+            import_bytes((&bytes[..cut], "m.c3d"), (glove.as_bytes(), "g.csv"), &Model::index_finger(), &opts);
+        let r = imported.unwrap_or_else(|e| panic!("cut at {cut}: {e}")).report;
+        let w = r.warnings.join("\n");
+        assert!(w.contains("claims 600 frames but holds"), "cut at {cut}: {w}");
+        assert!(r.marker_frames < 600);
     }
     let mut corrupt = bytes.clone();
     corrupt[512 + 3] = 0x99; // the processor type

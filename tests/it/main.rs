@@ -38,6 +38,7 @@ mod app_lab;
 mod app_state;
 #[cfg(feature = "app")]
 mod exercises;
+mod ezc3d_files;
 #[cfg(feature = "app")]
 mod snapshots;
 #[cfg(feature = "app")]

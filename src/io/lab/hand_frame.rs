@@ -335,6 +335,7 @@ mod tests {
             times,
             positions,
             zero_frames: 0,
+            frames_claimed: None,
             units: "mm".into(),
             format: "CSV",
         }

@@ -39,6 +39,12 @@ impl Imported {
                 ));
             }
         }
+        if let Some(claimed) = self.tip.frames_claimed {
+            self.report.warnings.push(format!(
+                "the marker file claims {claimed} frames but holds {}: those are read (a file cut short?)",
+                self.tip.positions.len()
+            ));
+        }
         if let Some(w) = self.hand.as_ref().and_then(HandFrame::skin_warning) {
             self.report.warnings.push(w);
         }

@@ -325,6 +325,7 @@ impl Columns {
             times: times.clone(),
             positions,
             zero_frames,
+            frames_claimed: None,
             units: String::new(),
             format: "",
         };

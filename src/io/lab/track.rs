@@ -17,6 +17,9 @@ pub struct MarkerTrack {
     /// Frames given as exactly (0, 0, 0), which trackers write for a marker
     /// they lost: gaps among `positions`, counted for the report.
     pub zero_frames: usize,
+    /// The frames the file claims when it holds fewer (a C3D cut short,
+    /// read to its last whole frame as ezc3d reads it).
+    pub frames_claimed: Option<usize>,
     /// The units the file gave (or what was assumed).
     pub units: String,
     /// `C3D`, `TRC`, `Qualisys TSV`, `Vicon CSV` or `CSV`.
