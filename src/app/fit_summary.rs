@@ -3,9 +3,15 @@
 
 use super::panel::Panel;
 use super::session::AppState;
+use crate::calibration::FitQuality;
 
 #[derive(Default)]
-pub struct FitSummary;
+pub struct FitSummary {
+    /// The fit against its noise floor, for the calibration revision it
+    /// was computed at (once the solver stops: a floor costs a pass over
+    /// every pose).
+    quality: Option<(u64, Option<FitQuality>)>,
+}
 
 /// A value, or the reason it has none.
 fn or_reason(v: Option<f64>, fmt: impl Fn(f64) -> String, reason: &str) -> String {
@@ -15,6 +21,11 @@ fn or_reason(v: Option<f64>, fmt: impl Fn(f64) -> String, reason: &str) -> Strin
 impl Panel for FitSummary {
     fn ui(&mut self, ui: &mut egui::Ui, state: &mut AppState) {
         let cal = &state.cal;
+        if cal.stop_reason().is_some() && self.quality.as_ref().is_none_or(|q| q.0 != cal.revision()) {
+            self.quality = Some((cal.revision(), cal.fit_quality()));
+        }
+        let wrong =
+            self.quality.as_ref().filter(|q| q.0 == cal.revision()).and_then(|q| q.1.as_ref()).filter(|q| q.too_large);
         let stats = cal.statistics();
         egui::Grid::new("fit").num_columns(2).show(ui, |ui| {
             ui.label("Iteration");
@@ -51,6 +62,19 @@ impl Panel for FitSummary {
                 .on_hover_text("condition number sigma_1 / sigma_r of the scaled D at the current parameters");
             ui.end_row();
             ui.label("Status");
+            if let (Some(r), Some(q)) = (cal.stop_reason(), wrong) {
+                // Not "converged" as if all were well (DESIGN §4.5 fit_quality).
+                let text = format!(
+                    "stopped: {}, but the fit is wrong: RMS {:.1}x the {:.2} mm noise floor",
+                    r.describe(),
+                    q.ratio,
+                    q.floor_mm
+                );
+                let tip = q.warning().unwrap_or_default();
+                ui.label(egui::RichText::new(text).strong().color(ui.visuals().warn_fg_color)).on_hover_text(tip);
+                ui.end_row();
+                return;
+            }
             ui.strong(match cal.stop_reason() {
                 Some(r) => format!("stopped: {}", r.describe()),
                 None if state.running => {

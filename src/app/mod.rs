@@ -84,7 +84,7 @@ impl SidePanels {
             simulate: SimulatePanel,
             select: SelectPanel,
             solver: SolverControls::default(),
-            fit: FitSummary,
+            fit: FitSummary::default(),
             check: FitCheck::new(tx.clone()),
             reduction: ReductionLog,
             parameters: ParameterTable::default(),

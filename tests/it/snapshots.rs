@@ -532,6 +532,31 @@ fn snapshot_lab_alignment_view_with_a_moving_hand() {
     h.snapshot("35_lab_moving_hand");
 }
 
+/// The same recording with the hand markers unticked: the fit converges to
+/// a wrong answer, and the status says so rather than "converged".
+#[test]
+fn a_fit_far_above_its_noise_floor_is_called_wrong_in_the_app() {
+    let mut h = app_at((1280, 1000), true);
+    let sess = crate::moving_hand::session(24.0, 1);
+    let s = &mut h.state_mut().state;
+    s.lab.hand_markers.clear();
+    s.add_lab_file(fingercal::io::lab::LabFile::Markers, "hand.tsv", sess.qualisys_tsv().into_bytes());
+    s.lab.hand_markers.clear();
+    s.add_lab_file(fingercal::io::lab::LabFile::Glove, "glove.csv", sess.glove_csv(false).into_bytes());
+    assert!(s.lab.imported.as_ref().unwrap().report.hand.is_none());
+    s.run_to_end();
+    h.run_steps(3);
+    assert!(h.query_by_label_contains("but the fit is wrong: RMS").is_some(), "the status says the fit is wrong");
+    // In the hand's frame the same recording fits, and the status is plain again.
+    let s = &mut h.state_mut().state;
+    s.lab.hand_markers = fingercal::sim::HAND_LABELS.iter().map(|l| l.to_string()).collect();
+    s.import_lab().unwrap();
+    s.run_to_end();
+    h.run_steps(3);
+    assert!(h.query_by_label_contains("but the fit is wrong").is_none());
+    assert!(h.query_by_label_contains("stopped: converged").is_some());
+}
+
 /// A 100 000-pose trial: the plots drawn through each pixel column's min and
 /// max, the 3D traces through 1 pose in 25, and at most 150 of its outliers
 /// marked, the legend saying how many.

@@ -227,7 +227,7 @@ impl Layout {
 
 /// A signed 16-bit count read back as the unsigned one it is.
 fn unsigned(v: f64) -> f64 {
-    if v < 0.0 && v >= -32768.0 {
+    if (-32768.0..0.0).contains(&v) {
         v + 65536.0
     } else {
         v
