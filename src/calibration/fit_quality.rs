@@ -9,6 +9,9 @@ use serde::Serialize;
 use super::noise_model::NoiseModel;
 use super::solver::Calibration;
 
+/// Most poses the floor's mean is taken over.
+const FLOOR_POSES: usize = 5000;
+
 /// An RMS more than this many times the floor is a fit that is wrong.
 pub const FIT_FLOOR_RATIO: f64 = 3.0;
 
@@ -53,10 +56,17 @@ fn floor_and_glove_share(cal: &Calibration, noise: &NoiseModel) -> Option<(f64, 
     if m == 0 || noise.input_rad.len() != k {
         return None;
     }
-    let forward = model.forward_trig(cal.parameters(), &trial.inputs, None);
+    // A mean over poses: an even sub-sample of at most FLOOR_POSES gives it
+    // to well under a percent, and keeps a 100 000-pose trial's check to
+    // milliseconds (the app makes it when the solver stops).
+    let step = m.div_ceil(FLOOR_POSES).max(1);
+    let inputs: Vec<f64> =
+        (0..m).step_by(step).flat_map(|p| trial.inputs[p * k..(p + 1) * k].iter().copied()).collect();
+    let n = inputs.len() / k.max(1);
+    let forward = model.forward_trig(cal.parameters(), &inputs, None);
     let jq = model.input_jacobian_from_forward(cal.parameters(), &forward);
     let mean_trace =
-        (0..m).map(|p| noise.pose_covariance(&jq[p * k * 3..(p + 1) * k * 3]).trace()).sum::<f64>() / m as f64;
+        (0..n).map(|p| noise.pose_covariance(&jq[p * k * 3..(p + 1) * k * 3]).trace()).sum::<f64>() / n as f64;
     let dof = (3 * m).saturating_sub(cal.identified().len()) as f64 / (3 * m) as f64;
     let floor = (mean_trace * dof).sqrt();
     let tracker = 3.0 * noise.position_mm.powi(2);

@@ -59,7 +59,8 @@ fn floor_mm(cal: &Calibration, imp: &Imported) -> f64 {
 }
 
 /// Seeds 1 and 2. Over seeds 1 to 6 the largest of d2, d3 and d4's errors
-/// is 1.2, 1.4, 4.7, 4.0, 1.6 and 0.9 se: the offset comes out 0.7 to
+/// was 1.2, 1.4, 4.7, 4.0, 1.6 and 0.9 se (before the search's warm start;
+/// seeds 1 and 2 are now at 1.3 and 1.5): the offset comes out 0.7 to
 /// 1.0 ms late (the hand markers' noise, even smoothed, pulls the RMS
 /// search), and with the exact offset given seeds 3 and 4 are within 2.3 se.
 #[test]
