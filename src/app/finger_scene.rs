@@ -299,7 +299,7 @@ fn linkage(state: &AppState, frames: &[Frame], scale: f32, axis_color: [f32; 4])
         let label = |input: &str| format!("z{} ({input} axis)", k as i64 - 1);
         match joint {
             Joint::Fixed { .. } if k == 0 => {}
-            Joint::Linear { input, .. } if optional_sensor(input) => {
+            Joint::Linear { input, .. } | Joint::Coupled { inputs: [input, _], .. } if optional_sensor(input) => {
                 out.segments.push(Segment { a, b, radius: 1.2 * scale, color: INITIAL });
                 out.spheres.push(Sphere { center: a, radius: 2.5 * scale, color: INITIAL });
                 let centre = a + z * (b - a).dot(&z);
@@ -307,7 +307,7 @@ fn linkage(state: &AppState, frames: &[Frame], scale: f32, axis_color: [f32; 4])
                 out.labels.push((centre + z * 22.0 * scale, label(input)));
             }
             Joint::Fixed { .. } => out.segments.push(Segment { a, b, radius: 3.5 * scale, color: BONE }),
-            Joint::Linear { input, .. } | Joint::Measured { input } => {
+            Joint::Linear { input, .. } | Joint::Measured { input } | Joint::Coupled { inputs: [input, _], .. } => {
                 out.segments.push(Segment { a, b, radius: 3.5 * scale, color: BONE });
                 out.spheres.push(Sphere { center: a, radius: 4.8 * scale, color: JOINT });
                 if !first_axis_drawn {

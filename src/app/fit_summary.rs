@@ -24,8 +24,12 @@ impl Panel for FitSummary {
         if cal.stop_reason().is_some() && self.quality.as_ref().is_none_or(|q| q.0 != cal.revision()) {
             self.quality = Some((cal.revision(), cal.fit_quality()));
         }
-        let wrong =
-            self.quality.as_ref().filter(|q| q.0 == cal.revision()).and_then(|q| q.1.as_ref()).filter(|q| q.too_large);
+        let wrong = self
+            .quality
+            .as_ref()
+            .filter(|q| q.0 == cal.revision())
+            .and_then(|q| q.1.as_ref())
+            .filter(|q| q.too_large || q.rough);
         let stats = cal.statistics();
         egui::Grid::new("fit").num_columns(2).show(ui, |ui| {
             ui.label("Iteration");
@@ -64,8 +68,9 @@ impl Panel for FitSummary {
             ui.label("Status");
             if let (Some(r), Some(q)) = (cal.stop_reason(), wrong) {
                 // Not "converged" as if all were well (DESIGN §4.5 fit_quality).
+                let verdict = if q.too_large { "the fit is wrong" } else { "rougher than the noise allows" };
                 let text = format!(
-                    "stopped: {}, but the fit is wrong: RMS {:.1}x the {:.2} mm noise floor",
+                    "stopped: {}, but {verdict}: RMS {:.1}x the {:.2} mm noise floor",
                     r.describe(),
                     q.ratio,
                     q.floor_mm

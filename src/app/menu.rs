@@ -6,35 +6,7 @@ use super::{platform, FingercalApp};
 impl FingercalApp {
     pub(super) fn menu(&mut self, ui: &mut egui::Ui) {
         egui::MenuBar::new().ui(ui, |ui| {
-            ui.menu_button("File", |ui| {
-                if ui.button("Open trial…").clicked() {
-                    platform::pick_file(self.driver.tx.clone(), ui.ctx().clone(), platform::PickFor::Trial);
-                    ui.close();
-                }
-                if ui.button("Open model JSON…").clicked() {
-                    platform::pick_file(self.driver.tx.clone(), ui.ctx().clone(), platform::PickFor::Model);
-                    ui.close();
-                }
-                if ui.button("Export report JSON").clicked() {
-                    platform::save_text("fingercal-report.json", self.state.report_json());
-                    ui.close();
-                }
-                if ui.button("Export calibrated model JSON").clicked() {
-                    platform::save_text("fingercal-model.json", self.state.calibrated_model_json());
-                    ui.close();
-                }
-                if ui.button("Export residuals CSV").clicked() {
-                    platform::save_text("fingercal-residuals.csv", self.state.residuals_csv());
-                    ui.close();
-                }
-                if ui
-                    .add_enabled(self.state.pose_selection().is_some(), egui::Button::new("Export pose selection JSON"))
-                    .clicked()
-                {
-                    platform::save_text("fingercal-selection.json", self.state.selection_json());
-                    ui.close();
-                }
-            });
+            self.file_menu(ui);
             let view_menu = ui.menu_button("View", |ui| {
                 let r = ui.checkbox(&mut self.dark, "Dark theme");
                 if self.state.layout.named("dark_theme", r).changed() {
@@ -75,6 +47,49 @@ impl FingercalApp {
             }
             ui.separator();
             ui.label(egui::RichText::new("fingercal — open-loop kinematic calibration of the index finger").weak());
+        });
+    }
+
+    /// File: open, the sensor parameters, export.
+    fn file_menu(&mut self, ui: &mut egui::Ui) {
+        ui.menu_button("File", |ui| {
+            if ui.button("Open trial…").clicked() {
+                platform::pick_file(self.driver.tx.clone(), ui.ctx().clone(), platform::PickFor::Trial);
+                ui.close();
+            }
+            if ui.button("Open model JSON…").clicked() {
+                platform::pick_file(self.driver.tx.clone(), ui.ctx().clone(), platform::PickFor::Model);
+                ui.close();
+            }
+            let mut sensors = self.state.sensor_parameters_on();
+            let r = ui.checkbox(&mut sensors, "Glove sensors as parameters").on_hover_text(
+                "read each glove input as a raw sensor, θ = gain · reading + offset, and identify every gain \
+             and offset (gain_theta2, offset_theta2, …; DESIGN §4.12)",
+            );
+            self.state.layout.record("sensor_parameters", r.rect);
+            if r.changed() {
+                let _ = self.state.set_sensor_parameters(sensors);
+            }
+            ui.separator();
+            if ui.button("Export report JSON").clicked() {
+                platform::save_text("fingercal-report.json", self.state.report_json());
+                ui.close();
+            }
+            if ui.button("Export calibrated model JSON").clicked() {
+                platform::save_text("fingercal-model.json", self.state.calibrated_model_json());
+                ui.close();
+            }
+            if ui.button("Export residuals CSV").clicked() {
+                platform::save_text("fingercal-residuals.csv", self.state.residuals_csv());
+                ui.close();
+            }
+            if ui
+                .add_enabled(self.state.pose_selection().is_some(), egui::Button::new("Export pose selection JSON"))
+                .clicked()
+            {
+                platform::save_text("fingercal-selection.json", self.state.selection_json());
+                ui.close();
+            }
         });
     }
 }

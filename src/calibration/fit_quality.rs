@@ -14,6 +14,10 @@ const FLOOR_POSES: usize = 5000;
 
 /// An RMS more than this many times the floor is a fit that is wrong.
 pub const FIT_FLOOR_RATIO: f64 = 3.0;
+/// An RMS more than this many times the floor is rougher than the noise
+/// allows: the noise model is too small, or the model lacks a term (a
+/// coupled sensor leaves a fit 1.6x its floor, `tests/it/coupled_sensors.rs`).
+pub const ROUGH_FIT_RATIO: f64 = 1.5;
 
 /// The floor, and where the fit stands against it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -26,6 +30,8 @@ pub struct FitQuality {
     pub noise: &'static str,
     /// `ratio` above `FIT_FLOOR_RATIO`.
     pub too_large: bool,
+    /// `ratio` above `ROUGH_FIT_RATIO` (and not `too_large`).
+    pub rough: bool,
     /// The glove's share of the floor's variance (J_q Σ_q J_q^T against σ_t² I).
     pub glove_share: f64,
     /// What to check when it is.
@@ -33,11 +39,20 @@ pub struct FitQuality {
 }
 
 /// The likely causes of a fit far above its floor, in the order to check them.
-const CAUSES: [&str; 4] = [
+const CAUSES: [&str; 5] = [
     "the hand moved during the recording: give --hand-markers so the fingertip is fitted in the hand's frame",
     "a wrong clock offset between the glove and the tracker: check the import's confidence, or give --offset",
     "a wrong --map: a glove column on the wrong input",
     "the wrong marker: --marker names another finger's tip, or a marker that is not the fingertip",
+    "a glove sensor that also reads another joint (crosstalk): declare a coupled joint in the model (DESIGN §4.12)",
+];
+
+/// What leaves a fit a little above its floor.
+const ROUGH_CAUSES: [&str; 3] = [
+    "the noise is larger than the noise model says: give the glove's and the tracker's σ (--input-noise, \
+     --position-noise, or the trial's # noise: line)",
+    "a glove sensor that also reads another joint (crosstalk): declare a coupled joint in the model (DESIGN §4.12)",
+    "a parameter the model holds fixed (an axis tilt, a sensor's gain) that this finger does not share",
 ];
 
 /// √(mean over poses of trace C_p · (3m − L)/3m): the expected RMS of a
@@ -86,13 +101,27 @@ impl Calibration {
             None => (NoiseModel::paper(self.model()), "paper"),
         };
         let (floor_mm, glove_share) = floor_and_glove_share(self, &noise)?;
-        let ratio = self.fit().rms_mm / floor_mm;
+        // A robust loss is chosen for trials with outliers: the inliers' RMS
+        // is the one the noise speaks for.
+        let rms = match self.options().loss {
+            super::Loss::Linear => self.fit().rms_mm,
+            _ => self.residuals().inliers.rms_mm.unwrap_or(self.fit().rms_mm),
+        };
+        let ratio = rms / floor_mm;
         if !ratio.is_finite() {
             return None;
         }
         let too_large = ratio > FIT_FLOOR_RATIO;
-        let causes = if too_large { CAUSES.iter().map(|c| c.to_string()).collect() } else { Vec::new() };
-        Some(FitQuality { floor_mm, ratio, noise: source, too_large, glove_share, causes })
+        let rough = !too_large && ratio > ROUGH_FIT_RATIO;
+        let causes: &[&str] = if too_large {
+            &CAUSES
+        } else if rough {
+            &ROUGH_CAUSES
+        } else {
+            &[]
+        };
+        let causes = causes.iter().map(|c| c.to_string()).collect();
+        Some(FitQuality { floor_mm, ratio, noise: source, too_large, rough, glove_share, causes })
     }
 
     /// Least squares on a trial whose noise model (given, or declared in
@@ -119,14 +148,17 @@ impl Calibration {
 impl FitQuality {
     /// The warning a fit far above its floor gets (report, CLI, app).
     pub fn warning(&self) -> Option<String> {
-        self.too_large.then(|| {
-            let noise = if self.noise == "given" { "the given noise" } else { "the paper's noise (0.035 rad, 0.5 mm)" };
-            format!(
-                "the fit is wrong: its RMS is {:.1}x the {:.2} mm that {noise} allows; likely causes: {}",
-                self.ratio,
-                self.floor_mm,
-                self.causes.join("; ")
-            )
-        })
+        let noise = if self.noise == "given" { "the given noise" } else { "the paper's noise (0.035 rad, 0.5 mm)" };
+        let verdict = match (self.too_large, self.rough) {
+            (true, _) => "the fit is wrong",
+            (false, true) => "the fit is rougher than the noise allows",
+            _ => return None,
+        };
+        Some(format!(
+            "{verdict}: its RMS is {:.1}x the {:.2} mm that {noise} allows; likely causes: {}",
+            self.ratio,
+            self.floor_mm,
+            self.causes.join("; ")
+        ))
     }
 }

@@ -19,7 +19,8 @@ const CHECK_POSES: usize = 2000;
 
 /// The model with the unidentifiable sensor parameters fixed, and why each was.
 pub fn fix_unidentifiable_sensors(model: &Model, inputs: &[f64]) -> (Model, Vec<String>) {
-    let sensors: Vec<usize> = model.sensor_parameters().iter().flat_map(|s| [s.gain, s.offset]).collect();
+    let sensors: Vec<usize> =
+        model.sensor_parameters().iter().flat_map(crate::kinematics::SensorParameters::indexes).collect();
     let k = model.n_inputs().max(1);
     let m = inputs.len() / k;
     if sensors.iter().all(|j| !model.parameters()[*j].identify) || m < 2 {
@@ -76,10 +77,14 @@ pub fn fix_unidentifiable_sensors(model: &Model, inputs: &[f64]) -> (Model, Vec<
             .filter(|p| p.1.abs() > 0.1)
             .map(|&(r, v)| format!("{v:+.2} {}", model.parameter_name(identified[r])))
             .collect();
-        let kappa = if kappa.is_finite() { format!("{kappa:.2e}") } else { "infinite".into() };
+        let kappa = if kappa.is_finite() {
+            format!("a condition number of {kappa:.2e}")
+        } else {
+            "a zero singular value".into()
+        };
         notes.push(format!(
             "{} is not identifiable from this trial and stays at its initial value: with it the column-scaled D has \
-             a condition number of {kappa}, its weakest direction {:+.2} {}{}{}",
+             {kappa}, its weakest direction {:+.2} {}{}{}",
             model.parameter_name(identified[c]),
             s.v[(c, last)],
             model.parameter_name(identified[c]),

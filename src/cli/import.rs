@@ -133,7 +133,7 @@ impl ModelArg {
 impl TrialArgs {
     /// The model, the trial (read, or imported from the lab's pair) and its name for messages.
     pub fn load(&self) -> Result<(Model, Trial, String)> {
-        let model = self.model.load()?;
+        let mut model = self.model.load()?;
         let (trial, name) = match self.trial.as_deref() {
             Some(p) if !self.lab.given() => (Trial::load(p, &model)?, p.display().to_string()),
             Some(_) => return Err(fingercal::Error::new("give a trial file or --markers/--glove, not both")),
@@ -143,6 +143,7 @@ impl TrialArgs {
                     eprintln!("warning: import: {w}");
                 }
                 let name = self.lab.markers.as_deref().map_or_else(String::new, |m| m.display().to_string());
+                model = imported.model;
                 (imported.trial, name)
             }
         };

@@ -50,7 +50,11 @@ fn print_report_header(r: &Report, trial: &Trial) {
 /// The noise floor's line: the RMS against what the noise allows.
 fn print_fit_quality(r: &Report) {
     let Some(q) = &r.fit_quality else { return };
-    let verdict = if q.too_large { ": the fit is WRONG (see the warning)" } else { "" };
+    let verdict = match (q.too_large, q.rough) {
+        (true, _) => ": the fit is WRONG (see the warning)",
+        (false, true) => ": rougher than the noise allows (see the warning)",
+        _ => "",
+    };
     out!(
         "noise floor {:>10.4} mm  (the RMS is {:.2}x what the {} noise allows{verdict})",
         q.floor_mm,
@@ -115,7 +119,11 @@ pub fn print_report(r: &Report, trial: &Trial) {
     if let Some(v) = &r.validation {
         print_validation(v);
     }
-    let wrong = if r.fit_quality.as_ref().is_some_and(|q| q.too_large) { ", to a fit that is wrong" } else { "" };
+    let wrong = match &r.fit_quality {
+        Some(q) if q.too_large => ", to a fit that is wrong",
+        Some(q) if q.rough => ", to a fit rougher than the noise allows",
+        _ => "",
+    };
     let stopped = r.stop_message.as_deref().unwrap_or("not stopped");
     out!("iterations  {:>10}     stopped: {stopped}{wrong}", r.iterations);
     out!(

@@ -5,8 +5,13 @@
 //!
 //! ```json
 //! {"trial": "session1.tsv", "model": "index finger",
-//!  "sensors": {"theta2": {"gain": 0.0012, "offset": -0.30, "gain_se": 2e-6, "offset_se": 0.001}}}
+//!  "sensors": {"theta2": {"gain": 0.0012, "offset": -0.30, "gain_se": 2e-6, "offset_se": 0.001},
+//!              "base": {"gain": 1.0, "offset": 0.0,
+//!                       "cross": {"input": "theta2", "gain": 0.08, "gain_se": 0.001}}}}
 //! ```
+//!
+//! A coupled joint (θ = g₁ r₁ + g₂ r₂ + o) is keyed by its first input, and
+//! `cross` gives the second sensor's gain.
 
 use std::collections::BTreeMap;
 
@@ -26,6 +31,19 @@ pub struct Sensor {
     pub gain_se: Option<f64>,
     #[serde(default)]
     pub offset_se: Option<f64>,
+    /// A coupled joint's second sensor.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cross: Option<Cross>,
+}
+
+/// The second sensor of a coupled joint: θ = gain · r + cross.gain · r₂ + offset.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Cross {
+    pub input: String,
+    pub gain: f64,
+    #[serde(default)]
+    pub gain_se: Option<f64>,
 }
 
 /// A glove's calibration, by model input.
@@ -62,6 +80,11 @@ impl SensorFile {
                     offset: p[s.offset],
                     gain_se: se[s.gain].and_then(finite),
                     offset_se: se[s.offset].and_then(finite),
+                    cross: s.cross.as_ref().map(|(input, j)| Cross {
+                        input: input.clone(),
+                        gain: p[*j],
+                        gain_se: se[*j].and_then(finite),
+                    }),
                 };
                 (s.input.clone(), sensor)
             })
@@ -91,6 +114,19 @@ impl SensorFile {
                 .in_file(name));
             }
             check_gain(s.gain, s.offset, input).map_err(|e| e.in_file(name))?;
+            if let Some(c) = &s.cross {
+                let known = model.inputs().iter().any(|i| i.name == c.input);
+                let msg = if c.input == *input {
+                    format!("the sensor `{input}` is coupled to itself")
+                } else if !known {
+                    format!("the sensor `{input}` is coupled to `{}`, which the model does not have", c.input)
+                } else if !c.gain.is_finite() {
+                    format!("the cross gain of `{input}` (from `{}`) is {}", c.input, c.gain)
+                } else {
+                    continue;
+                };
+                return Err(Error::new(msg).in_file(name));
+            }
         }
         Ok(file)
     }
@@ -102,16 +138,33 @@ impl SensorFile {
         SensorFile::parse(text.trim_start_matches('\u{feff}'), &name, model)
     }
 
-    /// Readings made angles, θ = gain · r + offset, in place: `values` is
-    /// row-major with the model's inputs as columns.
+    /// Readings made angles, θ = gain · r + offset (+ a cross gain times
+    /// the second reading), in place: `values` is row-major with the
+    /// model's inputs as columns. Every angle comes from the row's readings.
     pub fn apply(&self, model: &Model, values: &mut [f64]) {
         let k = model.n_inputs().max(1);
-        for (c, input) in model.inputs().iter().enumerate() {
-            if let Some(s) = self.sensors.get(&input.name) {
-                for row in values.chunks_mut(k) {
-                    row[c] = s.gain * row[c] + s.offset;
-                }
+        let column = |name: &str| model.inputs().iter().position(|i| i.name == name);
+        let plan: Vec<(usize, &Sensor, Option<usize>)> = self
+            .sensors
+            .iter()
+            .filter_map(|(input, s)| Some((column(input)?, s, s.cross.as_ref().and_then(|c| column(&c.input)))))
+            .collect();
+        let mut readings = vec![0.0; k];
+        for row in values.chunks_exact_mut(k) {
+            readings.copy_from_slice(row);
+            for &(c, s, second) in &plan {
+                let cross = match (second, &s.cross) {
+                    (Some(j), Some(x)) => x.gain * readings[j],
+                    _ => 0.0,
+                };
+                row[c] = s.gain * readings[c] + cross + s.offset;
             }
         }
+    }
+
+    /// The model that reads this file's inputs as angles (`Model::reading_angles`).
+    pub fn model_for(&self, model: &Model) -> Result<Model> {
+        let inputs: Vec<&str> = self.sensors.keys().map(String::as_str).collect();
+        model.reading_angles(&inputs)
     }
 }

@@ -49,6 +49,8 @@ pub(crate) struct PreparedLink {
     pub fixed: (f64, f64),
     pub slope: f64,
     pub offset: f64,
+    /// A coupled joint's second gain (0 otherwise).
+    pub cross: f64,
     /// The link's parameter indices (DH: s, a, alpha; Hayati: d, alpha, beta).
     pub p: [usize; 3],
 }
@@ -68,10 +70,13 @@ impl Prepared {
                     Convention::Dh => ([params[l.p[0]], params[l.p[1]]], params[l.p[2]], 0.0),
                     Convention::Hayati => ([params[l.p[0]], 0.0], params[l.p[1]], params[l.p[2]]),
                 };
-                let (fixed, slope, offset) = match l.joint {
-                    JointIndex::Fixed(j) => (params[j].sin_cos(), 0.0, 0.0),
-                    JointIndex::Measured(_) => ((0.0, 1.0), 1.0, 0.0),
-                    JointIndex::Linear { slope, offset, .. } => ((0.0, 1.0), params[slope], params[offset]),
+                let (fixed, slope, offset, cross) = match l.joint {
+                    JointIndex::Fixed(j) => (params[j].sin_cos(), 0.0, 0.0, 0.0),
+                    JointIndex::Measured(_) => ((0.0, 1.0), 1.0, 0.0, 0.0),
+                    JointIndex::Linear { slope, offset, .. } => ((0.0, 1.0), params[slope], params[offset], 0.0),
+                    JointIndex::Coupled { gains, offset, .. } => {
+                        ((0.0, 1.0), params[gains[0]], params[offset], params[gains[1]])
+                    }
                 };
                 PreparedLink {
                     convention: l.convention,
@@ -82,6 +87,7 @@ impl Prepared {
                     fixed,
                     slope,
                     offset,
+                    cross,
                     p: l.p,
                 }
             })
@@ -97,6 +103,9 @@ pub(crate) fn apply_link(f: &Frame, link: &PreparedLink, inputs: &[f64]) -> (Fra
         JointIndex::Fixed(_) => link.fixed,
         JointIndex::Measured(i) => inputs[i].sin_cos(),
         JointIndex::Linear { input, .. } => (link.slope * inputs[input] + link.offset).sin_cos(),
+        JointIndex::Coupled { inputs: [i, j], .. } => {
+            (link.slope * inputs[i] + link.cross * inputs[j] + link.offset).sin_cos()
+        }
     };
     let c0 = f.rotation.column(0).into_owned();
     let c1 = f.rotation.column(1).into_owned();

@@ -34,12 +34,10 @@ impl Model {
             let b_next = p - origin_after[k]; // endpoint - o_i
             let ax = &axes[k];
             let theta_col = z_prev.cross(&b_i);
-            match link.joint {
-                JointIndex::Fixed(j) => out[j] += theta_col,
-                JointIndex::Measured(_) => {}
-                JointIndex::Linear { input, slope, offset } => {
-                    out[offset] += theta_col;
-                    out[slope] += theta_col * inputs[input];
+            if let (Some(j), reads) = link.joint.screw_parameters() {
+                out[j] += theta_col;
+                for (gain, input) in reads.into_iter().flatten() {
+                    out[gain] += theta_col * inputs[input];
                 }
             }
             match link.convention {

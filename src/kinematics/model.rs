@@ -38,6 +38,10 @@ pub enum Joint {
     Measured { input: String },
     /// theta = slope * input + offset (the base sensor: theta1 = m*base + b).
     Linear { input: String, slope: String, offset: String },
+    /// theta = gains[0] * inputs[0] + gains[1] * inputs[1] + offset: one
+    /// angle read by two sensors (DESIGN §4.12), as an abduction sensor
+    /// that also reads flexion, or a thumb's base.
+    Coupled { inputs: [String; 2], gains: [String; 2], offset: String },
 }
 
 /// One transform of the chain.
@@ -68,6 +72,24 @@ pub(crate) enum JointIndex {
     Fixed(usize),
     Measured(usize),
     Linear { input: usize, slope: usize, offset: usize },
+    Coupled { inputs: [usize; 2], gains: [usize; 2], offset: usize },
+}
+
+impl JointIndex {
+    /// The parameter whose column is the joint's screw z_{i-1} x (p - o_{i-1})
+    /// (a fixed theta, or a sensor's offset), and the (gain, input) pairs
+    /// whose columns are that screw times the input's reading.
+    #[inline(always)]
+    pub(crate) fn screw_parameters(self) -> (Option<usize>, [Option<(usize, usize)>; 2]) {
+        match self {
+            JointIndex::Fixed(j) => (Some(j), [None, None]),
+            JointIndex::Measured(_) => (None, [None, None]),
+            JointIndex::Linear { input, slope, offset } => (Some(offset), [Some((slope, input)), None]),
+            JointIndex::Coupled { inputs, gains, offset } => {
+                (Some(offset), [Some((gains[0], inputs[0])), Some((gains[1], inputs[1]))])
+            }
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -387,6 +409,16 @@ fn resolve_links(file: &ModelFile) -> Result<Vec<LinkIndex>> {
             Joint::Measured { input: i } => JointIndex::Measured(input(i, k)?),
             Joint::Linear { input: i, slope, offset } => {
                 JointIndex::Linear { input: input(i, k)?, slope: param(slope, k)?, offset: param(offset, k)? }
+            }
+            Joint::Coupled { inputs, gains, offset } => {
+                if inputs[0] == inputs[1] {
+                    return Err(Error::new(format!("link {k}'s coupled joint reads `{}` twice", inputs[0])));
+                }
+                JointIndex::Coupled {
+                    inputs: [input(&inputs[0], k)?, input(&inputs[1], k)?],
+                    gains: [param(&gains[0], k)?, param(&gains[1], k)?],
+                    offset: param(offset, k)?,
+                }
             }
         };
         let p = [param(names[0], k)?, param(names[1], k)?, param(names[2], k)?];

@@ -154,6 +154,11 @@ fn forward_batch<L: Lanes>(
                 let sc: [(f64, f64); W] = per_pose(|i| memo.sin_cos(l, theta[i]));
                 (lane(|i| sc[i].0), lane(|i| sc[i].1))
             }
+            JointIndex::Coupled { inputs: [r1, r2], .. } => {
+                let theta = per_pose(|i| link.slope * b.input(i, r1) + link.cross * b.input(i, r2) + link.offset);
+                let sc: [(f64, f64); W] = per_pose(|i| memo.sin_cos(l, theta[i]));
+                (lane(|i| sc[i].0), lane(|i| sc[i].1))
+            }
         };
         let x1 = lin(&c0, ct, &c1, st);
         let y1 = lin(&c1, ct, &c0, st.neg());
@@ -317,19 +322,14 @@ pub(crate) fn stacked_jacobian(
         let mut o_prev: V = [Lane::ZERO; 3];
         for (link, s) in prepared.links.iter().zip(states) {
             let wanted = |j: usize| col_of[j].is_some();
-            match link.joint {
-                JointIndex::Fixed(j) => {
-                    if wanted(j) {
-                        put(j, &cross_to(&s.z_prev, &p, &o_prev));
-                    }
-                }
-                JointIndex::Measured(_) => {}
-                JointIndex::Linear { input: which, slope, offset } => {
-                    if wanted(offset) || wanted(slope) {
-                        let theta = cross_to(&s.z_prev, &p, &o_prev);
-                        put(offset, &theta);
-                        let base: Lane = lane(|i| input(i, which));
-                        put(slope, &[theta[0] * base, theta[1] * base, theta[2] * base]);
+            if let (Some(j), reads) = link.joint.screw_parameters() {
+                let reads = reads.into_iter().flatten();
+                if wanted(j) || reads.clone().any(|(g, _)| wanted(g)) {
+                    let screw = cross_to(&s.z_prev, &p, &o_prev);
+                    put(j, &screw);
+                    for (gain, which) in reads {
+                        let r: Lane = lane(|i| input(i, which));
+                        put(gain, &[screw[0] * r, screw[1] * r, screw[2] * r]);
                     }
                 }
             }
@@ -364,7 +364,8 @@ pub(crate) fn stacked_jacobian(
 /// The derivative of each pose's endpoint with respect to each input, from a
 /// kept forward pass (of these parameters): m x k x 3, pose-major, then input,
 /// then x, y, z. A measured joint's column is z_{i-1} x (p - o_{i-1}), the
-/// screw of its theta; a linear joint's is that times its slope. An input no
+/// screw of its theta; a linear joint's is that times its slope, a coupled
+/// joint's that times each input's gain. An input no
 /// joint reads has a zero column. The errors-in-variables fit needs it.
 pub(crate) fn stacked_input_jacobian(prepared: &Prepared, k: usize, forward: &Forward) -> Vec<f64> {
     let m = forward.poses;
@@ -375,12 +376,14 @@ pub(crate) fn stacked_input_jacobian(prepared: &Prepared, k: usize, forward: &Fo
         let n = W.min(m - start);
         let mut o_prev: V = [Lane::ZERO; 3];
         for (link, s) in prepared.links.iter().zip(&forward.states[b * links..(b + 1) * links]) {
-            let (which, factor) = match link.joint {
-                JointIndex::Fixed(_) => (None, 0.0),
-                JointIndex::Measured(which) => (Some(which), 1.0),
-                JointIndex::Linear { input, .. } => (Some(input), link.slope),
+            let reads: [(Option<usize>, f64); 2] = match link.joint {
+                JointIndex::Fixed(_) => [(None, 0.0); 2],
+                JointIndex::Measured(which) => [(Some(which), 1.0), (None, 0.0)],
+                JointIndex::Linear { input, .. } => [(Some(input), link.slope), (None, 0.0)],
+                JointIndex::Coupled { inputs: [r1, r2], .. } => [(Some(r1), link.slope), (Some(r2), link.cross)],
             };
-            if let Some(which) = which {
+            for (which, factor) in reads {
+                let Some(which) = which else { continue };
                 let col = cross_to(&s.z_prev, p, &o_prev);
                 for i in 0..n {
                     let v = at(&col, i) * factor;

@@ -326,3 +326,30 @@ fn errors_in_variables_through_the_api_and_across_loads() {
     assert!(s.cal.given_noise_model().is_none() && s.cal.noise_model().is_none());
     assert_eq!(s.cal.statistics().std_errors_kind, fingercal::calibration::StdErrors::Sandwich);
 }
+
+/// *Glove sensors as parameters* (File menu): the trial stays, the six
+/// sensor parameters join the table identified, a simulated truth gains
+/// gain 1 and offset 0, and off restores the model as it was.
+#[test]
+fn glove_sensors_as_parameters_turn_on_and_off_and_keep_the_trial() {
+    let mut s = AppState::new();
+    let trial = s.trial().clone();
+    let names = s.model().all_parameter_names();
+    assert!(!s.sensor_parameters_on());
+    s.set_sensor_parameters(true).unwrap();
+    assert!(s.sensor_parameters_on());
+    assert_eq!(s.trial().inputs, trial.inputs);
+    assert_eq!(s.model().n_parameters(), names.len() + 6);
+    let gain = s.model().parameter_index("gain_theta3").unwrap();
+    assert!(s.cal.identified().contains(&gain));
+    if let Some(t) = s.truth() {
+        assert_eq!(t[gain], 1.0);
+    }
+    // A planar curl leaves offset_theta2 rank deficient with theta0.
+    s.cal.run(50);
+    assert!(s.cal.statistics().rank < s.cal.identified().len());
+    s.set_sensor_parameters(false).unwrap();
+    assert!(!s.sensor_parameters_on());
+    assert_eq!(s.model().all_parameter_names(), names);
+    assert_eq!(s.trial().inputs, trial.inputs);
+}

@@ -11,6 +11,7 @@ mod bad_input;
 mod cli;
 #[cfg(feature = "app")]
 mod colour_vision;
+mod coupled_sensors;
 mod fits_that_warn;
 mod jacobian;
 mod judging;

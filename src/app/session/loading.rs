@@ -217,7 +217,7 @@ impl AppState {
     }
 
     /// Installs a calibration of another model: what belonged to the old one goes.
-    fn install_model(&mut self, cal: Calibration, label: String, truth: Option<Vec<f64>>) {
+    pub(super) fn install_model(&mut self, cal: Calibration, label: String, truth: Option<Vec<f64>>) {
         self.simulate.truth = cal.model().nominal();
         self.compare = None;
         self.select.last = None;

@@ -19,6 +19,7 @@ mod loading;
 mod montecarlo;
 mod reduction_walk;
 mod selection;
+mod sensors;
 
 use std::cell::{Ref, RefCell};
 

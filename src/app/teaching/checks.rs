@@ -99,6 +99,26 @@ pub fn run_check(state: &mut AppState, check: &Check, poses: &[usize]) -> Result
         }
         C::CompareSignificant(name) => compare_significant(state, name),
         C::ResidualPattern => residual_pattern(state),
+        C::UnidentifiableSensors => {
+            let model = state.model();
+            if model.sensor_parameters().is_empty() {
+                return Err("the model has no sensor gains or offsets: give the state sensors=identify".into());
+            }
+            let (fixed, notes) = crate::calibration::fix_unidentifiable_sensors(model, &state.trial().inputs);
+            let names: Vec<String> = model
+                .sensor_parameters()
+                .iter()
+                .flat_map(crate::kinematics::SensorParameters::indexes)
+                .filter(|&j| model.parameters()[j].identify && !fixed.parameters()[j].identify)
+                .map(|j| model.parameter_name(j).to_string())
+                .collect();
+            let detail = if notes.is_empty() {
+                "Every sensor parameter is identifiable here.".into()
+            } else {
+                notes.join(". ") + "."
+            };
+            found(Truth::Parameters(names), detail)
+        }
     }
 }
 

@@ -120,6 +120,7 @@ pub enum Check {
     ConvergedRms,
     CompareSignificant(String),
     ResidualPattern,
+    UnidentifiableSensors,
 }
 
 /// The directions `arrow_direction` compares a Jacobian column with.
@@ -188,6 +189,7 @@ impl Check {
                 Check::CompareSignificant(args[0].to_string())
             }
             "residual_pattern" => Check::ResidualPattern,
+            "unidentifiable_sensors" => Check::UnidentifiableSensors,
             other => return Err(format!("unknown check `{other}`")),
         };
         let takes = match check {
@@ -204,7 +206,7 @@ impl Check {
     pub fn kind(&self) -> AnswerKind {
         use Check as C;
         match self {
-            C::NeverMovesTip | C::ZeroColumns | C::FirstRemoved => AnswerKind::Parameters,
+            C::NeverMovesTip | C::ZeroColumns | C::FirstRemoved | C::UnidentifiableSensors => AnswerKind::Parameters,
             C::ZeroSingularValues(_) | C::McSpreadRatio(..) | C::ConvergedRms => AnswerKind::Number,
             C::IdentifiedFullRank | C::KappaBelow(_) => AnswerKind::Control,
             C::O1BeatsRandom => AnswerKind::Poses,

@@ -57,6 +57,7 @@ fn simulate_for_setup(state: &mut AppState, setup: &Setup, motion: SimulatedMoti
 /// The keys that change the problem (before the iterations).
 fn apply_scene_key(state: &mut AppState, key: &str, value: &str) -> Result<(), String> {
     match key {
+        "sensors" => state.set_sensor_parameters(value == "identify")?,
         "identify" => {
             let identified = identify_list(state, value)?;
             let initial = state.cal.initial_parameters().to_vec();

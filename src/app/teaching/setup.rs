@@ -15,7 +15,7 @@ use crate::sim::settings as T;
 const URL_KEYS: [&str; 6] = ["trial", "method", "scaling", "estimator", "iter", "sv"];
 /// The prefix of a Monte Carlo setting's key in a setup (`mc_trials`).
 pub(super) const MC: &str = "mc_";
-const OWN_KEYS: [&str; 8] = ["sim", "identify", "rule", "reduce", "pose", "jacobian", "compare", "window"];
+const OWN_KEYS: [&str; 9] = ["sim", "sensors", "identify", "rule", "reduce", "pose", "jacobian", "compare", "window"];
 
 /// A parsed setup: the link part, and the rest in order.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -104,6 +104,9 @@ impl Setup {
         match key {
             "sim" => motion(value).map(|_| ()),
             "rule" => value.parse::<ReductionRule>().map(|_| ()),
+            "sensors" if !["identify", "off"].contains(&value) => {
+                Err(format!("`sensors={value}`: use identify or off"))
+            }
             "reduce" if value != "all" => count(key, value).map(|_| ()),
             "pose" => count(key, value).map(|_| ()),
             "compare" => sample_index(value).map(|_| ()),
@@ -141,6 +144,7 @@ mod tests {
             ("reduce=x", "`reduce=x`"),
             ("compare=nope", "no built-in trial `nope`"),
             ("scaling=huge", "scaling=huge"),
+            ("sensors=maybe", "use identify or off"),
         ] {
             let e = Setup::parse(text).unwrap_err();
             assert!(e.contains(want), "{text}: `{e}`");

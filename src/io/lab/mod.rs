@@ -137,6 +137,9 @@ pub struct Imported {
     pub glove: GloveLog,
     /// Each marker frame's fate.
     pub fates: Vec<FrameFate>,
+    /// The model the trial is for: the one given, or, after a glove
+    /// calibration file, the one that reads its inputs as angles.
+    pub model: Model,
 }
 
 /// Reads a marker file and a glove log (within MAX_LAB_BYTES) and imports them.
@@ -170,16 +173,21 @@ pub fn import_bytes(
         return Err(Error::new(msg).in_file(markers.1));
     }
     let mut log = read_glove(glove.0, glove.1, model, &opts.glove)?;
-    if let Some(s) = &opts.sensors {
-        s.apply(model, &mut log.values);
-    }
+    let read_as_angles;
+    let model = match &opts.sensors {
+        Some(s) => {
+            s.apply(model, &mut log.values);
+            read_as_angles = s.model_for(model)?;
+            &read_as_angles
+        }
+        None => model,
+    };
     // Sensor parameters this glove's motion cannot identify stay fixed in
     // the offset search's fits (a rank-deficient fit can land anywhere).
     let (reduced, sensor_notes) = crate::calibration::fix_unidentifiable_sensors(model, &log.values);
-    let model = &reduced;
     check_span(&track.times, markers.1)?;
     check_span(&log.times, glove.1)?;
-    let pair = Pair { track: &track, glove: &log, model, max_gap: opts.max_gap_s };
+    let pair = Pair { track: &track, glove: &log, model: &reduced, max_gap: opts.max_gap_s };
     let found = match opts.offset {
         Some(a) => Found::given(a),
         None => pair.estimate()?,
@@ -213,7 +221,7 @@ pub fn import_bytes(
     }
     let mut trial = trial_of(&track, &r, model);
     trial.name = short_name(markers.1);
-    let mut imported = Imported { trial, report, fates, track, tip, hand, glove: log };
+    let mut imported = Imported { trial, report, fates, track, tip, hand, glove: log, model: model.clone() };
     imported.check(model, opts)?;
     // What the model cannot identify is a note, not a doubt about the import.
     imported.report.warnings.extend(sensor_notes);
