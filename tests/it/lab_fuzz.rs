@@ -3,7 +3,7 @@
 //! error names the file and a line inside it, generated tables read back),
 //! and a seeded loop of byte mutations of a valid C3D (no panic escapes).
 
-use fingercal::io::lab::{read_glove, read_markers, GloveOptions, C3D_PANIC_MESSAGE};
+use fingercal::io::lab::{read_glove, read_markers, GloveOptions};
 use fingercal::kinematics::Model;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
@@ -195,7 +195,7 @@ fn mutated_c3d_files_never_panic() {
     let mut d = Draw(0x9e37_79b9_7f4a_7c15);
     // FINGERCAL_FUZZ_CASES=30000 for a longer run.
     let cases: usize = std::env::var("FINGERCAL_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(3000);
-    let (mut ok, mut backstop) = (0, 0);
+    let mut ok = 0;
     for _ in 0..cases {
         let bytes = mutate_c3d(&valid, &mut d);
         let result = std::panic::catch_unwind(|| read_markers(&bytes, "f.c3d", "FINGERTIP"));
@@ -204,14 +204,8 @@ fn mutated_c3d_files_never_panic() {
                 assert!(t.positions.iter().flatten().all(|p| p.iter().all(|v| v.is_finite())));
                 ok += 1;
             }
-            Err(e) => {
-                assert_eq!(e.source.as_deref(), Some("f.c3d"), "{e}");
-                backstop += e.message.contains(C3D_PANIC_MESSAGE) as usize;
-            }
+            Err(e) => assert_eq!(e.source.as_deref(), Some("f.c3d"), "{e}"),
         }
     }
-    eprintln!(
-        "{cases} mutated C3D files: {ok} read, {} refused, {backstop} of them by c3dio's caught panic",
-        cases - ok
-    );
+    eprintln!("{cases} mutated C3D files: {ok} read, {} refused, each with a message naming the file", cases - ok);
 }

@@ -53,7 +53,7 @@ fn floor_mm(cal: &Calibration, imp: &Imported) -> f64 {
     let hand = imp.hand.as_ref().expect("a hand frame");
     let sigma = MARKER_NOISE_MM * SMOOTHING_NOISE_FACTOR;
     let m = imp.trial.len() as f64;
-    let hand_var = imp.trial.measured.iter().map(|y| hand.point_variance_mm2(y, sigma)).sum::<f64>() / m;
+    let hand_var = hand.mean_point_variance_mm2(&imp.trial.measured, sigma);
     let dof = (3.0 * m - cal.identified().len() as f64) / (3.0 * m);
     (noise_floor_mm(cal, &noise).expect("a floor").powi(2) + hand_var * dof).sqrt()
 }

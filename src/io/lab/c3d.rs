@@ -25,10 +25,6 @@ fn corrupt(what: impl std::fmt::Display) -> Error {
     Error::new(format!("not a readable C3D file: {what}"))
 }
 
-/// Kept for the fuzz test's count of caught panics, which our walk never
-/// has: every read is checked.
-pub const PANIC_MESSAGE: &str = "c3d reader failed on its structure";
-
 /// Reads the picked markers of a C3D file, in mm.
 pub fn read_c3d(bytes: &[u8], pick: &Pick<'_>) -> Result<Vec<MarkerTrack>> {
     let file = C3dFile::open(bytes)?;

@@ -107,13 +107,7 @@ impl HandFrame {
     /// The hand frame of `tracks` as they are.
     fn fit_raw(tracks: &[MarkerTrack]) -> Result<HandFrame> {
         let labels: Vec<String> = tracks.iter().map(|t| t.label.clone()).collect();
-        if tracks.len() < 3 {
-            return Err(Error::new(format!(
-                "--hand-markers needs three or more labels, not {} ({})",
-                tracks.len(),
-                labels.join(", ")
-            )));
-        }
+        check_hand_labels(&labels.iter().map(String::as_str).collect::<Vec<_>>())?;
         let frames = tracks[0].positions.len();
         let seen = |f: usize| tracks.iter().filter(|t| t.positions[f].is_some()).count();
         let all = (0..frames).find(|&f| seen(f) == tracks.len()).ok_or_else(|| {
@@ -210,6 +204,12 @@ impl HandFrame {
         self.report.residual_rms_mm * (n / (3.0 * n - 6.0)).sqrt()
     }
 
+    /// The mean of `point_variance_mm2` over `points`: what the hand frame's
+    /// noise adds to a fit's floor (the import's check, DESIGN §4.11).
+    pub fn mean_point_variance_mm2(&self, points: &[Vector3<f64>], sigma_mm: f64) -> f64 {
+        points.iter().map(|y| self.point_variance_mm2(y, sigma_mm)).sum::<f64>() / points.len().max(1) as f64
+    }
+
     /// E|δp|² of a hand-frame point from the rigid fit's noise, mm²: the
     /// translation's 3σ²/n and the rotation's σ² (Σ |q|²I − q q^T)⁻¹ carried
     /// by the lever arm r = p − c (q the shape about its centre c).
@@ -226,11 +226,6 @@ impl HandFrame {
         sigma_mm * sigma_mm * (3.0 / n + (r * rotation * r.transpose()).trace())
     }
 
-    /// Frames where the tip is seen but the hand is not.
-    pub fn tip_frames_lost(&self, tip: &MarkerTrack) -> usize {
-        tip.positions.iter().zip(&self.placements).filter(|(y, p)| y.is_some() && p.is_none()).count()
-    }
-
     /// The warning for a marker that moves against the others, if one does.
     pub fn skin_warning(&self) -> Option<String> {
         let worst = self.report.per_marker.iter().max_by(|a, b| a.rms_mm.total_cmp(&b.rms_mm))?;
@@ -243,6 +238,18 @@ impl HandFrame {
             )
         })
     }
+}
+
+/// Three or more hand markers (a rigid fit needs three points off a line).
+pub fn check_hand_labels(labels: &[&str]) -> Result<()> {
+    if labels.len() < 3 {
+        return Err(Error::new(format!(
+            "--hand-markers needs three or more labels, not {} ({})",
+            labels.len(),
+            labels.join(", ")
+        )));
+    }
+    Ok(())
 }
 
 /// A hand marker smoothed by the binomial filter C(8, k)/256 over the

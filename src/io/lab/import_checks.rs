@@ -14,8 +14,6 @@ use crate::kinematics::Model;
 /// An estimated offset whose confidence is below this is a warning: the
 /// next candidate fits nearly as well.
 pub const LOW_CONFIDENCE: f64 = 0.2;
-/// A fit at the offset more than this many times the noise floor is a warning.
-pub const RMS_FLOOR_RATIO: f64 = FIT_FLOOR_RATIO;
 
 /// What to try when the offset or the fit is doubtful.
 const TRY: &str = "try --offset S if the clocks' offset is known, --hand-markers A,B,C if the hand moves, \
@@ -63,16 +61,13 @@ impl Imported {
         cal.solve();
         let Some(q) = cal.fit_quality() else { return };
         // The hand frame's own noise, from its markers' residual, adds to the floor.
-        let hand = self.hand.as_ref().map_or(0.0, |h| {
-            let sigma = h.marker_sigma_mm();
-            let m = cal.trial().measured.len().max(1) as f64;
-            cal.trial().measured.iter().map(|y| h.point_variance_mm2(y, sigma)).sum::<f64>() / m
-        });
+        let hand =
+            self.hand.as_ref().map_or(0.0, |h| h.mean_point_variance_mm2(&cal.trial().measured, h.marker_sigma_mm()));
         let floor = (q.floor_mm.powi(2) + hand).sqrt();
         let ratio = cal.fit().rms_mm / floor;
         let r = &mut self.report;
         r.noise_floor_mm = floor.is_finite().then_some(floor);
-        if ratio > RMS_FLOOR_RATIO {
+        if ratio > FIT_FLOOR_RATIO {
             let hand = if r.hand.is_none() { "a moving hand (give --hand-markers), " } else { "" };
             r.warnings.push(format!(
                 "the trial fits at {:.1} mm RMS, {:.1}x the {:.2} mm that the paper's noise allows: the trial is \

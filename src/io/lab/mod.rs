@@ -16,11 +16,10 @@ mod track;
 use serde::Serialize;
 
 pub use align::{calibrated_rms, golden_min, resample, trial_of, FrameFate, Offset, Resampled, Signal};
-pub use c3d::PANIC_MESSAGE as C3D_PANIC_MESSAGE;
 pub use curves::{OffsetCost, SpeedTraces};
 pub use glove::{parse_map, read_glove, GloveLog, GloveOptions};
 pub use hand_frame::{HandFrame, HandReport, MarkerResidual, Placement, SKIN_WARNING_MM, SMOOTHING_NOISE_FACTOR};
-pub use import_checks::{LOW_CONFIDENCE, RMS_FLOOR_RATIO};
+pub use import_checks::LOW_CONFIDENCE;
 pub use markers::{lab_file_kind, marker_labels, read_marker_set, read_markers, LabFile};
 pub use track::MarkerTrack;
 
@@ -231,12 +230,8 @@ pub fn import_bytes(
 /// The fingertip and, with `--hand-markers`, the hand frame, read in one pass.
 fn read_tip_and_hand(markers: (&[u8], &str), opts: &ImportOptions) -> Result<(MarkerTrack, Option<HandFrame>)> {
     let hand: Vec<&str> = opts.hand_markers.iter().map(|s| s.trim()).collect();
-    if !hand.is_empty() && hand.len() < 3 {
-        return Err(Error::new(format!(
-            "--hand-markers needs three or more labels, not {} ({})",
-            hand.len(),
-            hand.join(", ")
-        )));
+    if !hand.is_empty() {
+        hand_frame::check_hand_labels(&hand)?;
     }
     if let Some(l) = hand.iter().find(|l| l.eq_ignore_ascii_case(opts.marker.trim())) {
         return Err(Error::new(format!("the fingertip `{l}` cannot also be a hand marker")));
@@ -366,20 +361,21 @@ impl Pair<'_> {
         }
         tried.sort_by(|a, b| a.1.total_cmp(&b.1));
         let (offset, rms) = tried.first().copied().unwrap_or((peak.0, f64::NAN));
-        let second = peaks.get(1).copied();
-        let mut warnings = Vec::new();
-        if let Some(s) = second.filter(|s| s.1 >= 0.9 * peak.1) {
-            warnings.push(format!(
-                "a second correlation peak at {:.3} s is nearly as high ({:.3} vs {:.3}): a repeated motion; the calibrated RMS chose {offset:.4} s",
-                s.0, s.1, peak.1
-            ));
-        }
         // How much better the chosen offset fits than the next candidate's.
         let confidence = match tried.get(1) {
             Some(&(_, r2)) if r2.is_finite() && rms.is_finite() && r2 > 0.0 => (1.0 - rms / r2).clamp(0.0, 1.0),
             _ if rms.is_finite() => 1.0,
             _ => 0.0,
         };
+        let second = peaks.get(1).copied();
+        let mut warnings = Vec::new();
+        // A low confidence has its own warning (`Imported::check`), with what to try.
+        if let Some(s) = second.filter(|s| s.1 >= 0.9 * peak.1 && confidence >= LOW_CONFIDENCE) {
+            warnings.push(format!(
+                "a second correlation peak at {:.3} s is nearly as high ({:.3} vs {:.3}): a repeated motion; the calibrated RMS chose {offset:.4} s",
+                s.0, s.1, peak.1
+            ));
+        }
         let rms = rms.is_finite().then_some(rms);
         Ok(Found {
             offset,
