@@ -432,3 +432,31 @@ fn the_cli_imports_and_calibrates_the_pair_in_one_step() {
     assert!(err.contains("no marker `NOPE`; the markers present are: WRIST, FINGERTIP, MCP"), "{err}");
     assert_eq!(std::fs::read_to_string(&trial).unwrap(), text, "a failed import leaves the old file");
 }
+
+/// Labels as Vicon and OpenSim exports write them: a subject prefix
+/// (`Subject:NAME`) and spaces inside the name. Either spelling picks the
+/// marker, and an unknown one lists them as the file spells them.
+#[test]
+fn subject_prefixes_and_spaces_in_trc_and_vicon_labels() {
+    let s = session(24.0, 8);
+    let dir = tmp();
+    let trc =
+        trc_text(&s).replacen("WRIST\t\t\tFINGERTIP\t\t\tMCP", "Jo:Wrist Top\t\t\tJo:Index Tip\t\t\tJo:Index MCP", 1);
+    let vicon = vicon_text(&s).replacen("Sub:WRIST,,,Sub:FINGERTIP", "Jo:Wrist Top,,,Jo:Index Tip", 1);
+    let glove = write(dir.path(), "glove.csv", &glove_text(&s, false));
+    for (name, text, format) in [("t.trc", trc, "TRC"), ("v.csv", vicon, "Vicon CSV")] {
+        let markers = write(dir.path(), name, &text);
+        for label in ["Index Tip", "jo:index tip", " Index Tip "] {
+            let imported = import(&markers, &glove, &Model::index_finger(), &ImportOptions::new(label)).unwrap();
+            assert_eq!(imported.report.marker_format, format);
+            assert!(
+                (imported.report.offset_s - TRUE_OFFSET).abs() < 0.005,
+                "{format} {label}: {}",
+                imported.report.offset_s
+            );
+        }
+        let e =
+            import(&markers, &glove, &Model::index_finger(), &ImportOptions::new("IndexTip")).unwrap_err().to_string();
+        assert!(e.contains("no marker `IndexTip`") && e.contains("Index Tip") && e.contains(name), "{e}");
+    }
+}
