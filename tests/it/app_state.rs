@@ -353,3 +353,20 @@ fn glove_sensors_as_parameters_turn_on_and_off_and_keep_the_trial() {
     assert_eq!(s.model().all_parameter_names(), names);
     assert_eq!(s.trial().inputs, trial.inputs);
 }
+
+/// The lesson's `{glove_noise_rms}` is the engine's noise floor of the
+/// trial on screen under the paper's noise, and follows the trial.
+#[test]
+fn the_lessons_noise_placeholder_is_the_engines_floor() {
+    use fingercal::calibration::{noise_floor_mm, NoiseModel};
+    let mut s = AppState::new();
+    for sample in [0, 1] {
+        s.load_sample(sample);
+        s.run_to_end();
+        let floor = noise_floor_mm(&s.cal, &NoiseModel::paper(s.model())).unwrap();
+        let text = fingercal::app::lesson_live(&s, "allows an RMS of {glove_noise_rms} mm");
+        assert_eq!(text, format!("allows an RMS of {floor:.2} mm"));
+        // The fit reaches about that floor, which is what the lesson says.
+        assert!((s.cal.fit().rms_mm / floor - 1.0).abs() < 0.2, "{} vs {floor}", s.cal.fit().rms_mm);
+    }
+}

@@ -22,6 +22,7 @@ mod moving_hand;
 mod noisy_angles;
 mod paper;
 mod parsers_prop;
+mod prose_numbers;
 mod raw_sensors;
 mod second_model;
 mod selection;

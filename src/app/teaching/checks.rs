@@ -91,7 +91,7 @@ pub fn run_check(state: &mut AppState, check: &Check, poses: &[usize]) -> Result
         C::ConditioningTrend(n) => conditioning_trend(state, *n),
         C::McSpreadRatio(name, m1, m2) => mc_spread_ratio(state, name, *m1, *m2),
         C::O1BeatsRandom => o1_beats_random(state, poses),
-        C::Section36Claims => section36_claims(state),
+        C::Section36Claims(percent) => section36_claims(state, *percent),
         C::ConvergedRms => {
             let solved = solved(&state.cal);
             let detail = format!("The fit stopped after {} iterations.", solved.iterations());
@@ -387,7 +387,7 @@ fn o1_beats_random(state: &AppState, poses: &[usize]) -> Result<Found, String> {
     found(Truth::Judged(ours > median), detail)
 }
 
-fn section36_claims(state: &mut AppState) -> Result<Found, String> {
+fn section36_claims(state: &mut AppState, percent: f64) -> Result<Found, String> {
     let started = crate::app::platform::now_ms();
     let mc = montecarlo_at(state, state.montecarlo.settings.poses)?;
     let units: Vec<(String, String)> =
@@ -397,7 +397,8 @@ fn section36_claims(state: &mut AppState) -> Result<Found, String> {
         mc.parameters.iter().filter(|(n, _)| unit(n) == u).filter_map(|(_, p)| p.mean_abs_error).fold(0.0, f64::max)
     };
     let (angle, length) = (worst("rad"), worst("mm"));
-    let holds = [("convergence", mc.convergence_rate >= 0.95), ("angles", angle < 0.036), ("lengths", length < 0.5)];
+    let holds =
+        [("convergence", 100.0 * mc.convergence_rate >= percent), ("angles", angle < 0.036), ("lengths", length < 0.5)];
     let named: Vec<&str> = holds.iter().filter(|(_, h)| *h).map(|(n, _)| *n).collect();
     let key = match named.len() {
         3 => "all".to_string(),

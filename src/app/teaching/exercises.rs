@@ -116,7 +116,8 @@ pub enum Check {
     ConditioningTrend([usize; 3]),
     McSpreadRatio(String, usize, usize),
     O1BeatsRandom,
-    Section36Claims,
+    /// The share of fits (%) that must converge.
+    Section36Claims(f64),
     ConvergedRms,
     CompareSignificant(String),
     ResidualPattern,
@@ -182,7 +183,11 @@ impl Check {
                 Check::McSpreadRatio(args[0].to_string(), count(args[1])?, count(args[2])?)
             }
             "o1_beats_random" => Check::O1BeatsRandom,
-            "section36_claims" => Check::Section36Claims,
+            "section36_claims" => {
+                want(1)?;
+                let p = args[0].parse::<f64>().ok().filter(|p| *p > 0.0 && *p <= 100.0);
+                Check::Section36Claims(p.ok_or(format!("`{}` is not a percentage from 0 to 100", args[0]))?)
+            }
             "converged_rms" => Check::ConvergedRms,
             "compare_significant" => {
                 want(1)?;
@@ -194,7 +199,7 @@ impl Check {
         };
         let takes = match check {
             Check::ZeroSingularValues(_) | Check::KappaBelow(_) => 1,
-            Check::ArrowDirection(_) | Check::CompareSignificant(_) => 1,
+            Check::ArrowDirection(_) | Check::CompareSignificant(_) | Check::Section36Claims(_) => 1,
             Check::ConditioningTrend(_) | Check::McSpreadRatio(..) => 3,
             _ => 0,
         };
@@ -227,7 +232,7 @@ impl Check {
                 keys.extend(TRENDS.iter().flat_map(|a| TRENDS.iter().map(move |b| format!("{a}_{b}"))));
                 Some(keys)
             }
-            Check::Section36Claims => list(&[
+            Check::Section36Claims(_) => list(&[
                 "all",
                 "convergence+angles",
                 "convergence+lengths",

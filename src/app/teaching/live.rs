@@ -2,16 +2,26 @@
 //! fills from the session on screen.
 
 use crate::app::session::AppState;
-use crate::calibration::Estimator;
+use crate::calibration::{noise_floor_mm, Estimator, NoiseModel};
 
 /// A lesson paragraph with its live placeholders filled: `{estimators}`
 /// becomes d2 and s1 as each estimator fits this trial, beside the truth
-/// when the trial has one. Text without a placeholder is returned as it is.
+/// when the trial has one; `{glove_noise_rms}` the RMS that the paper's
+/// noise (0.035 rad, 0.5 mm) allows a fit of this trial at its current
+/// parameters (`noise_floor_mm`), in mm. Text without a placeholder is
+/// returned as it is.
 pub fn lesson_live(state: &AppState, paragraph: &str) -> String {
-    if !paragraph.contains("{estimators}") {
-        return paragraph.to_string();
+    let mut text = paragraph.to_string();
+    if text.contains("{estimators}") {
+        text = text.replace("{estimators}", &estimators_sentence(state));
     }
-    paragraph.replace("{estimators}", &estimators_sentence(state))
+    if text.contains("{glove_noise_rms}") {
+        let noise = NoiseModel::paper(state.model());
+        let floor =
+            noise_floor_mm(&state.cal, &noise).map_or("(not defined for this trial)".into(), |f| format!("{f:.2}"));
+        text = text.replace("{glove_noise_rms}", &floor);
+    }
+    text
 }
 
 fn estimators_sentence(state: &AppState) -> String {
