@@ -116,7 +116,8 @@ pub fn trial_csv() -> Result<String, JsValue> {
     with_app(|a| a.state.trial().to_csv(""))
 }
 
-/// The lesson: `{step, steps, state, on_screen, now, identified, stop_reason}`.
+/// The lesson: `{step, steps, state, on_screen, now, identified, stop_reason,
+/// questions: {ask, asking, explanation_shown, replies}}`.
 #[wasm_bindgen]
 pub fn lesson_json() -> Result<String, JsValue> {
     with_app(|a| a.teaching.lesson_json(&a.state))
@@ -127,6 +128,27 @@ pub fn lesson_json() -> Result<String, JsValue> {
 #[wasm_bindgen]
 pub fn open_lesson(k: u32) -> Result<(), JsValue> {
     with_app(|a| a.teaching.open_lesson(&mut a.state, k as usize))?.map_err(|e| JsValue::from_str(&e))
+}
+
+/// Commits an answer to the open lesson step's question, in
+/// `answer_exercise`'s form: `{correct, answer}`. The step's explanation
+/// shows once every question of the step has a reply.
+#[wasm_bindgen]
+pub fn answer_lesson(answer_json: String) -> Result<String, JsValue> {
+    with_app(|a| a.teaching.answer_lesson_json(&answer_json))?.map_err(|e| JsValue::from_str(&e))
+}
+
+/// Skips the open lesson step's question (recorded as a skip).
+#[wasm_bindgen]
+pub fn skip_lesson_question() -> Result<(), JsValue> {
+    with_app(|a| a.teaching.skip_lesson_question())?.map_err(|e| JsValue::from_str(&e))
+}
+
+/// The engine's answer to the open lesson step's question on the session
+/// shown, in `answer_exercise`'s form (for tests and teachers).
+#[wasm_bindgen]
+pub fn solve_lesson_question() -> Result<String, JsValue> {
+    with_app(|a| a.teaching.solve_lesson_json())?.map_err(|e| JsValue::from_str(&e))
 }
 
 /// Which session is on screen: `{open, on_screen: "user" | "teaching", users_work}`.

@@ -4,7 +4,7 @@
 //! it*, and the views kept for the user while the lesson shows its own.
 
 use super::teaching::lesson_panel::{pinned, LessonInput, LessonPanel};
-use super::teaching::question_panel::{ExerciseInput, QuestionPanel};
+use super::teaching::question_panel::{AskInput, ExerciseInput, QuestionPanel};
 use super::teaching::{lesson_live, ExerciseSet, Lesson, LessonAction, Teaching};
 use super::{platform, session::AppState, FingerView, FingercalApp, SvSet};
 use crate::calibration::{Method, Scaling};
@@ -41,6 +41,12 @@ impl FingercalApp {
         }
     }
 
+    /// Whether a lesson question on screen waits for its answer: the views
+    /// and controls that would tell it are locked (`widgets::veil`).
+    pub(super) fn predicting(&self) -> bool {
+        self.teaching.is_shown() && self.teaching.lesson_question().is_some()
+    }
+
     /// Which session is on screen, and one click to the other. Shown only
     /// when the user has work of their own beside the lesson.
     fn banner(&mut self, ui: &mut egui::Ui) {
@@ -75,6 +81,25 @@ impl FingercalApp {
     /// 45 % of its height, scrolling inside).
     fn lesson_section(&mut self, ui: &mut egui::Ui) {
         let Some(step) = self.teaching.step else { return };
+        if self.teaching.lesson_question().is_some() {
+            self.lesson_question_section(ui);
+            return;
+        }
+        let mut replies: Vec<String> = self
+            .teaching
+            .step_replies()
+            .iter()
+            .map(|(e, r)| match r.correct {
+                None => format!("{}: skipped.", e.title),
+                Some(true) => format!("{}: you answered {}, right.", e.title, r.answer),
+                Some(false) => format!("{}: you answered {}; the engine finds {}.", e.title, r.answer, r.truth),
+            })
+            .collect();
+        let (right, skipped, asked) = self.teaching.step_score();
+        if asked > 1 {
+            let skips = if skipped > 0 { format!(" ({skipped} skipped)") } else { String::new() };
+            replies.insert(0, format!("Your score: {right} of {asked} right{skips}."));
+        }
         let lesson = Lesson::builtin();
         // The step's paragraphs with their live numbers, filled before the
         // window borrows the layout.
@@ -83,7 +108,7 @@ impl FingercalApp {
             .get(step)
             .map_or_else(Vec::new, |s| s.paragraphs.iter().map(|p| (p.clone(), lesson_live(&self.state, p))).collect());
         let (mut input, mut nav) = (None, None);
-        let rect = pinned(
+        let (rect, scroll) = pinned(
             ui,
             "lesson_scroll",
             &mut self.state.layout,
@@ -91,14 +116,63 @@ impl FingercalApp {
                 input = LessonPanel.ui(ui, lesson, step, &|p| {
                     filled.iter().find(|(a, _)| a == p).map_or_else(|| p.to_string(), |(_, b)| b.clone())
                 });
+                if !replies.is_empty() {
+                    ui.separator();
+                    for r in &replies {
+                        ui.label(egui::RichText::new(r).italics());
+                    }
+                }
             },
             |ui, layout| nav = LessonPanel.nav(ui, lesson, step, layout),
         );
         let input = input.or(nav);
         self.state.layout.record("lesson", rect);
+        self.state.layout.record("lesson_scroll", scroll);
         if let Some(input) = input {
             self.lesson_input(input);
         }
+    }
+
+    /// The open step's question, before its text (`teaching/asking.rs`).
+    fn lesson_question_section(&mut self, ui: &mut egui::Ui) {
+        let (mut input, mut buttons) = (None, None);
+        let mut both: (&mut AppState, &mut Teaching) = (&mut self.state, &mut self.teaching);
+        let (rect, scroll) = pinned(
+            ui,
+            "lesson_scroll",
+            &mut both,
+            |ui, (state, teaching)| input = QuestionPanel.ask_ui(ui, state, teaching),
+            |ui, (state, teaching)| buttons = QuestionPanel.ask_buttons(ui, state, teaching),
+        );
+        self.state.layout.record("lesson", rect);
+        self.state.layout.record("lesson_scroll", scroll);
+        if let Some(i) = input.or(buttons) {
+            self.ask_input(i);
+        }
+    }
+
+    pub(super) fn ask_input(&mut self, input: AskInput) {
+        let (s, t) = (&mut self.state, &mut self.teaching);
+        let result = match input {
+            AskInput::Commit => match t.draft_answer() {
+                Some(a) => t.answer_lesson(&a).map(|_| ()),
+                None => Ok(()),
+            },
+            AskInput::Skip => t.skip_lesson_question(),
+            AskInput::Back => {
+                if let Some(k) = t.step.filter(|&k| k > 0) {
+                    t.open_lesson_step(s, k - 1);
+                }
+                Ok(())
+            }
+            AskInput::Close => {
+                t.close(s);
+                Ok(())
+            }
+        };
+        self.teaching.exercises.error = result.err();
+        self.save_exercise_records();
+        self.ctx.request_repaint();
     }
 
     /// What the lesson panel or the keys asked for.
@@ -201,7 +275,7 @@ impl FingercalApp {
     fn exercise_section(&mut self, ui: &mut egui::Ui) {
         let (mut input, mut buttons) = (None, None);
         let mut both: (&mut AppState, &mut Teaching) = (&mut self.state, &mut self.teaching);
-        let rect = pinned(
+        let (rect, scroll) = pinned(
             ui,
             "exercise_scroll",
             &mut both,
@@ -210,6 +284,7 @@ impl FingercalApp {
         );
         let input = input.or(buttons);
         self.state.layout.record("exercise", rect);
+        self.state.layout.record("exercise_scroll", scroll);
         if let Some(i) = input {
             self.exercise_input(i);
         }
@@ -314,6 +389,16 @@ impl FingercalApp {
             };
             if let Some(i) = input {
                 self.exercise_input(i);
+            }
+        } else if self.teaching.lesson_question().is_some() {
+            let input = match key {
+                egui::Key::Enter => Some(AskInput::Commit),
+                egui::Key::ArrowLeft => Some(AskInput::Back),
+                egui::Key::Escape => Some(AskInput::Close),
+                _ => None,
+            };
+            if let Some(i) = input {
+                self.ask_input(i);
             }
         } else if let Some(k) = self.teaching.step {
             let steps = &Lesson::builtin().steps;

@@ -96,6 +96,8 @@ pub struct Driver {
     previous_stepped: bool,
     frame_start_ms: f64,
     phase: RunPhase,
+    /// The solver's keys do nothing: a lesson question waits for its answer.
+    pub shortcuts_locked: bool,
 }
 
 impl Default for Driver {
@@ -109,6 +111,7 @@ impl Default for Driver {
             previous_stepped: false,
             frame_start_ms: 0.0,
             phase: RunPhase::default(),
+            shortcuts_locked: false,
         }
     }
 }
@@ -184,7 +187,7 @@ impl Driver {
     }
 
     fn shortcuts(&mut self, ctx: &egui::Context, state: &mut AppState) {
-        if ctx.egui_wants_keyboard_input() {
+        if ctx.egui_wants_keyboard_input() || self.shortcuts_locked {
             return;
         }
         let (space, r, back, p) = ctx.input(|i| {

@@ -337,6 +337,9 @@ impl FingercalApp {
         self.driver.begin_frame(&ctx, &mut self.state, cpu_ms);
         self.follow_teaching();
         self.teaching_keys(&ctx);
+        // A lesson question locks what would show its answer (widgets::veil).
+        let predicting = self.predicting();
+        self.driver.shortcuts_locked = predicting;
         let iterations = self.state.cal.iterations();
         egui::Panel::top("menu").show(ui, |ui| self.menu(ui));
         self.side_panel(ui);
@@ -344,21 +347,28 @@ impl FingercalApp {
         let screen = ctx.content_rect();
         let plots_h = if screen.height() > screen.width() { 0.42 * screen.height() } else { 340.0 };
         egui::Panel::bottom("plots").resizable(true).default_size(plots_h).show(ui, |ui| {
-            self.plots.ui(ui, &mut self.state);
+            if predicting {
+                let r = widgets::veil(ui);
+                self.state.layout.record("veil_plots", r);
+            } else {
+                self.plots.ui(ui, &mut self.state);
+            }
         });
         egui::CentralPanel::default().show(ui, |ui| {
-            if self.state.explorer.selected.is_some() {
+            if self.state.explorer.selected.is_some() && !predicting {
                 let r = egui::Panel::right("explorer").resizable(true).default_size(270.0).show(ui, |ui| {
                     egui::ScrollArea::vertical().show(ui, |ui| self.explorer.ui(ui, &mut self.state));
                 });
                 self.state.layout.record("explorer", r.response.rect);
             }
-            egui::Panel::bottom("timeline").show(ui, |ui| self.timeline.ui(ui, &mut self.state));
+            egui::Panel::bottom("timeline").show(ui, |ui| {
+                ui.add_enabled_ui(!predicting, |ui| self.timeline.ui(ui, &mut self.state));
+            });
             egui::CentralPanel::default().show(ui, |ui| self.view.ui(ui, &mut self.state));
         });
         self.help.show(&ctx);
         self.lesson_outlines(&ctx);
-        for w in [AppWindow::Compare, AppWindow::MonteCarlo, AppWindow::Lab] {
+        for w in [AppWindow::Compare, AppWindow::MonteCarlo, AppWindow::Lab].into_iter().filter(|_| !predicting) {
             self.show_window(&ctx, w);
         }
         self.show_exercise_summary(&ctx);
@@ -379,6 +389,11 @@ impl FingercalApp {
         let shown = side.show(ui, |ui| {
             // The lesson sits above the panels it talks about, never over a view.
             self.teaching_section(ui);
+            if self.predicting() {
+                let r = widgets::veil(ui);
+                self.state.layout.record("veil_side", r);
+                return;
+            }
             // Both ways, so that wide content scrolls instead of widening the panel.
             egui::ScrollArea::both().id_salt("side_scroll").auto_shrink([false, true]).show(ui, |ui| {
                 self.side.ui(ui, &mut self.state);

@@ -1,5 +1,6 @@
 //! Widgets that read the engine's declarations: a combo box of a `Named`
-//! choice, and a drag value bounded by its setting's range.
+//! choice, and a drag value bounded by its setting's range; the veil over
+//! views a lesson question locks.
 
 use crate::names::Named;
 use crate::settings::Setting;
@@ -30,4 +31,20 @@ pub fn choice_combo<T: Named>(
 /// capped at `cap` (a UI choice).
 pub fn setting_drag<'a, N: egui::emath::Numeric>(value: &'a mut N, setting: &Setting, cap: f64) -> egui::DragValue<'a> {
     egui::DragValue::new(value).range(setting.widget_range(cap))
+}
+
+/// What stands in for views while a lesson question waits for its answer:
+/// they would tell it, so they are not drawn and take no clicks.
+pub fn veil(ui: &mut egui::Ui) -> egui::Rect {
+    let rect = ui.available_rect_before_wrap();
+    ui.painter().rect_filled(rect, 4.0, ui.visuals().faint_bg_color);
+    ui.scope_builder(egui::UiBuilder::new().max_rect(rect.shrink(16.0)), |ui| {
+        ui.vertical_centered(|ui| {
+            ui.add_space(ui.available_height() * 0.3);
+            ui.label(egui::RichText::new("Predict first.").strong());
+            ui.label("These views open once you commit an answer to the lesson's question, or skip it.");
+        });
+    });
+    ui.allocate_rect(rect, egui::Sense::hover());
+    rect
 }

@@ -7,7 +7,7 @@ import fs from 'node:fs';
 import path from 'node:path';
 import zlib from 'node:zlib';
 import { chromium } from 'playwright-core';
-import { useApp, openApp, renderedStats, root, dist, artifacts, NOISE, base, browser } from './harness.mjs';
+import { useApp, openApp, renderedStats, answerLesson, root, dist, artifacts, NOISE, base, browser } from './harness.mjs';
 
 useApp();
 
@@ -445,7 +445,8 @@ test('select poses, load another model, and use the views at three sizes', async
 // Teaching mode: a link's state, the singular-vector explorer (clicked in
 // Table 2, animated, timed), the lesson, and the views at three sizes.
 test('a link state, the singular-vector explorer and the lesson', async () => {
-  const { page, errors, api, frames, report, layout, centre } = await openApp('#trial=trial2&method=gn&scaling=column&iter=3&sv=12&colour=red');
+  const app = await openApp('#trial=trial2&method=gn&scaling=column&iter=3&sv=12&colour=red');
+  const { page, errors, api, frames, report, layout, centre } = app;
   await frames(4);
   const r = await report();
   assert.equal(r.method, 'gn');
@@ -497,14 +498,16 @@ test('a link state, the singular-vector explorer and the lesson', async () => {
   // A bad k from the API is refused and leaves the selection.
   const bad = await page.evaluate(() => { try { window.fingercal.select_singular_value('identified', 40); return null; } catch (e) { return String(e); } });
   assert.match(bad, /1 to 9/);
-  // The lesson from the menu: Next, Try it.
+  // The lesson from the menu: each question skipped, Next, then Try it.
   await page.mouse.click(...centre((await layout()).lesson_open));
   await frames(3);
   for (let k = 0; k < 4; k++) {
+    await answerLesson(app, { skip: true });
     await page.mouse.click(...centre((await layout()).lesson_next));
     await frames(3);
   }
   assert.match(await page.evaluate(() => location.hash), /lesson=5/);
+  await answerLesson(app, { skip: true });
   await page.mouse.click(...centre((await layout()).lesson_try));
   await frames(4);
   const reduced = await report();
@@ -881,17 +884,22 @@ test('a 100 000-pose trial stays smooth', async () => {
   await page.close();
 });
 
-// The lesson as a teacher walks it: every step in order, pressing each Try
-// it once; then the steps in a random order by link; then Back through them
-// all. Each step opens in the state it declares, the same however it was
-// reached, and no step after the reduction ends rank deficient.
-test('the lesson: each step in its own state, however it is reached', async () => {
-  const { page, errors, api, frames, until, layout, centre } = await openApp('#trial=trial2&method=gn&iter=3');
+// The lesson as a student walks it, then as a teacher checks it. In order,
+// every step opens with its question: its text, its Try it and the views
+// that would tell the answer wait (Next and the solver's keys locked) until
+// the answer, clicked or typed, is committed; each Try it is pressed once;
+// the self-check scores five of five. Then the steps in a random order by
+// link, then Back through them all: each opens in the state it declares,
+// the same however it was reached, and no step after the reduction ends
+// rank deficient.
+test('the lesson: asked before told, each step in its own state, however it is reached', async () => {
+  const app = await openApp('#trial=trial2&method=gn&iter=3');
+  const { page, errors, api, frames, until, layout, centre } = app;
   await frames(3);
   const lesson = async () => JSON.parse(await api('lesson_json'));
   const fingerprint = (l) => ({ now: l.now, identified: l.identified, stop: l.stop_reason });
   const steps = (await lesson()).steps;
-  assert.equal(steps, 10);
+  assert.equal(steps, 11);
   await page.mouse.click(...centre((await layout()).lesson_open));
   await until('step 1', () => JSON.parse(window.fingercal.lesson_json()).step === 1);
   const opened = {};
@@ -902,6 +910,16 @@ test('the lesson: each step in its own state, however it is reached', async () =
     assert.match(l.now, new RegExp(`lesson=${k}$`));
     assert.ok(l.now.startsWith(l.state), `step ${k} opened in ${l.now}, declared ${l.state}`);
     opened[k] = fingerprint(l);
+    const t0 = Date.now();
+    const q = await answerLesson(app);
+    console.log(`lesson step ${k}: ${q.replies.map((r) => `${r.id} ${r.answer} (${r.correct ? 'right' : r.truth})`).join('; ')} in ${Date.now() - t0} ms`);
+    assert.ok(q.replies.every((r) => r.correct === true), `step ${k}: ${JSON.stringify(q.replies)}`);
+    if (k === steps) assert.deepEqual(q.score, { right: 5, skipped: 0, asked: 5 }, 'the self-check scores');
+    assert.deepEqual(fingerprint(await lesson()), opened[k], `step ${k}: answering kept the step's state`);
+    if (k === steps) {
+      assert.equal((await layout()).lesson_try, undefined, 'the self-check has no Try it');
+      break;
+    }
     const before = (await lesson()).now;
     await page.mouse.click(...centre((await layout()).lesson_try));
     await frames(3);
@@ -915,22 +933,21 @@ test('the lesson: each step in its own state, however it is reached', async () =
       await frames(3);
       assert.equal(JSON.parse(await api('report_json')).iterations, 2, 'the second press takes the second iteration');
     }
-    if (k < steps) {
-      await page.mouse.click(...centre((await layout()).lesson_next));
-      await until(`step ${k + 1}`, (n) => JSON.parse(window.fingercal.lesson_json()).step === n, k + 1);
-    }
+    await page.mouse.click(...centre((await layout()).lesson_next));
+    await until(`step ${k + 1}`, (n) => JSON.parse(window.fingercal.lesson_json()).step === n, k + 1);
   }
-  for (const k of [7, 3, 10, 1, 5, 9, 2, 8, 4, 6]) {
+  for (const k of [7, 3, 10, 1, 11, 5, 9, 2, 8, 4, 6]) {
     await page.evaluate((k) => { location.hash = `lesson=${k}`; }, k);
     await page.mouse.move(700 + k, 300);
     await until(`step ${k} by link`, (n) => JSON.parse(window.fingercal.lesson_json()).step === n, k);
     await frames(2);
     assert.deepEqual(fingerprint(await lesson()), opened[k], `step ${k} by link`);
     // A click inside the step, which the next step must not inherit.
-    await page.mouse.click(...centre((await layout()).lesson_try));
+    const t = (await layout()).lesson_try;
+    if (k < steps) await page.mouse.click(...centre(t));
     await frames(2);
   }
-  await api('open_lesson', 10);
+  await api('open_lesson', steps);
   for (let k = steps; k >= 1; k--) {
     await frames(2);
     assert.deepEqual(fingerprint(await lesson()), opened[k], `step ${k} by Back`);

@@ -90,3 +90,79 @@ export async function openApp(hash = '') {
   };
 }
 
+
+// Answers the open lesson step's questions as a student does, with the
+// mouse and the keys: the engine's answer (`solve_lesson_question`) ticked,
+// picked or typed into the question's widget, then *Commit answer*; or
+// *Skip*. Before each answer it checks what the question locks: no *Try
+// it*, the views veiled, Next and the solver's keys doing nothing.
+// Returns the replies of the step.
+export async function answerLesson(app, { skip = false } = {}) {
+  const { page, api, frames, until, layout, centre } = app;
+  const lesson = async () => JSON.parse(await api('lesson_json'));
+  const click = async (name) => {
+    await frames(2);
+    const r = await intoView(app, name);
+    await page.mouse.click(...centre(r));
+    await frames(2);
+  };
+  const step = (await lesson()).step;
+  let q = (await lesson()).questions;
+  assert.ok(q.ask.length > 0, `step ${step} asks a question`);
+  while (q.asking) {
+    const id = q.asking;
+    assert.equal(q.explanation_shown, false, `step ${step} shows its text before ${id} is answered`);
+    const l = await layout();
+    assert.equal(l.lesson_try, undefined, `step ${step}: Try it before ${id} is answered`);
+    assert.ok(l.veil_plots && l.veil_side, `step ${step}: the views are veiled while ${id} is asked`);
+    const iterations = JSON.parse(await api('report_json')).iterations;
+    await page.mouse.click(...centre(l.lesson_next));
+    await page.mouse.move(l.veil_plots.x + l.veil_plots.w / 2, l.veil_plots.y + 20);
+    await page.keyboard.press('r');
+    await page.keyboard.press('Space');
+    await frames(3);
+    const locked = await lesson();
+    assert.equal(locked.step, step, `step ${step}: Next is locked while ${id} is asked`);
+    assert.equal(JSON.parse(await api('report_json')).iterations, iterations, `step ${step}: the solver's keys are locked`);
+    assert.equal(JSON.parse(await api('frame_stats_json')).running, false);
+    if (skip) {
+      await click('lesson_skip');
+    } else {
+      const answer = JSON.parse(await api('solve_lesson_question'));
+      if (Array.isArray(answer)) {
+        for (const name of answer) await click(`exercise_parameter_${name}`);
+      } else if ((await layout()).exercise_number) {
+        await click('exercise_number');
+        await page.keyboard.press('Control+A');
+        await page.keyboard.type(String(answer));
+      } else {
+        await click(`exercise_option_${answer}`);
+      }
+      await click('lesson_commit');
+    }
+    await until(`${id} answered`, (id) => JSON.parse(window.fingercal.lesson_json()).questions.replies.some((r) => r.id === id), id);
+    q = (await lesson()).questions;
+  }
+  assert.equal(q.explanation_shown, true, `step ${step} shows its text once answered`);
+  await frames(2);
+  const l = await layout();
+  assert.ok(!l.veil_plots && !l.veil_side && l.lesson_next, `step ${step}: the views and Next once answered`);
+  return q;
+}
+
+// Scrolls the widget `name` into the lesson's panel (it scrolls inside,
+// above its buttons) and returns its rectangle.
+export async function intoView(app, name) {
+  const { page, frames, layout, centre } = app;
+  for (let i = 0; i < 12; i++) {
+    const l = await layout();
+    const r = l[name];
+    assert.ok(r, `${name} is drawn`);
+    const box = l.lesson_scroll ?? l.lesson;
+    if (!box || name.startsWith('lesson_') || (r.y >= box.y && r.y + r.h <= box.y + box.h)) return r;
+    await page.mouse.move(...centre(box));
+    await page.mouse.wheel(0, r.y < box.y ? -120 : 120);
+    await frames(3);
+  }
+  return (await layout())[name];
+}

@@ -6,7 +6,7 @@ import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
-import { useApp, openApp, renderedStats, artifacts } from './harness.mjs';
+import { useApp, openApp, renderedStats, answerLesson, artifacts } from './harness.mjs';
 
 useApp();
 
@@ -134,12 +134,31 @@ async function walkPanel(size) {
   await until('the next exercise', (n) => JSON.parse(window.fingercal.exercise_json())?.number === n + 1, n);
   await page.keyboard.press('Escape');
   await until('exercise mode closed', () => window.fingercal.exercise_json() === 'null');
-  // The lesson takes the same keys.
+  // The lesson takes the same keys. Its first question locks the way on;
+  // once skipped, the arrows go on and back.
   await click('lesson_open');
+  await renderedStats(page, `browser-lesson-question-${size.width}x${size.height}.png`);
+  await page.mouse.click(size.width - 20, size.height / 3);
+  await page.keyboard.press('ArrowRight');
+  await frames(4);
+  assert.equal(JSON.parse(await api('lesson_json')).step, 1, 'ArrowRight waits for the answer');
+  await answerLesson(app, { skip: true });
+  await page.mouse.click(size.width - 20, size.height / 3);
   await page.keyboard.press('ArrowRight');
   await until('lesson step 2 by the key', () => JSON.parse(window.fingercal.lesson_json()).step === 2);
   await page.keyboard.press('ArrowLeft');
   await until('lesson step 1 by the key', () => JSON.parse(window.fingercal.lesson_json()).step === 1);
+  // A number typed and committed with Enter: the SVD step's question.
+  await api('open_lesson', 4);
+  await frames(3);
+  const zero = JSON.parse(await api('solve_lesson_question'));
+  await click('exercise_number');
+  await page.keyboard.type(String(zero));
+  await page.keyboard.press('Enter');
+  await until('the SVD step answered', () => JSON.parse(window.fingercal.lesson_json()).questions.explanation_shown);
+  assert.equal(JSON.parse(await api('lesson_json')).questions.replies[0].correct, true);
+  await renderedStats(page, `browser-lesson-answered-${size.width}x${size.height}.png`);
+  await page.mouse.click(size.width - 20, size.height / 3);
   await page.keyboard.press('Escape');
   await until('the lesson closed', () => JSON.parse(window.fingercal.lesson_json()).step === null);
   await page.evaluate(() => localStorage.removeItem('fingercal.exercises'));
@@ -222,7 +241,8 @@ async function usersWork(api) {
 }
 
 test('the lesson and three exercises leave the user\'s own work as it was', async () => {
-  const { page, errors, api, frames, until, layout, centre } = await openApp();
+  const app = await openApp();
+  const { page, errors, api, frames, until, layout, centre } = app;
   const click = async (name) => {
     const r = (await layout())[name];
     assert.ok(r, `${name} is drawn`);
@@ -237,7 +257,8 @@ test('the lesson and three exercises leave the user\'s own work as it was', asyn
   const steps = JSON.parse(await api('lesson_json')).steps;
   for (let k = 1; k <= steps; k++) {
     assert.ok((await layout()).teaching_banner, `step ${k}: the banner shows`);
-    await click('lesson_try');
+    await answerLesson(app, { skip: true });
+    if (k < steps) await click('lesson_try');
     await frames(5);
     if (k < steps) {
       await click('lesson_next');

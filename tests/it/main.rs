@@ -42,6 +42,8 @@ mod app_state;
 mod exercises;
 mod ezc3d_files;
 #[cfg(feature = "app")]
+mod lesson_asks;
+#[cfg(feature = "app")]
 mod snapshots;
 #[cfg(feature = "app")]
 mod snapshots_teaching;

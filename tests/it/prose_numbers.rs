@@ -46,7 +46,7 @@ fn prose(file: &str) -> Vec<(usize, String, BTreeSet<String>)> {
     let mut out = Vec::new();
     let mut in_comment = false;
     let mut block: Vec<(usize, &str)> = Vec::new();
-    let mut flush = |block: &mut Vec<(usize, &str)>, out: &mut Vec<(usize, String, BTreeSet<String>)>| {
+    let flush = |block: &mut Vec<(usize, &str)>, out: &mut Vec<(usize, String, BTreeSet<String>)>| {
         let allowed: BTreeSet<String> = block
             .iter()
             .filter(|(_, l)| settings.iter().any(|k| l.starts_with(k)))

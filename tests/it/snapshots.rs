@@ -281,6 +281,14 @@ pub(crate) fn click_named(h: &mut egui_kittest::Harness<'static, FingercalApp>, 
     click(h, egui::pos2(r.x + r.w / 2.0, r.y + r.h / 2.0));
 }
 
+/// Skips the open lesson step's questions with the panel's Skip button,
+/// as a student who reads on does: the step's text and *Try it* follow.
+pub(crate) fn skip_questions(h: &mut egui_kittest::Harness<'static, FingercalApp>) {
+    while h.state().teaching.lesson_question().is_some() {
+        click_named(h, "lesson_skip");
+    }
+}
+
 /// Holds the explorer's swing at its peak, so that the shot is the same on every run.
 pub(crate) fn hold_at_peak(h: &mut egui_kittest::Harness<'static, FingercalApp>) {
     let e = &mut h.state_mut().state.explorer;
@@ -317,9 +325,23 @@ fn snapshot_lesson_step_four_after_try_it() {
     click_named(&mut h, "lesson_open");
     assert_eq!(h.state().teaching.step, Some(0));
     for _ in 0..3 {
+        skip_questions(&mut h);
         click_named(&mut h, "lesson_next");
     }
     assert_eq!(h.state().teaching.step, Some(3), "step 4: SVD and rank");
+    // The question first, its text and Try it hidden; Next and Try it locked.
+    assert!(h.state().state.layout.get("lesson_try").is_none());
+    h.snapshot("36_lesson_question");
+    click_named(&mut h, "lesson_next");
+    assert_eq!(h.state().teaching.step, Some(3), "Next waits for the answer");
+    // The right answer, typed and committed with the mouse.
+    let right = h.state().teaching.solve_lesson_json().unwrap();
+    click_named(&mut h, "exercise_number");
+    h.state_mut().teaching.exercises.draft.number = right;
+    h.run_steps(2);
+    click_named(&mut h, "lesson_commit");
+    assert!(h.state().teaching.explanation_shown());
+    assert_eq!(h.state().teaching.exercises.records["planar-zero-sv"].tries, 1);
     click_named(&mut h, "lesson_try");
     assert_eq!(h.state().state.explorer.selected, Some((fingercal::app::SvSet::Planar, 9)));
     // The step's views are outlined where they are drawn; Back goes back.

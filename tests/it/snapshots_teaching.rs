@@ -45,8 +45,14 @@ fn snapshot_an_exercise_before_and_after_its_reveal() {
 fn the_keys_walk_the_lesson() {
     let mut h = app_at((1280, 800), true);
     click_named(&mut h, "lesson_open");
+    // The right arrow waits for the step's question.
     h.key_press(egui::Key::ArrowRight);
     h.run_steps(2);
+    assert_eq!(h.state().teaching.step, Some(0));
+    super::snapshots::skip_questions(&mut h);
+    h.key_press(egui::Key::ArrowRight);
+    h.run_steps(2);
+    super::snapshots::skip_questions(&mut h);
     h.key_press(egui::Key::ArrowRight);
     h.run_steps(2);
     assert_eq!(h.state().teaching.step, Some(2));

@@ -2,7 +2,7 @@
 //! trial, options, exclusions, run and ghost survive a walk through the whole
 //! lesson and three exercises, and the banner says which session is shown.
 
-use super::snapshots::{app_at, click_named};
+use super::snapshots::{app_at, click_named, skip_questions};
 use fingercal::app::{AppState, FingercalApp, Lesson, Teaching};
 use fingercal::kinematics::Model;
 use fingercal::sim::{curl_inputs, simulate, CurlOptions, Noise};
@@ -45,7 +45,10 @@ fn the_lesson_and_three_exercises_leave_the_users_work_as_it_was() {
     for k in 0..steps {
         assert_eq!(h.state().teaching.step, Some(k));
         assert!(h.state().state.layout.get("teaching_banner").is_some(), "step {}: the banner shows", k + 1);
-        click_named(&mut h, "lesson_try");
+        skip_questions(&mut h);
+        if k + 1 < steps {
+            click_named(&mut h, "lesson_try");
+        }
         h.run_steps(2);
         if k + 1 < steps {
             click_named(&mut h, "lesson_next");
@@ -80,6 +83,7 @@ fn the_banner_switches_between_the_two_sessions() {
     h.run_steps(2);
     let mine = fingerprint(h.state());
     click_named(&mut h, "lesson_open");
+    skip_questions(&mut h);
     click_named(&mut h, "lesson_next");
     let lesson = fingerprint(h.state());
     assert!(h.state().teaching.is_shown() && lesson.0.contains("lesson=2"));
@@ -118,6 +122,7 @@ fn the_wing_keeps_the_users_session_without_the_app() {
 fn a_file_dropped_during_the_lesson_goes_to_the_users_session() {
     let mut h = app_at((1280, 800), true);
     click_named(&mut h, "lesson_open");
+    skip_questions(&mut h);
     click_named(&mut h, "lesson_next");
     let tx = h.state().driver.tx.clone();
     tx.send((fingercal::app::PickFor::Trial, "dropped.csv".into(), Ok(own_trial_csv().into_bytes()))).unwrap();

@@ -153,8 +153,24 @@ impl Teaching {
             "now": self.url_state(state).to_hash(),
             "identified": names,
             "stop_reason": state.cal.stop_reason().map(|r| r.describe()),
+            "questions": self.questions_json(),
         })
         .to_string()
+    }
+
+    /// The engine's answer to the open lesson step's question on the
+    /// session shown, in `answer_exercise`'s form.
+    pub fn solve_lesson_json(&self) -> Result<String, String> {
+        self.lesson_solution()
+    }
+
+    /// Commits an answer to the open lesson step's question (the JS API),
+    /// in `answer_exercise`'s form; returns `{correct, answer}`.
+    pub fn answer_lesson_json(&mut self, answer_json: &str) -> Result<String, String> {
+        let ex = self.lesson_question().ok_or("the open lesson step asks nothing now")?;
+        let answer = Answer::from_json(ex, answer_json)?;
+        let outcome = self.answer_lesson(&answer)?;
+        Ok(serde_json::json!({"correct": outcome.correct, "answer": outcome.answer}).to_string())
     }
 
     /// Opens lesson step k, 1-based, in its declared state (the JS API); 0

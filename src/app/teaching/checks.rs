@@ -97,6 +97,12 @@ pub fn run_check(state: &mut AppState, check: &Check, poses: &[usize]) -> Result
             let detail = format!("The fit stopped after {} iterations.", solved.iterations());
             found(Truth::Number(round(solved.fit().rms_mm, 3)), detail)
         }
+        C::ConvergedIterations => {
+            let solved = solved(&state.cal);
+            let stop = solved.stop_reason().map_or("it did not stop".into(), |r| r.describe());
+            let detail = format!("The fit stopped ({stop}) at an RMS of {:.3} mm.", solved.fit().rms_mm);
+            found(Truth::Number(solved.iterations() as f64), detail)
+        }
         C::CompareSignificant(name) => compare_significant(state, name),
         C::ResidualPattern => residual_pattern(state),
         C::UnidentifiableSensors => {

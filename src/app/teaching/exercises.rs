@@ -119,6 +119,7 @@ pub enum Check {
     /// The share of fits (%) that must converge.
     Section36Claims(f64),
     ConvergedRms,
+    ConvergedIterations,
     CompareSignificant(String),
     ResidualPattern,
     UnidentifiableSensors,
@@ -189,6 +190,7 @@ impl Check {
                 Check::Section36Claims(p.ok_or(format!("`{}` is not a percentage from 0 to 100", args[0]))?)
             }
             "converged_rms" => Check::ConvergedRms,
+            "converged_iterations" => Check::ConvergedIterations,
             "compare_significant" => {
                 want(1)?;
                 Check::CompareSignificant(args[0].to_string())
@@ -212,7 +214,9 @@ impl Check {
         use Check as C;
         match self {
             C::NeverMovesTip | C::ZeroColumns | C::FirstRemoved | C::UnidentifiableSensors => AnswerKind::Parameters,
-            C::ZeroSingularValues(_) | C::McSpreadRatio(..) | C::ConvergedRms => AnswerKind::Number,
+            C::ZeroSingularValues(_) | C::McSpreadRatio(..) | C::ConvergedRms | C::ConvergedIterations => {
+                AnswerKind::Number
+            }
             C::IdentifiedFullRank | C::KappaBelow(_) => AnswerKind::Control,
             C::O1BeatsRandom => AnswerKind::Poses,
             _ => AnswerKind::Option,

@@ -63,6 +63,8 @@ pub struct LessonStep {
     pub state: String,
     /// Paragraphs; `**bold**` marks strong text.
     pub paragraphs: Vec<String>,
+    /// The exercises the step asks before its text shows (`ask:` ids).
+    pub ask: Vec<String>,
 }
 
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -74,7 +76,7 @@ impl Lesson {
     /// Parses the lesson format (see the comment at the top of `assets/lesson.md`).
     /// Errors name the line.
     pub fn parse(text: &str) -> Result<Lesson, String> {
-        let format = Format { keys: &["views", "state", "try"], tail: None };
+        let format = Format { keys: &["views", "state", "try", "ask"], tail: None };
         let steps = read_blocks(text, &format).into_iter().map(step_of).collect::<Result<Vec<_>, _>>()?;
         if steps.is_empty() {
             return Err("lesson.md: no steps (each step starts with a `## ` heading)".into());
@@ -96,11 +98,13 @@ fn step_of(block: Block) -> Result<LessonStep, String> {
         action: None,
         state: String::new(),
         paragraphs: block.paragraphs,
+        ask: Vec::new(),
     };
     for KeyLine { line, key, value: v } in &block.keys {
         let at = |msg: String| format!("lesson.md, line {line}: {msg}");
         match key.as_str() {
             "views" => step.views = comma_list(v).into_iter().map(str::to_string).collect(),
+            "ask" => step.ask = comma_list(v).into_iter().map(str::to_string).collect(),
             "state" => {
                 let (_, bad) = UrlState::parse(v);
                 if let Some(b) = bad.first() {
@@ -128,11 +132,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_shipped_lesson_has_ten_steps_each_with_text_views_and_an_action() {
+    fn the_shipped_lesson_has_ten_steps_and_a_self_check_each_with_text_views_and_a_question() {
         let lesson = Lesson::parse(LESSON_MD).unwrap();
-        assert_eq!(lesson.steps.len(), 10);
+        assert_eq!(lesson.steps.len(), 11);
+        let (last, steps) = lesson.steps.split_last().unwrap();
+        assert_eq!((last.title.as_str(), last.ask.len()), ("Self-check", 5));
+        for s in steps {
+            assert!(!s.views.is_empty() && s.action.is_some() && s.ask.len() == 1, "{}", s.title);
+        }
         for s in &lesson.steps {
-            assert!(!s.views.is_empty() && s.action.is_some(), "{}", s.title);
             let sentences: usize = s.paragraphs.iter().map(|p| p.matches(". ").count() + 1).sum();
             assert!((2..=9).contains(&sentences), "{}: {sentences} sentences", s.title);
             // Each step cites the paper: a section, figure or table.

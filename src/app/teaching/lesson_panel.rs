@@ -25,26 +25,27 @@ pub fn paragraph(ui: &mut egui::Ui, text: &str) {
 /// A framed box pinned at the top of the side panel, for the open lesson
 /// step or exercise: its body scrolls inside at most 45 % of the panel's
 /// height, and its footer (the buttons) stays in sight below it. Both
-/// parts get `with`. Returns its rectangle.
+/// parts get `with`. Returns its rectangle and that of its scrolling body.
 pub fn pinned<T>(
     ui: &mut egui::Ui,
     salt: &str,
     with: &mut T,
     body: impl FnOnce(&mut egui::Ui, &mut T),
     footer: impl FnOnce(&mut egui::Ui, &mut T),
-) -> egui::Rect {
+) -> (egui::Rect, egui::Rect) {
     let max_h = (ui.available_height() * 0.45).max(120.0);
+    let mut scroll = egui::Rect::NOTHING;
     let frame = egui::Frame::group(ui.style())
         .fill(ui.visuals().faint_bg_color)
         .stroke(egui::Stroke::new(1.5, ui.visuals().selection.bg_fill));
     let r = frame.show(ui, |ui| {
         ui.set_width(ui.available_width());
-        egui::ScrollArea::vertical().id_salt(salt).max_height(max_h).show(ui, |ui| body(ui, with));
+        scroll = egui::ScrollArea::vertical().id_salt(salt).max_height(max_h).show(ui, |ui| body(ui, with)).inner_rect;
         ui.separator();
         footer(ui, with);
     });
     ui.add_space(4.0);
-    r.response.rect
+    (r.response.rect, scroll)
 }
 
 /// The lesson window: the open step's text, *Try it*, Back and Next.

@@ -6,6 +6,7 @@
 //! (DESIGN §8). The session knows nothing of it.
 
 mod api;
+mod asking;
 mod blocks;
 mod checks;
 mod exercises;
@@ -17,6 +18,7 @@ pub mod question_panel;
 mod scene;
 mod setup;
 
+pub use asking::LessonQuestions;
 pub use exercises::{AnswerKind, Check, Exercise, ExerciseSet};
 pub use lesson::{Lesson, LessonAction};
 pub use live::lesson_live;
@@ -39,6 +41,8 @@ pub struct Teaching {
     pub opened: u64,
     /// The open exercise, the draft answer and the records.
     pub exercises: ExerciseProgress,
+    /// The lesson's questions and the student's replies.
+    pub questions: LessonQuestions,
     /// The session off screen: the user's while the teaching session is
     /// shown, the teaching one while the user's is.
     parked: Option<Box<AppState>>,
@@ -112,6 +116,7 @@ impl Teaching {
         self.shown = false;
         self.step = None;
         self.exercises.open = None;
+        self.exercises.asking = None;
         self.exercises.summary_open = false;
     }
 
@@ -135,6 +140,7 @@ impl Teaching {
         self.fresh_session(state);
         state.apply_url_state_complete(&step.state);
         self.step = Some(k);
+        self.begin_question();
     }
 
     /// Opens exercise k (0-based) in its starting state, on a fresh
@@ -213,7 +219,7 @@ impl Teaching {
     /// its answer each goes into the draft (a second click takes it out).
     pub fn take_clicked_poses(&mut self, state: &mut AppState) {
         let clicked = std::mem::take(&mut state.clicked_poses);
-        let picking = self.shown && self.exercises.exercise().is_some_and(|e| e.kind == AnswerKind::Poses);
+        let picking = self.shown && self.exercises.judged().is_some_and(|e| e.kind == AnswerKind::Poses);
         if !picking || self.exercises.revealed {
             return;
         }

@@ -24,6 +24,10 @@ pub struct ExerciseRecord {
     /// Revealed before it was answered right.
     pub revealed_first: bool,
     pub last_answer: String,
+    /// The first answer given (a teacher's "first answer counts").
+    pub first_answer: String,
+    /// Skipped when the lesson asked it.
+    pub skipped: bool,
 }
 
 /// A student's answer.
@@ -62,6 +66,8 @@ pub struct Outcome {
 pub struct ExerciseProgress {
     /// The open exercise (0-based).
     pub open: Option<usize>,
+    /// The exercise the open lesson step asks (0-based).
+    pub asking: Option<usize>,
     pub draft: Draft,
     pub outcome: Option<Outcome>,
     pub hint_shown: bool,
@@ -77,6 +83,11 @@ pub struct ExerciseProgress {
 impl ExerciseProgress {
     pub fn exercise(&self) -> Option<&'static Exercise> {
         self.open.and_then(|k| ExerciseSet::builtin().exercises.get(k))
+    }
+
+    /// The open exercise, or the one the lesson asks: what Check judges.
+    pub fn judged(&self) -> Option<&'static Exercise> {
+        self.open.or(self.asking).and_then(|k| ExerciseSet::builtin().exercises.get(k))
     }
 
     pub(super) fn record(&mut self, id: &str) -> &mut ExerciseRecord {
@@ -193,7 +204,7 @@ impl Teaching {
     /// Checks an answer to the open exercise against the live engine; a right
     /// one reveals. The try is recorded.
     pub fn check_exercise(&mut self, state: &mut AppState, answer: &Answer) -> Result<Outcome, String> {
-        let ex = self.exercises.exercise().ok_or("no exercise is open")?;
+        let ex = self.exercises.judged().ok_or("no exercise is open")?;
         if let Answer::Control(Some(setup)) = answer {
             apply_setup(state, setup)?;
         }
@@ -201,6 +212,9 @@ impl Teaching {
         let found = run_check(state, &ex.check, &poses).map_err(|e| format!("exercise `{}`: {e}", ex.id))?;
         let correct = judge(ex, answer, &found.truth);
         let record = self.exercises.record(&ex.id);
+        if record.tries == 0 {
+            record.first_answer = answer.describe(ex);
+        }
         record.tries += 1;
         record.last_answer = answer.describe(ex);
         if correct && !record.correct {
@@ -253,7 +267,7 @@ impl Teaching {
 
     /// The draft answer of the panel, as an answer of the open exercise's kind.
     pub fn draft_answer(&self) -> Option<Answer> {
-        let ex = self.exercises.exercise()?;
+        let ex = self.exercises.judged()?;
         let d = &self.exercises.draft;
         Some(match ex.kind {
             AnswerKind::Parameters => Answer::Parameters(d.parameters.clone()),

@@ -86,6 +86,71 @@ impl QuestionPanel {
     }
 }
 
+/// What the student asked for while a lesson step asks its question.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AskInput {
+    Commit,
+    Skip,
+    Back,
+    Close,
+}
+
+impl QuestionPanel {
+    /// A lesson step's question before its text: the exercise's question
+    /// and answer widget; the step's explanation follows the answer.
+    pub fn ask_ui(&mut self, ui: &mut egui::Ui, state: &mut AppState, teaching: &mut Teaching) -> Option<AskInput> {
+        let (Some(step), Some(ex)) = (teaching.step, teaching.lesson_question()) else { return None };
+        let lesson = super::Lesson::builtin();
+        let (n, title) = (lesson.steps.len(), lesson.steps.get(step).map_or("", |s| s.title.as_str()));
+        ui.label(egui::RichText::new(format!("Lesson, step {} of {n}: {title}", step + 1)).strong().size(16.0));
+        let asks = lesson.steps.get(step).map_or(1, |s| s.ask.len());
+        let which = teaching.step_replies().len() + 1;
+        let head = if asks > 1 { format!("Question {which} of {asks}: {}", ex.title) } else { ex.title.clone() };
+        ui.label(egui::RichText::new(format!("First, predict. {head}")).strong());
+        ui.add_space(4.0);
+        // A prediction: no "You may change" line, the views are veiled.
+        for p in &ex.question {
+            paragraph(ui, p);
+            ui.add_space(4.0);
+        }
+        let input = answer_ui(ui, state, teaching, ex).map(|_| AskInput::Commit);
+        if let Some(e) = &teaching.exercises.error {
+            ui.colored_label(ui.visuals().error_fg_color, e);
+        }
+        input
+    }
+
+    /// Commit, Skip, then Back and Close; Next and *Try it* wait for the answer.
+    pub fn ask_buttons(&self, ui: &mut egui::Ui, state: &mut AppState, teaching: &Teaching) -> Option<AskInput> {
+        let step = teaching.step?;
+        let mut input = None;
+        let can_commit = teaching.draft_answer().is_some();
+        let layout = &mut state.layout;
+        ui.horizontal_wrapped(|ui| {
+            let r =
+                ui.add_enabled(can_commit, egui::Button::new(egui::RichText::new("Commit answer (Enter)").strong()));
+            if layout.named("lesson_commit", r).clicked() {
+                input = Some(AskInput::Commit);
+            }
+            if layout.named("lesson_skip", ui.button("Skip")).clicked() {
+                input = Some(AskInput::Skip);
+            }
+        });
+        ui.horizontal_wrapped(|ui| {
+            if layout.named("lesson_back", ui.add_enabled(step > 0, egui::Button::new("< Back"))).clicked() {
+                input = Some(AskInput::Back);
+            }
+            // Locked until the answer is in: the next step would tell it.
+            let next = ui.add_enabled(false, egui::Button::new("Next >"));
+            layout.named("lesson_next", next.on_disabled_hover_text("answer or skip the question first"));
+            if ui.button("Close").clicked() {
+                input = Some(AskInput::Close);
+            }
+        });
+        input
+    }
+}
+
 /// The answer widget of the exercise's kind, bound to the draft.
 fn answer_ui(ui: &mut egui::Ui, state: &mut AppState, teaching: &mut Teaching, ex: &Exercise) -> Option<ExerciseInput> {
     let mut input = None;
