@@ -15,13 +15,13 @@ pub struct Sample {
 /// model (a 3-link planar robot arm).
 pub const SAMPLES: &[Sample] = &[
     Sample {
-        name: "Trial 1 (paper noise, seed 1)",
+        name: "Simulated trial A (paper noise, seed 1)",
         file: "trial1.csv",
         text: include_str!("../assets/trial1.csv"),
         model: None,
     },
     Sample {
-        name: "Trial 2 (paper noise, seed 2)",
+        name: "Simulated trial B (paper noise, seed 2)",
         file: "trial2.csv",
         text: include_str!("../assets/trial2.csv"),
         model: None,

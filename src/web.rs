@@ -389,7 +389,7 @@ pub fn exclude_pose(p: u32, excluded: bool) -> Result<(), JsValue> {
     .map_or(Ok(()), |e| Err(JsValue::from_str(&e)))
 }
 
-/// Compares the loaded trial with built-in sample k (0: trial 1, 1: trial 2, 2: noise-free).
+/// Compares the loaded trial with built-in sample k (0: simulated trial A, 1: simulated trial B, 2: noise-free).
 #[wasm_bindgen]
 pub fn compare_sample(k: u32) -> Result<(), JsValue> {
     with_app(|a| a.state.compare_with_sample(k as usize))?.map_err(|e| JsValue::from_str(&e))

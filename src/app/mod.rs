@@ -383,7 +383,10 @@ impl FingercalApp {
         // 430 points, less on a narrow screen (also after a resize, a
         // tablet turned to portrait), so that the views keep room.
         let screen = ui.ctx().content_rect().width();
-        let width = (0.4 * screen).clamp(300.0, 430.0);
+        // A portrait tablet's 768 points get 42 %, so that the parameter
+        // table's standard errors stay whole (the finger view keeps 440).
+        let share = if screen < 800.0 { 0.42 } else { 0.4 };
+        let width = (share * screen).clamp(300.0, 430.0);
         let max = (0.42 * screen).max(300.0);
         let side = egui::Panel::left("side").resizable(true).default_size(width).max_size(max);
         let shown = side.show(ui, |ui| {

@@ -7,6 +7,9 @@ use super::session::AppState;
 
 /// Below this width (points) the table is compact (`header_row`).
 const COMPACT_WIDTH: f32 = 480.0;
+/// Below this width (a portrait tablet's side panel) it is also packed
+/// closer, with a digit less in the current values.
+const NARROW_WIDTH: f32 = 340.0;
 
 /// Initial values being dragged: the solver restarts once, on release.
 #[derive(Default)]
@@ -49,6 +52,25 @@ fn fmt_value(v: f64, unit: &str) -> String {
     } else {
         format!("{v:.5}")
     }
+}
+
+/// A current value; in a narrow table a digit less (10 µm and 100 µrad
+/// are below any standard error here), so that the standard errors fit.
+fn fmt_current(v: f64, unit: &str, narrow: bool) -> String {
+    match (narrow, unit == "mm") {
+        (false, _) => fmt_value(v, unit),
+        (true, true) => format!("{v:.2}"),
+        (true, false) => format!("{v:.4}"),
+    }
+}
+
+/// The table's grid: `extra` optional columns beside the fixed ones; a
+/// narrow one packs its columns closer.
+fn table_grid(ui: &egui::Ui, compact: bool, extra: usize) -> egui::Grid {
+    let narrow = ui.available_width() < NARROW_WIDTH;
+    let spacing = if narrow { egui::vec2(5.0, ui.spacing().item_spacing.y) } else { ui.spacing().item_spacing };
+    let columns = if compact { 5 } else { 7 } + extra;
+    egui::Grid::new("parameters").num_columns(columns).striped(true).spacing(spacing)
 }
 
 /// The other estimator's name, values, standard errors and whether it converged.
@@ -122,12 +144,10 @@ impl Panel for ParameterTable {
         let paper = state
             .is_the_papers_finger()
             .then(|| model.parameters().iter().map(|p| crate::paper::table_4(&p.name)).collect::<Vec<_>>());
-        let compact = ui.available_width() < COMPACT_WIDTH;
-        let columns = if compact { 5 } else { 7 }
-            + usize::from(truth.is_some())
-            + usize::from(ghost.is_some())
-            + usize::from(paper.is_some());
-        let table = egui::Grid::new("parameters").num_columns(columns).striped(true).show(ui, |ui| {
+        let (compact, narrow) = (ui.available_width() < COMPACT_WIDTH, ui.available_width() < NARROW_WIDTH);
+        let extra = [truth.is_some(), ghost.is_some(), paper.is_some()].iter().filter(|&&b| b).count();
+        let mut std_err_cells = egui::Rect::NOTHING;
+        let table = table_grid(ui, compact, extra).show(ui, |ui| {
             let std_err =
                 header_row(ui, compact, truth.is_some(), ghost.as_ref().map(|g| g.0.as_str()), paper.is_some());
             state.layout.record("std_err_header", std_err);
@@ -151,9 +171,10 @@ impl Panel for ParameterTable {
                     changed |= r.changed() || r.drag_stopped();
                 }
                 let v = state.cal.parameters()[j];
-                ui.monospace(fmt_value(v, &p.unit));
+                ui.monospace(fmt_current(v, &p.unit, narrow));
                 (!compact).then(|| ui.monospace(fmt_value(v - state.cal.initial_parameters()[j], &p.unit)));
-                ui.monospace(stats.std_errors[j].map_or("-".to_string(), |e| format!("{e:.2e}")));
+                let r = ui.monospace(stats.std_errors[j].map_or("-".to_string(), |e| format!("{e:.2e}")));
+                std_err_cells = std_err_cells.union(r.rect);
                 if let Some(t) = &truth {
                     ui.monospace(fmt_value(v - t[j], &p.unit))
                         .on_hover_text(format!("truth {}", fmt_value(t[j], &p.unit)));
@@ -168,6 +189,7 @@ impl Panel for ParameterTable {
             }
         });
         state.layout.record("parameter_table", table.response.rect);
+        state.layout.record("std_err_cells", std_err_cells);
         if let Some(note) = stats.std_error_note {
             ui.weak(note);
         }

@@ -161,6 +161,11 @@ async function walkPanel(size) {
   await page.mouse.click(size.width - 20, size.height / 3);
   await page.keyboard.press('Escape');
   await until('the lesson closed', () => JSON.parse(window.fingercal.lesson_json()).step === null);
+  // Every standard error of the parameter table is whole in the side panel.
+  await frames(3);
+  const l = await layout();
+  assert.ok(l.std_err_cells && l.std_err_cells.x + l.std_err_cells.w <= l.side_panel.x + l.side_panel.w - 8,
+    `the std err column is cut at ${size.width}x${size.height}: ${JSON.stringify(l.std_err_cells)} in ${JSON.stringify(l.side_panel)}`);
   await page.evaluate(() => localStorage.removeItem('fingercal.exercises'));
   assert.deepEqual(errors, []);
   await page.close();

@@ -79,13 +79,30 @@ fn snapshot_portrait_768x1024() {
     h.snapshot("32_portrait_768x1024");
 }
 
+/// Every standard error of the parameter table is whole in the side panel,
+/// at each of the four screen sizes (issue 27: at 768x1024 the column was
+/// cut to "3.58" of 3.58e-3).
+#[test]
+fn the_standard_errors_are_whole_on_screen_at_every_size() {
+    for size in [(768, 1024), (1024, 600), (1280, 800), (1920, 1080)] {
+        let mut h = app_at(size, true);
+        converge(&mut h);
+        let l = &h.state().state.layout;
+        let side = l.get("side_panel").unwrap();
+        // The side panel's scroll bar takes the last points of its width.
+        let right = side.x + side.w - 8.0;
+        for name in ["std_err_header", "std_err_cells"] {
+            let r = l.get(name).unwrap();
+            assert!(r.w > 20.0 && r.x + r.w <= right, "{size:?}: {name} is cut: {r:?}, the panel ends at {right}");
+        }
+    }
+}
+
 #[test]
 fn snapshot_small_screen_explorer_and_table() {
     let mut h = app_at((1024, 600), true);
     converge(&mut h);
     let l = &h.state().state.layout;
-    let (table, side) = (l.get("std_err_header").unwrap(), l.get("side_panel").unwrap());
-    assert!(table.x + table.w <= side.x + side.w - 4.0, "the table's std err column is cut: {table:?} in {side:?}");
     click_named(&mut h, "sv_planar_10");
     super::snapshots::hold_at_peak(&mut h);
     h.snapshot("33_small_screen_explorer");

@@ -84,7 +84,7 @@ pub struct AppState {
 
 /// What is loaded, and what belongs to it alone.
 pub struct Loaded {
-    /// e.g. "Trial 1 (simulated)" or the file's name.
+    /// e.g. "Simulated trial A (paper noise, seed 1)" or the file's name.
     pub label: String,
     /// Changes with every trial loaded, unique across sessions (the finger
     /// view refits its camera, the plots' caches start over).
