@@ -41,10 +41,10 @@ impl FingercalApp {
         }
     }
 
-    /// Whether a lesson question on screen waits for its answer: the views
-    /// and controls that would tell it are locked (`widgets::veil`).
+    /// Whether a question on screen waits for its answer: the views and
+    /// controls that would tell it are locked (`widgets::veil`).
     pub(super) fn predicting(&self) -> bool {
-        self.teaching.is_shown() && self.teaching.lesson_question().is_some()
+        self.teaching.awaits_prediction()
     }
 
     /// Which session is on screen, and one click to the other. Shown only

@@ -42,7 +42,7 @@ pub fn veil(ui: &mut egui::Ui) -> egui::Rect {
         ui.vertical_centered(|ui| {
             ui.add_space(ui.available_height() * 0.3);
             ui.label(egui::RichText::new("Predict first.").strong());
-            ui.label("These views open once you commit an answer to the lesson's question, or skip it.");
+            ui.label("These views open once you commit an answer (or skip the question, or reveal it).");
         });
     });
     ui.allocate_rect(rect, egui::Sense::hover());

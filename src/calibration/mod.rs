@@ -30,7 +30,8 @@ pub use noise_model::{
     OUTLIER_FALSE_ALARM, PAPER_INPUT_NOISE_RAD, PAPER_POSITION_NOISE_MM,
 };
 pub use pose_selection::{
-    criterion_of, improving_swap, min_poses, select_for_trial, select_poses, Criterion, Selection, RANDOM_SUBSETS,
+    criterion_of, improving_swap, min_poses, random_criteria, select_for_trial, select_poses, Criterion, Selection,
+    RANDOM_SUBSETS,
 };
 pub use pose_sets::{block_length, cycle_length, Holdout, HoldoutBy, PoseSet, MAX_HOLDOUT};
 pub use residuals::{OutlierRule, OutlierTest, Residuals, SetFit};

@@ -304,11 +304,7 @@ pub fn select_poses(d: &DMatrix<f64>, k: usize, criterion: Criterion, seed: u64)
         swaps += exchange_direct(d, &mut poses, criterion);
     }
     poses.sort_unstable();
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let random: Vec<f64> = (0..RANDOM_SUBSETS)
-        .map(|_| rand::seq::index::sample(&mut rng, m, k).into_vec())
-        .filter_map(|s| criterion_of(d, &s, criterion))
-        .collect();
+    let random = random_criteria(d, k, criterion, seed);
     let all: Vec<usize> = (0..m).collect();
     Ok(Selection {
         criterion,
@@ -319,6 +315,17 @@ pub fn select_poses(d: &DMatrix<f64>, k: usize, criterion: Criterion, seed: u64)
         poses,
         swaps,
     })
+}
+
+/// The criterion of each of `RANDOM_SUBSETS` seeded random K-subsets of
+/// D's poses (those whose criterion is defined): the chance baseline.
+pub fn random_criteria(d: &DMatrix<f64>, k: usize, criterion: Criterion, seed: u64) -> Vec<f64> {
+    let m = d.nrows() / 3;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    (0..RANDOM_SUBSETS)
+        .map(|_| rand::seq::index::sample(&mut rng, m, k.min(m)).into_vec())
+        .filter_map(|s| criterion_of(d, &s, criterion))
+        .collect()
 }
 
 /// Selects K poses of a trial for the identified set of `model`, on its

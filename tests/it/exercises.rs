@@ -124,3 +124,27 @@ fn an_exercise_opens_in_its_state_by_link_and_keeps_the_records() {
     t.open_lesson(&mut s, 0).unwrap();
     assert_eq!((s.cal.options().scaling.name(), s.cal.iterations()), ("column", 4));
 }
+
+/// Random clicks rarely win "Five poses that beat chance" (issue 27: the
+/// old bar, the median of random sets, fell to them half the time): of 60
+/// random five-pose sets drawn apart from the check's own, few pass the
+/// 90th percentile, while the engine's selection does.
+#[test]
+fn random_poses_seldom_beat_chance_but_the_selection_does() {
+    use rand::{seq::index::sample, SeedableRng};
+    let (mut t, mut s) = (Teaching::default(), AppState::new());
+    let right = t.solve_exercise(&mut s, "select-click").unwrap();
+    assert_eq!(json(&t.answer_exercise(&mut s, "select-click", &right).unwrap())["correct"], true);
+    let m = s.trial().len();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(20261222);
+    let wins = (0..60)
+        .filter(|_| {
+            t.open_exercise(&mut s, "select-click").unwrap();
+            let poses = sample(&mut rng, m, 5).into_vec();
+            let out = json(&t.answer_exercise(&mut s, "select-click", &serde_json::json!(poses).to_string()).unwrap());
+            out["correct"] == true
+        })
+        .count();
+    assert!(wins <= 15, "{wins} of 60 random five-pose sets beat chance's 90th percentile");
+    println!("random five-pose sets that win: {wins} of 60");
+}

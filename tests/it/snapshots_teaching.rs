@@ -117,6 +117,22 @@ fn every_exercise_opens_with_its_views_drawn_and_outlined() {
         let s = &h.state().state;
         assert_eq!(s.error, None, "{}", e.id);
         assert!(s.layout.get("exercise").is_some(), "{}: the question panel is drawn", e.id);
+        // A prediction's views wait, veiled, for its first answer (a wrong one here).
+        let veiled = s.layout.get("veil_plots").is_some() && s.layout.get("veil_side").is_some();
+        assert_eq!(veiled, e.predicts_first(), "{}: veiled before the first answer", e.id);
+        if veiled {
+            let app = h.state_mut();
+            let right = app.teaching.solve_exercise(&mut app.state, &e.id).unwrap();
+            let wrong = match e.kind {
+                fingercal::app::AnswerKind::Number => format!("{}", right.parse::<f64>().unwrap() * 3.0 + 7.0),
+                _ => format!("{}", (right.parse::<usize>().unwrap() + 1) % e.options.len()),
+            };
+            let out = app.teaching.answer_exercise(&mut app.state, &e.id, &wrong).unwrap();
+            assert!(out.contains("\"correct\":false"), "{}: {wrong} is wrong: {out}", e.id);
+            h.run_steps(3);
+            assert!(h.state().state.layout.get("veil_plots").is_none(), "{}: still veiled after an answer", e.id);
+        }
+        let s = &h.state().state;
         for v in &e.views {
             assert!(s.layout.get(v).is_some(), "{}: its view `{v}` is not drawn", e.id);
         }

@@ -39,6 +39,21 @@ impl Teaching {
         ExerciseSet::builtin().exercises.iter().find(|e| e.id == *id)
     }
 
+    /// Whether the views wait for an answer: a lesson step's question is
+    /// open, or a prediction exercise (`Exercise::predicts_first`) that has
+    /// neither an answer nor a reveal yet.
+    pub fn awaits_prediction(&self) -> bool {
+        if !self.is_shown() {
+            return false;
+        }
+        if self.lesson_question().is_some() {
+            return true;
+        }
+        let p = &self.exercises;
+        p.exercise()
+            .is_some_and(|ex| ex.predicts_first() && !p.revealed && p.records.get(&ex.id).is_none_or(|r| r.tries == 0))
+    }
+
     /// Whether the open step shows its explanation and *Try it*: every
     /// question it asks has a reply (a step that asks none shows them at once).
     pub fn explanation_shown(&self) -> bool {

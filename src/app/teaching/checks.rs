@@ -11,7 +11,7 @@ use super::exercises::{Check, SpectrumOf};
 use crate::app::session::{AppState, MonteCarloSettings};
 use crate::calibration::{
     compare, criterion_of, cycle_length, jacobian_of, largest_tip_motion, min_poses, planar_spectrum, pose_count_point,
-    scaled_jacobian, select_poses, Calibration, Criterion, Scaling, EXTREMAL_POSES,
+    random_criteria, scaled_jacobian, select_poses, Calibration, Criterion, Scaling, EXTREMAL_POSES,
 };
 use crate::sim::{curl_inputs, montecarlo, simulate, CurlOptions};
 
@@ -381,16 +381,21 @@ fn o1_beats_random(state: &AppState, poses: &[usize]) -> Result<Found, String> {
     // One D for the student's poses and the random sets: select_for_trial's.
     let d = scaled_jacobian(model, initial, cal.trial(), cal.identified(), scaling).dh;
     let ours = criterion_of(&d, &list, Criterion::O1).unwrap_or(0.0);
-    let random =
-        select_poses(&d, list.len(), Criterion::O1, crate::app::session::SELECTION_SEED).map_err(|e| e.to_string())?;
-    let median = random.random_median.unwrap_or(f64::INFINITY);
-    let best = random.value.unwrap_or(0.0);
+    let seed = crate::app::session::SELECTION_SEED;
+    let best = select_poses(&d, list.len(), Criterion::O1, seed).map_err(|e| e.to_string())?.value.unwrap_or(0.0);
+    // The bar is chance's 90th percentile, not its median: random clicks
+    // beat the median half the time.
+    let mut random = random_criteria(&d, list.len(), Criterion::O1, seed);
+    random.sort_by(f64::total_cmp);
+    let bar = random.get(random.len() * 9 / 10).copied().unwrap_or(f64::INFINITY);
+    let beaten = random.iter().filter(|&&r| r < ours).count();
     let detail = format!(
-        "O1 of your {} poses is {ours:.4}; the median of random sets of as many is {median:.4}, and the selection's \
-         {best:.4}.",
-        list.len()
+        "O1 of your {} poses is {ours:.4}: it beats {beaten} of {} random sets of as many (the bar is 90 %, \
+         {bar:.4}); the selection's is {best:.4}.",
+        list.len(),
+        random.len()
     );
-    found(Truth::Judged(ours > median), detail)
+    found(Truth::Judged(ours > bar), detail)
 }
 
 fn section36_claims(state: &mut AppState, percent: f64) -> Result<Found, String> {

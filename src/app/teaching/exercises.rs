@@ -279,6 +279,12 @@ impl Exercise {
     pub fn option_label(&self, key: &str) -> Option<&str> {
         self.options.iter().find(|(k, _)| k == key).map(|(_, label)| label.as_str())
     }
+
+    /// A prediction: its `manipulate:` line starts "nothing". Its views
+    /// could show the answer, so they wait for the first answer.
+    pub fn predicts_first(&self) -> bool {
+        self.manipulate.starts_with("nothing")
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Default)]
