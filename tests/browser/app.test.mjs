@@ -31,6 +31,8 @@ test('the app draws, calibrates through the JS API and stays on 127.0.0.1', asyn
   const firstFrame = JSON.parse(await page.evaluate(() => window.fingercal.frame_stats_json())).first_frame_at_ms;
   assert.ok(firstFrame > 0, `first frame at ${firstFrame}`);
   console.log(`time to first frame: ${firstFrame.toFixed(0)} ms`);
+  // 0.73 s on this 2-core machine with the lesson's questions (issue 27: within 1.5 s).
+  assert.ok(firstFrame <= 1500, `the first frame came at ${firstFrame.toFixed(0)} ms, over 1.5 s`);
   const layout = async () => JSON.parse(await page.evaluate(() => window.fingercal.layout_json()));
   const centre = (r) => [r.x + r.w / 2, r.y + r.h / 2];
 
@@ -655,8 +657,10 @@ test('the wasm bundle stays within its size budget', () => {
   const gz = zlib.gzipSync(wasm, { level: 9 }).length;
   console.log(`bundle: ${(wasm.length / 1e6).toFixed(2)} MB raw, ${(gz / 1e6).toFixed(2)} MB gzipped`);
   // 2.33 MB when the budget was set; 2.48 MB once the alignment view brought
-  // the lab readers (C3D through c3dio, TRC, TSV/CSV, glove logs) into the app.
-  assert.ok(gz <= 2.6e6, `${(gz / 1e6).toFixed(2)} MB gzipped is over 2.6 MB (built without wasm-opt? \`cargo xtask test\` runs it)`);
+  // the lab readers (C3D through c3dio, TRC, TSV/CSV, glove logs) into the app;
+  // 2.57 MB with our own C3D walk; 2.63 MB with coupled sensors and the
+  // lesson's questions. Issue 27 lets the teaching work take it to 3.0 MB.
+  assert.ok(gz <= 3.0e6, `${(gz / 1e6).toFixed(2)} MB gzipped is over 3.0 MB (built without wasm-opt? \`cargo xtask test\` runs it)`);
 });
 
 // WebGPU where the browser offers it: SwiftShader's Vulkan gives headless
