@@ -39,6 +39,11 @@ pub const TABLE_4: [(&str, f64); 9] = [
     ("b", 7.7685e-2),
 ];
 
+/// Table 4's measures of fit, (RMS in mm, VAF in %): before calibration
+/// (the initial estimate) and after.
+pub const TABLE_4_FIT_BEFORE: (f64, f64) = (9.70, 52.9);
+pub const TABLE_4_FIT_AFTER: (f64, f64) = (1.42, 99.0);
+
 /// Table 4's value of a parameter, if the paper lists it.
 pub fn table_4(name: &str) -> Option<f64> {
     TABLE_4.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)

@@ -223,9 +223,15 @@ impl FingercalApp {
     pub(super) fn lesson_outlines(&mut self, ctx: &egui::Context) {
         let accent = ctx.global_style().visuals.selection.bg_fill;
         let painter = ctx.layer_painter(egui::LayerId::background());
+        let to_rect = |r: crate::app::NamedRect| egui::Rect::from_min_size(egui::pos2(r.x, r.y), egui::vec2(r.w, r.h));
+        let side = self.state.layout.get("side_panel").map(to_rect);
         for name in self.lesson_views() {
             if let Some(r) = self.state.layout.get(&name) {
-                let rect = egui::Rect::from_min_size(egui::pos2(r.x, r.y), egui::vec2(r.w, r.h)).shrink(1.5);
+                let mut rect = to_rect(r).shrink(1.5);
+                // A view inside the side panel (a wide table scrolls there) is outlined inside it.
+                if let Some(side) = side.filter(|s| s.x_range().contains(rect.left())) {
+                    rect = rect.intersect(side.shrink(2.0));
+                }
                 painter.rect_stroke(rect, 4.0, egui::Stroke::new(3.0, accent), egui::StrokeKind::Inside);
             }
         }

@@ -93,6 +93,28 @@ pub fn vaf(errors: &[Vector3<f64>], measured: &[Vector3<f64>]) -> Option<f64> {
     finite(100.0 * (1.0 - var(errors) / vy))
 }
 
+/// The RMS spread of the measured endpoints about their mean, mm: the
+/// denominator of `vaf` under a square root. `None` without data.
+pub fn endpoint_spread_mm(measured: &[Vector3<f64>]) -> Option<f64> {
+    let n = measured.len() as f64;
+    let mean = measured.iter().fold(Vector3::zeros(), |a, b| a + b) / n;
+    finite((measured.iter().map(|x| (x - mean).norm_squared()).sum::<f64>() / n).sqrt()).filter(|_| n > 0.0)
+}
+
+/// The endpoint spread that an RMS error and a VAF imply, when the errors
+/// average zero (then var(e) = RMS^2 and VAF = 100 (1 - RMS^2 / spread^2)):
+/// RMS / sqrt(1 - VAF/100). `None` for a VAF of 100 % or more.
+pub fn spread_from_vaf(rms_mm: f64, vaf_percent: f64) -> Option<f64> {
+    let share = 1.0 - vaf_percent / 100.0;
+    (share > 0.0).then(|| rms_mm / share.sqrt()).and_then(finite)
+}
+
+/// The VAF that an RMS error leaves on data of this spread, errors
+/// averaging zero: the inverse of `spread_from_vaf`.
+pub fn vaf_from_spread(rms_mm: f64, spread_mm: f64) -> Option<f64> {
+    (spread_mm > 0.0).then(|| 100.0 * (1.0 - (rms_mm / spread_mm).powi(2))).and_then(finite)
+}
+
 /// Why a VAF is missing, for reports and the app.
 pub const VAF_UNDEFINED: &str = "VAF is undefined: the measured endpoints have no variance";
 
@@ -141,6 +163,19 @@ mod tests {
         // A constant error (an offset) has no variance: VAF 100 %.
         let offset = [Vector3::new(2.0, 2.0, 2.0), Vector3::new(2.0, 2.0, 2.0)];
         assert!((vaf(&offset, &y).unwrap() - 100.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn table_4_implies_one_spread_before_and_after() {
+        // 9.70 mm at 52.9 % and 1.42 mm at 99.0 % imply spreads of about 14 mm.
+        let before = spread_from_vaf(9.70, 52.9).unwrap();
+        let after = spread_from_vaf(1.42, 99.0).unwrap();
+        assert!((before - 14.134).abs() < 1e-3 && (after - 14.2).abs() < 1e-9, "{before} {after}");
+        assert!((vaf_from_spread(1.42, before).unwrap() - 98.99).abs() < 0.01);
+        assert_eq!(spread_from_vaf(1.0, 100.0), None);
+        let y = [Vector3::new(1.0, 0.0, 0.0), Vector3::new(-1.0, 0.0, 0.0)];
+        assert_eq!(endpoint_spread_mm(&y), Some(1.0));
+        assert_eq!(endpoint_spread_mm(&[]), None);
     }
 
     #[test]

@@ -24,7 +24,10 @@ pub use compare::{compare, CompareSide, Comparison, ParameterComparison, SIGNIFI
 pub use fit_quality::{noise_floor_mm, FitQuality, FIT_FLOOR_RATIO, NOISY_GLOVE_SHARE};
 pub use jacobian::{jacobian_of, scaled_jacobian, ScaledJacobian};
 pub use linalg::{condition_number, LeastSquares};
-pub use measures::{observability, observability_index, rms_error, vaf, Observability, VAF_UNDEFINED};
+pub use measures::{
+    endpoint_spread_mm, observability, observability_index, rms_error, spread_from_vaf, vaf, vaf_from_spread,
+    Observability, VAF_UNDEFINED,
+};
 pub use noise_model::{
     chi2_3_quantile_upper, chi2_3_survival, outlier_threshold_squared, InputNoise, Noise, NoiseModel,
     OUTLIER_FALSE_ALARM, PAPER_INPUT_NOISE_RAD, PAPER_POSITION_NOISE_MM,

@@ -102,7 +102,6 @@ fn the_standard_errors_are_whole_on_screen_at_every_size() {
 fn snapshot_small_screen_explorer_and_table() {
     let mut h = app_at((1024, 600), true);
     converge(&mut h);
-    let l = &h.state().state.layout;
     click_named(&mut h, "sv_planar_10");
     super::snapshots::hold_at_peak(&mut h);
     h.snapshot("33_small_screen_explorer");
@@ -162,4 +161,58 @@ fn clicks_in_a_plot_pick_the_poses_of_a_poses_exercise() {
     h.run_steps(2);
     click(&mut h, at(0.6));
     assert_eq!(h.state().teaching.exercises.draft.poses.len(), 2);
+}
+
+/// The worked example of VAF (issue 27): its live numbers are the engine's,
+/// before and after its manipulation (Try it: Run to convergence), shot
+/// both times; Table 4's spreads are `spread_from_vaf` of the paper's columns.
+#[test]
+fn the_vaf_worked_example_before_and_after_its_run() {
+    use fingercal::app::{lesson_live, Lesson};
+    use fingercal::calibration::{endpoint_spread_mm, spread_from_vaf};
+    use fingercal::paper::{TABLE_4_FIT_AFTER as A, TABLE_4_FIT_BEFORE as B};
+    let lesson = Lesson::builtin();
+    let k = lesson.steps.iter().position(|s| s.title == "Worked example: VAF").unwrap();
+    let mut h = app_at((1280, 800), true);
+    let app = h.state_mut();
+    app.teaching.open_lesson_step(&mut app.state, k);
+    h.run_steps(2);
+    // Answered by the panel: the engine's number in the field, then Commit.
+    let right = h.state().teaching.solve_lesson_json().unwrap();
+    h.state_mut().teaching.exercises.draft.number = right;
+    click_named(&mut h, "lesson_commit");
+    assert!(h.state().teaching.explanation_shown());
+    let table = lesson_live(&h.state().state, &lesson.steps[k].paragraphs[0]);
+    for (rms, vaf) in [B, A] {
+        let spread = format!("{:.2} mm", spread_from_vaf(rms, vaf).unwrap());
+        assert!(table.contains(&spread), "Table 4's spread {spread} is not in: {table}");
+    }
+    let live = |h: &egui_kittest::Harness<'static, FingercalApp>| {
+        let s = &h.state().state;
+        let text = lesson_live(s, &lesson.steps[k].paragraphs[1]);
+        let spread = endpoint_spread_mm(&s.trial().measured).unwrap();
+        let (i, n) = (s.cal.initial_fit(), s.cal.fit());
+        for want in [
+            format!("spread {spread:.2} mm"),
+            format!("{:.2} mm RMS, leave a VAF of {:.2} %", i.rms_mm, i.vaf_percent.unwrap()),
+            format!("the fit now, {:.2} mm, {:.2} %", n.rms_mm, n.vaf_percent.unwrap()),
+        ] {
+            assert!(text.contains(&want), "`{want}` is not in: {text}");
+        }
+        n.vaf_percent.unwrap()
+    };
+    let before = live(&h);
+    h.snapshot("37_worked_vaf_before");
+    click_named(&mut h, "lesson_try");
+    for _ in 0..300 {
+        if !h.state().state.running {
+            break;
+        }
+        h.run_steps(1);
+    }
+    h.run_steps(2);
+    assert!(h.state().state.cal.converged(), "{:?}", h.state().state.cal.stop_reason());
+    let after = live(&h);
+    assert!(after > before + 1.0, "the run raised the VAF: {before} -> {after}");
+    h.snapshot("38_worked_vaf_after");
 }

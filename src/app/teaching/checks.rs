@@ -103,6 +103,18 @@ pub fn run_check(state: &mut AppState, check: &Check, poses: &[usize]) -> Result
             let detail = format!("The fit stopped ({stop}) at an RMS of {:.3} mm.", solved.fit().rms_mm);
             found(Truth::Number(solved.iterations() as f64), detail)
         }
+        C::VafFromTable4 => {
+            use crate::paper::{TABLE_4_FIT_AFTER, TABLE_4_FIT_BEFORE};
+            let spread = crate::calibration::spread_from_vaf(TABLE_4_FIT_BEFORE.0, TABLE_4_FIT_BEFORE.1)
+                .ok_or("Table 4's initial VAF implies no spread")?;
+            let vaf = crate::calibration::vaf_from_spread(TABLE_4_FIT_AFTER.0, spread).ok_or("no VAF")?;
+            let detail = format!(
+                "{:.2} mm at {:.1} % means the tip's positions spread {spread:.2} mm about their mean; {:.2} mm on \
+                 that spread leaves {vaf:.2} %.",
+                TABLE_4_FIT_BEFORE.0, TABLE_4_FIT_BEFORE.1, TABLE_4_FIT_AFTER.0
+            );
+            found(Truth::Number(round(vaf, 1)), detail)
+        }
         C::CompareSignificant(name) => compare_significant(state, name),
         C::ResidualPattern => residual_pattern(state),
         C::UnidentifiableSensors => {

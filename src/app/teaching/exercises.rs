@@ -120,6 +120,8 @@ pub enum Check {
     Section36Claims(f64),
     ConvergedRms,
     ConvergedIterations,
+    /// The VAF (%) that Table 4's final RMS leaves on the spread its initial column implies.
+    VafFromTable4,
     CompareSignificant(String),
     ResidualPattern,
     UnidentifiableSensors,
@@ -191,6 +193,7 @@ impl Check {
             }
             "converged_rms" => Check::ConvergedRms,
             "converged_iterations" => Check::ConvergedIterations,
+            "vaf_from_table_4" => Check::VafFromTable4,
             "compare_significant" => {
                 want(1)?;
                 Check::CompareSignificant(args[0].to_string())
@@ -214,9 +217,11 @@ impl Check {
         use Check as C;
         match self {
             C::NeverMovesTip | C::ZeroColumns | C::FirstRemoved | C::UnidentifiableSensors => AnswerKind::Parameters,
-            C::ZeroSingularValues(_) | C::McSpreadRatio(..) | C::ConvergedRms | C::ConvergedIterations => {
-                AnswerKind::Number
-            }
+            C::ZeroSingularValues(_)
+            | C::McSpreadRatio(..)
+            | C::ConvergedRms
+            | C::ConvergedIterations
+            | C::VafFromTable4 => AnswerKind::Number,
             C::IdentifiedFullRank | C::KappaBelow(_) => AnswerKind::Control,
             C::O1BeatsRandom => AnswerKind::Poses,
             _ => AnswerKind::Option,

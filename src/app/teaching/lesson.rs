@@ -132,9 +132,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_shipped_lesson_has_ten_steps_and_a_self_check_each_with_text_views_and_a_question() {
+    fn the_shipped_lesson_has_eleven_steps_and_a_self_check_each_with_text_views_and_a_question() {
         let lesson = Lesson::parse(LESSON_MD).unwrap();
-        assert_eq!(lesson.steps.len(), 11);
+        assert_eq!(lesson.steps.len(), 12);
         let (last, steps) = lesson.steps.split_last().unwrap();
         assert_eq!((last.title.as_str(), last.ask.len()), ("Self-check", 5));
         for s in steps {

@@ -2,14 +2,16 @@
 //! fills from the session on screen.
 
 use crate::app::session::AppState;
-use crate::calibration::{noise_floor_mm, Estimator, NoiseModel};
+use crate::calibration::{endpoint_spread_mm, noise_floor_mm, spread_from_vaf, Estimator, NoiseModel};
 
 /// A lesson paragraph with its live placeholders filled: `{estimators}`
 /// becomes d2 and s1 as each estimator fits this trial, beside the truth
 /// when the trial has one; `{glove_noise_rms}` the RMS that the paper's
 /// noise (0.035 rad, 0.5 mm) allows a fit of this trial at its current
-/// parameters (`noise_floor_mm`), in mm. Text without a placeholder is
-/// returned as it is.
+/// parameters (`noise_floor_mm`), in mm; `{vaf_table_4}` the endpoint
+/// spreads that Table 4's two columns imply (`spread_from_vaf`), and
+/// `{vaf_live}` this trial's spread with its initial and current RMS and
+/// VAF. Text without a placeholder is returned as it is.
 pub fn lesson_live(state: &AppState, paragraph: &str) -> String {
     let mut text = paragraph.to_string();
     if text.contains("{estimators}") {
@@ -21,7 +23,38 @@ pub fn lesson_live(state: &AppState, paragraph: &str) -> String {
             noise_floor_mm(&state.cal, &noise).map_or("(not defined for this trial)".into(), |f| format!("{f:.2}"));
         text = text.replace("{glove_noise_rms}", &floor);
     }
+    if text.contains("{vaf_table_4}") {
+        text = text.replace("{vaf_table_4}", &vaf_table_4());
+    }
+    if text.contains("{vaf_live}") {
+        text = text.replace("{vaf_live}", &vaf_live(state));
+    }
     text
+}
+
+/// Table 4's two columns, each read as a spread of the tip's positions.
+pub fn vaf_table_4() -> String {
+    use crate::paper::{TABLE_4_FIT_AFTER as A, TABLE_4_FIT_BEFORE as B};
+    let spread = |(rms, vaf): (f64, f64)| {
+        spread_from_vaf(rms, vaf).map_or("no spread".into(), |s| format!("a spread of {s:.2} mm"))
+    };
+    // As Table 4 prints them: RMS to 0.01 mm, VAF to 0.1 %.
+    format!("{:.2} mm at {:.1} % imply {}, and {:.2} mm at {:.1} % {}", B.0, B.1, spread(B), A.0, A.1, spread(A))
+}
+
+/// This trial's spread, and the VAF its initial and current errors leave.
+fn vaf_live(state: &AppState) -> String {
+    let Some(spread) = endpoint_spread_mm(&state.trial().measured) else { return "(this trial has no spread)".into() };
+    let (initial, now) = (state.cal.initial_fit(), state.cal.fit());
+    let pct = |v: Option<f64>| v.map_or("undefined".into(), |v| format!("{v:.2} %"));
+    format!(
+        "on this trial the tip's positions spread {spread:.2} mm about their mean; the initial estimate's errors, \
+         {:.2} mm RMS, leave a VAF of {}, and the fit now, {:.2} mm, {}",
+        initial.rms_mm,
+        pct(initial.vaf_percent),
+        now.rms_mm,
+        pct(now.vaf_percent)
+    )
 }
 
 fn estimators_sentence(state: &AppState) -> String {
