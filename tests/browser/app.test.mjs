@@ -903,7 +903,7 @@ test('the lesson: asked before told, each step in its own state, however it is r
   const lesson = async () => JSON.parse(await api('lesson_json'));
   const fingerprint = (l) => ({ now: l.now, identified: l.identified, stop: l.stop_reason });
   const steps = (await lesson()).steps;
-  assert.equal(steps, 12);
+  assert.equal(steps, 13);
   await page.mouse.click(...centre((await layout()).lesson_open));
   await until('step 1', () => JSON.parse(window.fingercal.lesson_json()).step === 1);
   const opened = {};
@@ -940,7 +940,7 @@ test('the lesson: asked before told, each step in its own state, however it is r
     await page.mouse.click(...centre((await layout()).lesson_next));
     await until(`step ${k + 1}`, (n) => JSON.parse(window.fingercal.lesson_json()).step === n, k + 1);
   }
-  for (const k of [7, 3, 10, 12, 1, 11, 5, 9, 2, 8, 4, 6]) {
+  for (const k of [7, 3, 10, 12, 1, 13, 11, 5, 9, 2, 8, 4, 6]) {
     await page.evaluate((k) => { location.hash = `lesson=${k}`; }, k);
     await page.mouse.move(700 + k, 300);
     await until(`step ${k} by link`, (n) => JSON.parse(window.fingercal.lesson_json()).step === n, k);

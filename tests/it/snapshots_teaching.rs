@@ -216,3 +216,44 @@ fn the_vaf_worked_example_before_and_after_its_run() {
     assert!(after > before + 1.0, "the run raised the VAF: {before} -> {after}");
     h.snapshot("38_worked_vaf_after");
 }
+
+/// The worked example of section 3.6's code check: its live sentence is the
+/// engine's fit of the noise-free trial before and after Run, which ends at
+/// an RMS and parameter errors of rounding size; shot before and after.
+#[test]
+fn the_code_check_worked_example_before_and_after_its_run() {
+    use fingercal::app::{lesson_live, Lesson};
+    let lesson = Lesson::builtin();
+    let k = lesson.steps.iter().position(|s| s.title == "Worked example: the code check").unwrap();
+    let mut h = app_at((1280, 800), true);
+    let app = h.state_mut();
+    app.teaching.open_lesson_step(&mut app.state, k);
+    h.run_steps(2);
+    h.state_mut().teaching.exercises.draft.number = "0".into();
+    click_named(&mut h, "lesson_commit");
+    let t = &h.state().teaching;
+    assert!(t.explanation_shown() && t.step_replies()[0].1.correct == Some(true), "0 mm is right");
+    let live = |h: &egui_kittest::Harness<'static, FingercalApp>| {
+        let s = &h.state().state;
+        let text = lesson_live(s, &lesson.steps[k].paragraphs[1]);
+        let rms = format!("the RMS is {:.1e} mm", s.cal.fit().rms_mm);
+        assert!(text.contains(&rms) && text.contains(&format!("after {} iterations", s.cal.iterations())), "{text}");
+        let truth = s.truth().unwrap();
+        let worst = s.cal.identified().iter().map(|&j| (s.cal.parameters()[j] - truth[j]).abs()).fold(0.0, f64::max);
+        (s.cal.fit().rms_mm, worst)
+    };
+    let (rms0, worst0) = live(&h);
+    assert!(rms0 > 10.0 && worst0 > 1.0, "the initial estimate is off: {rms0} mm, {worst0}");
+    h.snapshot("39_worked_code_check_before");
+    click_named(&mut h, "lesson_try");
+    for _ in 0..300 {
+        if !h.state().state.running {
+            break;
+        }
+        h.run_steps(1);
+    }
+    h.run_steps(2);
+    let (rms, worst) = live(&h);
+    assert!(rms < 1e-6 && worst < 1e-6, "noise-free data fit to rounding: {rms} mm, worst error {worst}");
+    h.snapshot("40_worked_code_check_after");
+}

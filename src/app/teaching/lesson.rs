@@ -132,9 +132,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_shipped_lesson_has_eleven_steps_and_a_self_check_each_with_text_views_and_a_question() {
+    fn the_shipped_lesson_has_twelve_steps_and_a_self_check_each_with_text_views_and_a_question() {
         let lesson = Lesson::parse(LESSON_MD).unwrap();
-        assert_eq!(lesson.steps.len(), 12);
+        assert_eq!(lesson.steps.len(), 13);
         let (last, steps) = lesson.steps.split_last().unwrap();
         assert_eq!((last.title.as_str(), last.ask.len()), ("Self-check", 5));
         for s in steps {
@@ -149,8 +149,10 @@ mod tests {
         }
         assert_eq!(lesson.steps[3].action.as_ref().map(|a| a.0), Some(LessonAction::ExploreNull));
         // Every step declares where it starts, on a sample a link can load.
+        let stems: Vec<&str> = crate::samples::SAMPLES.iter().map(|x| x.file.trim_end_matches(".csv")).collect();
         for s in &lesson.steps {
-            assert!(s.state.contains("trial=trial1"), "{}: state `{}`", s.title, s.state);
+            let trial = s.state.split('&').find_map(|kv| kv.strip_prefix("trial="));
+            assert!(trial.is_some_and(|t| stems.contains(&t)), "{}: state `{}`", s.title, s.state);
         }
     }
 

@@ -11,7 +11,7 @@ use crate::calibration::{endpoint_spread_mm, noise_floor_mm, spread_from_vaf, Es
 /// parameters (`noise_floor_mm`), in mm; `{vaf_table_4}` the endpoint
 /// spreads that Table 4's two columns imply (`spread_from_vaf`), and
 /// `{vaf_live}` this trial's spread with its initial and current RMS and
-/// VAF. Text without a placeholder is returned as it is.
+/// VAF; `{code_check}` the fit's RMS and largest errors against the truth. Text without a placeholder is returned as it is.
 pub fn lesson_live(state: &AppState, paragraph: &str) -> String {
     let mut text = paragraph.to_string();
     if text.contains("{estimators}") {
@@ -29,7 +29,34 @@ pub fn lesson_live(state: &AppState, paragraph: &str) -> String {
     if text.contains("{vaf_live}") {
         text = text.replace("{vaf_live}", &vaf_live(state));
     }
+    if text.contains("{code_check}") {
+        text = text.replace("{code_check}", &code_check(state));
+    }
     text
+}
+
+/// Section 3.6's code check, live: the fit's RMS and its largest errors
+/// against the truth the trial was simulated with, in mm and in rad.
+pub fn code_check(state: &AppState) -> String {
+    let Some(truth) = state.truth() else { return "(this trial has no truth to check against)".into() };
+    let model = state.model();
+    let worst = |unit: &str| {
+        state
+            .cal
+            .identified()
+            .iter()
+            .filter(|&&j| model.parameters()[j].unit == unit)
+            .map(|&j| ((state.cal.parameters()[j] - truth[j]).abs(), model.parameter_name(j)))
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+            .map_or("none".into(), |(e, name)| format!("{e:.1e} {unit} ({name})"))
+    };
+    format!(
+        "after {} iterations the RMS is {:.1e} mm, and the largest errors against the truth are {} and {}",
+        state.cal.iterations(),
+        state.cal.fit().rms_mm,
+        worst("mm"),
+        worst("rad")
+    )
 }
 
 /// Table 4's two columns, each read as a spread of the tip's positions.
