@@ -66,8 +66,7 @@ fn fmt_current(v: f64, unit: &str, narrow: bool) -> String {
 
 /// The table's grid: `extra` optional columns beside the fixed ones; a
 /// narrow one packs its columns closer.
-fn table_grid(ui: &egui::Ui, compact: bool, extra: usize) -> egui::Grid {
-    let narrow = ui.available_width() < NARROW_WIDTH;
+fn table_grid(ui: &egui::Ui, compact: bool, narrow: bool, extra: usize) -> egui::Grid {
     let spacing = if narrow { egui::vec2(5.0, ui.spacing().item_spacing.y) } else { ui.spacing().item_spacing };
     let columns = if compact { 5 } else { 7 } + extra;
     egui::Grid::new("parameters").num_columns(columns).striped(true).spacing(spacing)
@@ -147,7 +146,7 @@ impl Panel for ParameterTable {
         let (compact, narrow) = (ui.available_width() < COMPACT_WIDTH, ui.available_width() < NARROW_WIDTH);
         let extra = [truth.is_some(), ghost.is_some(), paper.is_some()].iter().filter(|&&b| b).count();
         let mut std_err_cells = egui::Rect::NOTHING;
-        let table = table_grid(ui, compact, extra).show(ui, |ui| {
+        let table = table_grid(ui, compact, narrow, extra).show(ui, |ui| {
             let std_err =
                 header_row(ui, compact, truth.is_some(), ghost.as_ref().map(|g| g.0.as_str()), paper.is_some());
             state.layout.record("std_err_header", std_err);

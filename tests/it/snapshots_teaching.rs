@@ -163,6 +163,36 @@ fn clicks_in_a_plot_pick_the_poses_of_a_poses_exercise() {
     assert_eq!(h.state().teaching.exercises.draft.poses.len(), 2);
 }
 
+/// Opens the lesson step titled `title` and commits `answer` (the engine's
+/// when `None`) through the panel's field and Commit; returns the step's index.
+fn open_worked_example(
+    h: &mut egui_kittest::Harness<'static, FingercalApp>,
+    title: &str,
+    answer: Option<&str>,
+) -> usize {
+    let k = fingercal::app::Lesson::builtin().steps.iter().position(|s| s.title == title).unwrap();
+    let app = h.state_mut();
+    app.teaching.open_lesson_step(&mut app.state, k);
+    h.run_steps(2);
+    let number = answer.map_or_else(|| h.state().teaching.solve_lesson_json().unwrap(), str::to_string);
+    h.state_mut().teaching.exercises.draft.number = number;
+    click_named(h, "lesson_commit");
+    assert!(h.state().teaching.explanation_shown(), "{title}: answered");
+    k
+}
+
+/// Presses the step's Try it (Run to convergence) and lets the animated run end.
+fn run_try_it(h: &mut egui_kittest::Harness<'static, FingercalApp>) {
+    click_named(h, "lesson_try");
+    for _ in 0..300 {
+        if !h.state().state.running {
+            break;
+        }
+        h.run_steps(1);
+    }
+    h.run_steps(2);
+}
+
 /// The worked example of VAF (issue 27): its live numbers are the engine's,
 /// before and after its manipulation (Try it: Run to convergence), shot
 /// both times; Table 4's spreads are `spread_from_vaf` of the paper's columns.
@@ -172,16 +202,8 @@ fn the_vaf_worked_example_before_and_after_its_run() {
     use fingercal::calibration::{endpoint_spread_mm, spread_from_vaf};
     use fingercal::paper::{TABLE_4_FIT_AFTER as A, TABLE_4_FIT_BEFORE as B};
     let lesson = Lesson::builtin();
-    let k = lesson.steps.iter().position(|s| s.title == "Worked example: VAF").unwrap();
     let mut h = app_at((1280, 800), true);
-    let app = h.state_mut();
-    app.teaching.open_lesson_step(&mut app.state, k);
-    h.run_steps(2);
-    // Answered by the panel: the engine's number in the field, then Commit.
-    let right = h.state().teaching.solve_lesson_json().unwrap();
-    h.state_mut().teaching.exercises.draft.number = right;
-    click_named(&mut h, "lesson_commit");
-    assert!(h.state().teaching.explanation_shown());
+    let k = open_worked_example(&mut h, "Worked example: VAF", None);
     let table = lesson_live(&h.state().state, &lesson.steps[k].paragraphs[0]);
     for (rms, vaf) in [B, A] {
         let spread = format!("{:.2} mm", spread_from_vaf(rms, vaf).unwrap());
@@ -203,14 +225,7 @@ fn the_vaf_worked_example_before_and_after_its_run() {
     };
     let before = live(&h);
     h.snapshot("37_worked_vaf_before");
-    click_named(&mut h, "lesson_try");
-    for _ in 0..300 {
-        if !h.state().state.running {
-            break;
-        }
-        h.run_steps(1);
-    }
-    h.run_steps(2);
+    run_try_it(&mut h);
     assert!(h.state().state.cal.converged(), "{:?}", h.state().state.cal.stop_reason());
     let after = live(&h);
     assert!(after > before + 1.0, "the run raised the VAF: {before} -> {after}");
@@ -224,15 +239,9 @@ fn the_vaf_worked_example_before_and_after_its_run() {
 fn the_code_check_worked_example_before_and_after_its_run() {
     use fingercal::app::{lesson_live, Lesson};
     let lesson = Lesson::builtin();
-    let k = lesson.steps.iter().position(|s| s.title == "Worked example: the code check").unwrap();
     let mut h = app_at((1280, 800), true);
-    let app = h.state_mut();
-    app.teaching.open_lesson_step(&mut app.state, k);
-    h.run_steps(2);
-    h.state_mut().teaching.exercises.draft.number = "0".into();
-    click_named(&mut h, "lesson_commit");
-    let t = &h.state().teaching;
-    assert!(t.explanation_shown() && t.step_replies()[0].1.correct == Some(true), "0 mm is right");
+    let k = open_worked_example(&mut h, "Worked example: the code check", Some("0"));
+    assert_eq!(h.state().teaching.step_replies()[0].1.correct, Some(true), "0 mm is right");
     let live = |h: &egui_kittest::Harness<'static, FingercalApp>| {
         let s = &h.state().state;
         let text = lesson_live(s, &lesson.steps[k].paragraphs[1]);
@@ -245,14 +254,7 @@ fn the_code_check_worked_example_before_and_after_its_run() {
     let (rms0, worst0) = live(&h);
     assert!(rms0 > 10.0 && worst0 > 1.0, "the initial estimate is off: {rms0} mm, {worst0}");
     h.snapshot("39_worked_code_check_before");
-    click_named(&mut h, "lesson_try");
-    for _ in 0..300 {
-        if !h.state().state.running {
-            break;
-        }
-        h.run_steps(1);
-    }
-    h.run_steps(2);
+    run_try_it(&mut h);
     let (rms, worst) = live(&h);
     assert!(rms < 1e-6 && worst < 1e-6, "noise-free data fit to rounding: {rms} mm, worst error {worst}");
     h.snapshot("40_worked_code_check_after");

@@ -1,8 +1,8 @@
 //! The lesson asks before it tells (issue 27): a step's `ask:` line names
 //! exercises, and the step's explanation and *Try it* stay hidden until the
 //! student commits an answer to each, or skips it. Each answer is judged by
-//! the exercise's check on the session shown and counts as a try in the
-//! student's record; a skip is recorded too. The last step asks five at
+//! the exercise's check on a session of its own, in the exercise's state,
+//! and counts as a try in the student's record; a skip is recorded too. The last step asks five at
 //! once: the self-check.
 
 use std::collections::BTreeMap;
@@ -54,6 +54,11 @@ impl Teaching {
             .is_some_and(|ex| ex.predicts_first() && !p.revealed && p.records.get(&ex.id).is_none_or(|r| r.tries == 0))
     }
 
+    /// What Check judges: the open exercise, or the question the lesson asks.
+    pub(super) fn judged(&self) -> Option<&'static Exercise> {
+        self.exercises.exercise().or_else(|| self.lesson_question())
+    }
+
     /// Whether the open step shows its explanation and *Try it*: every
     /// question it asks has a reply (a step that asks none shows them at once).
     pub fn explanation_shown(&self) -> bool {
@@ -87,8 +92,6 @@ impl Teaching {
         self.exercises.outcome = None;
         self.exercises.hint_shown = false;
         self.exercises.revealed = false;
-        let set = ExerciseSet::builtin();
-        self.exercises.asking = self.lesson_question().and_then(|ex| set.exercises.iter().position(|e| e.id == ex.id));
     }
 
     /// The session a lesson question is judged on: a fresh one in the

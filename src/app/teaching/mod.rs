@@ -116,7 +116,6 @@ impl Teaching {
         self.shown = false;
         self.step = None;
         self.exercises.open = None;
-        self.exercises.asking = None;
         self.exercises.summary_open = false;
     }
 
@@ -219,7 +218,7 @@ impl Teaching {
     /// its answer each goes into the draft (a second click takes it out).
     pub fn take_clicked_poses(&mut self, state: &mut AppState) {
         let clicked = std::mem::take(&mut state.clicked_poses);
-        let picking = self.shown && self.exercises.judged().is_some_and(|e| e.kind == AnswerKind::Poses);
+        let picking = self.shown && self.judged().is_some_and(|e| e.kind == AnswerKind::Poses);
         if !picking || self.exercises.revealed {
             return;
         }

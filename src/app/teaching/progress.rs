@@ -66,8 +66,6 @@ pub struct Outcome {
 pub struct ExerciseProgress {
     /// The open exercise (0-based).
     pub open: Option<usize>,
-    /// The exercise the open lesson step asks (0-based).
-    pub asking: Option<usize>,
     pub draft: Draft,
     pub outcome: Option<Outcome>,
     pub hint_shown: bool,
@@ -83,11 +81,6 @@ pub struct ExerciseProgress {
 impl ExerciseProgress {
     pub fn exercise(&self) -> Option<&'static Exercise> {
         self.open.and_then(|k| ExerciseSet::builtin().exercises.get(k))
-    }
-
-    /// The open exercise, or the one the lesson asks: what Check judges.
-    pub fn judged(&self) -> Option<&'static Exercise> {
-        self.open.or(self.asking).and_then(|k| ExerciseSet::builtin().exercises.get(k))
     }
 
     pub(super) fn record(&mut self, id: &str) -> &mut ExerciseRecord {
@@ -204,7 +197,7 @@ impl Teaching {
     /// Checks an answer to the open exercise against the live engine; a right
     /// one reveals. The try is recorded.
     pub fn check_exercise(&mut self, state: &mut AppState, answer: &Answer) -> Result<Outcome, String> {
-        let ex = self.exercises.judged().ok_or("no exercise is open")?;
+        let ex = self.judged().ok_or("no exercise is open")?;
         if let Answer::Control(Some(setup)) = answer {
             apply_setup(state, setup)?;
         }
@@ -267,7 +260,7 @@ impl Teaching {
 
     /// The draft answer of the panel, as an answer of the open exercise's kind.
     pub fn draft_answer(&self) -> Option<Answer> {
-        let ex = self.exercises.judged()?;
+        let ex = self.judged()?;
         let d = &self.exercises.draft;
         Some(match ex.kind {
             AnswerKind::Parameters => Answer::Parameters(d.parameters.clone()),
