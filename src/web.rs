@@ -461,3 +461,51 @@ pub fn time_montecarlo_json(trials: u32) -> Result<String, JsValue> {
         }
     })
 }
+
+/// A class link's hash from `{"code", "set": [ids], "due"?, "first_counts"?}`
+/// (what *Write a class link…* makes); a bad part throws, named.
+#[wasm_bindgen]
+pub fn class_link(json: String) -> Result<String, JsValue> {
+    let v: serde_json::Value =
+        serde_json::from_str(&json).map_err(|e| JsValue::from_str(&format!("class link JSON: {e}")))?;
+    let set: Vec<String> =
+        v["set"].as_array().map_or(Vec::new(), |a| a.iter().filter_map(|x| x.as_str().map(String::from)).collect());
+    crate::app::class::ClassLink::new(
+        v["code"].as_str().unwrap_or(""),
+        &set,
+        v["due"].as_str(),
+        v["first_counts"].as_bool().unwrap_or(false),
+    )
+    .map(|l| l.to_hash())
+    .map_err(|e| JsValue::from_str(&e))
+}
+
+/// Joins the class of the open class link as `name` (the join window's Join).
+#[wasm_bindgen]
+pub fn join_class(name: String) -> Result<(), JsValue> {
+    with_app(|a| a.join_class(&name))?.map_err(|e| JsValue::from_str(&e))
+}
+
+/// The class joined: `{class, set, due, first_counts, student, seed, score, out_of, invite}`.
+#[wasm_bindgen]
+pub fn class_json() -> Result<String, JsValue> {
+    with_app(|a| a.teaching.class_json())
+}
+
+/// The student's class record as *Export my record…* writes it (null outside a class).
+#[wasm_bindgen]
+pub fn class_record_json() -> Result<Option<String>, JsValue> {
+    with_app(|a| a.teaching.class_record_json(&crate::app::now_utc()))
+}
+
+/// The teacher view's tables: `{class, exercises: [...], students: [...], errors}`.
+#[wasm_bindgen]
+pub fn teacher_json() -> Result<String, JsValue> {
+    with_app(|a| a.teaching.teacher.to_json())
+}
+
+/// The teacher view's CSV (*Export CSV…*).
+#[wasm_bindgen]
+pub fn teacher_csv() -> Result<String, JsValue> {
+    with_app(|a| a.teaching.teacher.to_csv())
+}

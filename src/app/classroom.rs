@@ -5,6 +5,7 @@
 
 use super::teaching::lesson_panel::{pinned, LessonInput, LessonPanel};
 use super::teaching::question_panel::{AskInput, ExerciseInput, QuestionPanel};
+use super::teaching::teacher;
 use super::teaching::{lesson_live, ExerciseSet, Lesson, LessonAction, Teaching};
 use super::{platform, session::AppState, FingerView, FingercalApp, SvSet};
 use crate::calibration::{Method, Scaling};
@@ -329,11 +330,18 @@ impl FingercalApp {
             self.teaching.exercises.load_records(&text);
         }
         self.persist_exercises = true;
+        self.remember_class();
     }
 
+    /// Saves the records that changed: a class's under its own key, the
+    /// student's own under `exercises`.
     pub(super) fn save_exercise_records(&mut self) {
         if self.persist_exercises && std::mem::take(&mut self.teaching.exercises.dirty) {
-            super::settings::write("exercises", &self.teaching.exercises.records_json());
+            if self.teaching.class.is_some() {
+                self.save_class_records();
+            } else {
+                super::settings::write("exercises", &self.teaching.exercises.records_json());
+            }
         }
     }
 
@@ -385,10 +393,10 @@ impl FingercalApp {
             return;
         }
         if let Some(k) = self.teaching.exercises.open {
-            let n = ExerciseSet::builtin().exercises.len();
+            let (back, next) = (self.teaching.neighbour(k, -1), self.teaching.neighbour(k, 1));
             let input = match key {
-                egui::Key::ArrowLeft if k > 0 => Some(ExerciseInput::Goto(k - 1)),
-                egui::Key::ArrowRight if k + 1 < n => Some(ExerciseInput::Goto(k + 1)),
+                egui::Key::ArrowLeft => back.map(ExerciseInput::Goto),
+                egui::Key::ArrowRight => next.map(ExerciseInput::Goto),
                 egui::Key::Enter if !self.teaching.exercises.revealed => Some(ExerciseInput::Check),
                 egui::Key::Escape => Some(ExerciseInput::Close),
                 _ => None,
@@ -443,10 +451,11 @@ impl FingercalApp {
             } else if exercise_open {
                 self.teaching.switch(&mut self.state);
             } else {
-                // The first one not yet answered right.
+                // The first one not yet answered right (of the class's set in a class).
                 let set = &ExerciseSet::builtin().exercises;
-                let records = &self.teaching.exercises.records;
-                let k = set.iter().position(|e| !records.get(&e.id).is_some_and(|r| r.correct)).unwrap_or(0);
+                let (order, records) = (self.teaching.exercise_order(), &self.teaching.exercises.records);
+                let right = |k: &usize| records.get(&set[*k].id).is_some_and(|r| r.correct);
+                let k = order.iter().find(|k| !right(k)).or(order.first()).copied().unwrap_or(0);
                 self.exercise_input(ExerciseInput::Goto(k));
             }
         }
@@ -457,6 +466,17 @@ impl FingercalApp {
     /// (the lesson stays, one click away): closing the lesson never drops it.
     pub(super) fn receive_files(&mut self) {
         for picked in self.driver.arrived_files() {
+            // Students' class records, picked or dropped, go to the teacher view.
+            let record = picked.2.as_ref().is_ok_and(|b| teacher::is_class_record(b));
+            if record || picked.0 == super::platform::PickFor::ClassRecords {
+                match picked.2 {
+                    // A bad file is listed in the view by `add`; the others stay.
+                    Ok(bytes) => drop(self.teaching.teacher.add(&picked.1, &bytes)),
+                    Err(e) => self.teaching.teacher.errors.push(e),
+                }
+                self.teaching.teacher.open = true;
+                continue;
+            }
             if self.teaching.is_shown() && super::driver::is_users_file(&picked) {
                 self.teaching.switch(&mut self.state);
             }

@@ -244,7 +244,7 @@ impl Driver {
 /// Whether a picked file is the user's own work (a trial, a model, a lab
 /// recording): it goes to the user's session, never to the teaching one.
 pub fn is_users_file(picked: &Picked) -> bool {
-    picked.0 != PickFor::Compare
+    !matches!(picked.0, PickFor::Compare | PickFor::ClassRecords)
 }
 
 /// A picked or dropped file goes where it was picked for: *Open trial…* and
@@ -274,6 +274,10 @@ pub fn deliver(state: &mut AppState, (purpose, name, bytes): Picked) {
         }
         PickFor::Compare => {
             let _ = state.compare_with(&bytes, &name, &name);
+        }
+        // The teaching wing takes these before they come here (`receive_files`).
+        PickFor::ClassRecords => {
+            state.error = Some(format!("{name}: a class record goes to the teacher view (Class → Teacher view…)"));
         }
     }
 }

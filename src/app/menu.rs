@@ -42,6 +42,7 @@ impl FingercalApp {
             });
             self.state.layout.record("view_menu", view_menu.response.rect);
             self.teaching_menu(ui);
+            self.class_menu(ui);
             if ui.button("Help").clicked() {
                 self.help.open = !self.help.open;
             }

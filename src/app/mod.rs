@@ -1,6 +1,7 @@
 //! The visualiser: an eframe app that lays out the panels and nothing else.
 //! It owns one `AppState` (one `Calibration`); every panel reads it each frame.
 
+mod class_window;
 mod classroom;
 mod correlation_view;
 mod driver;
@@ -42,7 +43,7 @@ pub use headless::{check_adapter, harness, render_screenshot, render_state_scree
 pub use help::{HelpWindow, SHORTCUTS};
 pub use layout::{Layout, NamedRect};
 pub use panel::Panel;
-pub use platform::{now_ms, PickFor};
+pub use platform::{now_ms, now_utc, PickFor};
 pub use session::{
     AppState, CompareTrial, Derived, Explorer, Ghost, MonteCarloSettings, MonteCarloState, SimulateSettings,
     SimulatedMotion, SingularVector, SvSet, UrlState,
@@ -51,6 +52,7 @@ pub use teaching::{
     apply_setup, lesson_live, Answer, AnswerKind, Check, Exercise, ExerciseProgress, ExerciseRecord, ExerciseSet,
     Lesson, LessonAction, Outcome, Teaching,
 };
+pub use teaching::{class, teacher};
 
 use correlation_view::CorrelationView;
 use fit_check::{CompareWindow, FitCheck};
@@ -220,6 +222,8 @@ pub struct FingercalApp {
     popup_was_open: bool,
     /// Exercise records are saved (a real session, not a test or a render).
     persist_exercises: bool,
+    /// The class link writer and the join window's name.
+    class_windows: class_window::ClassWindows,
 }
 
 impl FingercalApp {
@@ -264,6 +268,7 @@ impl FingercalApp {
             users_views: None,
             popup_was_open: false,
             persist_exercises: false,
+            class_windows: class_window::ClassWindows::default(),
         }
     }
 
@@ -372,6 +377,7 @@ impl FingercalApp {
             self.show_window(&ctx, w);
         }
         self.show_exercise_summary(&ctx);
+        self.show_class_windows(&ctx);
         self.frame_time_overlay(&ctx);
         self.end_frame(&ctx, iterations);
         self.teaching_end_frame();

@@ -14,15 +14,23 @@ pub enum PickFor {
     Model,
     /// A lab's marker file and glove log (*Open lab recordings…*; several at once).
     Lab,
+    /// Students' class records (the teacher view's *Open records…*; several at once).
+    ClassRecords,
 }
 
 impl PickFor {
+    /// Whether the picker takes several files at once.
+    fn several(self) -> bool {
+        matches!(self, PickFor::Lab | PickFor::ClassRecords)
+    }
+
     /// The picker's filter: its name and the file endings it offers.
     fn filter(self) -> (&'static str, &'static [&'static str]) {
         match self {
             PickFor::Trial | PickFor::Compare => ("trial", &["csv", "json"]),
             PickFor::Model => ("model", &["json"]),
             PickFor::Lab => ("marker file or glove log", &["c3d", "trc", "tsv", "csv", "txt"]),
+            PickFor::ClassRecords => ("class record", &["json"]),
         }
     }
 }
@@ -38,7 +46,7 @@ fn read_picked(path: &std::path::Path, purpose: PickFor) -> Picked {
     let bytes = match purpose {
         PickFor::Model => crate::error::read_file(path, crate::limits::MAX_MODEL_BYTES, "MAX_MODEL_BYTES"),
         PickFor::Lab => crate::error::read_file(path, crate::limits::MAX_LAB_BYTES, "MAX_LAB_BYTES"),
-        PickFor::Trial | PickFor::Compare => {
+        PickFor::Trial | PickFor::Compare | PickFor::ClassRecords => {
             crate::error::read_file(path, crate::limits::MAX_TRIAL_BYTES, "MAX_TRIAL_BYTES")
         }
     };
@@ -51,7 +59,7 @@ pub fn pick_file(tx: Sender<Picked>, ctx: egui::Context, purpose: PickFor) {
     #[cfg(not(target_arch = "wasm32"))]
     std::thread::spawn(move || {
         let dialog = rfd::FileDialog::new().add_filter(name, endings);
-        let paths = if purpose == PickFor::Lab { dialog.pick_files() } else { dialog.pick_file().map(|p| vec![p]) };
+        let paths = if purpose.several() { dialog.pick_files() } else { dialog.pick_file().map(|p| vec![p]) };
         for path in paths.unwrap_or_default() {
             let _ = tx.send(read_picked(&path, purpose));
         }
@@ -61,7 +69,7 @@ pub fn pick_file(tx: Sender<Picked>, ctx: egui::Context, purpose: PickFor) {
     wasm_bindgen_futures::spawn_local(async move {
         let dialog = rfd::AsyncFileDialog::new().add_filter(name, endings);
         let files =
-            if purpose == PickFor::Lab { dialog.pick_files().await } else { dialog.pick_file().await.map(|f| vec![f]) };
+            if purpose.several() { dialog.pick_files().await } else { dialog.pick_file().await.map(|f| vec![f]) };
         for file in files.unwrap_or_default() {
             let bytes = file.read().await;
             let _ = tx.send((purpose, file.file_name(), Ok(bytes)));
@@ -145,6 +153,43 @@ pub fn now_ms() -> f64 {
     {
         web_sys::window().and_then(|w| w.performance()).map_or(0.0, |p| p.now())
     }
+}
+
+/// Now, in UTC, as `YYYY-MM-DDTHH:MM:SSZ` (a class record's export time).
+pub fn now_utc() -> String {
+    #[cfg(not(target_arch = "wasm32"))]
+    let seconds = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs() as i64);
+    #[cfg(target_arch = "wasm32")]
+    let seconds = (js_sys::Date::now() / 1e3) as i64;
+    iso_utc(seconds)
+}
+
+/// A UTC time in seconds since 1970 as `YYYY-MM-DDTHH:MM:SSZ` (Howard
+/// Hinnant's days-to-civil algorithm).
+pub fn iso_utc(seconds: i64) -> String {
+    let (days, rem) = (seconds.div_euclid(86_400), seconds.rem_euclid(86_400));
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z", rem / 3600, rem / 60 % 60, rem % 60)
+}
+
+/// The page's address without its hash (where a class link points);
+/// natively the address `cargo xtask serve` serves.
+pub fn page_address() -> String {
+    #[cfg(target_arch = "wasm32")]
+    if let Some(l) = web_sys::window().map(|w| w.location()) {
+        if let (Ok(origin), Ok(path)) = (l.origin(), l.pathname()) {
+            return format!("{origin}{path}");
+        }
+    }
+    "http://127.0.0.1:8080/".to_string()
 }
 
 /// The page's hash without its `#` (the browser); `None` natively.

@@ -7,7 +7,7 @@ import fs from 'node:fs';
 import path from 'node:path';
 import zlib from 'node:zlib';
 import { chromium } from 'playwright-core';
-import { useApp, openApp, renderedStats, answerLesson, root, dist, artifacts, NOISE, base, browser } from './harness.mjs';
+import { useApp, openApp, renderedStats, answerLesson, root, dist, artifacts, NOISE, base, browser, dropFiles } from './harness.mjs';
 
 useApp();
 
@@ -715,16 +715,6 @@ function labFiles(trialCsv) {
 }
 
 // Files ([name, text]) dropped on the canvas together, as a user drops them.
-async function dropFiles(page, files) {
-  await page.evaluate((files) => {
-    const dt = new DataTransfer();
-    for (const [name, text] of files) dt.items.add(new File([text], name, { type: 'text/plain' }));
-    const canvas = document.getElementById('fingercal_canvas');
-    for (const type of ['dragenter', 'dragover', 'drop']) {
-      canvas.dispatchEvent(new DragEvent(type, { dataTransfer: dt, bubbles: true, cancelable: true }));
-    }
-  }, files);
-}
 
 test('lab recordings: dropped or opened, aligned, shown and calibrated', async () => {
   const { page, errors, api, frames, until, layout, centre, report } = await openApp();

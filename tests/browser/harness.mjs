@@ -166,3 +166,15 @@ export async function intoView(app, name) {
   }
   return (await layout())[name];
 }
+
+// Drops text files on the canvas, as a user drags them from the desktop.
+export async function dropFiles(page, files) {
+  await page.evaluate((files) => {
+    const dt = new DataTransfer();
+    for (const [name, text] of files) dt.items.add(new File([text], name, { type: 'text/plain' }));
+    const canvas = document.getElementById('fingercal_canvas');
+    for (const type of ['dragenter', 'dragover', 'drop']) {
+      canvas.dispatchEvent(new DragEvent(type, { dataTransfer: dt, bubbles: true, cancelable: true }));
+    }
+  }, files);
+}

@@ -8,6 +8,7 @@
 mod common;
 
 mod bad_input;
+mod class_mode;
 mod cli;
 #[cfg(feature = "app")]
 mod colour_vision;

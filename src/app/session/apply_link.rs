@@ -22,6 +22,7 @@ impl AppState {
             lesson: None,
             sv: self.explorer.selected.filter(|_| sample.is_some()).map(|(set, k)| (set, k + 1)),
             exercise: None,
+            class: None,
         }
     }
 

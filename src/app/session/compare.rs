@@ -18,7 +18,22 @@ impl AppState {
     /// initial estimate and options, to compare. On error the current
     /// comparison stays and the message is kept.
     pub fn compare_with(&mut self, bytes: &[u8], name: &str, label: &str) -> Result<(), String> {
-        let result = Trial::from_bytes(bytes, name, self.model()).and_then(|trial| {
+        let trial = Trial::from_bytes(bytes, name, self.model());
+        let trial = self.keep_error(trial)?;
+        self.compare_with_trial(trial, label)
+    }
+
+    /// Compares with this session's simulation (its settings) at another
+    /// seed: a second trial of the same finger (class mode's trial B).
+    pub fn compare_with_simulated(&mut self, seed: u64) -> Result<(), String> {
+        let settings = crate::app::session::SimulateSettings { seed, ..self.simulate.clone() };
+        let (trial, _) = self.simulated_trial(&settings)?;
+        self.compare_with_trial(trial, &format!("Simulated: {} poses, seed {seed}", settings.poses))
+    }
+
+    /// Calibrates `trial` like the loaded one, to compare.
+    pub fn compare_with_trial(&mut self, trial: Trial, label: &str) -> Result<(), String> {
+        let result = Ok(trial).and_then(|trial| {
             let mut model = self.model().clone();
             model.set_identified(self.cal.identified());
             let mut cal =

@@ -27,6 +27,9 @@ pub struct UrlState {
     pub sv: Option<(SvSet, usize)>,
     /// An exercise, 1-based.
     pub exercise: Option<usize>,
+    /// A class link's keys (`class=…&set=…`), kept as written: the
+    /// teaching wing reads them (`ClassLink`).
+    pub class: Option<String>,
 }
 
 impl UrlState {
@@ -122,6 +125,7 @@ impl UrlState {
         if let Some(e) = self.exercise {
             parts.push(format!("exercise={e}"));
         }
+        parts.extend(self.class.clone());
         parts.join("&")
     }
 }

@@ -228,15 +228,13 @@ impl AppState {
         self.install(cal, label, truth);
     }
 
-    /// A fresh simulated trial of the Table 4 finger; the initial estimate is the
-    /// model's nominal values, perturbed by `init_error`.
-    pub fn simulate(&mut self) {
-        let s = self.simulate.clone();
+    /// A trial simulated with settings `s` from this session's model and
+    /// identified set, and the poses made outliers.
+    pub fn simulated_trial(&self, s: &SimulateSettings) -> Result<(crate::trial::Trial, Vec<usize>), String> {
         let mut model = self.model().clone();
         model.set_identified(self.cal.identified());
         if s.truth.len() != model.n_parameters() || s.truth.iter().any(|v| !v.is_finite()) {
-            self.error = Some("the true finger needs a finite value for every parameter".into());
-            return;
+            return Err("the true finger needs a finite value for every parameter".into());
         }
         let curl = CurlOptions {
             poses: s.poses.max(1),
@@ -253,6 +251,18 @@ impl AppState {
         let mut trial = simulate(&model, &s.truth, &inputs, curl.rate_hz, s.noise, s.seed);
         add_glove_nonlinearity(&mut trial, &model, &inputs, s.glove_nonlinearity);
         let moved = add_outliers(&mut trial, s.outliers, OUTLIER_RANGE_MM, s.seed);
+        Ok((trial, moved))
+    }
+
+    /// A fresh simulated trial of the Table 4 finger; the initial estimate is the
+    /// model's nominal values, perturbed by `init_error`.
+    pub fn simulate(&mut self) {
+        let s = self.simulate.clone();
+        let Ok((trial, moved)) = self.simulated_trial(&s).inspect_err(|e| self.error = Some(e.clone())) else {
+            return;
+        };
+        let mut model = self.model().clone();
+        model.set_identified(self.cal.identified());
         // The user's initial values stay; only an asked-for error is added.
         let initial = perturb(self.cal.initial_parameters(), self.cal.identified(), s.init_error, s.seed ^ 0xdead_beef);
         let Ok(cal) = self.keep_error(Calibration::with_initial(model, trial, *self.cal.options(), initial)) else {

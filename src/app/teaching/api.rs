@@ -94,10 +94,11 @@ impl Teaching {
 
     /// The student's summary for the teacher: one entry per exercise.
     pub fn exercise_summary_json(&self) -> String {
-        let rows: Vec<serde_json::Value> = ExerciseSet::builtin()
-            .exercises
-            .iter()
-            .enumerate()
+        let set = ExerciseSet::builtin();
+        let rows: Vec<serde_json::Value> = self
+            .exercise_order()
+            .into_iter()
+            .map(|k| (k, &set.exercises[k]))
             .map(|(k, e)| {
                 let r = self.exercises.records.get(&e.id).cloned().unwrap_or_default();
                 serde_json::json!({
@@ -114,10 +115,13 @@ impl Teaching {
     /// The summary as plain text, one line per exercise.
     pub fn exercise_summary_text(&self) -> String {
         let set = ExerciseSet::builtin();
-        let right =
-            set.exercises.iter().filter(|e| self.exercises.records.get(&e.id).is_some_and(|r| r.correct)).count();
-        let mut out = format!("fingercal exercises: {right} of {} answered right\n\n", set.exercises.len());
-        for (k, e) in set.exercises.iter().enumerate() {
+        let order = self.exercise_order();
+        let right = order
+            .iter()
+            .filter(|&&k| self.exercises.records.get(&set.exercises[k].id).is_some_and(|r| r.correct))
+            .count();
+        let mut out = format!("fingercal exercises: {right} of {} answered right\n\n", order.len());
+        for (k, e) in order.iter().map(|&k| (k, &set.exercises[k])) {
             let r = self.exercises.records.get(&e.id).cloned().unwrap_or_default();
             let status = match (r.correct, r.tries) {
                 (true, _) => format!("right after {}", tries(r.tries_to_correct.unwrap_or(r.tries))),

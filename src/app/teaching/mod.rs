@@ -9,6 +9,7 @@ mod api;
 mod asking;
 mod blocks;
 mod checks;
+pub mod class;
 mod exercises;
 mod lesson;
 pub mod lesson_panel;
@@ -17,6 +18,7 @@ mod progress;
 pub mod question_panel;
 mod scene;
 mod setup;
+pub mod teacher;
 
 pub use asking::LessonQuestions;
 pub use exercises::{AnswerKind, Check, Exercise, ExerciseSet};
@@ -43,6 +45,13 @@ pub struct Teaching {
     pub exercises: ExerciseProgress,
     /// The lesson's questions and the student's replies.
     pub questions: LessonQuestions,
+    /// The class joined (class mode), and a class link opened but not yet joined.
+    pub class: Option<class::Class>,
+    pub class_invite: Option<class::ClassLink>,
+    /// The student's own records while a class's are in use.
+    personal_records: Option<std::collections::BTreeMap<String, ExerciseRecord>>,
+    /// The teacher view: students' records read.
+    pub teacher: teacher::TeacherView,
     /// The session off screen: the user's while the teaching session is
     /// shown, the teaching one while the user's is.
     parked: Option<Box<AppState>>,
@@ -147,7 +156,8 @@ impl Teaching {
     pub fn open_exercise_at(&mut self, state: &mut AppState, k: usize) -> Result<(), String> {
         let ex = ExerciseSet::builtin().exercises.get(k).ok_or(format!("no exercise {}", k + 1))?;
         self.fresh_session(state);
-        let result = apply_setup(state, &ex.state).map_err(|e| format!("exercise `{}`: state: {e}", ex.id));
+        let result =
+            apply_setup(state, &self.setup_for(&ex.state)).map_err(|e| format!("exercise `{}`: state: {e}", ex.id));
         self.exercises.open = Some(k);
         if let Err(e) = &result {
             state.error = Some(e.clone());
@@ -164,6 +174,7 @@ impl Teaching {
             url.lesson = self.step.map(|s| s + 1);
             url.exercise = self.exercises.open.map(|k| k + 1);
         }
+        url.class = self.class.as_ref().map(|c| &c.link).or(self.class_invite.as_ref()).map(|l| l.to_hash());
         url
     }
 
@@ -185,6 +196,11 @@ impl Teaching {
 
     fn apply_url(&mut self, state: &mut AppState, text: &str, complete: bool) -> Vec<String> {
         let (url, mut bad) = UrlState::parse(text);
+        match class::ClassLink::parse(text) {
+            Some(Ok(link)) if self.class.as_ref().map(|c| &c.link) != Some(&link) => self.class_invite = Some(link),
+            Some(Err(e)) => bad.push(e),
+            _ => {}
+        }
         if complete && url.lesson.is_none() && url.exercise.is_none() && self.shown {
             self.close(state);
             show(state, &bad);

@@ -28,6 +28,8 @@ pub struct ExerciseRecord {
     pub first_answer: String,
     /// Skipped when the lesson asked it.
     pub skipped: bool,
+    /// Every wrong answer, in the order given (the teacher view ranks them).
+    pub wrong_answers: Vec<String>,
 }
 
 /// A student's answer.
@@ -214,6 +216,9 @@ impl Teaching {
             record.correct = true;
             record.tries_to_correct = Some(record.tries);
         }
+        if !correct {
+            record.wrong_answers.push(answer.describe(ex));
+        }
         let outcome = Outcome { correct: Some(correct), ..fill_reveal(ex, &found, Some(answer)) };
         if correct {
             self.show_reveal(state, ex)?;
@@ -246,7 +251,9 @@ impl Teaching {
         }
         self.exercises.revealed = true;
         match &ex.reveal_state {
-            Some(s) => apply_setup(state, s).map_err(|e| format!("exercise `{}`: reveal_state: {e}", ex.id)),
+            Some(s) => {
+                apply_setup(state, &self.setup_for(s)).map_err(|e| format!("exercise `{}`: reveal_state: {e}", ex.id))
+            }
             None => Ok(()),
         }
     }

@@ -29,12 +29,21 @@ impl QuestionPanel {
             Some(x) => x,
             None => return Some(ExerciseInput::Close),
         };
-        let title = format!("Exercise {} of {}: {}", k + 1, set.exercises.len(), ex.title);
+        let order = teaching.exercise_order();
+        let at = order.iter().position(|&x| x == k).map_or(k + 1, |a| a + 1);
+        let title = format!("Exercise {at} of {}: {}", order.len(), ex.title);
         ui.label(egui::RichText::new(title).strong().size(16.0));
         ui.add_space(4.0);
         for p in &ex.question {
             paragraph(ui, p);
             ui.add_space(4.0);
+        }
+        if let Some(c) = &teaching.class {
+            let note = format!(
+                "Class {}: your simulated trials have seeds of your own (from the class code and your name), so your numbers are not your neighbour's.",
+                c.link.code
+            );
+            ui.label(egui::RichText::new(note).small().weak());
         }
         if !ex.manipulate.is_empty() {
             ui.label(egui::RichText::new(format!("You may change: {}.", ex.manipulate)).italics().small());
@@ -47,7 +56,8 @@ impl QuestionPanel {
     /// Check, Hint, Reveal, then Back, Next, the summary and Close: below
     /// the question, always in sight.
     pub fn buttons(&self, ui: &mut egui::Ui, state: &mut AppState, teaching: &Teaching) -> Option<ExerciseInput> {
-        let (k, n) = (teaching.exercises.open?, ExerciseSet::builtin().exercises.len());
+        let k = teaching.exercises.open?;
+        let (back, next) = (teaching.neighbour(k, -1), teaching.neighbour(k, 1));
         let mut input = None;
         let can_check = teaching.draft_answer().is_some() && !teaching.exercises.revealed;
         let layout = &mut state.layout;
@@ -69,11 +79,11 @@ impl QuestionPanel {
         });
         ui.horizontal_wrapped(|ui| {
             let named = |layout: &mut Layout, name: &str, r: egui::Response| layout.named(name, r).clicked();
-            if named(layout, "exercise_back", ui.add_enabled(k > 0, egui::Button::new("< Back"))) {
-                input = Some(ExerciseInput::Goto(k - 1));
+            if named(layout, "exercise_back", ui.add_enabled(back.is_some(), egui::Button::new("< Back"))) {
+                input = back.map(ExerciseInput::Goto);
             }
-            if named(layout, "exercise_next", ui.add_enabled(k + 1 < n, egui::Button::new("Next >"))) {
-                input = Some(ExerciseInput::Goto(k + 1));
+            if named(layout, "exercise_next", ui.add_enabled(next.is_some(), egui::Button::new("Next >"))) {
+                input = next.map(ExerciseInput::Goto);
             }
             if named(layout, "exercise_summary", ui.button("My answers…")) {
                 input = Some(ExerciseInput::Summary);

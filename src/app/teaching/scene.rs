@@ -103,7 +103,10 @@ fn apply_late_key(state: &mut AppState, key: &str, value: &str) -> Result<(), St
         }
         // Compared, but its window (which shows the answer) stays closed: `window=compare` opens it.
         "compare" => {
-            state.compare_with_sample(sample_index(value)?)?;
+            match value.strip_prefix("seed:") {
+                Some(seed) => state.compare_with_simulated(count(key, seed)? as u64)?,
+                None => state.compare_with_sample(sample_index(value)?)?,
+            }
             if let Some(c) = state.compare.as_mut() {
                 c.open = false;
             }

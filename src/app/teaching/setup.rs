@@ -109,7 +109,10 @@ impl Setup {
             }
             "reduce" if value != "all" => count(key, value).map(|_| ()),
             "pose" => count(key, value).map(|_| ()),
-            "compare" => sample_index(value).map(|_| ()),
+            "compare" => match value.strip_prefix("seed:") {
+                Some(seed) => count(key, seed).map(|_| ()),
+                None => sample_index(value).map(|_| ()),
+            },
             "window" if !["compare", "montecarlo"].contains(&value) => {
                 Err(format!("`window={value}`: use compare or montecarlo"))
             }
