@@ -8,7 +8,9 @@
 //! `cancel_montecarlo()`, `montecarlo_json()` and `time_montecarlo_json(n)`,
 //! and for teaching `analysis_json()`, `select_singular_value(set, k)` and
 //! `explorer_json()`, and for lab recordings `add_lab_file(name, bytes)`,
-//! `lab_json()`, `trial_csv()` and `simulate_json(json)`.
+//! `lab_json()`, `trial_csv()` and `simulate_json(json)`, and for class mode
+//! `class_link(json)`, `join_class(name)`, `class_json()`,
+//! `class_record_json()`, `teacher_json()` and `teacher_csv()`.
 
 use std::cell::RefCell;
 
