@@ -273,6 +273,11 @@ impl FingercalApp {
                 self.side.parameters.both_estimators = true;
                 state.montecarlo.open = true;
             }
+            A::FixSensors => {
+                let (fixed, _) = crate::calibration::fix_unidentifiable_sensors(state.model(), &state.trial().inputs);
+                let initial = state.cal.initial_parameters().to_vec();
+                state.set_problem(initial, fixed.identified());
+            }
         }
         self.ctx.request_repaint();
     }

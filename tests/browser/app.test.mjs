@@ -893,7 +893,7 @@ test('the lesson: asked before told, each step in its own state, however it is r
   const lesson = async () => JSON.parse(await api('lesson_json'));
   const fingerprint = (l) => ({ now: l.now, identified: l.identified, stop: l.stop_reason });
   const steps = (await lesson()).steps;
-  assert.equal(steps, 13);
+  assert.equal(steps, 16);
   await page.mouse.click(...centre((await layout()).lesson_open));
   await until('step 1', () => JSON.parse(window.fingercal.lesson_json()).step === 1);
   const opened = {};

@@ -45,10 +45,12 @@ fn every_step_asks_an_exercise_and_the_self_check_closes_the_lesson() {
         for id in &step.ask {
             let ex = set.exercises.iter().find(|e| e.id == *id);
             let ex = ex.unwrap_or_else(|| panic!("{}: no exercise `{id}`", step.title));
-            // A prediction, judged on its own session with the lesson's model.
+            // A prediction, judged on its own session with the step's model
+            // (the answer widget lists the step's parameters).
             let kind = ex.kind;
             use fingercal::app::AnswerKind as K;
-            assert!(!matches!(kind, K::Control | K::Poses) && !ex.state.contains("sensors="), "{id}");
+            let same_model = ex.state.contains("sensors=") == step.state.contains("sensors=");
+            assert!(!matches!(kind, K::Control | K::Poses) && same_model, "{id}");
             assert!(!asked.contains(id), "`{id}` is asked twice");
             asked.push(id.clone());
         }

@@ -174,8 +174,19 @@ fn open_worked_example(
     let app = h.state_mut();
     app.teaching.open_lesson_step(&mut app.state, k);
     h.run_steps(2);
-    let number = answer.map_or_else(|| h.state().teaching.solve_lesson_json().unwrap(), str::to_string);
-    h.state_mut().teaching.exercises.draft.number = number;
+    let answer = answer.map_or_else(|| h.state().teaching.solve_lesson_json().unwrap(), str::to_string);
+    // The engine's answer, put in the question's widget as a student would.
+    use fingercal::app::AnswerKind as K;
+    let kind = h.state().teaching.lesson_question().map(|e| e.kind);
+    let v: serde_json::Value = serde_json::from_str(&answer).unwrap_or_default();
+    let draft = &mut h.state_mut().teaching.exercises.draft;
+    match kind {
+        Some(K::Parameters) => {
+            draft.parameters = v.as_array().unwrap().iter().map(|n| n.as_str().unwrap().to_string()).collect()
+        }
+        Some(K::Option) => draft.option = v.as_u64().map(|k| k as usize),
+        _ => draft.number = answer,
+    }
     click_named(h, "lesson_commit");
     assert!(h.state().teaching.explanation_shown(), "{title}: answered");
     k
@@ -258,4 +269,118 @@ fn the_code_check_worked_example_before_and_after_its_run() {
     let (rms, worst) = live(&h);
     assert!(rms < 1e-6 && worst < 1e-6, "noise-free data fit to rounding: {rms} mm, worst error {worst}");
     h.snapshot("40_worked_code_check_after");
+}
+
+/// The worked example of extremal scaling by hand (issue 27): s1's and
+/// theta0's factors and Table 2's κ in the text are the engine's, before
+/// and after Try it (extremal scaling on), shot both times.
+#[test]
+fn the_scale_factor_worked_example_before_and_after_scaling() {
+    use fingercal::app::{lesson_live, Lesson};
+    use fingercal::calibration::largest_tip_motion;
+    use fingercal::paper::TABLE_2_SCALED as T2;
+    let lesson = Lesson::builtin();
+    let mut h = app_at((1280, 800), true);
+    let k = open_worked_example(&mut h, "Worked example: a scale factor by hand", None);
+    let live = |h: &egui_kittest::Harness<'static, FingercalApp>| {
+        let s = &h.state().state;
+        let text = lesson_live(s, &lesson.steps[k].paragraphs[0]);
+        let model = s.model();
+        let most = largest_tip_motion(model, &model.nominal());
+        let (s1, t0) = (model.parameter_index("s1").unwrap(), model.parameter_index("theta0").unwrap());
+        let kappa = s.cal.statistics().condition_number.unwrap();
+        for want in [
+            format!("t_s1 = {:.3} mm", 1.0 / most[s1]),
+            format!("t_theta0 = {:.4} rad", 1.0 / most[t0]),
+            format!("κ = {:.3} / {:.3} = {:.2}", T2[0], T2[8], T2[0] / T2[8]),
+            format!("has κ {kappa:.1} now"),
+        ] {
+            assert!(text.contains(&want), "`{want}` is not in: {text}");
+        }
+        assert!((1.0 / most[s1] - 1.0).abs() < 1e-9, "s1's column is a unit vector: t_s1 = {}", 1.0 / most[s1]);
+        kappa
+    };
+    let right = h.state().teaching.exercises.records["extremal-s1"].correct;
+    assert!(right, "the engine's own t_s1 is right");
+    let before = live(&h);
+    h.snapshot("43_worked_scaling_before");
+    click_named(&mut h, "lesson_try");
+    h.run_steps(3);
+    let after = live(&h);
+    assert!(after < before / 10.0, "extremal scaling lowers κ: {before} -> {after}");
+    h.snapshot("44_worked_scaling_after");
+}
+
+/// The worked example of a glove offset (issue 27): the spectrum and the
+/// sensor check in the text are the engine's, before and after Try it
+/// (fix what the trial cannot identify), shot both times.
+#[test]
+fn the_glove_offset_worked_example_before_and_after_the_fix() {
+    use fingercal::app::{lesson_live, Lesson};
+    use fingercal::calibration::fix_unidentifiable_sensors;
+    let lesson = Lesson::builtin();
+    let mut h = app_at((1280, 800), true);
+    let k = open_worked_example(&mut h, "Worked example: a glove offset", None);
+    let live = |h: &egui_kittest::Harness<'static, FingercalApp>| {
+        let s = &h.state().state;
+        let text = lesson_live(s, &lesson.steps[k].paragraphs[0]);
+        let st = s.cal.statistics();
+        let n = s.cal.identified().len();
+        let (_, notes) = fix_unidentifiable_sensors(s.model(), &s.trial().inputs);
+        let want = format!("rank {} of {n}", st.rank);
+        assert!(text.contains(&want), "`{want}` is not in: {text}");
+        for note in &notes {
+            assert!(text.contains(note.as_str()), "`{note}` is not in: {text}");
+        }
+        (st.rank, n, notes.len())
+    };
+    let (rank, n, notes) = live(&h);
+    assert!(rank < n && notes > 0, "with every sensor parameter the trial is rank deficient: {rank} of {n}");
+    assert!(s_names(&h).contains(&"offset_theta2".to_string()));
+    h.snapshot("45_worked_sensor_offset_before");
+    click_named(&mut h, "lesson_try");
+    h.run_steps(3);
+    let (rank, n, notes) = live(&h);
+    assert!(rank == n && notes == 0, "after the fix: rank {rank} of {n}, {notes} notes");
+    assert!(!s_names(&h).contains(&"offset_theta2".to_string()), "theta2's offset is fixed: {:?}", s_names(&h));
+    h.snapshot("46_worked_sensor_offset_after");
+}
+
+fn s_names(h: &egui_kittest::Harness<'static, FingercalApp>) -> Vec<String> {
+    let s = &h.state().state;
+    s.model().parameter_names(s.cal.identified())
+}
+
+/// The worked example of section 4.3's error budget (issue 27): the two
+/// RMS in the text are those of the same simulated finger fitted with each
+/// glove error, set up as any user would (a simulated trial, Run); Try it
+/// fits the smooth-error trial on screen to the second of them.
+#[test]
+fn the_error_budget_worked_example_before_and_after_its_run() {
+    use fingercal::app::{apply_setup, lesson_live, AppState, Lesson};
+    let lesson = Lesson::builtin();
+    let fitted = |setup: &str| {
+        let mut s = AppState::new();
+        apply_setup(&mut s, setup).unwrap();
+        s.cal.solve();
+        s.cal.fit().rms_mm
+    };
+    let white = fitted("sim=curl&noise_angle=0.035&seed=1");
+    let smooth = fitted("sim=curl&noise_angle=0&glove_nonlinearity=0.035&seed=1");
+    println!("error budget: white {white:.3} mm, smooth {smooth:.3} mm");
+    assert!(smooth < white / 1.1, "a smooth error of the same size fits closer: {smooth} against {white}");
+    let mut h = app_at((1280, 800), true);
+    let k = open_worked_example(&mut h, "Worked example: the error budget", None);
+    let text = |h: &egui_kittest::Harness<'static, FingercalApp>| {
+        lesson_live(&h.state().state, &lesson.steps[k].paragraphs[0])
+    };
+    for want in [format!("leaves {white:.2} mm RMS"), format!("±0.035 rad {smooth:.2} mm")] {
+        assert!(text(&h).contains(&want), "`{want}` is not in: {}", text(&h));
+    }
+    h.snapshot("47_worked_error_budget_before");
+    run_try_it(&mut h);
+    let now = h.state().state.cal.fit().rms_mm;
+    assert!((now - smooth).abs() < 1e-6, "the trial on screen is the smooth one: {now} against {smooth}");
+    assert!(text(&h).contains(&format!("at {now:.2} mm now")), "{}", text(&h));
+    h.snapshot("48_worked_error_budget_after");
 }

@@ -336,9 +336,18 @@ fn a_lesson_step_opens_in_its_own_state_whatever_came_before() {
         t.open_lesson_step(&mut s, k);
         let declared = &fingercal::app::Lesson::builtin().steps[k].state;
         let hash = t.url_state(&s).to_hash();
-        assert_eq!(hash, format!("{declared}&lesson={}", k + 1), "step {}", k + 1);
+        // A state of the link's keys alone is the hash; one that sets a scene
+        // (a simulation, raw sensors, a pose) comes back by `lesson=` alone.
+        let link_keys = ["trial", "method", "scaling", "estimator", "iter", "sv"];
+        if fingercal::app::UrlState::pairs(declared).all(|(key, _)| link_keys.contains(&key)) {
+            assert_eq!(hash, format!("{declared}&lesson={}", k + 1), "step {}", k + 1);
+        } else {
+            assert!(hash.ends_with(&format!("lesson={}", k + 1)), "step {}: {hash}", k + 1);
+        }
         assert_eq!((hash.clone(), s.cal.identified().to_vec(), s.cal.iterations()), fresh(k), "step {}", k + 1);
-        assert_eq!(s.cal.identified().len(), 9, "step {}: the reduction does not leak", k + 1);
+        if !declared.contains("sensors=") {
+            assert_eq!(s.cal.identified().len(), 9, "step {}: the reduction does not leak", k + 1);
+        }
         assert!(s.reduction_walk().is_none() && s.explorer.selected.is_none() && s.compare.is_none());
         // By link: the same.
         let (mut by_link, mut t2) = (AppState::new(), Teaching::default());

@@ -103,20 +103,11 @@ pub fn run_check(state: &mut AppState, check: &Check, poses: &[usize]) -> Result
             let detail = format!("The fit stopped ({stop}) at an RMS of {:.3} mm.", solved.fit().rms_mm);
             found(Truth::Number(solved.iterations() as f64), detail)
         }
-        C::VafFromTable4 => {
-            use crate::paper::{TABLE_4_FIT_AFTER, TABLE_4_FIT_BEFORE};
-            let spread = crate::calibration::spread_from_vaf(TABLE_4_FIT_BEFORE.0, TABLE_4_FIT_BEFORE.1)
-                .ok_or("Table 4's initial VAF implies no spread")?;
-            let vaf = crate::calibration::vaf_from_spread(TABLE_4_FIT_AFTER.0, spread).ok_or("no VAF")?;
-            let detail = format!(
-                "{:.2} mm at {:.1} % means the tip's positions spread {spread:.2} mm about their mean; {:.2} mm on \
-                 that spread leaves {vaf:.2} %.",
-                TABLE_4_FIT_BEFORE.0, TABLE_4_FIT_BEFORE.1, TABLE_4_FIT_AFTER.0
-            );
-            found(Truth::Number(round(vaf, 1)), detail)
-        }
+        C::VafFromTable4 => vaf_from_table_4(),
         C::CompareSignificant(name) => compare_significant(state, name),
         C::ResidualPattern => residual_pattern(state),
+        C::ExtremalFactor(name) => extremal_factor(state, name),
+        C::SystematicGlove => systematic_glove(state),
         C::UnidentifiableSensors => {
             let model = state.model();
             if model.sensor_parameters().is_empty() {
@@ -476,4 +467,71 @@ fn residual_pattern(state: &AppState) -> Result<Found, String> {
         c.fit().rms_mm
     );
     found(Truth::Option(key.into()), detail)
+}
+
+/// Section 3.3's t_j of parameter `name`: 1 mm over the most a unit change
+/// of it moves the tip over the random pose set (`largest_tip_motion`).
+fn extremal_factor(state: &AppState, name: &str) -> Result<Found, String> {
+    let model = state.model();
+    let j = model.parameter_index(name).ok_or(format!("no parameter `{name}`"))?;
+    let motion = crate::calibration::largest_tip_motion(model, &model.nominal())[j];
+    if motion <= 0.0 {
+        return Err(format!("{name} never moves the tip: it has no extremal factor"));
+    }
+    let unit = &model.parameters()[j].unit;
+    let t = 1.0 / motion;
+    let detail = format!(
+        "Over the {} random poses a unit change of {name} moves the tip at most {motion:.4} mm per {unit}, so t = 1 mm / {motion:.4} = {t:.4} {unit}.",
+        crate::calibration::EXTREMAL_POSES
+    );
+    found(Truth::Number(round(t, 4)), detail)
+}
+
+/// The RMS of the fit under each glove error, white or systematic, of the
+/// same size; the state's simulation gives the seed and the tracker's noise.
+pub fn glove_error_budget(state: &AppState) -> Result<(f64, f64), String> {
+    let size = crate::sim::settings::NOISE_ANGLE.number();
+    let rms = |white: f64, smooth: f64| -> Result<f64, String> {
+        let s = crate::app::SimulateSettings {
+            noise: crate::calibration::Noise { angle_rad: white, ..state.simulate.noise },
+            glove_nonlinearity: smooth,
+            ..state.simulate.clone()
+        };
+        let (trial, _) = state.simulated_trial(&s)?;
+        let mut model = state.model().clone();
+        model.set_identified(state.cal.identified());
+        let cal =
+            Calibration::with_initial(model, trial, *state.cal.options(), state.cal.initial_parameters().to_vec())
+                .map_err(|e| e.to_string())?;
+        Ok(solved(&cal).fit().rms_mm)
+    };
+    Ok((rms(size, 0.0)?, rms(0.0, size)?))
+}
+
+fn systematic_glove(state: &AppState) -> Result<Found, String> {
+    let (white, smooth) = glove_error_budget(state)?;
+    let key = if white > 1.1 * smooth {
+        "white"
+    } else if smooth > 1.1 * white {
+        "systematic"
+    } else {
+        "same"
+    };
+    let detail =
+        format!("White noise of 0.035 rad leaves {white:.2} mm RMS; a ±0.035 rad non-linearity, {smooth:.2} mm.");
+    found(Truth::Option(key.into()), detail)
+}
+
+/// Table 4's final RMS on the spread its initial column implies, as a VAF.
+fn vaf_from_table_4() -> Result<Found, String> {
+    use crate::paper::{TABLE_4_FIT_AFTER, TABLE_4_FIT_BEFORE};
+    let spread = crate::calibration::spread_from_vaf(TABLE_4_FIT_BEFORE.0, TABLE_4_FIT_BEFORE.1)
+        .ok_or("Table 4's initial VAF implies no spread")?;
+    let vaf = crate::calibration::vaf_from_spread(TABLE_4_FIT_AFTER.0, spread).ok_or("no VAF")?;
+    let detail = format!(
+        "{:.2} mm at {:.1} % means the tip's positions spread {spread:.2} mm about their mean; {:.2} mm on \
+         that spread leaves {vaf:.2} %.",
+        TABLE_4_FIT_BEFORE.0, TABLE_4_FIT_BEFORE.1, TABLE_4_FIT_AFTER.0
+    );
+    found(Truth::Number(round(vaf, 1)), detail)
 }

@@ -125,6 +125,10 @@ pub enum Check {
     CompareSignificant(String),
     ResidualPattern,
     UnidentifiableSensors,
+    /// A parameter's extremal scale factor t_j (section 3.3), in its unit.
+    ExtremalFactor(String),
+    /// The same glove error as white noise and as a smooth non-linearity: which fits worse.
+    SystematicGlove,
 }
 
 /// The directions `arrow_direction` compares a Jacobian column with.
@@ -200,14 +204,14 @@ impl Check {
             }
             "residual_pattern" => Check::ResidualPattern,
             "unidentifiable_sensors" => Check::UnidentifiableSensors,
+            "extremal_factor" => {
+                want(1)?;
+                Check::ExtremalFactor(args[0].to_string())
+            }
+            "systematic_glove" => Check::SystematicGlove,
             other => return Err(format!("unknown check `{other}`")),
         };
-        let takes = match check {
-            Check::ZeroSingularValues(_) | Check::KappaBelow(_) => 1,
-            Check::ArrowDirection(_) | Check::CompareSignificant(_) | Check::Section36Claims(_) => 1,
-            Check::ConditioningTrend(_) | Check::McSpreadRatio(..) => 3,
-            _ => 0,
-        };
+        let takes = arguments(&check);
         want(takes)?;
         Ok(check)
     }
@@ -221,7 +225,8 @@ impl Check {
             | C::McSpreadRatio(..)
             | C::ConvergedRms
             | C::ConvergedIterations
-            | C::VafFromTable4 => AnswerKind::Number,
+            | C::VafFromTable4
+            | C::ExtremalFactor(_) => AnswerKind::Number,
             C::IdentifiedFullRank | C::KappaBelow(_) => AnswerKind::Control,
             C::O1BeatsRandom => AnswerKind::Poses,
             _ => AnswerKind::Option,
@@ -253,6 +258,7 @@ impl Check {
             ]),
             Check::CompareSignificant(_) => list(&["explained", "not_explained", "no_se"]),
             Check::ResidualPattern => list(&["white", "mixed", "repeats"]),
+            Check::SystematicGlove => list(&["white", "systematic", "same"]),
             _ => None,
         }
     }
@@ -467,5 +473,16 @@ mod tests {
         assert!(
             Tolerance::parse("x0.5").is_none() && Tolerance::parse("-1").is_none() && Tolerance::parse("%").is_none()
         );
+    }
+}
+
+/// How many arguments a check takes in parentheses.
+fn arguments(check: &Check) -> usize {
+    match check {
+        Check::ZeroSingularValues(_) | Check::KappaBelow(_) => 1,
+        Check::ArrowDirection(_) | Check::CompareSignificant(_) | Check::Section36Claims(_) => 1,
+        Check::ExtremalFactor(_) => 1,
+        Check::ConditioningTrend(_) | Check::McSpreadRatio(..) => 3,
+        _ => 0,
     }
 }

@@ -26,10 +26,12 @@ pub enum LessonAction {
     MonteCarlo,
     /// Least squares and errors in variables side by side.
     CompareEstimators,
+    /// Fixes the sensor parameters the trial cannot identify.
+    FixSensors,
 }
 
 impl LessonAction {
-    const ALL: [(&'static str, LessonAction); 12] = [
+    const ALL: [(&'static str, LessonAction); 13] = [
         ("show_frames", LessonAction::ShowFrames),
         ("play", LessonAction::Play),
         ("explore_identified_1", LessonAction::ExploreIdentified1),
@@ -42,6 +44,7 @@ impl LessonAction {
         ("select_poses", LessonAction::SelectPoses),
         ("montecarlo", LessonAction::MonteCarlo),
         ("compare_estimators", LessonAction::CompareEstimators),
+        ("fix_sensors", LessonAction::FixSensors),
     ];
 
     pub fn parse(s: &str) -> Option<LessonAction> {
@@ -106,13 +109,11 @@ fn step_of(block: Block) -> Result<LessonStep, String> {
             "views" => step.views = comma_list(v).into_iter().map(str::to_string).collect(),
             "ask" => step.ask = comma_list(v).into_iter().map(str::to_string).collect(),
             "state" => {
-                let (_, bad) = UrlState::parse(v);
-                if let Some(b) = bad.first() {
-                    return Err(at(format!("state: {b}")));
-                }
                 if UrlState::pairs(v).any(|(k, _)| k == "lesson") {
                     return Err(at("state: a step's state cannot open another step (`lesson=`)".into()));
                 }
+                // A step's state is an exercise's setup (`setup.rs`): the link's keys and the scene's.
+                super::setup::Setup::parse(v).map_err(|b| at(format!("state: {b}")))?;
                 step.state = v.trim().to_string();
             }
             _ => {
@@ -132,9 +133,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_shipped_lesson_has_twelve_steps_and_a_self_check_each_with_text_views_and_a_question() {
+    fn the_shipped_lesson_has_fifteen_steps_and_a_self_check_each_with_text_views_and_a_question() {
         let lesson = Lesson::parse(LESSON_MD).unwrap();
-        assert_eq!(lesson.steps.len(), 13);
+        assert_eq!(lesson.steps.len(), 16);
         let (last, steps) = lesson.steps.split_last().unwrap();
         assert_eq!((last.title.as_str(), last.ask.len()), ("Self-check", 5));
         for s in steps {

@@ -3,6 +3,7 @@
 
 use crate::app::session::AppState;
 use crate::calibration::{endpoint_spread_mm, noise_floor_mm, spread_from_vaf, Estimator, NoiseModel};
+use crate::paper::TABLE_2_SCALED;
 
 /// A lesson paragraph with its live placeholders filled: `{estimators}`
 /// becomes d2 and s1 as each estimator fits this trial, beside the truth
@@ -32,7 +33,94 @@ pub fn lesson_live(state: &AppState, paragraph: &str) -> String {
     if text.contains("{code_check}") {
         text = text.replace("{code_check}", &code_check(state));
     }
+    if text.contains("{scaling_by_hand}") {
+        text = text.replace("{scaling_by_hand}", &scaling_by_hand(state));
+    }
+    if text.contains("{error_budget}") {
+        text = text.replace("{error_budget}", &error_budget(state));
+    }
+    if text.contains("{sensor_offset}") {
+        text = text.replace("{sensor_offset}", &sensor_offset(state));
+    }
     text
+}
+
+/// Section 3.3's factor by hand for s1 and theta0 at the pose shown and over
+/// the random pose set, and κ from Table 2's scaled singular values.
+pub fn scaling_by_hand(state: &AppState) -> String {
+    let model = state.model();
+    let (Some(s1), Some(t0)) = (model.parameter_index("s1"), model.parameter_index("theta0")) else {
+        return "(this model has no s1 and theta0)".into();
+    };
+    let trial = state.trial();
+    let k = trial.n_inputs();
+    let p = state.playback.pose.min(trial.len().saturating_sub(1));
+    let mut c = vec![nalgebra::Vector3::zeros(); model.n_parameters()];
+    if let Some(q) = trial.inputs.get(p * k..(p + 1) * k) {
+        model.pose_jacobian(state.cal.parameters(), q, &mut c);
+    }
+    let most = crate::calibration::largest_tip_motion(model, &model.nominal());
+    let t = |n: f64| if n > 0.0 { 1.0 / n } else { f64::NAN };
+    let (a, b) = (TABLE_2_SCALED[0], TABLE_2_SCALED[TABLE_2_SCALED.len() - 1]);
+    let kappa =
+        state.cal.statistics().condition_number.map_or("undefined (rank deficient)".into(), |k| format!("{k:.1}"));
+    format!(
+        "at pose {p}, s1's column of C_p is {:.3} mm long per mm, so there t_s1 = 1 mm / {:.3} = {:.3} mm; over the {} \
+         random poses its longest is {:.3}, so t_s1 = {:.3} mm. theta0's column at the pose is {:.1} mm per rad long, \
+         t there {:.4} rad; at its longest {:.1} mm per rad, so t_theta0 = {:.4} rad. Table 2's scaled singular values \
+         run from {a:.3} to {b:.3}: κ = {a:.3} / {b:.3} = {:.2}. This trial's D, scaling {}, has κ {kappa} now",
+        c[s1].norm(),
+        c[s1].norm(),
+        t(c[s1].norm()),
+        crate::calibration::EXTREMAL_POSES,
+        most[s1],
+        t(most[s1]),
+        c[t0].norm(),
+        t(c[t0].norm()),
+        most[t0],
+        t(most[t0]),
+        a / b,
+        state.cal.options().scaling.name(),
+    )
+}
+
+/// Section 4.3's glove error as white noise and as a smooth non-linearity
+/// of the same size, each fitted (`glove_error_budget`, kept per trial).
+fn error_budget(state: &AppState) -> String {
+    use std::sync::Mutex;
+    static KEPT: Mutex<Option<(String, (f64, f64))>> = Mutex::new(None);
+    let key = format!("{:?} {:?} {:?}", state.simulate, state.cal.identified(), state.cal.options());
+    let mut kept = KEPT.lock().unwrap_or_else(|p| p.into_inner());
+    let budget = match kept.as_ref().filter(|(k, _)| *k == key) {
+        Some((_, b)) => Ok(*b),
+        None => super::checks::glove_error_budget(state),
+    };
+    let Ok((white, smooth)) = budget else { return "(the budget needs a simulated finger)".into() };
+    *kept = Some((key, (white, smooth)));
+    let size = crate::sim::settings::NOISE_ANGLE.number();
+    format!(
+        "with the tracker's {} mm on each coordinate, white glove noise of {size} rad leaves {white:.2} mm RMS after \
+         calibration, and a smooth error of ±{size} rad {smooth:.2} mm (the same seed); this trial's fit is at {:.2} mm now",
+        state.simulate.noise.position_mm,
+        state.cal.fit().rms_mm
+    )
+}
+
+/// The identified set's weakest direction with the glove's sensor
+/// parameters, and what the engine's sensor check fixes.
+fn sensor_offset(state: &AppState) -> String {
+    let stats = state.cal.statistics();
+    let n = state.cal.identified().len();
+    let (first, last) = (stats.singular_values.first().copied(), stats.singular_values.last().copied());
+    let (Some(first), Some(last)) = (first, last) else { return "(nothing is identified)".into() };
+    let (_, notes) = crate::calibration::fix_unidentifiable_sensors(state.model(), &state.trial().inputs);
+    let check =
+        if notes.is_empty() { "every sensor parameter left is identifiable".to_string() } else { notes.join("; ") };
+    format!(
+        "with {n} parameters identified, the scaled D's singular values run from {first:.3e} to {last:.3e} (rank {} \
+         of {n}); the engine's sensor check says: {check}",
+        stats.rank
+    )
 }
 
 /// Section 3.6's code check, live: the fit's RMS and its largest errors

@@ -146,7 +146,9 @@ impl Teaching {
     pub fn open_lesson_step(&mut self, state: &mut AppState, k: usize) {
         let Some(step) = Lesson::builtin().steps.get(k) else { return };
         self.fresh_session(state);
-        state.apply_url_state_complete(&step.state);
+        if let Err(e) = apply_setup(state, &step.state) {
+            state.error = Some(format!("lesson step {}: state: {e}", k + 1));
+        }
         self.step = Some(k);
         self.begin_question();
     }
