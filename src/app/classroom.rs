@@ -109,6 +109,7 @@ impl FingercalApp {
             .get(step)
             .map_or_else(Vec::new, |s| s.paragraphs.iter().map(|p| (p.clone(), lesson_live(&self.state, p))).collect());
         let (mut input, mut nav) = (None, None);
+        let share = self.state.simulate.joint_range;
         let (rect, scroll) = pinned(
             ui,
             "lesson_scroll",
@@ -124,7 +125,7 @@ impl FingercalApp {
                     }
                 }
             },
-            |ui, layout| nav = LessonPanel.nav(ui, lesson, step, layout),
+            |ui, layout| nav = LessonPanel.nav(ui, lesson, step, layout, share),
         );
         let input = input.or(nav);
         self.state.layout.record("lesson", rect);
@@ -181,6 +182,7 @@ impl FingercalApp {
         match input {
             LessonInput::Goto(k) => self.teaching.open_lesson_step(&mut self.state, k),
             LessonInput::Try(a) => self.perform(a),
+            LessonInput::Slide(share) => self.slide_joint_range(share),
             LessonInput::Close => self.teaching.close(&mut self.state),
         }
         self.ctx.request_repaint();
@@ -238,6 +240,14 @@ impl FingercalApp {
         }
     }
 
+    /// The joint-range slider: the step's simulated curl again, to that
+    /// share of full flexion (the same seed and noise).
+    pub fn slide_joint_range(&mut self, share: f64) {
+        self.state.simulate.joint_range = share.clamp(0.05, 1.0);
+        self.state.simulate();
+        self.ctx.request_repaint();
+    }
+
     /// A lesson step's *Try it*.
     pub fn perform(&mut self, action: LessonAction) {
         use LessonAction as A;
@@ -273,6 +283,8 @@ impl FingercalApp {
                 self.side.parameters.both_estimators = true;
                 state.montecarlo.open = true;
             }
+            // The slider's own input (`LessonInput::Slide`); Enter leaves it.
+            A::JointRange => {}
             A::FixSensors => {
                 let (fixed, _) = crate::calibration::fix_unidentifiable_sensors(state.model(), &state.trial().inputs);
                 let initial = state.cal.initial_parameters().to_vec();

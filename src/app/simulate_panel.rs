@@ -24,6 +24,11 @@ impl Panel for SimulatePanel {
                 ui.label("Cycles");
                 ui.add(setting_drag(&mut s.cycles, &T::CYCLES, 200.0).speed(0.1));
                 ui.end_row();
+                ui.label("Joint range (share)");
+                ui.add(setting_drag(&mut s.joint_range, &T::JOINT_RANGE, 1.0).speed(0.01)).on_hover_text(
+                    "how far of each joint's full flexion the curl reaches (1: MCP 90°, PIP 100°, DIP 80°)",
+                );
+                ui.end_row();
                 ui.label("Coupled DIP");
                 ui.checkbox(&mut s.coupled_dip, "DIP = 2/3 PIP");
                 ui.end_row();

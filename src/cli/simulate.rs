@@ -39,6 +39,8 @@ pub struct SimulateArgs {
     outliers: f64,
     #[arg(long = T::GLOVE_NONLINEARITY.flag, help = T::GLOVE_NONLINEARITY.help, default_value_t = T::GLOVE_NONLINEARITY.number(), value_parser = number(&T::GLOVE_NONLINEARITY), value_name = "RAD")]
     glove_nonlinearity: f64,
+    #[arg(long = T::JOINT_RANGE.flag, help = T::JOINT_RANGE.help, default_value_t = T::JOINT_RANGE.number(), value_parser = number(&T::JOINT_RANGE), value_name = "SHARE")]
+    joint_range: f64,
     /// Output CSV ('-' for standard output).
     #[arg(short, long, value_name = "TRIAL.csv")]
     output: PathBuf,
@@ -54,7 +56,8 @@ pub fn run(a: SimulateArgs) -> Result<()> {
         rate_hz: a.rate,
         abduction,
         ..CurlOptions::default()
-    };
+    }
+    .with_joint_range(a.joint_range);
     let inputs = if a.random {
         sim::random_poses(&model, curl.poses, a.seed ^ 0x7261_6e64)
     } else {
@@ -76,7 +79,7 @@ pub fn run(a: SimulateArgs) -> Result<()> {
             (true, _) => "random".to_string(),
             (false, true) => format!("curl/uncurl with {abduction} rad abduction"),
             (false, false) => "curl/uncurl".to_string(),
-        },
+        } + &if a.joint_range < 1.0 { format!(" to {} of full flexion", a.joint_range) } else { String::new() },
         curl.rate_hz,
         a.seed,
         a.noise_angle,

@@ -35,6 +35,14 @@ impl Default for CurlOptions {
     }
 }
 
+impl CurlOptions {
+    /// The curl reaching `share` of each joint's full flexion (`JOINT_RANGE`).
+    pub fn with_joint_range(self, share: f64) -> CurlOptions {
+        let full = CurlOptions::default().range;
+        CurlOptions { range: full.map(|r| r * share), ..self }
+    }
+}
+
 /// Joint angles (theta2, theta3, theta4) of a curl/uncurl motion, one row a pose.
 /// Each cycle curls to a slightly different depth, and the distal joints lag
 /// the MCP a little, as in a real grasp.
@@ -73,7 +81,7 @@ use crate::settings::{above, at_least, DefaultValue as D, Range, Setting};
 
 /// A simulation's settings: `fingercal simulate`'s flags, the simulate
 /// panel, the JS `simulate_json` and an exercise's `sim=` setup.
-pub static SIMULATION_SETTINGS: [&Setting; 10] = [
+pub static SIMULATION_SETTINGS: [&Setting; 11] = [
     &POSES,
     &SEED,
     &NOISE_ANGLE,
@@ -84,7 +92,20 @@ pub static SIMULATION_SETTINGS: [&Setting; 10] = [
     &OUTLIERS,
     &GLOVE_NONLINEARITY,
     &SIM_INIT_ERROR,
+    &JOINT_RANGE,
 ];
+
+/// How far of each joint's full flexion the curl goes (section 3.4: the
+/// real trial's κ of 61.9 against the simulated 19.3 is put down to joint
+/// ranges "slightly less than full").
+pub static JOINT_RANGE: Setting = Setting {
+    key: "joint_range",
+    flag: "joint-range",
+    default: D::Number(1.0),
+    range: Range::Number { min: 0.05, min_open: false, max: 1.0, max_open: false },
+    unit: "",
+    help: "Share of each joint's full flexion the curl reaches (1: MCP 0-90°, PIP 0-100°, DIP 0-80°).",
+};
 
 /// The app's simulated trial starts from its initial estimate unless asked
 /// (Monte Carlo's `init_error` perturbs by default).

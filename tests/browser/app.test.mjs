@@ -893,7 +893,7 @@ test('the lesson: asked before told, each step in its own state, however it is r
   const lesson = async () => JSON.parse(await api('lesson_json'));
   const fingerprint = (l) => ({ now: l.now, identified: l.identified, stop: l.stop_reason });
   const steps = (await lesson()).steps;
-  assert.equal(steps, 16);
+  assert.equal(steps, 17);
   await page.mouse.click(...centre((await layout()).lesson_open));
   await until('step 1', () => JSON.parse(window.fingercal.lesson_json()).step === 1);
   const opened = {};
@@ -902,7 +902,12 @@ test('the lesson: asked before told, each step in its own state, however it is r
     const l = await lesson();
     assert.equal(l.step, k);
     assert.match(l.now, new RegExp(`lesson=${k}$`));
-    assert.ok(l.now.startsWith(l.state), `step ${k} opened in ${l.now}, declared ${l.state}`);
+    // A state of the link's keys is the hash; one that sets a scene (a
+    // simulation, raw sensors, a pose) comes back by lesson= alone.
+    const linkKeys = ['trial', 'method', 'scaling', 'estimator', 'iter', 'sv'];
+    if (l.state.split('&').every((p) => linkKeys.includes(p.split('=')[0]))) {
+      assert.ok(l.now.startsWith(l.state), `step ${k} opened in ${l.now}, declared ${l.state}`);
+    }
     opened[k] = fingerprint(l);
     const t0 = Date.now();
     const q = await answerLesson(app);
@@ -915,13 +920,28 @@ test('the lesson: asked before told, each step in its own state, however it is r
       break;
     }
     const before = (await lesson()).now;
-    await page.mouse.click(...centre((await layout()).lesson_try));
+    const slider = (await layout()).lesson_slider;
+    if (slider) {
+      // A slider step: drag its handle from full flexion toward the left end.
+      const kappa = async () => JSON.parse(await api('analysis_json')).identified.condition_number;
+      const k0 = await kappa();
+      await page.mouse.move(slider.x + 98, slider.y + slider.h / 2);
+      await page.mouse.down();
+      await page.mouse.move(slider.x + 40, slider.y + slider.h / 2, { steps: 6 });
+      await page.mouse.up();
+      await frames(3);
+      const k1 = await kappa();
+      console.log(`lesson step ${k}: the slider moved κ ${k0.toFixed(2)} -> ${k1.toFixed(2)}`);
+      assert.ok(k1 > 1.2 * k0, `step ${k}: a shorter curl raises κ (${k0} -> ${k1})`);
+    } else {
+      await page.mouse.click(...centre((await layout()).lesson_try));
+    }
     await frames(3);
     await until(`step ${k}'s Try it`, () => !JSON.parse(window.fingercal.frame_stats_json()).running);
     const after = await lesson();
     console.log(`lesson step ${k}: ${before} -> Try it -> ${after.now} (${after.identified.length} identified, ${after.stop_reason ?? 'not stopped'})`);
     if (k > 5) assert.ok(!/rank deficient/.test(after.stop_reason ?? ''), `step ${k}: ${after.stop_reason}`);
-    if (k === 7) {
+    if ((await lesson()).state.includes('method=gn')) {
       // Take one Gauss-Newton step: one more iteration each press.
       await page.mouse.click(...centre((await layout()).lesson_try));
       await frames(3);
@@ -930,14 +950,14 @@ test('the lesson: asked before told, each step in its own state, however it is r
     await page.mouse.click(...centre((await layout()).lesson_next));
     await until(`step ${k + 1}`, (n) => JSON.parse(window.fingercal.lesson_json()).step === n, k + 1);
   }
-  for (const k of [7, 3, 10, 12, 1, 13, 11, 5, 9, 2, 8, 4, 6]) {
+  for (const k of [7, 3, 10, 12, 1, 17, 11, 5, 9, 2, 8, 4, 6, 14, 16, 13, 15]) {
     await page.evaluate((k) => { location.hash = `lesson=${k}`; }, k);
     await page.mouse.move(700 + k, 300);
     await until(`step ${k} by link`, (n) => JSON.parse(window.fingercal.lesson_json()).step === n, k);
     await frames(2);
     assert.deepEqual(fingerprint(await lesson()), opened[k], `step ${k} by link`);
     // A click inside the step, which the next step must not inherit.
-    const t = (await layout()).lesson_try;
+    const t = (await layout()).lesson_try ?? (await layout()).lesson_slider;
     if (k < steps) await page.mouse.click(...centre(t));
     await frames(2);
   }

@@ -140,6 +140,7 @@ mod app_doors {
             ("simulation", "rate_hz") => sim.rate_hz.to_string(),
             ("simulation", "outliers") => sim.outliers.to_string(),
             ("simulation", "glove_nonlinearity") => sim.glove_nonlinearity.to_string(),
+            ("simulation", "joint_range") => sim.joint_range.to_string(),
             ("simulation", "init_error") => sim.init_error.to_string(),
             ("montecarlo", "trials") => mc.trials.to_string(),
             ("montecarlo", "init_error") => mc.init_error.to_string(),

@@ -384,3 +384,49 @@ fn the_error_budget_worked_example_before_and_after_its_run() {
     assert!(text(&h).contains(&format!("at {now:.2} mm now")), "{}", text(&h));
     h.snapshot("48_worked_error_budget_after");
 }
+
+/// The worked example of a shorter curl (issue 27): the slider simulates
+/// the step's trial again at a share of full flexion, and κ in the text is
+/// what `fingercal analyze` finds on the same trial written by `fingercal
+/// simulate --joint-range`; shot at full flexion and at 0.6 of it.
+#[test]
+fn the_joint_range_worked_example_moves_kappa_as_analyze_does() {
+    use fingercal::app::{lesson_live, Lesson};
+    let lesson = Lesson::builtin();
+    let analyze = |share: f64| -> f64 {
+        let dir = tempfile::tempdir().unwrap();
+        let csv = dir.path().join("t.csv");
+        let bin = env!("CARGO_BIN_EXE_fingercal");
+        let share = share.to_string();
+        let sim = std::process::Command::new(bin)
+            .args(["simulate", "--seed", "1", "--joint-range", &share, "-o", csv.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(sim.status.success(), "{}", String::from_utf8_lossy(&sim.stderr));
+        let out = std::process::Command::new(bin).args(["analyze", csv.to_str().unwrap(), "--json"]).output().unwrap();
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        v["reduced"]["condition_number_scaled"].as_f64().unwrap()
+    };
+    let mut h = app_at((1280, 800), true);
+    let k = open_worked_example(&mut h, "Worked example: a shorter curl", None);
+    assert!(h.state().state.layout.get("lesson_slider").is_some(), "the step's Try it is a slider");
+    let kappa = |h: &egui_kittest::Harness<'static, FingercalApp>| {
+        let s = &h.state().state;
+        let text = lesson_live(s, &lesson.steps[k].paragraphs[0]);
+        let kappa = s.cal.statistics().condition_number.unwrap();
+        assert!(text.contains(&format!("κ of the scaled D is {kappa:.1}")), "{text}");
+        kappa
+    };
+    let (full, cli_full) = (kappa(&h), analyze(1.0));
+    h.snapshot("49_worked_joint_range_full");
+    h.state_mut().slide_joint_range(0.6);
+    h.run_steps(3);
+    let (short, cli_short) = (kappa(&h), analyze(0.6));
+    println!(
+        "joint range: κ {full:.2} at full flexion (analyze {cli_full:.2}), {short:.2} at 0.6 (analyze {cli_short:.2})"
+    );
+    assert!((full - cli_full).abs() < 1e-6 * full && (short - cli_short).abs() < 1e-6 * short);
+    assert!(short > 1.5 * full, "a shorter curl raises κ: {full} -> {short}");
+    assert!(h.state().state.loaded.label.contains("60 % of full flexion"), "{}", h.state().state.loaded.label);
+    h.snapshot("50_worked_joint_range_short");
+}

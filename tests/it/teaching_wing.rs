@@ -47,7 +47,9 @@ fn the_lesson_and_three_exercises_leave_the_users_work_as_it_was() {
         assert!(h.state().state.layout.get("teaching_banner").is_some(), "step {}: the banner shows", k + 1);
         skip_questions(&mut h);
         if k + 1 < steps {
-            click_named(&mut h, "lesson_try");
+            // A slider step's Try it is its slider.
+            let slider = h.state().state.layout.get("lesson_slider").is_some();
+            click_named(&mut h, if slider { "lesson_slider" } else { "lesson_try" });
         }
         h.run_steps(2);
         if k + 1 < steps {

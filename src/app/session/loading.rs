@@ -67,6 +67,8 @@ pub struct SimulateSettings {
     pub seed: u64,
     /// Relative error put on the initial estimate (0: the initial values as they are).
     pub init_error: f64,
+    /// Share of each joint's full flexion the curl reaches.
+    pub joint_range: f64,
     /// The simulated finger: one value per model parameter (Table 4's calibrated values by default).
     pub truth: Vec<f64>,
 }
@@ -85,6 +87,7 @@ impl Default for SimulateSettings {
             glove_nonlinearity: T::GLOVE_NONLINEARITY.number(),
             seed: T::SEED.count(),
             init_error: T::SIM_INIT_ERROR.number(),
+            joint_range: T::JOINT_RANGE.number(),
             truth: Model::index_finger_truth(),
         }
     }
@@ -106,6 +109,7 @@ impl SimulateSettings {
             "outliers" => self.outliers = x,
             "glove_nonlinearity" => self.glove_nonlinearity = x,
             "init_error" => self.init_error = x,
+            "joint_range" => self.joint_range = x,
             _ => {}
         }
     }
@@ -243,7 +247,8 @@ impl AppState {
             coupled_dip: s.coupled_dip,
             abduction: if s.motion == SimulatedMotion::CurlWithAbduction { s.abduction } else { 0.0 },
             ..CurlOptions::default()
-        };
+        }
+        .with_joint_range(s.joint_range);
         let inputs = match s.motion {
             SimulatedMotion::Random => random_poses(&model, curl.poses, s.seed ^ 0x7261_6e64),
             _ => curl_inputs(&model, &curl),
@@ -272,7 +277,10 @@ impl AppState {
             SimulatedMotion::CurlWithAbduction => format!("{} of {} rad", s.motion.label(), s.abduction),
             _ => s.motion.label().to_string(),
         };
-        let label = format!("Simulated: {} poses, {motion}, seed {}", s.poses, s.seed);
+        let mut label = format!("Simulated: {} poses, {motion}, seed {}", s.poses, s.seed);
+        if s.joint_range < 1.0 {
+            label.push_str(&format!(", {:.0} % of full flexion", 100.0 * s.joint_range));
+        }
         self.install(cal, label, Some(s.truth.clone()));
         if !moved.is_empty() {
             self.loaded.label.push_str(&format!(", {} outliers", moved.len()));

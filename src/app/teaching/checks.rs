@@ -108,6 +108,7 @@ pub fn run_check(state: &mut AppState, check: &Check, poses: &[usize]) -> Result
         C::ResidualPattern => residual_pattern(state),
         C::ExtremalFactor(name) => extremal_factor(state, name),
         C::SystematicGlove => systematic_glove(state),
+        C::KappaWithJointRange(share) => kappa_with_joint_range(state, *share),
         C::UnidentifiableSensors => {
             let model = state.model();
             if model.sensor_parameters().is_empty() {
@@ -534,4 +535,30 @@ fn vaf_from_table_4() -> Result<Found, String> {
         TABLE_4_FIT_BEFORE.0, TABLE_4_FIT_BEFORE.1, TABLE_4_FIT_AFTER.0
     );
     found(Truth::Number(round(vaf, 1)), detail)
+}
+
+/// κ of the scaled D, at the initial estimate, of the state's simulation
+/// with the curl reaching `share` of each joint's full flexion.
+pub fn kappa_at_joint_range(state: &AppState, share: f64) -> Result<Option<f64>, String> {
+    let s = crate::app::SimulateSettings { joint_range: share, ..state.simulate.clone() };
+    let (trial, _) = state.simulated_trial(&s)?;
+    let mut model = state.model().clone();
+    model.set_identified(state.cal.identified());
+    let cal = Calibration::with_initial(model, trial, *state.cal.options(), state.cal.initial_parameters().to_vec())
+        .map_err(|e| e.to_string())?;
+    Ok(cal.statistics().condition_number)
+}
+
+fn kappa_with_joint_range(state: &AppState, share: f64) -> Result<Found, String> {
+    let full = kappa_at_joint_range(state, 1.0)?.ok_or("D is rank deficient at full flexion")?;
+    let short = kappa_at_joint_range(state, share)?.ok_or("D is rank deficient on the shorter curl")?;
+    let key = if short > 1.1 * full {
+        "rises"
+    } else if short < full / 1.1 {
+        "falls"
+    } else {
+        "same"
+    };
+    let detail = format!("κ of the scaled D is {full:.1} at full flexion and {short:.1} at {share} of it.");
+    found(Truth::Option(key.into()), detail)
 }

@@ -129,6 +129,8 @@ pub enum Check {
     ExtremalFactor(String),
     /// The same glove error as white noise and as a smooth non-linearity: which fits worse.
     SystematicGlove,
+    /// κ at a share of the curl's full flexion against the full curl.
+    KappaWithJointRange(f64),
 }
 
 /// The directions `arrow_direction` compares a Jacobian column with.
@@ -209,6 +211,7 @@ impl Check {
                 Check::ExtremalFactor(args[0].to_string())
             }
             "systematic_glove" => Check::SystematicGlove,
+            "kappa_with_joint_range" => Check::KappaWithJointRange(share(args.first().copied())?),
             other => return Err(format!("unknown check `{other}`")),
         };
         let takes = arguments(&check);
@@ -259,6 +262,7 @@ impl Check {
             Check::CompareSignificant(_) => list(&["explained", "not_explained", "no_se"]),
             Check::ResidualPattern => list(&["white", "mixed", "repeats"]),
             Check::SystematicGlove => list(&["white", "systematic", "same"]),
+            Check::KappaWithJointRange(_) => list(&["rises", "falls", "same"]),
             _ => None,
         }
     }
@@ -481,8 +485,14 @@ fn arguments(check: &Check) -> usize {
     match check {
         Check::ZeroSingularValues(_) | Check::KappaBelow(_) => 1,
         Check::ArrowDirection(_) | Check::CompareSignificant(_) | Check::Section36Claims(_) => 1,
-        Check::ExtremalFactor(_) => 1,
+        Check::ExtremalFactor(_) | Check::KappaWithJointRange(_) => 1,
         Check::ConditioningTrend(_) | Check::McSpreadRatio(..) => 3,
         _ => 0,
     }
+}
+
+/// A share from 0 (open) to 1, a check's argument.
+fn share(a: Option<&str>) -> Result<f64, String> {
+    let a = a.ok_or("a share from 0 to 1 is missing")?;
+    a.parse::<f64>().ok().filter(|s| *s > 0.0 && *s <= 1.0).ok_or(format!("`{a}` is not a share from 0 to 1"))
 }

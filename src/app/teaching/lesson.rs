@@ -28,10 +28,12 @@ pub enum LessonAction {
     CompareEstimators,
     /// Fixes the sensor parameters the trial cannot identify.
     FixSensors,
+    /// A slider, not a button: the simulated curl's share of full flexion.
+    JointRange,
 }
 
 impl LessonAction {
-    const ALL: [(&'static str, LessonAction); 13] = [
+    const ALL: [(&'static str, LessonAction); 14] = [
         ("show_frames", LessonAction::ShowFrames),
         ("play", LessonAction::Play),
         ("explore_identified_1", LessonAction::ExploreIdentified1),
@@ -45,6 +47,7 @@ impl LessonAction {
         ("montecarlo", LessonAction::MonteCarlo),
         ("compare_estimators", LessonAction::CompareEstimators),
         ("fix_sensors", LessonAction::FixSensors),
+        ("joint_range", LessonAction::JointRange),
     ];
 
     pub fn parse(s: &str) -> Option<LessonAction> {
@@ -133,9 +136,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_shipped_lesson_has_fifteen_steps_and_a_self_check_each_with_text_views_and_a_question() {
+    fn the_shipped_lesson_has_sixteen_steps_and_a_self_check_each_with_text_views_and_a_question() {
         let lesson = Lesson::parse(LESSON_MD).unwrap();
-        assert_eq!(lesson.steps.len(), 16);
+        assert_eq!(lesson.steps.len(), 17);
         let (last, steps) = lesson.steps.split_last().unwrap();
         assert_eq!((last.title.as_str(), last.ask.len()), ("Self-check", 5));
         for s in steps {
@@ -146,14 +149,16 @@ mod tests {
             assert!((2..=9).contains(&sentences), "{}: {sentences} sentences", s.title);
             // Each step cites the paper: a section, figure or table.
             let text = s.paragraphs.join(" ");
-            assert!(text.contains("section") || text.contains("Fig.") || text.contains("Table"), "{}", s.title);
+            let cites = text.to_lowercase().contains("section") || text.contains("Fig.") || text.contains("Table");
+            assert!(cites, "{}", s.title);
         }
         assert_eq!(lesson.steps[3].action.as_ref().map(|a| a.0), Some(LessonAction::ExploreNull));
-        // Every step declares where it starts, on a sample a link can load.
+        // Every step declares where it starts: a sample a link can load, or a simulation.
         let stems: Vec<&str> = crate::samples::SAMPLES.iter().map(|x| x.file.trim_end_matches(".csv")).collect();
         for s in &lesson.steps {
             let trial = s.state.split('&').find_map(|kv| kv.strip_prefix("trial="));
-            assert!(trial.is_some_and(|t| stems.contains(&t)), "{}: state `{}`", s.title, s.state);
+            let simulated = s.state.split('&').any(|kv| kv.starts_with("sim="));
+            assert!(simulated || trial.is_some_and(|t| stems.contains(&t)), "{}: state `{}`", s.title, s.state);
         }
     }
 

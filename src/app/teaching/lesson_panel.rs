@@ -52,10 +52,12 @@ pub fn pinned<T>(
 pub struct LessonPanel;
 
 /// What the user asked for in the lesson window this frame.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum LessonInput {
     Goto(usize),
     Try(LessonAction),
+    /// The joint-range slider moved to this share.
+    Slide(f64),
     Close,
 }
 
@@ -81,10 +83,24 @@ impl LessonPanel {
     }
 
     /// *Try it*, Back, Next and Close, below the step's text and always in sight.
-    pub fn nav(&mut self, ui: &mut egui::Ui, lesson: &Lesson, step: usize, layout: &mut Layout) -> Option<LessonInput> {
+    /// `share` is the joint range a slider step shows.
+    pub fn nav(
+        &mut self,
+        ui: &mut egui::Ui,
+        lesson: &Lesson,
+        step: usize,
+        layout: &mut Layout,
+        share: f64,
+    ) -> Option<LessonInput> {
         let n = lesson.steps.len();
         let mut input = None;
-        if let Some((action, label)) = lesson.steps.get(step).and_then(|s| s.action.as_ref()) {
+        if let Some((LessonAction::JointRange, label)) = lesson.steps.get(step).and_then(|s| s.action.as_ref()) {
+            let mut v = share;
+            let r = ui.add(egui::Slider::new(&mut v, 0.3..=1.0).step_by(0.01).text(format!("Try it: {label}")));
+            if layout.named("lesson_slider", r).changed() {
+                input = Some(LessonInput::Slide(v));
+            }
+        } else if let Some((action, label)) = lesson.steps.get(step).and_then(|s| s.action.as_ref()) {
             let r = ui.button(egui::RichText::new(format!("Try it: {label}")).strong());
             if layout.named("lesson_try", r).clicked() {
                 input = Some(LessonInput::Try(*action));

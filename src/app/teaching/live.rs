@@ -39,6 +39,9 @@ pub fn lesson_live(state: &AppState, paragraph: &str) -> String {
     if text.contains("{error_budget}") {
         text = text.replace("{error_budget}", &error_budget(state));
     }
+    if text.contains("{kappa_range}") {
+        text = text.replace("{kappa_range}", &kappa_range(state));
+    }
     if text.contains("{sensor_offset}") {
         text = text.replace("{sensor_offset}", &sensor_offset(state));
     }
@@ -197,4 +200,16 @@ fn estimators_sentence(state: &AppState) -> String {
         return "this model has no d2 or s1 to compare".into();
     }
     format!("On this trial, fitted live: {}.", parts.join("; "))
+}
+
+/// How far the curl reaches and κ of the scaled D on it now.
+fn kappa_range(state: &AppState) -> String {
+    let share = state.simulate.joint_range;
+    let [mcp, pip, dip] = crate::sim::CurlOptions::default().with_joint_range(share).range.map(f64::to_degrees);
+    let kappa =
+        state.cal.statistics().condition_number.map_or("undefined (rank deficient)".into(), |k| format!("{k:.1}"));
+    format!(
+        "at {share:.2} of full flexion the curl reaches {mcp:.0}° at the MCP, {pip:.0}° at the PIP and {dip:.0}° at \
+         the DIP, and κ of the scaled D is {kappa} at the current parameters"
+    )
 }
