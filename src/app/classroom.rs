@@ -109,7 +109,7 @@ impl FingercalApp {
             .get(step)
             .map_or_else(Vec::new, |s| s.paragraphs.iter().map(|p| (p.clone(), lesson_live(&self.state, p))).collect());
         let (mut input, mut nav) = (None, None);
-        let share = self.state.simulate.joint_range;
+        let share = self.slider_value(step);
         let (rect, scroll) = pinned(
             ui,
             "lesson_scroll",
@@ -182,7 +182,7 @@ impl FingercalApp {
         match input {
             LessonInput::Goto(k) => self.teaching.open_lesson_step(&mut self.state, k),
             LessonInput::Try(a) => self.perform(a),
-            LessonInput::Slide(share) => self.slide_joint_range(share),
+            LessonInput::Slide(v) => self.slide(v),
             LessonInput::Close => self.teaching.close(&mut self.state),
         }
         self.ctx.request_repaint();
@@ -240,11 +240,31 @@ impl FingercalApp {
         }
     }
 
-    /// The joint-range slider: the step's simulated curl again, to that
-    /// share of full flexion (the same seed and noise).
-    pub fn slide_joint_range(&mut self, share: f64) {
-        self.state.simulate.joint_range = share.clamp(0.05, 1.0);
-        self.state.simulate();
+    /// The open step's slider value: the curl's share of full flexion, or beta2.
+    fn slider_value(&self, step: usize) -> f64 {
+        let action = Lesson::builtin().steps.get(step).and_then(|s| s.action.as_ref()).map(|a| a.0);
+        match action {
+            Some(LessonAction::Tilt) => {
+                self.state.model().parameter_index("beta2").map_or(0.0, |j| self.state.cal.parameters()[j])
+            }
+            _ => self.state.simulate.joint_range,
+        }
+    }
+
+    /// A slider step's slider moved: the joint range simulates the step's
+    /// curl again to that share of full flexion (the same seed and noise);
+    /// the tilt sets beta2's initial value.
+    pub fn slide(&mut self, v: f64) {
+        let action = self.teaching.step.and_then(|k| Lesson::builtin().steps.get(k)).and_then(|s| s.action.as_ref());
+        match action.map(|a| a.0) {
+            Some(LessonAction::Tilt) => {
+                let _ = super::teaching::set_initial_value(&mut self.state, "beta2", v.clamp(-0.05, 0.05));
+            }
+            _ => {
+                self.state.simulate.joint_range = v.clamp(0.05, 1.0);
+                self.state.simulate();
+            }
+        }
         self.ctx.request_repaint();
     }
 
@@ -284,7 +304,7 @@ impl FingercalApp {
                 state.montecarlo.open = true;
             }
             // The slider's own input (`LessonInput::Slide`); Enter leaves it.
-            A::JointRange => {}
+            A::JointRange | A::Tilt => {}
             A::FixSensors => {
                 let (fixed, _) = crate::calibration::fix_unidentifiable_sensors(state.model(), &state.trial().inputs);
                 let initial = state.cal.initial_parameters().to_vec();

@@ -26,6 +26,23 @@ impl Frame {
     }
 }
 
+/// The common normal of two lines `p1 + t u1` and `p2 + t u2`: where it
+/// meets the first, as `t` along the unit `u1`, and its length. `None` for
+/// parallel lines, whose common normal may sit anywhere along them (DH's
+/// offset is then arbitrary: the reason Hayati's convention exists).
+pub fn common_normal(p1: Vector3<f64>, u1: Vector3<f64>, p2: Vector3<f64>, u2: Vector3<f64>) -> Option<(f64, f64)> {
+    let (u1, u2) = (u1.try_normalize(0.0)?, u2.try_normalize(0.0)?);
+    let n = u1.cross(&u2);
+    let b = u1.dot(&u2);
+    let sin2 = 1.0 - b * b;
+    if n.norm() < 1e-12 || sin2 <= 0.0 {
+        return None;
+    }
+    let w = p1 - p2;
+    let t = (b * u2.dot(&w) - u1.dot(&w)) / sin2;
+    Some((t, w.dot(&n).abs() / n.norm()))
+}
+
 /// What the screw Jacobian needs from one link, besides the frames.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct LinkAxes {

@@ -6,7 +6,7 @@ mod model;
 mod sensors;
 mod stacked;
 
-pub use forward::Frame;
+pub use forward::{common_normal, Frame};
 pub use model::{Convention, Input, Joint, Link, Model, ModelFile, Parameter};
 pub use sensors::{check_gain, gain_name, offset_name, SensorParameters};
 pub use stacked::Forward;

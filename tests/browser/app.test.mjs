@@ -893,7 +893,7 @@ test('the lesson: asked before told, each step in its own state, however it is r
   const lesson = async () => JSON.parse(await api('lesson_json'));
   const fingerprint = (l) => ({ now: l.now, identified: l.identified, stop: l.stop_reason });
   const steps = (await lesson()).steps;
-  assert.equal(steps, 17);
+  assert.equal(steps, 18);
   await page.mouse.click(...centre((await layout()).lesson_open));
   await until('step 1', () => JSON.parse(window.fingercal.lesson_json()).step === 1);
   const opened = {};
@@ -922,17 +922,20 @@ test('the lesson: asked before told, each step in its own state, however it is r
     const before = (await lesson()).now;
     const slider = (await layout()).lesson_slider;
     if (slider) {
-      // A slider step: drag its handle from full flexion toward the left end.
+      // A slider step: press on its handle and drag it to the left.
       const kappa = async () => JSON.parse(await api('analysis_json')).identified.condition_number;
-      const k0 = await kappa();
-      await page.mouse.move(slider.x + 98, slider.y + slider.h / 2);
+      const [k0, r0] = [await kappa(), await api('report_json')];
+      const l0 = await lesson();
+      const handle = l0.state.includes('sim=') ? slider.x + 98 : slider.x + 50;
+      await page.mouse.move(handle, slider.y + slider.h / 2);
       await page.mouse.down();
-      await page.mouse.move(slider.x + 40, slider.y + slider.h / 2, { steps: 6 });
+      await page.mouse.move(slider.x + 30, slider.y + slider.h / 2, { steps: 6 });
       await page.mouse.up();
       await frames(3);
       const k1 = await kappa();
       console.log(`lesson step ${k}: the slider moved κ ${k0.toFixed(2)} -> ${k1.toFixed(2)}`);
-      assert.ok(k1 > 1.2 * k0, `step ${k}: a shorter curl raises κ (${k0} -> ${k1})`);
+      assert.notEqual(await api('report_json'), r0, `step ${k}: the slider changed the problem`);
+      if (l0.state.includes('sim=')) assert.ok(k1 > 1.2 * k0, `step ${k}: a shorter curl raises κ (${k0} -> ${k1})`);
     } else {
       await page.mouse.click(...centre((await layout()).lesson_try));
     }
@@ -950,7 +953,7 @@ test('the lesson: asked before told, each step in its own state, however it is r
     await page.mouse.click(...centre((await layout()).lesson_next));
     await until(`step ${k + 1}`, (n) => JSON.parse(window.fingercal.lesson_json()).step === n, k + 1);
   }
-  for (const k of [7, 3, 10, 12, 1, 17, 11, 5, 9, 2, 8, 4, 6, 14, 16, 13, 15]) {
+  for (const k of [7, 3, 10, 12, 1, 17, 11, 5, 18, 9, 2, 8, 4, 6, 14, 16, 13, 15]) {
     await page.evaluate((k) => { location.hash = `lesson=${k}`; }, k);
     await page.mouse.move(700 + k, 300);
     await until(`step ${k} by link`, (n) => JSON.parse(window.fingercal.lesson_json()).step === n, k);

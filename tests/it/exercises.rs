@@ -32,7 +32,7 @@ fn wrong_answer(kind: &str, right: &serde_json::Value, options: usize) -> String
 /// What the views show besides the link state.
 fn scene(s: &AppState) -> String {
     format!(
-        "{:?} {} {:?} {:?} {} {} {} {} {:?} {:?} {:?}",
+        "{:?} {} {:?} {:?} {} {} {} {} {:?} {:?} {:?} {:?}",
         s.jacobian.parameter,
         s.jacobian.all,
         s.pose_selection().map(|p| p.poses.clone()),
@@ -43,7 +43,8 @@ fn scene(s: &AppState) -> String {
         s.loaded.label,
         s.compare.as_ref().map(|c| c.open),
         s.reduction_walk().map(|w| w.1),
-        s.cal.options().scaling
+        s.cal.options().scaling,
+        s.cal.initial_parameters()
     )
 }
 

@@ -77,9 +77,10 @@ fn a_skipped_question_is_recorded_and_a_wrong_one_shows_the_engines_answer() {
     let (t, _) = walk(|_, _| None);
     assert!(t.exercises.records.values().all(|r| r.skipped && r.tries == 0));
     assert_eq!(t.step_score(), (0, 5, 5), "the self-check, all skipped");
-    // Step 4 answered wrong: the text shows, with the engine's answer.
+    // SVD and rank answered wrong: the text shows, with the engine's answer.
+    let svd = Lesson::builtin().steps.iter().position(|s| s.title == "SVD and rank").unwrap();
     let (mut t, mut s) = (Teaching::default(), AppState::new());
-    t.open_lesson_step(&mut s, 3);
+    t.open_lesson_step(&mut s, svd);
     let right: f64 = solution(&mut t, &mut s).parse().unwrap();
     let out: serde_json::Value =
         serde_json::from_str(&t.answer_lesson_json(&format!("{}", right + 5.0)).unwrap()).unwrap();
@@ -90,7 +91,7 @@ fn a_skipped_question_is_recorded_and_a_wrong_one_shows_the_engines_answer() {
     assert!(t.answer_lesson_json("3").unwrap_err().contains("asks nothing"));
     // Reopened, the step is answered: its text shows at once, in the same state.
     let now = s.url_state().to_hash();
-    t.open_lesson_step(&mut s, 3);
+    t.open_lesson_step(&mut s, svd);
     assert!(t.explanation_shown());
     assert_eq!(s.url_state().to_hash(), now);
 }

@@ -8,7 +8,6 @@
 mod common;
 
 mod bad_input;
-mod class_mode;
 mod cli;
 #[cfg(feature = "app")]
 mod colour_vision;
@@ -39,6 +38,8 @@ mod app_bad_files;
 mod app_lab;
 #[cfg(feature = "app")]
 mod app_state;
+#[cfg(feature = "app")]
+mod class_mode;
 #[cfg(feature = "app")]
 mod exercises;
 mod ezc3d_files;

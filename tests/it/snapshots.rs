@@ -324,16 +324,17 @@ fn snapshot_lesson_step_four_after_try_it() {
     let mut h = app();
     click_named(&mut h, "lesson_open");
     assert_eq!(h.state().teaching.step, Some(0));
-    for _ in 0..3 {
+    let svd = fingercal::app::Lesson::builtin().steps.iter().position(|s| s.title == "SVD and rank").unwrap();
+    for _ in 0..svd {
         skip_questions(&mut h);
         click_named(&mut h, "lesson_next");
     }
-    assert_eq!(h.state().teaching.step, Some(3), "step 4: SVD and rank");
+    assert_eq!(h.state().teaching.step, Some(svd), "SVD and rank");
     // The question first, its text and Try it hidden; Next and Try it locked.
     assert!(h.state().state.layout.get("lesson_try").is_none());
     h.snapshot("36_lesson_question");
     click_named(&mut h, "lesson_next");
-    assert_eq!(h.state().teaching.step, Some(3), "Next waits for the answer");
+    assert_eq!(h.state().teaching.step, Some(svd), "Next waits for the answer");
     // The right answer, typed and committed with the mouse.
     let right = h.state().teaching.solve_lesson_json().unwrap();
     click_named(&mut h, "exercise_number");
@@ -348,7 +349,7 @@ fn snapshot_lesson_step_four_after_try_it() {
     hold_at_peak(&mut h);
     h.snapshot("14_lesson_step");
     click_named(&mut h, "lesson_back");
-    assert_eq!(h.state().teaching.step, Some(2));
+    assert_eq!(h.state().teaching.step, Some(svd - 1));
 }
 
 #[test]

@@ -49,17 +49,17 @@ fn the_keys_walk_the_lesson() {
     h.key_press(egui::Key::ArrowRight);
     h.run_steps(2);
     assert_eq!(h.state().teaching.step, Some(0));
-    super::snapshots::skip_questions(&mut h);
-    h.key_press(egui::Key::ArrowRight);
-    h.run_steps(2);
-    super::snapshots::skip_questions(&mut h);
-    h.key_press(egui::Key::ArrowRight);
-    h.run_steps(2);
-    assert_eq!(h.state().teaching.step, Some(2));
+    for k in 1..=3 {
+        super::snapshots::skip_questions(&mut h);
+        h.key_press(egui::Key::ArrowRight);
+        h.run_steps(2);
+        assert_eq!(h.state().teaching.step, Some(k));
+    }
     h.key_press(egui::Key::ArrowLeft);
     h.run_steps(2);
-    assert_eq!(h.state().teaching.step, Some(1));
-    // Enter is the step's Try it (step 2 plays the trial).
+    assert_eq!(h.state().teaching.step, Some(2));
+    assert_eq!(fingercal::app::Lesson::builtin().steps[2].title, "The data");
+    // Enter is the step's Try it (The data plays the trial).
     h.key_press(egui::Key::Enter);
     h.run_steps(2);
     assert!(h.state().state.playback.playing);
@@ -174,20 +174,23 @@ fn open_worked_example(
     let app = h.state_mut();
     app.teaching.open_lesson_step(&mut app.state, k);
     h.run_steps(2);
-    let answer = answer.map_or_else(|| h.state().teaching.solve_lesson_json().unwrap(), str::to_string);
-    // The engine's answer, put in the question's widget as a student would.
-    use fingercal::app::AnswerKind as K;
-    let kind = h.state().teaching.lesson_question().map(|e| e.kind);
-    let v: serde_json::Value = serde_json::from_str(&answer).unwrap_or_default();
-    let draft = &mut h.state_mut().teaching.exercises.draft;
-    match kind {
-        Some(K::Parameters) => {
-            draft.parameters = v.as_array().unwrap().iter().map(|n| n.as_str().unwrap().to_string()).collect()
+    let mut given = answer.map(str::to_string);
+    // Each of the step's questions, the engine's answer put in its widget as a student would.
+    while h.state().teaching.lesson_question().is_some() {
+        let answer = given.take().unwrap_or_else(|| h.state().teaching.solve_lesson_json().unwrap());
+        use fingercal::app::AnswerKind as K;
+        let kind = h.state().teaching.lesson_question().map(|e| e.kind);
+        let v: serde_json::Value = serde_json::from_str(&answer).unwrap_or_default();
+        let draft = &mut h.state_mut().teaching.exercises.draft;
+        match kind {
+            Some(K::Parameters) => {
+                draft.parameters = v.as_array().unwrap().iter().map(|n| n.as_str().unwrap().to_string()).collect()
+            }
+            Some(K::Option) => draft.option = v.as_u64().map(|k| k as usize),
+            _ => draft.number = answer,
         }
-        Some(K::Option) => draft.option = v.as_u64().map(|k| k as usize),
-        _ => draft.number = answer,
+        click_named(h, "lesson_commit");
     }
-    click_named(h, "lesson_commit");
     assert!(h.state().teaching.explanation_shown(), "{title}: answered");
     k
 }
@@ -419,7 +422,7 @@ fn the_joint_range_worked_example_moves_kappa_as_analyze_does() {
     };
     let (full, cli_full) = (kappa(&h), analyze(1.0));
     h.snapshot("49_worked_joint_range_full");
-    h.state_mut().slide_joint_range(0.6);
+    h.state_mut().slide(0.6);
     h.run_steps(3);
     let (short, cli_short) = (kappa(&h), analyze(0.6));
     println!(
@@ -429,4 +432,45 @@ fn the_joint_range_worked_example_moves_kappa_as_analyze_does() {
     assert!(short > 1.5 * full, "a shorter curl raises κ: {full} -> {short}");
     assert!(h.state().state.loaded.label.contains("60 % of full flexion"), "{}", h.state().state.loaded.label);
     h.snapshot("50_worked_joint_range_short");
+}
+
+/// The worked example of DH against Hayati (issue 27): the slider tilts
+/// the PIP axis by beta2, and DH's offset in the text is where the two
+/// coplanar axes cross, d / tan(beta2) from frame 1 along z1, jumping sides
+/// as the tilt changes sign; shot at zero and at a hundredth of a radian.
+#[test]
+fn the_dh_tilt_worked_example_moves_the_common_normal_across() {
+    use fingercal::app::{lesson_live, Lesson};
+    let lesson = Lesson::builtin();
+    let mut h = app_at((1280, 800), true);
+    let k = open_worked_example(&mut h, "Worked example: DH against Hayati", None);
+    assert!(h.state().state.layout.get("lesson_slider").is_some(), "the step's Try it is a slider");
+    let text = |h: &egui_kittest::Harness<'static, FingercalApp>| {
+        lesson_live(&h.state().state, &lesson.steps[k].paragraphs[0])
+    };
+    assert!(text(&h).contains("the axes are parallel: any common normal will do"), "{}", text(&h));
+    h.snapshot("51_worked_dh_tilt_parallel");
+    let mut offsets = Vec::new();
+    for beta in [0.01, -0.01] {
+        h.state_mut().slide(beta);
+        h.run_steps(3);
+        let s = &h.state().state;
+        let j = s.model().parameter_index("beta2").unwrap();
+        assert!((s.cal.parameters()[j] - beta).abs() < 1e-12, "the slider sets beta2: {}", s.cal.parameters()[j]);
+        let f = s.model().frames(s.cal.parameters(), &s.trial().inputs[..s.trial().n_inputs()]);
+        let link = (f[3].origin - f[2].origin).norm();
+        let t = text(&h);
+        let along: f64 = t.split(" mm along z1").next().and_then(|a| a.rsplit(' ').next()).unwrap().parse().unwrap();
+        let want = link / beta.tan();
+        assert!(
+            (along.abs() - want.abs()).abs() < 0.1,
+            "{beta}: the crossing is {along} mm along z1, d / tan(beta2) = {want}"
+        );
+        offsets.push(along);
+        if beta > 0.0 {
+            h.snapshot("52_worked_dh_tilt_tilted");
+        }
+    }
+    println!("DH offset along z1: {:.0} mm at +0.01 rad, {:.0} mm at -0.01 rad", offsets[0], offsets[1]);
+    assert!(offsets[0].signum() != offsets[1].signum() && offsets[0].abs() > 1000.0, "{offsets:?}");
 }

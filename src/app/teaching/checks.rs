@@ -8,6 +8,9 @@
 use nalgebra::{DMatrix, Vector3};
 
 use super::exercises::{Check, SpectrumOf};
+use super::found::{found, round, solved};
+pub use super::found::{Found, Truth};
+use super::worked;
 use crate::app::session::{AppState, MonteCarloSettings};
 use crate::calibration::{
     compare, criterion_of, cycle_length, jacobian_of, largest_tip_motion, min_poses, planar_spectrum, pose_count_point,
@@ -15,29 +18,8 @@ use crate::calibration::{
 };
 use crate::sim::{curl_inputs, montecarlo, simulate, CurlOptions};
 
-/// What a check found: the right answer, or its judgement of the student's.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Truth {
-    Parameters(Vec<String>),
-    Option(String),
-    Number(f64),
-    /// For poses and controls: whether the student's answer passes.
-    Judged(bool),
-}
-
-/// A check's outcome, with one sentence of the numbers it used.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Found {
-    pub truth: Truth,
-    pub detail: String,
-}
-
 /// A column this small against the largest is zero.
 const ZERO_COLUMN: f64 = 1e-12;
-
-fn found(truth: Truth, detail: String) -> Result<Found, String> {
-    Ok(Found { truth, detail })
-}
 
 fn column_norms(d: &DMatrix<f64>) -> Vec<f64> {
     (0..d.ncols()).map(|c| d.column(c).norm()).collect()
@@ -106,9 +88,10 @@ pub fn run_check(state: &mut AppState, check: &Check, poses: &[usize]) -> Result
         C::VafFromTable4 => vaf_from_table_4(),
         C::CompareSignificant(name) => compare_significant(state, name),
         C::ResidualPattern => residual_pattern(state),
-        C::ExtremalFactor(name) => extremal_factor(state, name),
-        C::SystematicGlove => systematic_glove(state),
-        C::KappaWithJointRange(share) => kappa_with_joint_range(state, *share),
+        C::ExtremalFactor(name) => worked::extremal_factor(state, name),
+        C::SystematicGlove => worked::systematic_glove(state),
+        C::KappaWithJointRange(share) => worked::kappa_with_joint_range(state, *share),
+        C::DhOffsetJump(tilt) => worked::dh_offset_jump(state, *tilt),
         C::UnidentifiableSensors => {
             let model = state.model();
             if model.sensor_parameters().is_empty() {
@@ -253,19 +236,6 @@ fn scaling_changes_fit(state: &AppState) -> Result<Found, String> {
          extremal factors."
     );
     found(Truth::Option(key.into()), detail)
-}
-
-/// A clone of the calibration solved from its initial estimate.
-pub(super) fn solved(cal: &Calibration) -> Calibration {
-    let mut c = cal.clone();
-    c.reset();
-    c.solve();
-    c
-}
-
-fn round(x: f64, digits: i32) -> f64 {
-    let f = 10f64.powi(digits);
-    (x * f).round() / f
 }
 
 fn arrow_direction(state: &AppState, name: &str) -> Result<Found, String> {
@@ -470,59 +440,6 @@ fn residual_pattern(state: &AppState) -> Result<Found, String> {
     found(Truth::Option(key.into()), detail)
 }
 
-/// Section 3.3's t_j of parameter `name`: 1 mm over the most a unit change
-/// of it moves the tip over the random pose set (`largest_tip_motion`).
-fn extremal_factor(state: &AppState, name: &str) -> Result<Found, String> {
-    let model = state.model();
-    let j = model.parameter_index(name).ok_or(format!("no parameter `{name}`"))?;
-    let motion = crate::calibration::largest_tip_motion(model, &model.nominal())[j];
-    if motion <= 0.0 {
-        return Err(format!("{name} never moves the tip: it has no extremal factor"));
-    }
-    let unit = &model.parameters()[j].unit;
-    let t = 1.0 / motion;
-    let detail = format!(
-        "Over the {} random poses a unit change of {name} moves the tip at most {motion:.4} mm per {unit}, so t = 1 mm / {motion:.4} = {t:.4} {unit}.",
-        crate::calibration::EXTREMAL_POSES
-    );
-    found(Truth::Number(round(t, 4)), detail)
-}
-
-/// The RMS of the fit under each glove error, white or systematic, of the
-/// same size; the state's simulation gives the seed and the tracker's noise.
-pub fn glove_error_budget(state: &AppState) -> Result<(f64, f64), String> {
-    let size = crate::sim::settings::NOISE_ANGLE.number();
-    let rms = |white: f64, smooth: f64| -> Result<f64, String> {
-        let s = crate::app::SimulateSettings {
-            noise: crate::calibration::Noise { angle_rad: white, ..state.simulate.noise },
-            glove_nonlinearity: smooth,
-            ..state.simulate.clone()
-        };
-        let (trial, _) = state.simulated_trial(&s)?;
-        let mut model = state.model().clone();
-        model.set_identified(state.cal.identified());
-        let cal =
-            Calibration::with_initial(model, trial, *state.cal.options(), state.cal.initial_parameters().to_vec())
-                .map_err(|e| e.to_string())?;
-        Ok(solved(&cal).fit().rms_mm)
-    };
-    Ok((rms(size, 0.0)?, rms(0.0, size)?))
-}
-
-fn systematic_glove(state: &AppState) -> Result<Found, String> {
-    let (white, smooth) = glove_error_budget(state)?;
-    let key = if white > 1.1 * smooth {
-        "white"
-    } else if smooth > 1.1 * white {
-        "systematic"
-    } else {
-        "same"
-    };
-    let detail =
-        format!("White noise of 0.035 rad leaves {white:.2} mm RMS; a ±0.035 rad non-linearity, {smooth:.2} mm.");
-    found(Truth::Option(key.into()), detail)
-}
-
 /// Table 4's final RMS on the spread its initial column implies, as a VAF.
 fn vaf_from_table_4() -> Result<Found, String> {
     use crate::paper::{TABLE_4_FIT_AFTER, TABLE_4_FIT_BEFORE};
@@ -535,30 +452,4 @@ fn vaf_from_table_4() -> Result<Found, String> {
         TABLE_4_FIT_BEFORE.0, TABLE_4_FIT_BEFORE.1, TABLE_4_FIT_AFTER.0
     );
     found(Truth::Number(round(vaf, 1)), detail)
-}
-
-/// κ of the scaled D, at the initial estimate, of the state's simulation
-/// with the curl reaching `share` of each joint's full flexion.
-pub fn kappa_at_joint_range(state: &AppState, share: f64) -> Result<Option<f64>, String> {
-    let s = crate::app::SimulateSettings { joint_range: share, ..state.simulate.clone() };
-    let (trial, _) = state.simulated_trial(&s)?;
-    let mut model = state.model().clone();
-    model.set_identified(state.cal.identified());
-    let cal = Calibration::with_initial(model, trial, *state.cal.options(), state.cal.initial_parameters().to_vec())
-        .map_err(|e| e.to_string())?;
-    Ok(cal.statistics().condition_number)
-}
-
-fn kappa_with_joint_range(state: &AppState, share: f64) -> Result<Found, String> {
-    let full = kappa_at_joint_range(state, 1.0)?.ok_or("D is rank deficient at full flexion")?;
-    let short = kappa_at_joint_range(state, share)?.ok_or("D is rank deficient on the shorter curl")?;
-    let key = if short > 1.1 * full {
-        "rises"
-    } else if short < full / 1.1 {
-        "falls"
-    } else {
-        "same"
-    };
-    let detail = format!("κ of the scaled D is {full:.1} at full flexion and {short:.1} at {share} of it.");
-    found(Truth::Option(key.into()), detail)
 }

@@ -131,6 +131,8 @@ pub enum Check {
     SystematicGlove,
     /// κ at a share of the curl's full flexion against the full curl.
     KappaWithJointRange(f64),
+    /// Where DH's common normal of z1 and z2 meets z1 at beta2 = ±B.
+    DhOffsetJump(f64),
 }
 
 /// The directions `arrow_direction` compares a Jacobian column with.
@@ -212,6 +214,7 @@ impl Check {
             }
             "systematic_glove" => Check::SystematicGlove,
             "kappa_with_joint_range" => Check::KappaWithJointRange(share(args.first().copied())?),
+            "dh_offset_jump" => Check::DhOffsetJump(share(args.first().copied())?),
             other => return Err(format!("unknown check `{other}`")),
         };
         let takes = arguments(&check);
@@ -263,6 +266,7 @@ impl Check {
             Check::ResidualPattern => list(&["white", "mixed", "repeats"]),
             Check::SystematicGlove => list(&["white", "systematic", "same"]),
             Check::KappaWithJointRange(_) => list(&["rises", "falls", "same"]),
+            Check::DhOffsetJump(_) => list(&["opposite", "same_side", "near"]),
             _ => None,
         }
     }
@@ -485,7 +489,7 @@ fn arguments(check: &Check) -> usize {
     match check {
         Check::ZeroSingularValues(_) | Check::KappaBelow(_) => 1,
         Check::ArrowDirection(_) | Check::CompareSignificant(_) | Check::Section36Claims(_) => 1,
-        Check::ExtremalFactor(_) | Check::KappaWithJointRange(_) => 1,
+        Check::ExtremalFactor(_) | Check::KappaWithJointRange(_) | Check::DhOffsetJump(_) => 1,
         Check::ConditioningTrend(_) | Check::McSpreadRatio(..) => 3,
         _ => 0,
     }

@@ -30,10 +30,12 @@ pub enum LessonAction {
     FixSensors,
     /// A slider, not a button: the simulated curl's share of full flexion.
     JointRange,
+    /// A slider: Hayati's beta2, the PIP axis tilted toward the MCP axis.
+    Tilt,
 }
 
 impl LessonAction {
-    const ALL: [(&'static str, LessonAction); 14] = [
+    const ALL: [(&'static str, LessonAction); 15] = [
         ("show_frames", LessonAction::ShowFrames),
         ("play", LessonAction::Play),
         ("explore_identified_1", LessonAction::ExploreIdentified1),
@@ -48,6 +50,7 @@ impl LessonAction {
         ("compare_estimators", LessonAction::CompareEstimators),
         ("fix_sensors", LessonAction::FixSensors),
         ("joint_range", LessonAction::JointRange),
+        ("tilt", LessonAction::Tilt),
     ];
 
     pub fn parse(s: &str) -> Option<LessonAction> {
@@ -136,13 +139,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_shipped_lesson_has_sixteen_steps_and_a_self_check_each_with_text_views_and_a_question() {
+    fn the_shipped_lesson_has_seventeen_steps_and_a_self_check_each_with_text_views_and_a_question() {
         let lesson = Lesson::parse(LESSON_MD).unwrap();
-        assert_eq!(lesson.steps.len(), 17);
+        assert_eq!(lesson.steps.len(), 18);
         let (last, steps) = lesson.steps.split_last().unwrap();
         assert_eq!((last.title.as_str(), last.ask.len()), ("Self-check", 5));
         for s in steps {
-            assert!(!s.views.is_empty() && s.action.is_some() && s.ask.len() == 1, "{}", s.title);
+            assert!(!s.views.is_empty() && s.action.is_some() && (1..=2).contains(&s.ask.len()), "{}", s.title);
         }
         for s in &lesson.steps {
             let sentences: usize = s.paragraphs.iter().map(|p| p.matches(". ").count() + 1).sum();
@@ -152,7 +155,7 @@ mod tests {
             let cites = text.to_lowercase().contains("section") || text.contains("Fig.") || text.contains("Table");
             assert!(cites, "{}", s.title);
         }
-        assert_eq!(lesson.steps[3].action.as_ref().map(|a| a.0), Some(LessonAction::ExploreNull));
+        assert_eq!(lesson.steps[4].action.as_ref().map(|a| a.0), Some(LessonAction::ExploreNull));
         // Every step declares where it starts: a sample a link can load, or a simulation.
         let stems: Vec<&str> = crate::samples::SAMPLES.iter().map(|x| x.file.trim_end_matches(".csv")).collect();
         for s in &lesson.steps {
@@ -174,5 +177,16 @@ mod tests {
         let e = Lesson::parse("## A\nstate: method=newton\ntext\n").unwrap_err();
         assert!(e.starts_with("lesson.md, line 2: state: `method=newton`"), "{e}");
         assert!(Lesson::parse("## A\nstate: lesson=2\ntext\n").unwrap_err().contains("another step"));
+    }
+}
+
+impl LessonAction {
+    /// A slider step's range (`None`: a button).
+    pub fn slider(self) -> Option<std::ops::RangeInclusive<f64>> {
+        match self {
+            LessonAction::JointRange => Some(0.3..=1.0),
+            LessonAction::Tilt => Some(-0.05..=0.05),
+            _ => None,
+        }
     }
 }

@@ -56,7 +56,7 @@ pub struct LessonPanel;
 pub enum LessonInput {
     Goto(usize),
     Try(LessonAction),
-    /// The joint-range slider moved to this share.
+    /// A slider step's slider moved to this value.
     Slide(f64),
     Close,
 }
@@ -83,7 +83,7 @@ impl LessonPanel {
     }
 
     /// *Try it*, Back, Next and Close, below the step's text and always in sight.
-    /// `share` is the joint range a slider step shows.
+    /// `share` is the value a slider step shows (`LessonAction::slider`).
     pub fn nav(
         &mut self,
         ui: &mut egui::Ui,
@@ -94,9 +94,11 @@ impl LessonPanel {
     ) -> Option<LessonInput> {
         let n = lesson.steps.len();
         let mut input = None;
-        if let Some((LessonAction::JointRange, label)) = lesson.steps.get(step).and_then(|s| s.action.as_ref()) {
+        let action = lesson.steps.get(step).and_then(|s| s.action.as_ref());
+        if let Some((range, label)) = action.and_then(|(a, label)| a.slider().map(|r| (r, label))) {
             let mut v = share;
-            let r = ui.add(egui::Slider::new(&mut v, 0.3..=1.0).step_by(0.01).text(format!("Try it: {label}")));
+            let step_by = (range.end() - range.start()) / 140.0;
+            let r = ui.add(egui::Slider::new(&mut v, range).step_by(step_by).text(format!("Try it: {label}")));
             if layout.named("lesson_slider", r).changed() {
                 input = Some(LessonInput::Slide(v));
             }

@@ -39,6 +39,9 @@ pub fn lesson_live(state: &AppState, paragraph: &str) -> String {
     if text.contains("{error_budget}") {
         text = text.replace("{error_budget}", &error_budget(state));
     }
+    if text.contains("{dh_tilt}") {
+        text = text.replace("{dh_tilt}", &dh_tilt(state));
+    }
     if text.contains("{kappa_range}") {
         text = text.replace("{kappa_range}", &kappa_range(state));
     }
@@ -96,7 +99,7 @@ fn error_budget(state: &AppState) -> String {
     let mut kept = KEPT.lock().unwrap_or_else(|p| p.into_inner());
     let budget = match kept.as_ref().filter(|(k, _)| *k == key) {
         Some((_, b)) => Ok(*b),
-        None => super::checks::glove_error_budget(state),
+        None => super::worked::glove_error_budget(state),
     };
     let Ok((white, smooth)) = budget else { return "(the budget needs a simulated finger)".into() };
     *kept = Some((key, (white, smooth)));
@@ -212,4 +215,22 @@ fn kappa_range(state: &AppState) -> String {
         "at {share:.2} of full flexion the curl reaches {mcp:.0}° at the MCP, {pip:.0}° at the PIP and {dip:.0}° at \
          the DIP, and κ of the scaled D is {kappa} at the current parameters"
     )
+}
+
+/// DH's offset of the tilted PIP axis against Hayati's link, at beta2 now.
+fn dh_tilt(state: &AppState) -> String {
+    let Some(j) = state.model().parameter_index("beta2") else { return "(this model has no beta2)".into() };
+    let beta = state.cal.parameters()[j];
+    match super::worked::dh_offset_at(state, beta) {
+        Ok((Some(s), link)) => format!(
+            "at beta2 = {beta:.4} rad the PIP axis z2 crosses the MCP axis z1, so DH would put link 2's common normal \
+             {s:.1} mm along z1 from frame 1's origin, its offset, with a length of zero; Hayati keeps the link as it \
+             is, its origin {link:.2} mm from frame 1's, with beta2 = {beta:.4} rad"
+        ),
+        Ok((None, link)) => format!(
+            "at beta2 = 0 the axes are parallel: any common normal will do, so DH's offset along z1 is arbitrary, \
+             while Hayati's link has its origin {link:.2} mm from frame 1's and beta2 = 0"
+        ),
+        Err(e) => format!("({e})"),
+    }
 }

@@ -11,6 +11,7 @@ mod blocks;
 mod checks;
 pub mod class;
 mod exercises;
+mod found;
 mod lesson;
 pub mod lesson_panel;
 mod live;
@@ -19,13 +20,14 @@ pub mod question_panel;
 mod scene;
 mod setup;
 pub mod teacher;
+mod worked;
 
 pub use asking::LessonQuestions;
 pub use exercises::{AnswerKind, Check, Exercise, ExerciseSet};
 pub use lesson::{Lesson, LessonAction};
 pub use live::lesson_live;
 pub use progress::{Answer, ExerciseProgress, ExerciseRecord, Outcome};
-pub use scene::apply_setup;
+pub use scene::{apply_setup, set_initial_value};
 
 use crate::app::session::{AppState, UrlState};
 

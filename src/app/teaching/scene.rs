@@ -54,8 +54,22 @@ fn simulate_for_setup(state: &mut AppState, setup: &Setup, motion: SimulatedMoti
     state.error.clone().map_or(Ok(()), Err)
 }
 
+/// Sets one parameter's initial value (the parameter table's *initial*
+/// column), the identified set kept: the run starts over from it.
+pub fn set_initial_value(state: &mut AppState, name: &str, v: f64) -> Result<(), String> {
+    let j = state.model().parameter_index(name).ok_or(format!("`initial.{name}`: no such parameter"))?;
+    let mut initial = state.cal.initial_parameters().to_vec();
+    initial[j] = v;
+    let identified = state.cal.identified().to_vec();
+    state.set_problem(initial, identified);
+    state.error.clone().map_or(Ok(()), Err)
+}
+
 /// The keys that change the problem (before the iterations).
 fn apply_scene_key(state: &mut AppState, key: &str, value: &str) -> Result<(), String> {
+    if let Some(name) = key.strip_prefix("initial.") {
+        return set_initial_value(state, name, number(key, value)?);
+    }
     match key {
         "sensors" => state.set_sensor_parameters(value == "identify")?,
         "identify" => {

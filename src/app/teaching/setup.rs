@@ -61,7 +61,7 @@ impl Setup {
                     setup.sv = Some(format!("sv={value}"));
                 }
                 k if URL_KEYS.contains(&k) => url.push(format!("{key}={value}")),
-                k if k.starts_with("truth.") => {
+                k if k.starts_with("truth.") || k.starts_with("initial.") => {
                     number(key, value)?;
                     setup.pairs.push((key.into(), value.into()));
                 }
