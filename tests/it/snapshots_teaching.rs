@@ -338,6 +338,7 @@ fn the_glove_offset_worked_example_before_and_after_the_fix() {
         (st.rank, n, notes.len())
     };
     let (rank, n, notes) = live(&h);
+    println!("glove offset: rank {rank} of {n} with every sensor parameter, {notes} fixed by the check");
     assert!(rank < n && notes > 0, "with every sensor parameter the trial is rank deficient: {rank} of {n}");
     assert!(s_names(&h).contains(&"offset_theta2".to_string()));
     h.snapshot("45_worked_sensor_offset_before");
