@@ -503,17 +503,18 @@ test('a link state, the singular-vector explorer and the lesson', async () => {
   // The lesson from the menu: each question skipped, Next, then Try it.
   await page.mouse.click(...centre((await layout()).lesson_open));
   await frames(3);
-  for (let k = 0; k < 4; k++) {
+  // Model reduction is step 6 (after the model, DH against Hayati, the data, the Jacobian, SVD).
+  for (let k = 0; k < 5; k++) {
     await answerLesson(app, { skip: true });
     await page.mouse.click(...centre((await layout()).lesson_next));
     await frames(3);
   }
-  assert.match(await page.evaluate(() => location.hash), /lesson=5/);
+  assert.match(await page.evaluate(() => location.hash), /lesson=6/);
   await answerLesson(app, { skip: true });
   await page.mouse.click(...centre((await layout()).lesson_try));
   await frames(4);
   const reduced = await report();
-  assert.equal(reduced.iterations, 0, 'step 5 removes a parameter, which starts the solve over');
+  assert.equal(reduced.iterations, 0, 'Model reduction removes a parameter, which starts the solve over');
   assert.equal(Object.values(reduced.parameters).filter((p) => p.identified).length, 11, 'm goes first: 12 -> 11');
   assert.ok((await layout()).reduction_step, 'the row is explained');
   // Opening the lesson started a fresh app: the explorer, open before, is not.
@@ -943,7 +944,7 @@ test('the lesson: asked before told, each step in its own state, however it is r
     await until(`step ${k}'s Try it`, () => !JSON.parse(window.fingercal.frame_stats_json()).running);
     const after = await lesson();
     console.log(`lesson step ${k}: ${before} -> Try it -> ${after.now} (${after.identified.length} identified, ${after.stop_reason ?? 'not stopped'})`);
-    if (k > 5) assert.ok(!/rank deficient/.test(after.stop_reason ?? ''), `step ${k}: ${after.stop_reason}`);
+    if (k > 6) assert.ok(!/rank deficient/.test(after.stop_reason ?? ''), `step ${k}: ${after.stop_reason}`);
     if ((await lesson()).state.includes('method=gn')) {
       // Take one Gauss-Newton step: one more iteration each press.
       await page.mouse.click(...centre((await layout()).lesson_try));

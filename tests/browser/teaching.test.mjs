@@ -149,7 +149,7 @@ async function walkPanel(size) {
   await page.keyboard.press('ArrowLeft');
   await until('lesson step 1 by the key', () => JSON.parse(window.fingercal.lesson_json()).step === 1);
   // A number typed and committed with Enter: the SVD step's question.
-  await api('open_lesson', 4);
+  await api('open_lesson', 5);
   await frames(3);
   const zero = JSON.parse(await api('solve_lesson_question'));
   await click('exercise_number');
@@ -263,7 +263,8 @@ test('the lesson and three exercises leave the user\'s own work as it was', asyn
   for (let k = 1; k <= steps; k++) {
     assert.ok((await layout()).teaching_banner, `step ${k}: the banner shows`);
     await answerLesson(app, { skip: true });
-    if (k < steps) await click('lesson_try');
+    // A slider step's Try it is its slider: a click on it moves it.
+    if (k < steps) await click((await layout()).lesson_slider ? 'lesson_slider' : 'lesson_try');
     await frames(5);
     if (k < steps) {
       await click('lesson_next');
