@@ -182,8 +182,8 @@ impl FingercalApp {
         };
         let r = ui.menu_button(title, |ui| {
             if let Some(c) = self.teaching.class.clone() {
-                let score: serde_json::Value = serde_json::from_str(&self.teaching.class_json()).unwrap_or_default();
-                ui.label(format!("{} · score {} of {}", c.student, score["score"], c.link.set.len()));
+                let score = self.teaching.class_score().unwrap_or(0);
+                ui.label(format!("{} · score {score} of {}", c.student, c.link.set.len()));
                 if self.state.layout.named("class_export", ui.button("Export my record…")).clicked() {
                     if let Some(json) = self.teaching.class_record_json(&platform::now_utc()) {
                         platform::save_text(&c.file_name(), json);

@@ -240,10 +240,14 @@ impl FingercalApp {
         }
     }
 
+    /// The action of lesson step `step` (0-based).
+    fn step_action(step: usize) -> Option<LessonAction> {
+        Lesson::builtin().steps.get(step).and_then(|s| s.action.as_ref()).map(|a| a.0)
+    }
+
     /// The open step's slider value: the curl's share of full flexion, or beta2.
     fn slider_value(&self, step: usize) -> f64 {
-        let action = Lesson::builtin().steps.get(step).and_then(|s| s.action.as_ref()).map(|a| a.0);
-        match action {
+        match Self::step_action(step) {
             Some(LessonAction::Tilt) => {
                 self.state.model().parameter_index("beta2").map_or(0.0, |j| self.state.cal.parameters()[j])
             }
@@ -255,8 +259,7 @@ impl FingercalApp {
     /// curl again to that share of full flexion (the same seed and noise);
     /// the tilt sets beta2's initial value.
     pub fn slide(&mut self, v: f64) {
-        let action = self.teaching.step.and_then(|k| Lesson::builtin().steps.get(k)).and_then(|s| s.action.as_ref());
-        match action.map(|a| a.0) {
+        match self.teaching.step.and_then(Self::step_action) {
             Some(LessonAction::Tilt) => {
                 let _ = super::teaching::set_initial_value(&mut self.state, "beta2", v.clamp(-0.05, 0.05));
             }

@@ -350,16 +350,17 @@ impl super::Teaching {
         serde_json::to_string_pretty(&record).ok()
     }
 
+    /// The joined class's score: its exercises that score (`scores`).
+    pub fn class_score(&self) -> Option<usize> {
+        let c = self.class.as_ref()?;
+        let score = |id: &String| self.exercises.records.get(id).is_some_and(|r| scores(r, c.link.first_counts));
+        Some(c.link.set.iter().filter(|id| score(id)).count())
+    }
+
     /// `{class, set, due, first_counts, student, seed, score, out_of, invite}` (the JS API).
     pub fn class_json(&self) -> String {
         let c = self.class.as_ref();
-        let score = c.map(|c| {
-            c.link
-                .set
-                .iter()
-                .filter(|id| self.exercises.records.get(*id).is_some_and(|r| scores(r, c.link.first_counts)))
-                .count()
-        });
+        let score = self.class_score();
         serde_json::json!({
             "class": c.map(|c| &c.link.code),
             "set": c.map(|c| &c.link.set),

@@ -102,7 +102,7 @@ impl LessonPanel {
             if layout.named("lesson_slider", r).changed() {
                 input = Some(LessonInput::Slide(v));
             }
-        } else if let Some((action, label)) = lesson.steps.get(step).and_then(|s| s.action.as_ref()) {
+        } else if let Some((action, label)) = action {
             let r = ui.button(egui::RichText::new(format!("Try it: {label}")).strong());
             if layout.named("lesson_try", r).clicked() {
                 input = Some(LessonInput::Try(*action));

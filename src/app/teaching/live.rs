@@ -12,43 +12,50 @@ use crate::paper::TABLE_2_SCALED;
 /// parameters (`noise_floor_mm`), in mm; `{vaf_table_4}` the endpoint
 /// spreads that Table 4's two columns imply (`spread_from_vaf`), and
 /// `{vaf_live}` this trial's spread with its initial and current RMS and
-/// VAF; `{code_check}` the fit's RMS and largest errors against the truth. Text without a placeholder is returned as it is.
+/// VAF; `{code_check}` the fit's RMS and largest errors against the truth;
+/// the worked examples' placeholders as their functions below say. Text
+/// without a placeholder is returned as it is.
 pub fn lesson_live(state: &AppState, paragraph: &str) -> String {
+    const PLACEHOLDERS: [(&str, fn(&AppState) -> String); 10] = [
+        ("{estimators}", estimators_sentence),
+        ("{glove_noise_rms}", glove_noise_rms),
+        ("{vaf_table_4}", |_| vaf_table_4()),
+        ("{vaf_live}", vaf_live),
+        ("{code_check}", code_check),
+        ("{scaling_by_hand}", scaling_by_hand),
+        ("{error_budget}", error_budget),
+        ("{dh_tilt}", dh_tilt),
+        ("{kappa_range}", kappa_range),
+        ("{sensor_offset}", sensor_offset),
+    ];
     let mut text = paragraph.to_string();
-    if text.contains("{estimators}") {
-        text = text.replace("{estimators}", &estimators_sentence(state));
-    }
-    if text.contains("{glove_noise_rms}") {
-        let noise = NoiseModel::paper(state.model());
-        let floor =
-            noise_floor_mm(&state.cal, &noise).map_or("(not defined for this trial)".into(), |f| format!("{f:.2}"));
-        text = text.replace("{glove_noise_rms}", &floor);
-    }
-    if text.contains("{vaf_table_4}") {
-        text = text.replace("{vaf_table_4}", &vaf_table_4());
-    }
-    if text.contains("{vaf_live}") {
-        text = text.replace("{vaf_live}", &vaf_live(state));
-    }
-    if text.contains("{code_check}") {
-        text = text.replace("{code_check}", &code_check(state));
-    }
-    if text.contains("{scaling_by_hand}") {
-        text = text.replace("{scaling_by_hand}", &scaling_by_hand(state));
-    }
-    if text.contains("{error_budget}") {
-        text = text.replace("{error_budget}", &error_budget(state));
-    }
-    if text.contains("{dh_tilt}") {
-        text = text.replace("{dh_tilt}", &dh_tilt(state));
-    }
-    if text.contains("{kappa_range}") {
-        text = text.replace("{kappa_range}", &kappa_range(state));
-    }
-    if text.contains("{sensor_offset}") {
-        text = text.replace("{sensor_offset}", &sensor_offset(state));
+    for (name, fill) in PLACEHOLDERS {
+        if text.contains(name) {
+            text = text.replace(name, &fill(state));
+        }
     }
     text
+}
+
+/// The RMS that the paper's noise (0.035 rad, 0.5 mm) allows a fit of this
+/// trial at its current parameters (`noise_floor_mm`), in mm.
+fn glove_noise_rms(state: &AppState) -> String {
+    let noise = NoiseModel::paper(state.model());
+    noise_floor_mm(&state.cal, &noise).map_or("(not defined for this trial)".into(), |f| format!("{f:.2}"))
+}
+
+/// A value computed once per `key` and kept (the lesson's text is filled
+/// every frame; these take a fit or an SVD of the whole trial).
+fn kept<T: Clone>(slot: &std::sync::Mutex<Option<(String, T)>>, key: String, make: impl FnOnce() -> T) -> T {
+    let mut slot = slot.lock().unwrap_or_else(|p| p.into_inner());
+    match slot.as_ref().filter(|(k, _)| *k == key) {
+        Some((_, v)) => v.clone(),
+        None => {
+            let v = make();
+            *slot = Some((key, v.clone()));
+            v
+        }
+    }
 }
 
 /// Section 3.3's factor by hand for s1 and theta0 at the pose shown and over
@@ -65,7 +72,9 @@ pub fn scaling_by_hand(state: &AppState) -> String {
     if let Some(q) = trial.inputs.get(p * k..(p + 1) * k) {
         model.pose_jacobian(state.cal.parameters(), q, &mut c);
     }
-    let most = crate::calibration::largest_tip_motion(model, &model.nominal());
+    // The factors the solver scales by (cached per model); both columns move the tip, so t = 1 / longest.
+    let factors = crate::calibration::extremal_scaling_of(model);
+    let most: Vec<f64> = factors.iter().map(|t| 1.0 / t).collect();
     let t = |n: f64| if n > 0.0 { 1.0 / n } else { f64::NAN };
     let (a, b) = (TABLE_2_SCALED[0], TABLE_2_SCALED[TABLE_2_SCALED.len() - 1]);
     let kappa =
@@ -93,16 +102,10 @@ pub fn scaling_by_hand(state: &AppState) -> String {
 /// Section 4.3's glove error as white noise and as a smooth non-linearity
 /// of the same size, each fitted (`glove_error_budget`, kept per trial).
 fn error_budget(state: &AppState) -> String {
-    use std::sync::Mutex;
-    static KEPT: Mutex<Option<(String, (f64, f64))>> = Mutex::new(None);
+    static KEPT: std::sync::Mutex<Option<(String, Result<(f64, f64), String>)>> = std::sync::Mutex::new(None);
     let key = format!("{:?} {:?} {:?}", state.simulate, state.cal.identified(), state.cal.options());
-    let mut kept = KEPT.lock().unwrap_or_else(|p| p.into_inner());
-    let budget = match kept.as_ref().filter(|(k, _)| *k == key) {
-        Some((_, b)) => Ok(*b),
-        None => super::worked::glove_error_budget(state),
-    };
+    let budget = kept(&KEPT, key, || super::worked::glove_error_budget(state));
     let Ok((white, smooth)) = budget else { return "(the budget needs a simulated finger)".into() };
-    *kept = Some((key, (white, smooth)));
     let size = crate::sim::settings::NOISE_ANGLE.number();
     format!(
         "with the tracker's {} mm on each coordinate, white glove noise of {size} rad leaves {white:.2} mm RMS after \
@@ -119,7 +122,10 @@ fn sensor_offset(state: &AppState) -> String {
     let n = state.cal.identified().len();
     let (first, last) = (stats.singular_values.first().copied(), stats.singular_values.last().copied());
     let (Some(first), Some(last)) = (first, last) else { return "(nothing is identified)".into() };
-    let (_, notes) = crate::calibration::fix_unidentifiable_sensors(state.model(), &state.trial().inputs);
+    static KEPT: std::sync::Mutex<Option<(String, Vec<String>)>> = std::sync::Mutex::new(None);
+    let key = format!("{} {:?}", state.loaded.revision, state.model().identified());
+    let notes =
+        kept(&KEPT, key, || crate::calibration::fix_unidentifiable_sensors(state.model(), &state.trial().inputs).1);
     let check =
         if notes.is_empty() { "every sensor parameter left is identifiable".to_string() } else { notes.join("; ") };
     format!(

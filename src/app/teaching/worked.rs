@@ -25,6 +25,16 @@ pub(super) fn extremal_factor(state: &AppState, name: &str) -> Result<Found, Str
     found(Truth::Number(round(t, 4)), detail)
 }
 
+/// The state's calibration (model, identified set, options, initial
+/// estimate) on a trial simulated with settings `s` instead of its own.
+fn simulated_calibration(state: &AppState, s: &crate::app::SimulateSettings) -> Result<Calibration, String> {
+    let (trial, _) = state.simulated_trial(s)?;
+    let mut model = state.model().clone();
+    model.set_identified(state.cal.identified());
+    Calibration::with_initial(model, trial, *state.cal.options(), state.cal.initial_parameters().to_vec())
+        .map_err(|e| e.to_string())
+}
+
 /// The RMS of the fit under each glove error, white or systematic, of the
 /// same size; the state's simulation gives the seed and the tracker's noise.
 pub fn glove_error_budget(state: &AppState) -> Result<(f64, f64), String> {
@@ -35,13 +45,7 @@ pub fn glove_error_budget(state: &AppState) -> Result<(f64, f64), String> {
             glove_nonlinearity: smooth,
             ..state.simulate.clone()
         };
-        let (trial, _) = state.simulated_trial(&s)?;
-        let mut model = state.model().clone();
-        model.set_identified(state.cal.identified());
-        let cal =
-            Calibration::with_initial(model, trial, *state.cal.options(), state.cal.initial_parameters().to_vec())
-                .map_err(|e| e.to_string())?;
-        Ok(solved(&cal).fit().rms_mm)
+        Ok(solved(&simulated_calibration(state, &s)?).fit().rms_mm)
     };
     Ok((rms(size, 0.0)?, rms(0.0, size)?))
 }
@@ -64,12 +68,7 @@ pub(super) fn systematic_glove(state: &AppState) -> Result<Found, String> {
 /// with the curl reaching `share` of each joint's full flexion.
 pub fn kappa_at_joint_range(state: &AppState, share: f64) -> Result<Option<f64>, String> {
     let s = crate::app::SimulateSettings { joint_range: share, ..state.simulate.clone() };
-    let (trial, _) = state.simulated_trial(&s)?;
-    let mut model = state.model().clone();
-    model.set_identified(state.cal.identified());
-    let cal = Calibration::with_initial(model, trial, *state.cal.options(), state.cal.initial_parameters().to_vec())
-        .map_err(|e| e.to_string())?;
-    Ok(cal.statistics().condition_number)
+    Ok(simulated_calibration(state, &s)?.statistics().condition_number)
 }
 
 pub(super) fn kappa_with_joint_range(state: &AppState, share: f64) -> Result<Found, String> {
